@@ -1,0 +1,76 @@
+# rarbot — every target does the set-up it needs first, idempotently (stamps under .stamps/).
+#   make demo        set-up, build, then the main job (see README)
+#   make test        set-up, build, then every test: ctest (gtest) and pytest
+# `make help` lists all targets.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+PY := .venv/bin/python
+BUILD := build/cpp
+JOBS ?= $(shell nproc)
+CMAKE := .venv/bin/cmake
+CPP_SOURCES := $(shell find cpp bindings cmake tests/cpp -type f \( -name '*.cc' -o -name '*.h' -o -name 'CMakeLists.txt' -o -name '*.cmake' \) 2>/dev/null) CMakeLists.txt
+export CMAKE_BUILD_PARALLEL_LEVEL := $(JOBS)
+
+.PHONY: help setup system venv build install test test-cpp test-python test-sanitize bench demo demo-quick lint format clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | column -t -s $$'\t'
+
+setup: system venv  ## install system packages and the venv (idempotent)
+
+system:  ## Debian packages (apt-get; skipped when all are present)
+	@bash scripts/setup_system.sh
+
+venv: system  ## .venv with torch, build and runtime requirements
+	@bash scripts/setup_venv.sh
+
+.stamps/cmake-configure: CMakeLists.txt $(wildcard cmake/*.cmake) | venv
+	@mkdir -p .stamps
+	$(CMAKE) -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(abspath $(PY))
+	@touch $@
+
+build: venv .stamps/cmake-configure  ## C++ core, deploy binary, gtests, benchmarks (build/cpp)
+	$(CMAKE) --build $(BUILD) -j $(JOBS)
+
+.stamps/pip-install: $(CPP_SOURCES) pyproject.toml | venv
+	@mkdir -p .stamps
+	PATH=$(abspath .venv/bin):$$PATH .venv/bin/pip --disable-pip-version-check -q install --no-build-isolation --no-deps -e .
+	@touch $@
+
+install: venv .stamps/pip-install  ## pip install --no-build-isolation -e . (builds rarbot._core)
+
+test: build install test-cpp test-python  ## every test: ctest + pytest
+
+test-cpp: build  ## gtests through ctest
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+
+test-python: install  ## pytest (fails when no test is collected)
+	$(PY) -m pytest -q
+
+test-sanitize: venv  ## gtests under AddressSanitizer + UBSan (build/asan)
+	$(CMAKE) -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRARBOT_SANITIZE=ON \
+	  -DRARBOT_BUILD_BENCHMARKS=OFF -DRARBOT_BUILD_APPS=OFF -DPython_EXECUTABLE=$(abspath $(PY))
+	$(CMAKE) --build build/asan -j $(JOBS)
+	cd build/asan && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS) --timeout 900 -LE no_sanitize
+
+bench: build install  ## benchmarks: printed figures with same-run reference ratios
+	$(PY) -m rarbot.bench --build-dir $(BUILD)
+
+demo: build install  ## the main job (full protocol; ~30 min on 2 cores)
+	$(PY) -m rarbot.cli demo --out out/demo
+
+demo-quick: build install  ## the main job on a reduced set (~5 min)
+	$(PY) -m rarbot.cli demo --quick --out out/demo-quick
+
+lint: venv  ## ruff + clang-format --dry-run
+	.venv/bin/ruff check python training tests/python
+	.venv/bin/ruff format --check python training tests/python
+	find cpp bindings tests/cpp -name '*.cc' -o -name '*.h' | xargs clang-format --dry-run --Werror
+
+format: venv  ## apply ruff format and clang-format
+	.venv/bin/ruff format python training tests/python
+	find cpp bindings tests/cpp -name '*.cc' -o -name '*.h' | xargs clang-format -i
+
+clean:  ## remove build outputs (keeps .venv)
+	rm -rf build .stamps/cmake-configure .stamps/pip-install

@@ -1,0 +1,25 @@
+# rarbot._core: the private pybind11 extension, re-exported by python/rarbot/__init__.py.
+# bindings/<component>.cc binds cpp/src/<component>; it is compiled when that component exists.
+# numpy in and out only: no torch tensors cross this boundary (so no torch_python).
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+if(NOT pybind11_DIR)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m pybind11 --cmakedir
+                  OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+find_package(pybind11 CONFIG REQUIRED)
+
+set(_sources module.cc)
+set(_libs "")
+foreach(component ${RARBOT_COMPONENTS})
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${component}.cc")
+    list(APPEND _sources ${component}.cc)
+  endif()
+  list(APPEND _libs rarbot_${component})
+endforeach()
+
+pybind11_add_module(_core MODULE ${_sources})
+target_link_libraries(_core PRIVATE ${_libs} rarbot_project_options)
+target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+# The extension finds libtorch_cpu.so inside the installed torch wheel at run time.
+set_target_properties(_core PROPERTIES INSTALL_RPATH "${RARBOT_TORCH_LIBDIR}" BUILD_RPATH "${RARBOT_TORCH_LIBDIR}")
+install(TARGETS _core LIBRARY DESTINATION rarbot)

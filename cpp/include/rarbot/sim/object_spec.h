@@ -1,0 +1,41 @@
+// What the simulated world needs to know about one catalog object. Produced by the catalog
+// (cpp/include/rarbot/sim/catalog.h, procedural or user-defined), consumed by the world
+// (cpp/include/rarbot/sim/world.h). Frames: the object frame O has its origin on the table
+// surface under the object's base centre, z up; fragments are written in that frame.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "rarbot/geometry.h"
+
+namespace rarbot::sim {
+
+struct ObjectSpec {
+  std::string name;          // unique id, e.g. "mug_03"
+  std::string object_class;  // e.g. "mug"
+  std::string task;          // one of grasp, pour, close_bottle, insert_bread, unscrew
+  std::string split;         // train, intra, inter
+
+  // MJCF children of the <body name="object"> the world creates at the object pose (geoms,
+  // sites, child bodies with joints such as a hinged cap). Names must be prefixed "object_".
+  std::string mjcf_body;
+  // MJCF children of <asset> (meshes, textures, materials) used by the fragments.
+  std::string mjcf_assets;
+  // true: the world gives the object a free joint (it can be lifted); false: welded to the table.
+  bool free_joint = true;
+
+  // Optional object held in the gripper at episode start (bread slice, cup, cap): MJCF children
+  // of <body name="held"> (names prefixed "held_"), placed at held_in_gripper (pose of the held
+  // body's frame in the yaw frame of the end-effector) and grasped physically at reset.
+  std::string held_body;
+  Pose4 held_in_gripper;
+
+  // b^O: the bottleneck pose of the end-effector in the object frame (object visible from it).
+  Pose4 bottleneck_in_object;
+
+  // Task parameters (e.g. "lift_height", "slot_depth", "neck_radius") and their values.
+  std::map<std::string, double> params;
+};
+
+}  // namespace rarbot::sim

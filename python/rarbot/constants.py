@@ -1,0 +1,61 @@
+"""Key strings and defaults, defined once. C++ mirrors these in cpp/include/rarbot/buffer_schema.h."""
+
+# ---- memory buffer: one directory, one HDF5 file per demonstration, a JSON manifest ----
+BUFFER_SCHEMA_VERSION = 1
+BUFFER_FORMAT = "rarbot.buffer"
+DEMO_FORMAT = "rarbot.demo"
+MANIFEST_NAME = "manifest.json"
+DEMO_NAME_FORMAT = "demo_{:05d}"  # zero-padded, robomimic style
+DEMO_SUFFIX = ".h5"
+FEATURES_DIR = "features"  # <buffer>/features/<encoder>@<hash12>.h5, one file per encoder
+
+# root attributes of a demonstration file
+ATTR_FORMAT = "format"
+ATTR_SCHEMA_VERSION = "schema_version"
+ATTR_OBJECT_ID = "object_id"
+ATTR_OBJECT_CLASS = "object_class"
+ATTR_TASK = "task"
+ATTR_SPLIT = "split"
+ATTR_IMAGE_HEIGHT = "image_height"
+ATTR_IMAGE_WIDTH = "image_width"
+ATTR_ATTRIBUTES_JSON = "attributes_json"  # free-form attributes, JSON text
+
+# groups and datasets of a demonstration file
+BOTTLENECK = "bottleneck"
+BOTTLENECK_POSE = "bottleneck/pose"  # float64 [4]   b^W (x, y, z, theta)
+BOTTLENECK_RGB = "bottleneck/rgb"  # uint8 [H, W, 3]
+BOTTLENECK_DEPTH = "bottleneck/depth"  # float32 [H, W] metres
+OBS = "observations"
+OBS_RGB = "observations/rgb"  # uint8 [I, H, W, 3]
+OBS_DEPTH = "observations/depth"  # float32 [I, H, W]
+OBS_POSE = "observations/pose"  # float64 [I, 4]   p_i^W
+OBS_LABEL = "observations/label"  # float64 [I, 4]   d^E_i (yaw frame of p_i)
+TRAJ = "trajectory"
+TRAJ_TWIST = "trajectory/twist"  # float64 [T, 6]   (v, w) in the end-effector frame
+TRAJ_GRIPPER = "trajectory/gripper"  # float64 [T]      gripper command in [0, 1]
+ATTR_TRAJ_DT = "dt"  # attribute of the trajectory group, seconds
+
+# feature files
+FEAT_ATTR_ENCODER = "encoder"
+FEAT_ATTR_WEIGHTS_HASH = "weights_hash"
+FEAT_ATTR_DIM = "dim"
+FEAT_OBS = "obs"  # float32 [I, D] per demo group
+FEAT_BOTTLENECK = "bottleneck"  # float32 [D]
+
+SPLITS = ("train", "intra", "inter")
+TASKS = ("grasp", "pour", "close_bottle", "insert_bread", "unscrew")
+
+# ---- images ----
+IMAGE_SIZE = 128
+DEFAULT_FOVY_DEG = 42.0
+
+# ---- alignment / runtime ----
+ALIGN_STOP_TRANSLATION_M = 5e-3  # gamma of Algorithm 2
+ALIGN_STOP_ROTATION_RAD = 0.0349  # 2 degrees
+CONTROL_RATE_HZ = 20.0
+
+# ---- model artefacts (models/<name>/manifest.json) ----
+MODEL_MANIFEST_NAME = "manifest.json"
+MODEL_ARTIFACT_NAME = "model.ts"
+MODEL_KIND_ALIGNMENT = "alignment"
+MODEL_KIND_ENCODER = "encoder"
