@@ -17,6 +17,11 @@ foreach(component ${RARBOT_COMPONENTS})
   list(APPEND _libs rarbot_${component})
 endforeach()
 
+# module.cc picks its Bind* calls with __has_include("<component>.cc"), which the compiler's
+# dependency scan cannot see appear; naming the bound set on its command line recompiles it
+# whenever a binding file is added.
+list(JOIN _sources "," _bound_sources)
+set_source_files_properties(module.cc PROPERTIES COMPILE_DEFINITIONS "RARBOT_BOUND_SOURCES=${_bound_sources}")
 pybind11_add_module(_core MODULE ${_sources})
 target_link_libraries(_core PRIVATE ${_libs} rarbot_project_options)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

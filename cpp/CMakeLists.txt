@@ -4,14 +4,20 @@
 include(RarbotComponent)
 
 rarbot_component(geometry DEPS Eigen3::Eigen)
-rarbot_component(buffer DEPS rarbot_geometry rarbot::hdf5 nlohmann_json::nlohmann_json)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of buffer files and model artefacts (libssl-dev)
+rarbot_component(buffer DEPS rarbot_geometry rarbot::hdf5 nlohmann_json::nlohmann_json OpenSSL::Crypto)
 rarbot_component(robot DEPS rarbot_geometry)
 if(RARBOT_WITH_SIM)
   rarbot_component(sim DEPS rarbot_robot rarbot_buffer mujoco::mujoco OpenGL::EGL OpenGL::OpenGL
                         PkgConfig::OSMESA rarbot::opencv ${CMAKE_DL_LIBS})
 endif()
-rarbot_component(models DEPS rarbot_geometry rarbot::torch nlohmann_json::nlohmann_json)
-rarbot_component(runtime DEPS rarbot_models rarbot_buffer rarbot_robot Threads::Threads)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of model artefacts (libssl-dev)
+rarbot_component(models DEPS rarbot_geometry rarbot::torch nlohmann_json::nlohmann_json OpenSSL::Crypto)
+# The runtime's core (index, servo loop, safety, records) needs only geometry; its adapters to the
+# TorchScript models and the memory buffer compile when those components exist (RARBOT_HAS_*).
+rarbot_component(runtime DEPS $<TARGET_NAME_IF_EXISTS:rarbot_models> $<TARGET_NAME_IF_EXISTS:rarbot_buffer>
+                              $<TARGET_NAME_IF_EXISTS:rarbot_robot> $<TARGET_NAME_IF_EXISTS:rarbot_geometry>
+                              Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 
 if(RARBOT_BUILD_APPS)
   add_subdirectory(apps)

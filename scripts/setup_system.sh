@@ -5,11 +5,12 @@ set -euo pipefail
 PACKAGES=(
   build-essential pkg-config
   libeigen3-dev nlohmann-json3-dev
-  libopencv-dev libhdf5-dev
+  libopencv-dev libhdf5-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libmujoco-dev libqhull-dev
   libegl-dev libegl-mesa0 libgl-dev libosmesa6-dev libgl1-mesa-dri
   clang-format ffmpeg ccache
+  libcli11-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

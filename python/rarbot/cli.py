@@ -9,22 +9,39 @@ import sys
 
 # verb -> module providing add_arguments(parser) and main(args) -> int
 VERBS: dict[str, str] = {
+    "train-align": "rarbot.align.cli",
+    "export-align": "rarbot.align.export_cli",
+    "weights": "rarbot.weights.cli",
+    "extract-features": "rarbot.retrieval.cli.extract_features",
+    "eval-retrieval": "rarbot.retrieval.cli.eval_retrieval",
+    "export-encoder": "rarbot.retrieval.cli.export_encoder",
+    "train-encoder": "rarbot.retrieval.cli.train_encoder",
+    "demo": "rarbot.demo",
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with `only`, imports just that verb's module (a fast start, and one broken
+    optional module cannot take the whole CLI down)."""
     parser = argparse.ArgumentParser(prog="rarbot", description=__doc__)
-    sub = parser.add_subparsers(dest="verb", required=True)
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
     for verb, module_name in VERBS.items():
+        if only is not None and verb != only:
+            sub.add_parser(verb)
+            continue
         module = importlib.import_module(module_name)
-        p = sub.add_parser(verb, help=(module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else None)
+        doc = (module.__doc__ or "").strip().splitlines()
+        p = sub.add_parser(verb, help=doc[0] if doc else None, description=module.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
         p.set_defaults(_module=module)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    only = argv[0] if argv and argv[0] in VERBS else None
+    args = build_parser(only).parse_args(argv)
     return int(args._module.main(args) or 0)
 
 

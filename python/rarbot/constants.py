@@ -41,6 +41,26 @@ FEAT_ATTR_WEIGHTS_HASH = "weights_hash"
 FEAT_ATTR_DIM = "dim"
 FEAT_OBS = "obs"  # float32 [I, D] per demo group
 FEAT_BOTTLENECK = "bottleneck"  # float32 [D]
+FEAT_FORMAT = "rarbot.features"
+FEAT_KEY_SEPARATOR = "@"  # features/<encoder>@<weights_hash[:12]>.h5
+FEAT_HASH_PREFIX_LEN = 12
+
+# manifest.json: {"format", "schema_version", "demos": [entry, ...]}
+MANIFEST_FORMAT = "format"
+MANIFEST_SCHEMA_VERSION = "schema_version"
+MANIFEST_DEMOS = "demos"
+ENTRY_NAME = "name"
+ENTRY_FILE = "file"
+ENTRY_OBJECT_ID = "object_id"
+ENTRY_OBJECT_CLASS = "object_class"
+ENTRY_TASK = "task"
+ENTRY_SPLIT = "split"
+ENTRY_NUM_OBSERVATIONS = "num_observations"
+ENTRY_IMAGE_HEIGHT = "image_height"
+ENTRY_IMAGE_WIDTH = "image_width"
+ENTRY_SHA256 = "sha256"
+BUFFER_LOCK_NAME = ".lock"  # flock'ed by appenders (C++ and Python)
+BUFFER_TMP_PREFIX = ".tmp-"  # temporary files, renamed into place; ignored on open
 
 SPLITS = ("train", "intra", "inter")
 TASKS = ("grasp", "pour", "close_bottle", "insert_bread", "unscrew")
@@ -59,3 +79,10 @@ MODEL_MANIFEST_NAME = "manifest.json"
 MODEL_ARTIFACT_NAME = "model.ts"
 MODEL_KIND_ALIGNMENT = "alignment"
 MODEL_KIND_ENCODER = "encoder"
+
+# ---- retrieval encoders and their weights (owner: retrieval) ----
+WEIGHTS_DIR_ENV = "RARBOT_WEIGHTS_DIR"  # where official weight files live
+WEIGHTS_DEFAULT_DIR = "~/.cache/rarbot/weights"
+WEIGHTS_OFFICIAL = "official"  # --weights value meaning "the registry's official file"
+ENCODER_CHECKPOINT_NAME = "encoder.pt"  # trained rarbot encoders: models/enc_<name>/encoder.pt
+ENCODER_CKPT_FORMAT = "rarbot.encoder_checkpoint"

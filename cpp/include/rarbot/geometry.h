@@ -12,6 +12,8 @@
 //   demonstration streams), and integrated by the exact SE(3) exponential map.
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -21,8 +23,13 @@ using Vec3 = Eigen::Vector3d;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using SE3 = Eigen::Isometry3d;
 
-// Wraps an angle to [-pi, pi).
+// Wraps an angle to [-pi, pi). Exact (IEEE remainder); +pi maps to -pi; NaN/inf give NaN.
 double WrapAngle(double angle);
+
+// Rotation by theta about z.
+Eigen::Matrix3d Rz(double theta);
+// The skew-symmetric matrix [w]x with [w]x u = w x u.
+Eigen::Matrix3d Hat(const Vec3& w);
 
 // The paper's 4-DoF pose (world frame) or 4-DoF displacement (yaw frame), metres and radians.
 struct Pose4 {
@@ -33,6 +40,11 @@ struct Pose4 {
   Vec3 Translation() const { return {x, y, z}; }
   bool operator==(const Pose4&) const = default;
 };
+
+// True when all four fields are finite.
+bool IsFinite(const Pose4& pose);
+// "Pose4(x=0.1, y=0.2, z=0.3, theta=0.4)" with round-trip precision (used by Python repr).
+std::string ToString(const Pose4& pose);
 
 // An end-effector-frame twist: linear velocity v (m/s) then angular velocity w (rad/s).
 struct Twist {
@@ -47,6 +59,8 @@ SE3 GripperDown();
 
 // 4-DoF world pose -> SE(3) pose of the yaw frame (no gripper-down flip).
 SE3 YawFrameToSE3(const Pose4& pose);
+// SE(3) yaw-frame pose -> 4-DoF pose (yaw of the projected x axis; roll/pitch dropped).
+Pose4 YawFrameFromSE3(const SE3& T_WY);
 // 4-DoF world pose -> SE(3) pose of the physical end-effector, T_WE = T_WY * GripperDown().
 SE3 EndEffectorToSE3(const Pose4& pose);
 // SE(3) end-effector pose -> 4-DoF pose (yaw of the projected gripper x axis; roll/pitch dropped).
@@ -63,5 +77,8 @@ Vec6 LogSE3(const SE3& T);
 
 // Integrates a constant end-effector-frame twist over dt: T_WE(t + dt) = T_WE(t) * exp(dt * xi).
 SE3 IntegrateTwist(const SE3& T_WE, const Twist& twist, double dt);
+// The constant end-effector-frame twist that moves `from` to `to` in dt seconds (dt > 0):
+// IntegrateTwist(from, TwistBetween(from, to, dt), dt) == to. Recording a demonstration uses it.
+Twist TwistBetween(const SE3& from, const SE3& to, double dt);
 
 }  // namespace rarbot

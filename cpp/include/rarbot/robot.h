@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "rarbot/geometry.h"
 #include "rarbot/image.h"
@@ -17,6 +18,17 @@ struct MoveResult {
   static MoveResult Ok() { return {}; }
   static MoveResult Fail(std::string why) { return {false, std::move(why)}; }
 };
+
+// "ok" or "failed: <reason>", for logs and the Python repr.
+std::string ToString(const MoveResult& result);
+
+// Ok when every field of `pose` is finite; otherwise a failure naming `what` (e.g.
+// "move_to target") and the offending pose. Drivers call it before commanding motion.
+MoveResult ValidatePose4(const Pose4& pose, std::string_view what);
+
+// Throws std::invalid_argument naming `source` unless `image` is non-empty, its buffers hold
+// height * width * 3 RGB bytes and height * width depths, and every depth is finite and >= 0.
+void CheckObservation(const RgbdImage& image, std::string_view source);
 
 class Robot {
  public:

@@ -30,6 +30,12 @@ struct ObjectSpec {
   // body's frame in the yaw frame of the end-effector) and grasped physically at reset.
   std::string held_body;
   Pose4 held_in_gripper;
+  // Optional loose top-level bodies (MuJoCo allows free joints only at the top level), e.g. the
+  // ~20 spheres a pour starts with inside the held cup. Bodies named "particle_<i>" with a
+  // <freejoint/>; their pos is given in the held body's frame: World::Reset moves them there
+  // (held pose * pos, zero velocity) after grasping the held object, then settles.
+  // [added by helper "catalog" for the pour task]
+  std::string mjcf_world;
 
   // b^O: the bottleneck pose of the end-effector in the object frame (object visible from it).
   Pose4 bottleneck_in_object;

@@ -1,0 +1,264 @@
+// Python bindings for the robot interface (cpp/include/rarbot/robot.h): RgbdImage, MoveResult,
+// CameraIntrinsics and the abstract Robot, with a trampoline so that a driver written in Python
+// (subclassing rarbot._core.Robot) can be driven by C++ code such as the runtime.
+//
+// Robot uses pybind11's smart_holder with trampoline_self_life_support: a C++ std::shared_ptr
+// to a Python driver keeps the Python object (and its overrides) alive. C++ subclasses bound
+// elsewhere (e.g. the simulator robot) must also be bound with py::smart_holder.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <exception>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "bindings.h"
+#include "numpy_checks.h"
+#include "rarbot/robot.h"
+
+namespace py = pybind11;
+
+namespace rarbot::bindings {
+namespace {
+
+// Every virtual forwards to Python. The override macros acquire the GIL themselves, so C++
+// may call these from any thread, with or without the GIL.
+class PyRobot : public Robot, public py::trampoline_self_life_support {
+ public:
+  RgbdImage observe() override {
+    RgbdImage image = ObserveInPython();
+    CheckObservation(image, "Robot.observe() of the Python driver");  // no GIL needed
+    return image;
+  }
+  Pose4 ee_pose() override { PYBIND11_OVERRIDE_PURE(Pose4, Robot, ee_pose); }
+  MoveResult move_to(const Pose4& target_world) override {
+    PYBIND11_OVERRIDE_PURE(MoveResult, Robot, move_to, target_world);
+  }
+  MoveResult move_by(const Pose4& displacement_ee) override {
+    PYBIND11_OVERRIDE(MoveResult, Robot, move_by, displacement_ee);
+  }
+  MoveResult apply_twist(const Twist& twist_ee, double dt) override {
+    PYBIND11_OVERRIDE_PURE(MoveResult, Robot, apply_twist, twist_ee, dt);
+  }
+  void set_gripper(double command) override { PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command); }
+  // The safety path must never throw: a Python exception is reported as unraisable.
+  void stop() override {
+    try {
+      StopInPython();
+    } catch (py::error_already_set& e) {
+      py::gil_scoped_acquire gil;
+      e.discard_as_unraisable("rarbot Robot.stop() of the Python driver");
+    } catch (const std::exception& e) {
+      py::gil_scoped_acquire gil;
+      PyErr_SetString(PyExc_RuntimeError, e.what());
+      PyErr_WriteUnraisable(nullptr);
+    }
+  }
+
+ private:
+  RgbdImage ObserveInPython() { PYBIND11_OVERRIDE_PURE_NAME(RgbdImage, Robot, "observe", observe); }
+  void StopInPython() { PYBIND11_OVERRIDE_PURE_NAME(void, Robot, "stop", stop); }
+};
+
+// uint8 (H, W, 3) and float (H, W) arrays -> RgbdImage (copies). Shapes and dtypes are
+// checked first; depth of any float dtype is converted to float32.
+RgbdImage ImageFromNumpy(const py::object& rgb_obj, const py::object& depth_obj) {
+  const py::array rgb = AsArray(rgb_obj, "RgbdImage: rgb");
+  const py::array depth = AsArray(depth_obj, "RgbdImage: depth");
+  if (!HasShape(rgb, {kAnySize, kAnySize, 3})) ThrowShape(rgb, "RgbdImage: rgb", "(H, W, 3)");
+  if (!rgb.dtype().is(py::dtype::of<std::uint8_t>())) {
+    throw py::value_error("RgbdImage: rgb: expected dtype uint8 (0..255), got " + std::string(py::str(rgb.dtype())));
+  }
+  const std::string expected_depth =
+      "(" + std::to_string(rgb.shape(0)) + ", " + std::to_string(rgb.shape(1)) + ") (H, W of rgb)";
+  if (!HasShape(depth, {rgb.shape(0), rgb.shape(1)})) ThrowShape(depth, "RgbdImage: depth", expected_depth);
+  if (depth.dtype().kind() != 'f') {
+    throw py::value_error("RgbdImage: depth: expected a float dtype (metres), got " +
+                          std::string(py::str(depth.dtype())));
+  }
+  const auto rgb_c = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(rgb);
+  const auto depth_c = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth);
+  RgbdImage image(static_cast<int>(rgb.shape(0)), static_cast<int>(rgb.shape(1)));
+  std::copy(rgb_c.data(), rgb_c.data() + image.rgb.size(), image.rgb.begin());
+  std::copy(depth_c.data(), depth_c.data() + image.depth.size(), image.depth.begin());
+  return image;
+}
+
+py::array_t<std::uint8_t> RgbToNumpy(const RgbdImage& image) {
+  py::array_t<std::uint8_t> out({py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
+  std::copy(image.rgb.begin(), image.rgb.end(), out.mutable_data());
+  return out;
+}
+
+py::array_t<float> DepthToNumpy(const RgbdImage& image) {
+  py::array_t<float> out({py::ssize_t{image.height}, py::ssize_t{image.width}});
+  std::copy(image.depth.begin(), image.depth.end(), out.mutable_data());
+  return out;
+}
+
+std::string Repr(const MoveResult& r) {
+  return r.ok ? std::string("MoveResult(ok=True)")
+              : "MoveResult(ok=False, reason=" + std::string(py::repr(py::str(r.reason))) + ")";
+}
+
+// What _drive_robot_for_test saw, summed over its steps.
+struct DriveSummary {
+  int observations = 0;
+  int moves_ok = 0;
+  long long pixels = 0;
+  double depth_sum = 0;
+  Pose4 final_pose;
+};
+
+// The C++ side of the trampoline tests: what the runtime does, n times, with the GIL released
+// (and, with in_thread, from a thread that never held it).
+DriveSummary DriveRobot(Robot& robot, int steps) {
+  DriveSummary s;
+  for (int i = 0; i < steps; ++i) {
+    const RgbdImage image = robot.observe();
+    ++s.observations;
+    s.pixels += static_cast<long long>(image.height) * image.width;
+    for (float d : image.depth) s.depth_sum += d;
+    if (robot.move_by({0.01, 0.0, 0.0, 0.1}).ok) ++s.moves_ok;
+    if (robot.apply_twist({Vec3(0.0, 0.0, 0.0), Vec3(0.0, 0.0, 0.0)}, 0.05).ok) ++s.moves_ok;
+    robot.set_gripper(i % 2 ? 1.0 : 0.0);
+  }
+  robot.stop();
+  s.final_pose = robot.ee_pose();
+  return s;
+}
+
+py::dict DriveRobotWithoutGil(const std::shared_ptr<Robot>& robot, int steps, bool in_thread) {
+  if (!robot) throw py::value_error("_drive_robot_for_test: robot: expected a Robot, got None");
+  if (steps < 0) throw py::value_error("_drive_robot_for_test: n: expected >= 0, got " + std::to_string(steps));
+  DriveSummary s;
+  std::exception_ptr error;
+  {
+    py::gil_scoped_release release;
+    auto body = [&] {
+      try {
+        s = DriveRobot(*robot, steps);
+      } catch (...) {
+        error = std::current_exception();
+      }
+    };
+    if (in_thread) {
+      std::thread worker(body);
+      worker.join();
+    } else {
+      body();
+    }
+  }
+  if (error) std::rethrow_exception(error);  // a Python exception comes back as itself
+  py::dict out;
+  out["observations"] = s.observations;
+  out["moves_ok"] = s.moves_ok;
+  out["pixels"] = s.pixels;
+  out["depth_sum"] = s.depth_sum;
+  out["final_pose"] = s.final_pose;
+  return out;
+}
+
+// Holds a robot only on the C++ side, as the runtime does, to test that a Python driver stays
+// alive while C++ owns it.
+struct RobotHolderForTest {
+  std::shared_ptr<Robot> robot;
+};
+
+}  // namespace
+
+void BindRobot(py::module_& m) {
+  py::class_<CameraIntrinsics>(m, "CameraIntrinsics", "Pinhole intrinsics of the wrist camera.")
+      .def(py::init([](int height, int width, double fovy_deg) {
+             if (height <= 0 || width <= 0) {
+               throw py::value_error("CameraIntrinsics: expected height, width > 0, got " +
+                                     std::to_string(height) + ", " + std::to_string(width));
+             }
+             if (!(fovy_deg > 0 && fovy_deg < 180)) {
+               throw py::value_error("CameraIntrinsics: fovy_deg: expected in (0, 180), got " +
+                                     std::to_string(fovy_deg));
+             }
+             return CameraIntrinsics{height, width, fovy_deg};
+           }),
+           py::arg("height") = 128, py::arg("width") = 128, py::arg("fovy_deg") = 42.0)
+      .def_readwrite("height", &CameraIntrinsics::height)
+      .def_readwrite("width", &CameraIntrinsics::width)
+      .def_readwrite("fovy_deg", &CameraIntrinsics::fovy_deg)
+      .def("__eq__", [](const CameraIntrinsics& a, const CameraIntrinsics& b) {
+        return a.height == b.height && a.width == b.width && a.fovy_deg == b.fovy_deg;
+      })
+      .def("__repr__", [](const CameraIntrinsics& c) {
+        return "CameraIntrinsics(height=" + std::to_string(c.height) + ", width=" + std::to_string(c.width) +
+               ", fovy_deg=" + std::string(py::repr(py::float_(c.fovy_deg))) + ")";
+      });
+
+  py::class_<RgbdImage>(m, "RgbdImage",
+                        "Wrist RGB-D observation: rgb uint8 (H, W, 3), depth float32 metres (H, W).")
+      .def(py::init<>())
+      .def(py::init(&ImageFromNumpy), py::arg("rgb"), py::arg("depth"))
+      .def_readonly("height", &RgbdImage::height)
+      .def_readonly("width", &RgbdImage::width)
+      .def_property_readonly("rgb", &RgbToNumpy, "A copy, uint8 (H, W, 3).")
+      .def_property_readonly("depth", &DepthToNumpy, "A copy, float32 (H, W), metres.")
+      .def("empty", &RgbdImage::empty)
+      .def("__repr__", [](const RgbdImage& i) {
+        return "RgbdImage(height=" + std::to_string(i.height) + ", width=" + std::to_string(i.width) + ")";
+      })
+      .def(py::pickle([](const RgbdImage& i) { return py::make_tuple(RgbToNumpy(i), DepthToNumpy(i)); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 2) throw py::value_error("RgbdImage.__setstate__: expected (rgb, depth)");
+                        return ImageFromNumpy(t[0], t[1]);
+                      }));
+
+  py::class_<MoveResult>(m, "MoveResult",
+                         "Outcome of a motion command; ok=False carries a reason a person can act on.")
+      .def(py::init([](bool ok, std::string reason) { return MoveResult{ok, std::move(reason)}; }),
+           py::arg("ok") = true, py::arg("reason") = "")
+      .def_static("success", &MoveResult::Ok)
+      .def_static("failure", &MoveResult::Fail, py::arg("reason"))
+      .def_readwrite("ok", &MoveResult::ok)
+      .def_readwrite("reason", &MoveResult::reason)
+      .def("__bool__", [](const MoveResult& r) { return r.ok; })
+      .def("__eq__", [](const MoveResult& a, const MoveResult& b) { return a.ok == b.ok && a.reason == b.reason; })
+      .def("__repr__", &Repr);
+
+  m.def("validate_pose4", &ValidatePose4, py::arg("pose"), py::arg("what"),
+        "MoveResult.success() when every field is finite, else a failure naming `what`.");
+  m.def("check_observation", &CheckObservation, py::arg("image"), py::arg("source"),
+        "Raises ValueError naming `source` unless the image is non-empty, consistent and has finite depth >= 0.");
+
+  py::class_<Robot, PyRobot, py::smart_holder>(
+      m, "Robot",
+      "Abstract robot driver. Subclass it in Python (call super().__init__()) and implement observe, "
+      "ee_pose, move_to, apply_twist, set_gripper and stop; move_by defaults to "
+      "move_to(apply_displacement(ee_pose(), d)).")
+      .def(py::init<>())
+      .def("observe", &Robot::observe, py::call_guard<py::gil_scoped_release>(),
+           "Wrist RGB-D observation (RgbdImage).")
+      .def("ee_pose", &Robot::ee_pose, py::call_guard<py::gil_scoped_release>(),
+           "Current 4-DoF end-effector pose in the world frame.")
+      .def("move_to", &Robot::move_to, py::arg("target_world"), py::call_guard<py::gil_scoped_release>(),
+           "Blocking motion to a world 4-DoF pose.")
+      .def("move_by", &Robot::move_by, py::arg("displacement_ee"), py::call_guard<py::gil_scoped_release>(),
+           "Blocking motion by a 4-DoF displacement in the end-effector yaw frame.")
+      .def("apply_twist", &Robot::apply_twist, py::arg("twist_ee"), py::arg("dt"),
+           py::call_guard<py::gil_scoped_release>(), "Applies an end-effector-frame twist for dt seconds.")
+      .def("set_gripper", &Robot::set_gripper, py::arg("command"), py::call_guard<py::gil_scoped_release>(),
+           "Gripper command in [0, 1]: 0 open, 1 closed.")
+      .def("stop", &Robot::stop, py::call_guard<py::gil_scoped_release>(), "Stops all motion now; never raises.");
+
+  m.def("_drive_robot_for_test", &DriveRobotWithoutGil, py::arg("robot"), py::arg("n"),
+        py::arg("in_thread") = true,
+        "Test helper: C++ calls observe, move_by, apply_twist, set_gripper n times then stop and "
+        "ee_pose, with the GIL released (from a new thread when in_thread).");
+  py::class_<RobotHolderForTest>(m, "_RobotHolderForTest")
+      .def(py::init([](std::shared_ptr<Robot> robot) { return RobotHolderForTest{std::move(robot)}; }),
+           py::arg("robot"))
+      .def("drive", [](const RobotHolderForTest& h, int n) { return DriveRobotWithoutGil(h.robot, n, true); },
+           py::arg("n"));
+}
+
+}  // namespace rarbot::bindings

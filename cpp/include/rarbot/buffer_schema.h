@@ -1,0 +1,76 @@
+// Key strings of the memory buffer on disk, mirrored from python/rarbot/constants.py (the
+// source of truth; tests/python/test_buffer_schema.py checks that every value here matches).
+// Layout: one directory per buffer, one HDF5 file per demonstration, a JSON manifest, and
+// features/<encoder>@<hash12>.h5 files beside them.
+#pragma once
+
+#include <string_view>
+
+namespace rarbot::schema {
+
+inline constexpr int kBufferSchemaVersion = 1;
+inline constexpr std::string_view kBufferFormat = "rarbot.buffer";
+inline constexpr std::string_view kDemoFormat = "rarbot.demo";
+inline constexpr std::string_view kManifestName = "manifest.json";
+inline constexpr std::string_view kDemoNamePrefix = "demo_";  // DEMO_NAME_FORMAT "demo_{:05d}"
+inline constexpr int kDemoNameDigits = 5;
+inline constexpr std::string_view kDemoSuffix = ".h5";
+inline constexpr std::string_view kFeaturesDir = "features";
+
+// root attributes of a demonstration file
+inline constexpr std::string_view kAttrFormat = "format";
+inline constexpr std::string_view kAttrSchemaVersion = "schema_version";
+inline constexpr std::string_view kAttrObjectId = "object_id";
+inline constexpr std::string_view kAttrObjectClass = "object_class";
+inline constexpr std::string_view kAttrTask = "task";
+inline constexpr std::string_view kAttrSplit = "split";
+inline constexpr std::string_view kAttrImageHeight = "image_height";
+inline constexpr std::string_view kAttrImageWidth = "image_width";
+inline constexpr std::string_view kAttrAttributesJson = "attributes_json";
+
+// groups and datasets of a demonstration file
+inline constexpr std::string_view kBottleneck = "bottleneck";
+inline constexpr std::string_view kBottleneckPose = "bottleneck/pose";    // f64 [4]
+inline constexpr std::string_view kBottleneckRgb = "bottleneck/rgb";      // u8 [H, W, 3]
+inline constexpr std::string_view kBottleneckDepth = "bottleneck/depth";  // f32 [H, W]
+inline constexpr std::string_view kObs = "observations";
+inline constexpr std::string_view kObsRgb = "observations/rgb";      // u8 [I, H, W, 3]
+inline constexpr std::string_view kObsDepth = "observations/depth";  // f32 [I, H, W]
+inline constexpr std::string_view kObsPose = "observations/pose";    // f64 [I, 4]
+inline constexpr std::string_view kObsLabel = "observations/label";  // f64 [I, 4]
+inline constexpr std::string_view kTraj = "trajectory";
+inline constexpr std::string_view kTrajTwist = "trajectory/twist";      // f64 [T, 6]
+inline constexpr std::string_view kTrajGripper = "trajectory/gripper";  // f64 [T]
+inline constexpr std::string_view kAttrTrajDt = "dt";
+
+// feature files
+inline constexpr std::string_view kFeatAttrEncoder = "encoder";
+inline constexpr std::string_view kFeatAttrWeightsHash = "weights_hash";
+inline constexpr std::string_view kFeatAttrDim = "dim";
+inline constexpr std::string_view kFeatObs = "obs";                // f32 [I, D]
+inline constexpr std::string_view kFeatBottleneck = "bottleneck";  // f32 [D]
+inline constexpr std::string_view kFeatFormat = "rarbot.features";
+inline constexpr std::string_view kFeatKeySeparator = "@";
+inline constexpr int kFeatHashPrefixLen = 12;
+
+// manifest.json
+inline constexpr std::string_view kManifestFormat = "format";
+inline constexpr std::string_view kManifestSchemaVersion = "schema_version";
+inline constexpr std::string_view kManifestDemos = "demos";
+inline constexpr std::string_view kEntryName = "name";
+inline constexpr std::string_view kEntryFile = "file";
+inline constexpr std::string_view kEntryObjectId = "object_id";
+inline constexpr std::string_view kEntryObjectClass = "object_class";
+inline constexpr std::string_view kEntryTask = "task";
+inline constexpr std::string_view kEntrySplit = "split";
+inline constexpr std::string_view kEntryNumObservations = "num_observations";
+inline constexpr std::string_view kEntryImageHeight = "image_height";
+inline constexpr std::string_view kEntryImageWidth = "image_width";
+inline constexpr std::string_view kEntrySha256 = "sha256";
+inline constexpr std::string_view kBufferLockName = ".lock";
+inline constexpr std::string_view kBufferTmpPrefix = ".tmp-";
+
+inline constexpr std::string_view kSplits[] = {"train", "intra", "inter"};
+inline constexpr std::string_view kTasks[] = {"grasp", "pour", "close_bottle", "insert_bread", "unscrew"};
+
+}  // namespace rarbot::schema

@@ -1,0 +1,70 @@
+// models/<name>/manifest.json: what an exported TorchScript artefact is, and its contract with
+// the C++ runtime (see docs/architecture.md). Parsing validates every field and names the file
+// and the field in its errors; VerifyArtifact() checks the artefact's sha256.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rarbot {
+
+// Any problem with a model directory, manifest, artefact or model input.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr const char* kModelFormat = "rarbot.model";
+inline constexpr const char* kModelManifestName = "manifest.json";
+inline constexpr const char* kModelKindAlignment = "alignment";
+inline constexpr const char* kModelKindEncoder = "encoder";
+
+// One input or output tensor. Symbolic dimensions ("B", or -1 in the JSON) are stored as -1.
+struct TensorSpec {
+  std::string name;
+  std::string dtype;  // "uint8", "float32"
+  std::vector<std::int64_t> shape;
+};
+
+struct EncoderInfo {
+  std::string name;
+  std::string weights_hash;
+  int dim = 0;
+};
+
+struct ModelManifest {
+  std::filesystem::path file;  // the manifest.json this was read from
+  std::string format;
+  std::string kind;
+  std::string name;
+  std::string artifact;  // relative to the manifest's directory
+  std::string sha256;    // 64 lowercase hex digits
+  std::string config_hash;
+  int image_height = 0;
+  int image_width = 0;
+  std::vector<TensorSpec> inputs;
+  std::vector<TensorSpec> outputs;
+  std::optional<EncoderInfo> encoder;  // required when kind == "encoder"
+  std::string backbone;                // optional, informational
+  bool weights_random = false;         // optional: a frozen backbone with random weights
+
+  // Reads <dir>/manifest.json (or the file itself when given a .json path) and validates it.
+  static ModelManifest Load(const std::filesystem::path& dir_or_file);
+  // Parses manifest JSON text; `file` is used in error messages and to resolve the artefact.
+  static ModelManifest Parse(const std::string& json_text, const std::filesystem::path& file);
+
+  std::filesystem::path ArtifactPath() const;
+  // Throws ModelError unless the artefact exists and its sha256 equals `sha256`.
+  void VerifyArtifact() const;
+  // Throws ModelError unless kind == expected_kind.
+  void RequireKind(const std::string& expected_kind) const;
+};
+
+// Lowercase hex sha256 of a file's bytes (OpenSSL libcrypto). Throws ModelError on I/O errors.
+std::string Sha256File(const std::filesystem::path& path);
+
+}  // namespace rarbot

@@ -1,0 +1,14 @@
+// Options shared by the TorchScript-backed models.
+#pragma once
+
+namespace rarbot {
+
+struct ModelOptions {
+  // Intra-op threads for LibTorch; 0 leaves LibTorch's default. LibTorch's setting is
+  // process-wide, so the last model loaded with a non-zero value wins.
+  int intra_op_threads = 0;
+  // Check the artefact's sha256 against the manifest before loading (recommended).
+  bool verify_sha256 = true;
+};
+
+}  // namespace rarbot

@@ -1,0 +1,68 @@
+// The structured record of one episode, written as one JSON line: what was retrieved, every
+// alignment iteration's prediction and timings, and how the episode ended.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rarbot/geometry.h"
+#include "rarbot/runtime/outcome.h"
+
+namespace rarbot::runtime {
+
+inline constexpr int kEpisodeRecordSchemaVersion = 1;
+inline constexpr const char* kEpisodeRecordFormat = "rarbot.episode";
+
+struct IterationRecord {
+  int iteration = 0;
+  int demo = -1;           // retrieved demonstration (index into the memory)
+  float similarity = 0.0f;
+  Pose4 predicted;         // d^E from the alignment network
+  Pose4 commanded;         // after gain and per-step clipping
+  double encode_ms = 0, retrieve_ms = 0, align_ms = 0, command_ms = 0;
+};
+
+struct EpisodeRecord {
+  int episode = 0;
+  std::string object;          // what the caller ran on (sim object name), may be empty
+  std::uint64_t seed = 0;
+  int demo = -1;               // demonstration finally replayed (or last retrieved)
+  std::string demo_name;
+  std::string demo_object;
+  float similarity = 0.0f;
+  std::vector<IterationRecord> iterations;
+  bool aligned = false;
+  int replay_steps = 0;        // twists actually sent
+  double align_s = 0.0;
+  double replay_s = 0.0;
+  Outcome outcome = Outcome::kSuccess;
+  std::string detail;
+  nlohmann::json extra = nlohmann::json::object();  // caller-defined (e.g. task_success)
+};
+
+nlohmann::json ToJson(const EpisodeRecord& record);
+// Inverse of ToJson; throws std::invalid_argument naming the missing / wrong field.
+EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j);
+
+// Appends records to a JSON-lines file, one compact line per episode, flushed after each.
+class EpisodeRecordWriter {
+ public:
+  // Throws std::runtime_error naming the path when it cannot be opened.
+  explicit EpisodeRecordWriter(const std::filesystem::path& path, bool append = false);
+  void Write(const EpisodeRecord& record);
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+// Reads every record of a JSON-lines file (errors name the file and line).
+std::vector<EpisodeRecord> ReadEpisodeRecords(const std::filesystem::path& path);
+
+}  // namespace rarbot::runtime

@@ -1,0 +1,69 @@
+// Retrieval index over the memory buffer's observation features: the argmax of Algorithm 2
+// (o_j = argmax_i g(o_live, o_i)) with g the cosine similarity of encoder features.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace rarbot::runtime {
+
+// One retrieved row: its index in the feature matrix, the demonstration it belongs to and the
+// cosine similarity to the query.
+struct SearchHit {
+  int row = -1;
+  int demo = -1;
+  float score = 0.0f;
+};
+
+// The interface any retrieval index implements (the exact one below, or an approximate one).
+// Search must not allocate: callers pass the output span, the index owns its scratch memory.
+// Not thread-safe: one Search at a time per index.
+class FeatureIndex {
+ public:
+  virtual ~FeatureIndex() = default;
+  virtual int Size() const = 0;  // rows
+  virtual int Dim() const = 0;   // feature dimension
+  // Writes the min(k, out.size(), Size()) best rows, best first; returns how many it wrote.
+  // The query has Dim() floats; it need not be normalised.
+  virtual int Search(std::span<const float> query, int k, std::span<SearchHit> out) = 0;
+  virtual std::string Kind() const = 0;
+};
+
+using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Exact cosine index: the features live in memory as one row-major float matrix with
+// L2-normalised rows, and every query is ONE matrix-vector product (Eigen, vectorised) followed
+// by a partial selection of the top k. Exact, and memory-bandwidth bound up to ~10^6 rows.
+class ExactCosineIndex final : public FeatureIndex {
+ public:
+  // features: [N, D] (rows are normalised here; an all-zero row is rejected), row_demo: [N]
+  // demonstration index of each row. Throws std::invalid_argument naming the bad field.
+  ExactCosineIndex(RowMajorMatrixXf features, std::vector<int> row_demo);
+
+  int Size() const override { return static_cast<int>(features_.rows()); }
+  int Dim() const override { return static_cast<int>(features_.cols()); }
+  int Search(std::span<const float> query, int k, std::span<SearchHit> out) override;
+  std::string Kind() const override { return "exact_cosine"; }
+
+  const RowMajorMatrixXf& features() const { return features_; }
+  const std::vector<int>& row_demo() const { return row_demo_; }
+  // Bytes one Search reads from the feature matrix (for bandwidth-bound comparisons).
+  std::size_t BytesScanned() const { return static_cast<std::size_t>(features_.size()) * sizeof(float); }
+
+ private:
+  RowMajorMatrixXf features_;
+  std::vector<int> row_demo_;
+  Eigen::VectorXf query_;   // normalised query (scratch)
+  Eigen::VectorXf scores_;  // similarities of every row (scratch)
+  std::vector<int> order_;  // candidate rows for the partial selection (scratch)
+};
+
+// L2-normalises each row in place; throws std::invalid_argument for a zero or non-finite row.
+void NormaliseRows(RowMajorMatrixXf& features, const std::string& what);
+
+}  // namespace rarbot::runtime

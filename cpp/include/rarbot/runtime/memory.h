@@ -1,0 +1,48 @@
+// What the runtime holds of a memory buffer: per demonstration the bottleneck observation and
+// the trajectory to replay, plus the retrieval index over the observation features (each row
+// tagged with its demonstration).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rarbot/geometry.h"
+#include "rarbot/image.h"
+#include "rarbot/runtime/feature_index.h"
+
+namespace rarbot::runtime {
+
+struct DemoTrajectory {
+  double dt = 0.0;               // seconds per step
+  std::vector<Twist> twist;      // end-effector frame, one per step
+  std::vector<double> gripper;   // command in [0, 1], one per step
+};
+
+struct Demo {
+  std::string name;  // e.g. demo_00003
+  std::string object_id;
+  std::string object_class;
+  std::string task;
+  std::string split;
+  Pose4 bottleneck_pose;  // b^W at recording time (for records only; alignment is visual)
+  RgbdImage bottleneck;   // o_b
+  DemoTrajectory trajectory;
+};
+
+struct Memory {
+  std::string source;  // the buffer directory (for messages)
+  int image_height = 0;
+  int image_width = 0;
+  std::string encoder_name;
+  std::string weights_hash;
+  std::vector<Demo> demos;
+  std::unique_ptr<FeatureIndex> index;  // rows tagged with indices into demos
+};
+
+// Throws std::invalid_argument naming the demo and field when the memory is inconsistent:
+// no demos, no index, bottleneck size != image size, trajectory lengths differ, dt <= 0,
+// non-finite twists, gripper outside [0, 1].
+void ValidateMemory(const Memory& memory);
+
+}  // namespace rarbot::runtime

@@ -1,0 +1,55 @@
+// The alignment phase of Algorithm 2: observe, retrieve, predict d = f(o_live, o_b), execute a
+// clipped, gain-scaled d through Robot::move_by, until ||d_xyz|| < gamma and |d_theta| under a
+// threshold, or a limit is hit (each ending in a named Outcome).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "rarbot/robot.h"
+#include "rarbot/runtime/episode_record.h"
+#include "rarbot/runtime/interfaces.h"
+#include "rarbot/runtime/memory.h"
+#include "rarbot/runtime/safety.h"
+
+namespace rarbot::runtime {
+
+struct AlignConfig {
+  double gain = 1.0;                  // fraction of the predicted displacement executed per step
+  double max_step_m = 0.05;           // per-step clipping of the translation
+  double max_step_rad = 0.35;         // per-step clipping of the rotation
+  double stop_translation_m = 5e-3;   // gamma of Algorithm 2
+  double stop_rotation_rad = 0.0349;  // 2 degrees
+  int max_iterations = 30;
+  double time_limit_s = 60.0;
+  bool retrieve_every_iteration = true;  // Algorithm 2 retrieves every iteration; false: once
+};
+
+// Throws std::invalid_argument naming the field.
+void ValidateAlignConfig(const AlignConfig& config);
+
+class ServoLoop {
+ public:
+  // References must outlive the loop. Scratch memory is allocated here, not per step.
+  ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
+            AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits);
+
+  // Runs the alignment phase on the robot; fills record.iterations / demo / similarity.
+  // Returns kAligned on convergence, a failure Outcome otherwise (the robot is NOT stopped here;
+  // the caller decides). Never throws for model or robot errors (they become Outcomes).
+  Status Run(Robot& robot, EpisodeRecord& record);
+
+  const AlignConfig& config() const { return config_; }
+
+ private:
+  Encoder& encoder_;
+  FeatureIndex& index_;
+  const std::vector<Demo>& demos_;
+  AlignmentPredictor& aligner_;
+  AlignConfig config_;
+  SafetyLimits limits_;
+  std::vector<float> feature_;
+  std::vector<SearchHit> hits_;
+};
+
+}  // namespace rarbot::runtime

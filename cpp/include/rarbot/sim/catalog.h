@@ -1,0 +1,73 @@
+// The object catalog: procedurally generated everyday objects (deterministic from a seed) plus
+// objects users describe in a small JSON spec file, all as ObjectSpec (object_spec.h).
+//
+// Splits follow the paper (Di Palo & Johns 2024, Sec. IV): 10 training objects (one
+// demonstration each, tasks across grasp / pour / close_bottle / insert_bread / unscrew),
+// 15 unseen objects of the training classes ("intra") and 10 objects of classes never
+// demonstrated ("inter", grasp and pour only). Names are "<class>_<split>_<index>".
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "rarbot/sim/object_spec.h"
+
+namespace rarbot::sim {
+
+// Gripper dimensions the catalog sizes its objects for (graspable widths, clearances). They
+// mirror the world's parallel-jaw gripper (world.h); kept here so the catalog has no MuJoCo
+// dependency.
+struct GripperFit {
+  double max_grasp_width = 0.085;  // widest object part the open fingers clear (m)
+  double finger_length = 0.05;     // fingertip length below the end-effector origin (m)
+};
+
+// Classes demonstrated in training, and classes used only at test time ("inter").
+const std::vector<std::string>& TrainingClasses();
+const std::vector<std::string>& UnseenClasses();
+// The task every object of a class performs (throws std::invalid_argument for unknown class).
+const std::string& TaskOfClass(const std::string& object_class);
+// Validators used by the catalog and the user spec loader (throw std::invalid_argument).
+void CheckTask(const std::string& task);
+void CheckSplit(const std::string& split);
+
+// One procedural object: class, split, index within (class, split), catalog seed. The same
+// arguments always give the same MJCF text.
+ObjectSpec MakeObject(const std::string& object_class, const std::string& split, int index,
+                      std::uint64_t seed = 0);
+
+// A user object from a JSON spec file (see docs in catalog.cc / README):
+//   {"name": "my_mug", "class": "mug", "task": "pour", "split": "train",
+//    "bottleneck": [x, y, z, theta],            // b^O, metres/radians, object frame
+//    "mesh": "my_mug.obj" | "mjcf": "my_mug.xml", // relative to the spec file
+//    "scale": 1.0, "rgba": [r, g, b, a], "mass": 0.2, "free": true,
+//    "params": {"lift_height": 0.1}}
+// Errors (std::runtime_error) name the file, the field and the expected value.
+ObjectSpec LoadUserObject(const std::filesystem::path& spec_path);
+
+class Catalog {
+ public:
+  Catalog() = default;
+  // The 45-object paper catalog generated from `seed`.
+  static Catalog Procedural(std::uint64_t seed = 0);
+
+  const std::vector<ObjectSpec>& objects() const { return objects_; }
+  std::vector<ObjectSpec> Split(const std::string& split) const;
+  std::vector<std::string> Names() const;
+  bool Contains(const std::string& name) const;
+  // Lookup by name; an unknown name throws std::out_of_range listing the closest names.
+  const ObjectSpec& Get(const std::string& name) const;
+  // Adds an object (validated: class, task, split, unique name, "object_"/"held_" prefixes).
+  void Add(ObjectSpec spec);
+
+ private:
+  std::vector<ObjectSpec> objects_;
+};
+
+// Checks an ObjectSpec for the world's conventions; throws std::invalid_argument naming the
+// object and the offending field.
+void ValidateObjectSpec(const ObjectSpec& spec);
+
+}  // namespace rarbot::sim

@@ -1,0 +1,72 @@
+// SimRobot: the Robot interface (rarbot/robot.h) driven by the MuJoCo World. Motions move the
+// gripper's mocap target and step physics (dt from the world, 0.002 s) until the gripper
+// settles; observations come from the wrist camera through the Renderer.
+//
+// Threading: all calls on one thread, except stop(), which may be called from any thread and
+// makes the motion in progress (move_to / apply_twist / set_gripper) end at its next physics
+// step, holding the gripper where it is; move_to / apply_twist then return a "stopped"
+// failure. stop() does not latch: the next command runs normally.
+#pragma once
+
+#include <atomic>
+#include <memory>
+
+#include "rarbot/robot.h"
+#include "rarbot/sim/renderer.h"
+#include "rarbot/sim/world.h"
+
+namespace rarbot::sim {
+
+struct SimRobotConfig {
+  double max_linear_speed = 0.25;      // m/s of the mocap target along the straight line
+  double max_angular_speed = 1.5;      // rad/s about the yaw axis
+  double position_tolerance = 0.003;   // m, reached when the gripper is this close
+  double angle_tolerance = 0.02;       // rad
+  double settle_timeout = 1.5;         // s allowed after the target stops moving
+  double settle_speed = 0.01;          // m/s: gripper slower than this counts as settled
+  double workspace_margin = 0.05;      // m around the table footprint (World::Workspace)
+  // set_gripper steps physics until the fingers stop (a closing grasp is done when it returns)
+  // for at most this long; 0 makes it non-blocking (streamed replay sets the command and the
+  // following apply_twist calls step the physics).
+  double gripper_timeout = 1.0;        // s
+  double gripper_settle_speed = 2e-3;  // m/s of the finger joints
+};
+
+class SimRobot : public Robot {
+ public:
+  SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer,
+           SimRobotConfig config = {});
+  // Convenience: a renderer on the calling thread's default back-end.
+  explicit SimRobot(std::shared_ptr<World> world, SimRobotConfig config = {});
+
+  RgbdImage observe() override;
+  Pose4 ee_pose() override;
+  MoveResult move_to(const Pose4& target_world) override;
+  MoveResult apply_twist(const Twist& twist_ee, double dt) override;
+  void set_gripper(double command) override;
+  void stop() override;
+
+  // Full-SE(3) version of move_to (used by scripted demonstrations that tilt the gripper).
+  MoveResult MoveToSE3(const SE3& target_T_WE);
+
+  World& world() { return *world_; }
+  Renderer& renderer() { return *renderer_; }
+  std::shared_ptr<World> world_ptr() const { return world_; }
+  std::shared_ptr<Renderer> renderer_ptr() const { return renderer_; }
+  const SimRobotConfig& config() const { return config_; }
+  // Seconds of simulated time spent by the last motion command.
+  double last_motion_time() const { return last_motion_time_; }
+
+ private:
+  bool InWorkspace(const Vec3& p) const;
+  MoveResult WaitSettled(const SE3& target, double timeout, unsigned generation);
+  void Hold();
+
+  std::shared_ptr<World> world_;
+  std::shared_ptr<Renderer> renderer_;
+  SimRobotConfig config_;
+  std::atomic<unsigned> stop_generation_{0};
+  double last_motion_time_ = 0;
+};
+
+}  // namespace rarbot::sim

@@ -1,0 +1,77 @@
+#include "rarbot/models/alignment_model.h"
+
+#include <c10/core/InferenceMode.h>
+#include <torch/script.h>
+
+#include "image_tensor.h"
+
+namespace rarbot {
+
+struct AlignmentModel::Impl {
+  ModelManifest manifest;
+  mutable torch::jit::script::Module module;  // forward() is not const in LibTorch
+};
+
+AlignmentModel::AlignmentModel(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+AlignmentModel AlignmentModel::Load(const std::filesystem::path& dir, const ModelOptions& options) {
+  auto impl = std::make_shared<Impl>();
+  impl->manifest = ModelManifest::Load(dir);
+  impl->manifest.RequireKind(kModelKindAlignment);
+  models_internal::CheckSpecs(impl->manifest, {"uint8", "float32", "uint8", "float32"});
+  if (options.verify_sha256) impl->manifest.VerifyArtifact();
+  if (options.intra_op_threads > 0) at::set_num_threads(options.intra_op_threads);
+  impl->module = models_internal::LoadScript(impl->manifest);
+  return AlignmentModel(std::move(impl));
+}
+
+const ModelManifest& AlignmentModel::manifest() const { return impl_->manifest; }
+
+std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& live,
+                                                const std::vector<RgbdImage>& goal) const {
+  const auto& m = impl_->manifest;
+  if (live.empty() || live.size() != goal.size())
+    throw ModelError(m.file.string() + ": PredictBatch: expected equal, non-zero numbers of live and goal images, got " +
+                     std::to_string(live.size()) + " and " + std::to_string(goal.size()));
+  std::vector<const RgbdImage*> lp, gp;
+  for (size_t i = 0; i < live.size(); ++i) {
+    models_internal::CheckImage(live[i], m, "live image " + std::to_string(i));
+    models_internal::CheckImage(goal[i], m, "goal image " + std::to_string(i));
+    lp.push_back(&live[i]);
+    gp.push_back(&goal[i]);
+  }
+  c10::InferenceMode guard;
+  auto [rgb_l, depth_l] = models_internal::ToTensors(lp);
+  auto [rgb_g, depth_g] = models_internal::ToTensors(gp);
+  c10::IValue out;
+  try {
+    out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
+  } catch (const c10::Error& e) {
+    throw ModelError(m.ArtifactPath().string() + ": forward() failed: " + e.what_without_backtrace());
+  }
+  auto t = models_internal::CheckOutput(out, m, static_cast<int64_t>(live.size()), 4);
+  const float* p = t.data_ptr<float>();
+  std::vector<Pose4> result(live.size());
+  for (size_t i = 0; i < live.size(); ++i) result[i] = {p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]};
+  return result;
+}
+
+Pose4 AlignmentModel::Predict(const RgbdImage& live, const RgbdImage& goal) const {
+  const auto& m = impl_->manifest;
+  models_internal::CheckImage(live, m, "live image");
+  models_internal::CheckImage(goal, m, "goal image");
+  c10::InferenceMode guard;
+  auto [rgb_l, depth_l] = models_internal::ToTensors({&live});
+  auto [rgb_g, depth_g] = models_internal::ToTensors({&goal});
+  c10::IValue out;
+  try {
+    out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
+  } catch (const c10::Error& e) {
+    throw ModelError(m.ArtifactPath().string() + ": forward() failed: " + e.what_without_backtrace());
+  }
+  auto t = models_internal::CheckOutput(out, m, 1, 4);
+  const float* p = t.data_ptr<float>();
+  return {p[0], p[1], p[2], p[3]};
+}
+
+}  // namespace rarbot

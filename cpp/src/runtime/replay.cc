@@ -1,0 +1,45 @@
+#include "rarbot/runtime/replay.h"
+
+#include <chrono>
+#include <cmath>
+#include <string>
+
+namespace rarbot::runtime {
+
+Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limits, EpisodeRecord& record) {
+  using Clock = std::chrono::steady_clock;
+  record.replay_steps = 0;
+  if (traj.twist.empty()) return Status::Fail(Outcome::kEmptyTrajectory, "the retrieved demonstration has no trajectory steps");
+  Twist previous;  // the arm is at rest after alignment
+  double gripper = std::nan("");
+  try {
+    for (std::size_t t = 0; t < traj.twist.size(); ++t) {
+      // The step suffix is only built on failure (no allocation on the steady-state path).
+      auto at = [t](Status s) { s.detail += " (replay step " + std::to_string(t) + ")"; return s; };
+      if (InterruptRequested()) return at(Status::Fail(Outcome::kInterrupted, "interrupted during replay"));
+      const Twist& twist = traj.twist[t];
+      if (Status s = CheckFinite(twist, "demonstration twist"); !s.ok()) return at(s);
+      if (Status s = CheckTwist(limits, twist, previous, traj.dt); !s.ok()) return at(s);
+      const Pose4 here = robot.ee_pose();
+      if (!AllFinite(here)) return at(Status::Fail(Outcome::kRobotFailure, "robot ee_pose is not finite"));
+      const Vec3 next = IntegrateTwist(EndEffectorToSE3(here), twist, traj.dt).translation();
+      if (Status s = CheckWorkspace(limits, next, "replay target"); !s.ok()) return at(s);
+      const auto t0 = Clock::now();
+      if (traj.gripper[t] != gripper) {
+        gripper = traj.gripper[t];
+        robot.set_gripper(gripper);
+      }
+      const MoveResult r = robot.apply_twist(twist, traj.dt);
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (!r.ok) return at(Status::Fail(Outcome::kRobotFailure, "apply_twist failed: " + r.reason));
+      ++record.replay_steps;
+      if (Status s = CheckWatchdog(limits, elapsed, "replay step"); !s.ok()) return at(s);
+      previous = twist;
+    }
+  } catch (const std::exception& e) {
+    return Status::Fail(Outcome::kRobotFailure, std::string("robot threw during replay: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+}  // namespace rarbot::runtime

@@ -1,0 +1,147 @@
+#include "rarbot/runtime/servo_loop.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace rarbot::runtime {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+double S(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+}  // namespace
+
+void ValidateAlignConfig(const AlignConfig& c) {
+  auto check = [](bool ok, const char* field, double v, const char* expected) {
+    if (!ok) throw std::invalid_argument(std::string("AlignConfig.") + field + " = " + std::to_string(v) + " (expected " + expected + ")");
+  };
+  check(c.gain > 0 && c.gain <= 1.0, "gain", c.gain, "in (0, 1]");
+  check(c.max_step_m > 0, "max_step_m", c.max_step_m, "> 0");
+  check(c.max_step_rad > 0, "max_step_rad", c.max_step_rad, "> 0");
+  check(c.stop_translation_m > 0, "stop_translation_m", c.stop_translation_m, "> 0");
+  check(c.stop_rotation_rad > 0, "stop_rotation_rad", c.stop_rotation_rad, "> 0");
+  check(c.max_iterations >= 1, "max_iterations", c.max_iterations, ">= 1");
+  check(c.time_limit_s > 0, "time_limit_s", c.time_limit_s, "> 0");
+}
+
+ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos, AlignmentPredictor& aligner,
+                     AlignConfig config, SafetyLimits limits)
+    : encoder_(encoder), index_(index), demos_(demos), aligner_(aligner), config_(config), limits_(limits) {
+  ValidateAlignConfig(config_);
+  ValidateLimits(limits_);
+  if (encoder_.Dim() != index_.Dim())
+    throw std::invalid_argument("ServoLoop: encoder dim " + std::to_string(encoder_.Dim()) + " != feature index dim " +
+                                std::to_string(index_.Dim()));
+  feature_.resize(static_cast<std::size_t>(encoder_.Dim()));
+  hits_.resize(1);
+}
+
+Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
+  record.iterations.clear();
+  record.iterations.reserve(static_cast<std::size_t>(config_.max_iterations));
+  const auto start = Clock::now();
+  int demo = -1;
+  float similarity = 0.0f;
+  for (int it = 0; it < config_.max_iterations; ++it) {
+    if (InterruptRequested()) return Status::Fail(Outcome::kInterrupted, "interrupted during alignment, iteration " + std::to_string(it));
+    if (S(start, Clock::now()) > config_.time_limit_s)
+      return Status::Fail(Outcome::kAlignTimeLimit, "alignment did not converge within time_limit_s = " +
+                                                        std::to_string(config_.time_limit_s) + " s (" + std::to_string(it) + " iterations)");
+    IterationRecord ir;
+    ir.iteration = it;
+    const auto t0 = Clock::now();
+    RgbdImage live;
+    try {
+      live = robot.observe();
+    } catch (const std::exception& e) {
+      return Status::Fail(Outcome::kRobotFailure, std::string("observe() threw: ") + e.what());
+    }
+    if (live.height != aligner_.ImageHeight() || live.width != aligner_.ImageWidth() ||
+        live.rgb.size() != static_cast<std::size_t>(live.height) * live.width * 3 ||
+        live.depth.size() != static_cast<std::size_t>(live.height) * live.width) {
+      return Status::Fail(Outcome::kObservationInvalid,
+                          "observation is " + std::to_string(live.height) + "x" + std::to_string(live.width) + " with " +
+                              std::to_string(live.rgb.size()) + " rgb bytes and " + std::to_string(live.depth.size()) +
+                              " depth values (expected " + std::to_string(aligner_.ImageHeight()) + "x" +
+                              std::to_string(aligner_.ImageWidth()) + ", HWC)");
+    }
+    // Retrieve: every iteration (Algorithm 2) or once.
+    auto t1 = Clock::now();
+    auto t2 = t1;
+    if (config_.retrieve_every_iteration || demo < 0) {
+      try {
+        encoder_.Encode(live, feature_);
+      } catch (const std::exception& e) {
+        return Status::Fail(Outcome::kModelError, std::string("encoder threw: ") + e.what());
+      }
+      t1 = Clock::now();
+      for (float f : feature_)
+        if (!std::isfinite(f)) return Status::Fail(Outcome::kNonFiniteOutput, "encoder output is not finite (iteration " + std::to_string(it) + ")");
+      int n = 0;
+      try {
+        n = index_.Search(feature_, 1, hits_);
+      } catch (const std::exception& e) {
+        return Status::Fail(Outcome::kModelError, std::string("retrieval threw: ") + e.what());
+      }
+      t2 = Clock::now();
+      if (n < 1 || hits_[0].demo < 0 || hits_[0].demo >= static_cast<int>(demos_.size()))
+        return Status::Fail(Outcome::kModelError, "retrieval returned no valid demonstration (row " + std::to_string(hits_[0].row) +
+                                                      " -> demo " + std::to_string(hits_[0].demo) + ")");
+      demo = hits_[0].demo;
+      similarity = hits_[0].score;
+    }
+    record.demo = demo;
+    record.similarity = similarity;
+    ir.demo = demo;
+    ir.similarity = similarity;
+    ir.encode_ms = Ms(t0, t1);
+    ir.retrieve_ms = Ms(t1, t2);
+
+    Pose4 d;
+    try {
+      d = aligner_.Predict(live, demos_[static_cast<std::size_t>(demo)].bottleneck);
+    } catch (const std::exception& e) {
+      return Status::Fail(Outcome::kModelError, std::string("alignment model threw: ") + e.what());
+    }
+    const auto t3 = Clock::now();
+    ir.align_ms = Ms(t2, t3);
+    ir.predicted = d;
+    if (Status s = CheckFinite(d, "alignment output"); !s.ok()) {
+      record.iterations.push_back(ir);
+      return s;
+    }
+    const bool converged = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < config_.stop_translation_m &&
+                           std::abs(d.theta) < config_.stop_rotation_rad;
+    Pose4 step = ClipStep({config_.gain * d.x, config_.gain * d.y, config_.gain * d.z, config_.gain * d.theta},
+                          config_.max_step_m, config_.max_step_rad);
+    ir.commanded = step;
+    try {
+      const Pose4 here = robot.ee_pose();
+      if (Status s = CheckFinite(here, "robot ee_pose"); !s.ok()) {
+        record.iterations.push_back(ir);
+        return Status::Fail(Outcome::kRobotFailure, s.detail);
+      }
+      if (Status s = CheckWorkspace(limits_, ApplyDisplacement(here, step).Translation(), "alignment target"); !s.ok()) {
+        record.iterations.push_back(ir);
+        return s;
+      }
+      const MoveResult r = robot.move_by(step);
+      const auto t4 = Clock::now();
+      ir.command_ms = Ms(t3, t4);
+      record.iterations.push_back(ir);
+      if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "move_by failed: " + r.reason);
+      if (Status s = CheckWatchdog(limits_, S(t0, t4), "alignment iteration"); !s.ok()) return s;
+    } catch (const std::exception& e) {
+      record.iterations.push_back(ir);
+      return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());
+    }
+    if (converged) return Status::Ok(Outcome::kAligned);
+  }
+  return Status::Fail(Outcome::kAlignMaxIterations,
+                      "alignment did not converge within max_iterations = " + std::to_string(config_.max_iterations));
+}
+
+}  // namespace rarbot::runtime

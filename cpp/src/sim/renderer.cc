@@ -1,0 +1,215 @@
+// Headless rendering: EGL surfaceless / OSMesa contexts and MuJoCo's offscreen renderer.
+#include "rarbot/sim/renderer.h"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GL/osmesa.h>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+namespace rarbot::sim {
+
+const char* GlBackendName(GlBackend backend) { return backend == GlBackend::kEgl ? "egl" : "osmesa"; }
+
+GlBackend ParseGlBackend(const std::string& name) {
+  std::string n = name;
+  std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (n == "egl") return GlBackend::kEgl;
+  if (n == "osmesa") return GlBackend::kOsmesa;
+  throw std::invalid_argument("unknown OpenGL back-end '" + name + "': expected 'egl' or 'osmesa'");
+}
+
+GlBackend DefaultGlBackend() {
+  const char* env = std::getenv("RARBOT_GL");
+  if (!env || !*env) return GlBackend::kEgl;
+  try {
+    return ParseGlBackend(env);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument(std::string("RARBOT_GL='") + env + "': expected 'egl' or 'osmesa'");
+  }
+}
+
+namespace {
+std::string OtherBackendHint(GlBackend failed) {
+  return failed == GlBackend::kEgl
+             ? "; try the OSMesa back-end instead: RARBOT_GL=osmesa (needs libosmesa6-dev)"
+             : "; try the EGL back-end instead: RARBOT_GL=egl (needs libegl-dev libegl-mesa0)";
+}
+[[noreturn]] void ContextError(GlBackend b, const std::string& what) {
+  throw std::runtime_error(std::string("cannot create an OpenGL context with the ") + GlBackendName(b) +
+                           " back-end: " + what + OtherBackendHint(b));
+}
+}  // namespace
+
+struct GlContext::Impl {
+  // EGL
+  EGLDisplay display = EGL_NO_DISPLAY;
+  EGLContext context = EGL_NO_CONTEXT;
+  // OSMesa
+  OSMesaContext osmesa = nullptr;
+  std::vector<unsigned char> buffer;
+};
+
+GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_unique<Impl>()) {
+  if (backend == GlBackend::kEgl) {
+    auto get_platform_display =
+        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    if (!get_platform_display) ContextError(backend, "eglGetPlatformDisplayEXT is not available");
+    impl_->display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (impl_->display == EGL_NO_DISPLAY) ContextError(backend, "no surfaceless Mesa EGL display");
+    EGLint major = 0, minor = 0;
+    if (!eglInitialize(impl_->display, &major, &minor))
+      ContextError(backend, "eglInitialize failed (EGL error 0x" + std::to_string(eglGetError()) + ")");
+    const EGLint config_attribs[] = {EGL_RED_SIZE,   8, EGL_GREEN_SIZE,      8, EGL_BLUE_SIZE, 8,
+                                     EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE,      24, EGL_STENCIL_SIZE, 8,
+                                     EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, 0, EGL_NONE};
+    EGLConfig config;
+    EGLint n = 0;
+    if (!eglChooseConfig(impl_->display, config_attribs, &config, 1, &n) || n < 1)
+      ContextError(backend, "no EGL config with RGBA8, depth 24, stencil 8, desktop OpenGL");
+    if (!eglBindAPI(EGL_OPENGL_API)) ContextError(backend, "eglBindAPI(EGL_OPENGL_API) failed");
+    impl_->context = eglCreateContext(impl_->display, config, EGL_NO_CONTEXT, nullptr);
+    if (impl_->context == EGL_NO_CONTEXT) ContextError(backend, "eglCreateContext failed");
+  } else {
+    impl_->osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+    if (!impl_->osmesa) ContextError(backend, "OSMesaCreateContextExt failed");
+    impl_->buffer.resize(4 * 4 * 4);  // rendering goes to MuJoCo's offscreen framebuffer object
+  }
+  MakeCurrent();
+}
+
+GlContext::~GlContext() {
+  if (impl_->context != EGL_NO_CONTEXT) {
+    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(impl_->display, impl_->context);
+  }
+  if (impl_->display != EGL_NO_DISPLAY) eglTerminate(impl_->display);
+  if (impl_->osmesa) OSMesaDestroyContext(impl_->osmesa);
+}
+
+void GlContext::MakeCurrent() {
+  if (backend_ == GlBackend::kEgl) {
+    if (!eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context))
+      ContextError(backend_, "eglMakeCurrent failed");
+  } else {
+    if (!OSMesaMakeCurrent(impl_->osmesa, impl_->buffer.data(), GL_UNSIGNED_BYTE, 4, 4))
+      ContextError(backend_, "OSMesaMakeCurrent failed");
+  }
+}
+
+std::shared_ptr<GlContext> GlContext::ForThisThread(GlBackend backend) {
+  thread_local std::map<GlBackend, std::shared_ptr<GlContext>> contexts;
+  auto& slot = contexts[backend];
+  if (!slot) slot = std::make_shared<GlContext>(backend);
+  return slot;
+}
+
+struct Renderer::Impl {
+  std::shared_ptr<GlContext> gl;
+  mjvScene scene;
+  mjvOption option;
+  mjvCamera camera;
+  mjrContext context;
+  const mjModel* model = nullptr;
+  int offwidth = 0, offheight = 0;
+  std::vector<unsigned char> rgb;
+  std::vector<float> depth;
+};
+
+Renderer::Renderer(const World& world) : Renderer(world, DefaultGlBackend()) {}
+
+Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_unique<Impl>()) {
+  impl_->gl = GlContext::ForThisThread(backend);
+  impl_->gl->MakeCurrent();
+  impl_->model = world.model();
+  mjv_defaultScene(&impl_->scene);
+  mjv_defaultOption(&impl_->option);
+  mjv_defaultCamera(&impl_->camera);
+  mjr_defaultContext(&impl_->context);
+  mjv_makeScene(world.model(), &impl_->scene, 2000);
+  mjr_makeContext(world.model(), &impl_->context, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
+  if (impl_->context.currentBuffer != mjFB_OFFSCREEN)
+    throw std::runtime_error(std::string("sim::Renderer: the offscreen framebuffer is not supported by the ") +
+                             GlBackendName(backend) + " context" + OtherBackendHint(backend));
+  impl_->offwidth = impl_->context.offWidth;
+  impl_->offheight = impl_->context.offHeight;
+  options_.shadows = world.config().shadows;
+  options_.offsamples = world.config().offsamples;
+}
+
+Renderer::~Renderer() {
+  impl_->gl->MakeCurrent();
+  mjr_freeContext(&impl_->context);
+  mjv_freeScene(&impl_->scene);
+}
+
+GlBackend Renderer::backend() const { return impl_->gl->backend(); }
+
+void Renderer::RenderInto(World& world, int camera_id, RgbdImage& out) {
+  if (world.model() != impl_->model)
+    throw std::logic_error("sim::Renderer: built for another World (make one Renderer per World)");
+  const int w = out.width, h = out.height;
+  if (w <= 0 || h <= 0 || w > impl_->offwidth || h > impl_->offheight)
+    throw std::invalid_argument("sim::Renderer: image " + std::to_string(h) + "x" + std::to_string(w) +
+                                " must be within the offscreen buffer " + std::to_string(impl_->offheight) +
+                                "x" + std::to_string(impl_->offwidth));
+  impl_->gl->MakeCurrent();
+  // Several Renderers may share this thread's context: bind this one's offscreen buffer.
+  mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
+  world.Kinematics();
+  impl_->camera.type = mjCAMERA_FIXED;
+  impl_->camera.fixedcamid = camera_id;
+  mjv_updateScene(world.model(), world.data(), &impl_->option, nullptr, &impl_->camera, mjCAT_ALL,
+                  &impl_->scene);
+  impl_->scene.flags[mjRND_SHADOW] = options_.shadows ? 1 : 0;
+  const mjrRect viewport{0, 0, w, h};
+  mjr_render(viewport, &impl_->scene, &impl_->context);
+  const size_t n = static_cast<size_t>(w) * h;
+  impl_->rgb.resize(3 * n);
+  impl_->depth.resize(n);
+  mjr_readPixels(impl_->rgb.data(), depth_ ? impl_->depth.data() : nullptr, viewport, &impl_->context);
+  out.rgb.resize(3 * n);
+  out.depth.resize(n);
+  // GL rows start at the bottom: flip to top-first.
+  const size_t row = 3 * static_cast<size_t>(w);
+  for (int r = 0; r < h; ++r)
+    std::memcpy(out.rgb.data() + r * row, impl_->rgb.data() + (h - 1 - r) * row, row);
+  if (depth_) {
+    const double extent = world.model()->stat.extent;
+    const double near_m = world.model()->vis.map.znear * extent;
+    const double far_m = world.model()->vis.map.zfar * extent;
+    for (int r = 0; r < h; ++r) {
+      const float* src = impl_->depth.data() + static_cast<size_t>(h - 1 - r) * w;
+      float* dst = out.depth.data() + static_cast<size_t>(r) * w;
+      for (int c = 0; c < w; ++c) dst[c] = MetricDepth(src[c], near_m, far_m);
+    }
+  } else {
+    std::fill(out.depth.begin(), out.depth.end(), 0.0f);
+  }
+}
+
+RgbdImage Renderer::Render(World& world, const std::string& camera, int height, int width) {
+  RgbdImage out(height, width);
+  RenderInto(world, world.CameraId(camera), out);
+  return out;
+}
+
+RgbdImage Renderer::RenderWrist(World& world) {
+  const auto& c = world.config().wrist_camera;
+  return Render(world, kWristCamera, c.height, c.width);
+}
+
+RgbdImage Renderer::RenderThirdPerson(World& world) {
+  const auto& c = world.config().third_person_camera;
+  return Render(world, kThirdPersonCamera, c.height, c.width);
+}
+
+}  // namespace rarbot::sim

@@ -1,0 +1,170 @@
+// SimRobot: Robot commands as mocap-target motion plus physics stepping.
+#include "rarbot/sim/sim_robot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace rarbot::sim {
+namespace {
+
+double RotationAngle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle();
+}
+
+std::string Mm(double metres) {
+  std::ostringstream s;
+  s.precision(1);
+  s << std::fixed << metres * 1000.0 << " mm";
+  return s.str();
+}
+
+}  // namespace
+
+SimRobot::SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer, SimRobotConfig config)
+    : world_(std::move(world)), renderer_(std::move(renderer)), config_(config) {
+  if (!world_) throw std::invalid_argument("sim::SimRobot: world is null");
+  if (config_.max_linear_speed <= 0 || config_.max_angular_speed <= 0)
+    throw std::invalid_argument("sim::SimRobot: max_linear_speed and max_angular_speed must be > 0");
+}
+
+SimRobot::SimRobot(std::shared_ptr<World> world, SimRobotConfig config)
+    : SimRobot(world, world ? std::make_shared<Renderer>(*world) : nullptr, config) {}
+
+RgbdImage SimRobot::observe() {
+  if (!renderer_) throw std::logic_error("sim::SimRobot: no renderer");
+  return renderer_->RenderWrist(*world_);
+}
+
+Pose4 SimRobot::ee_pose() { return world_->EePose(); }
+
+bool SimRobot::InWorkspace(const Vec3& p) const {
+  return world_->Workspace(config_.workspace_margin).contains(p);
+}
+
+void SimRobot::Hold() { world_->SetMocapPose(world_->GripperPose()); }
+
+MoveResult SimRobot::move_to(const Pose4& target_world) {
+  if (MoveResult valid = ValidatePose4(target_world, "SimRobot::move_to target"); !valid.ok) return valid;
+  return MoveToSE3(EndEffectorToSE3(target_world));
+}
+
+MoveResult SimRobot::MoveToSE3(const SE3& target) {
+  const unsigned generation = stop_generation_.load();
+  const double t0 = world_->time();
+  const Vec3 p = target.translation();
+  if (!target.matrix().allFinite()) return MoveResult::Fail("SimRobot::MoveToSE3: target pose is not finite");
+  if (!InWorkspace(p)) {
+    const auto box = world_->Workspace(config_.workspace_margin);
+    std::ostringstream s;
+    s << "target (" << p.x() << ", " << p.y() << ", " << p.z() << ") is outside the workspace box x ["
+      << box.min().x() << ", " << box.max().x() << "], y [" << box.min().y() << ", " << box.max().y()
+      << "], z [" << box.min().z() << ", " << box.max().z() << "] (m)";
+    last_motion_time_ = 0;
+    return MoveResult::Fail(s.str());
+  }
+  // Straight line (translation) and slerp (rotation) from where the gripper is, at the speed
+  // limits; the mocap target leads, the welded gripper follows.
+  const SE3 start = world_->GripperPose();
+  const Eigen::Quaterniond q0(start.linear()), q1(target.linear());
+  const double distance = (p - start.translation()).norm();
+  const double angle = RotationAngle(start.linear(), target.linear());
+  const double duration = std::max(distance / config_.max_linear_speed, angle / config_.max_angular_speed);
+  const int steps = std::max(1, static_cast<int>(std::ceil(duration / world_->dt())));
+  for (int i = 1; i <= steps; ++i) {
+    if (stop_generation_.load() != generation) {
+      Hold();
+      last_motion_time_ = world_->time() - t0;
+      return MoveResult::Fail("stopped");
+    }
+    const double a = static_cast<double>(i) / steps;
+    SE3 T = SE3::Identity();
+    T.linear() = q0.slerp(a, q1).toRotationMatrix();
+    T.translation() = (1 - a) * start.translation() + a * p;
+    world_->SetMocapPose(T);
+    world_->Step();
+  }
+  world_->SetMocapPose(target);
+  MoveResult r = WaitSettled(target, config_.settle_timeout, generation);
+  last_motion_time_ = world_->time() - t0;
+  return r;
+}
+
+MoveResult SimRobot::WaitSettled(const SE3& target, double timeout, unsigned generation) {
+  const int max_steps = static_cast<int>(std::ceil(timeout / world_->dt()));
+  double pos_err = 0, rot_err = 0;
+  for (int i = 0; i <= max_steps; ++i) {
+    world_->Kinematics();
+    const SE3 T = world_->GripperPose();
+    pos_err = (T.translation() - target.translation()).norm();
+    rot_err = RotationAngle(T.linear(), target.linear());
+    const double speed = world_->BodyLinearVelocity(kGripperBody).norm();
+    if (pos_err <= config_.position_tolerance && rot_err <= config_.angle_tolerance &&
+        speed <= config_.settle_speed)
+      return MoveResult::Ok();
+    if (i == max_steps) break;
+    if (stop_generation_.load() != generation) {
+      Hold();
+      return MoveResult::Fail("stopped");
+    }
+    world_->Step();
+  }
+  std::ostringstream s;
+  s.precision(3);
+  s << "target not reached within " << timeout << " s of settling: position error " << Mm(pos_err)
+    << " (tolerance " << Mm(config_.position_tolerance) << "), rotation error " << rot_err
+    << " rad (tolerance " << config_.angle_tolerance << "); blocked by a collision?";
+  return MoveResult::Fail(s.str());
+}
+
+MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
+  if (!twist_ee.ToVector().allFinite()) return MoveResult::Fail("apply_twist: twist is not finite");
+  if (!(dt >= 0)) return MoveResult::Fail("apply_twist: dt must be >= 0, got " + std::to_string(dt));
+  const unsigned generation = stop_generation_.load();
+  const double t0 = world_->time();
+  const int steps = std::max(1, static_cast<int>(std::lround(dt / world_->dt())));
+  const double h = dt / steps;
+  // Integrate the commanded (mocap) pose, not the measured one: open-loop replay of a
+  // demonstration then follows T(t) = T(0) exp(t xi) exactly, without weld-lag drift.
+  SE3 T = world_->MocapPose();
+  for (int i = 0; i < steps; ++i) {
+    if (stop_generation_.load() != generation) {
+      Hold();
+      last_motion_time_ = world_->time() - t0;
+      return MoveResult::Fail("stopped");
+    }
+    const SE3 next = IntegrateTwist(T, twist_ee, h);
+    if (!InWorkspace(next.translation())) {
+      last_motion_time_ = world_->time() - t0;
+      const Vec3 p = next.translation();
+      std::ostringstream s;
+      s << "apply_twist: the end-effector would leave the workspace at (" << p.x() << ", " << p.y() << ", "
+        << p.z() << ") m; motion stopped there";
+      return MoveResult::Fail(s.str());
+    }
+    T = next;
+    world_->SetMocapPose(T);
+    world_->Step();
+  }
+  last_motion_time_ = world_->time() - t0;
+  return MoveResult::Ok();
+}
+
+void SimRobot::set_gripper(double command) {
+  const double before = world_->GripperCommand();
+  world_->SetGripperCommand(command);
+  if (config_.gripper_timeout <= 0 || std::abs(world_->GripperCommand() - before) < 1e-9) return;
+  const unsigned generation = stop_generation_.load();
+  const int max_steps = static_cast<int>(std::ceil(config_.gripper_timeout / world_->dt()));
+  int still = 0;
+  for (int i = 0; i < max_steps && still < 10; ++i) {
+    if (stop_generation_.load() != generation) return;
+    world_->Step();
+    still = (i > 20 && world_->FingerSpeed() < config_.gripper_settle_speed) ? still + 1 : 0;
+  }
+}
+
+void SimRobot::stop() { stop_generation_.fetch_add(1); }
+
+}  // namespace rarbot::sim

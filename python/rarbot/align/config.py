@@ -1,0 +1,117 @@
+"""Typed configuration of the alignment network and its training (training/configs/align_*.yaml)."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+BACKBONES = ("resnet50-frozen", "resnet18-frozen", "efficientnet-lite0-frozen", "compact-cnn")
+
+
+@dataclass
+class ModelConfig:
+    backbone: str = "resnet50-frozen"  # one of BACKBONES
+    # torchvision-format state dict for a frozen torchvision backbone; None -> rarbot's weights
+    # registry (rarbot weights fetch imagenet_rn50) if present, else random features (warned).
+    weights: str | None = None
+    feature_pool: int = 2  # frozen backbones: adaptive average pool of the last map to PxP (keeps layout)
+    depth_size: int = 16  # depth downsampled to depth_size x depth_size
+    hidden: list[int] = field(default_factory=lambda: [512, 256])
+    dropout: float = 0.1
+    compact_channels: list[int] = field(default_factory=lambda: [32, 64, 96, 128, 128])  # compact-cnn
+
+
+@dataclass
+class AugmentConfig:
+    enabled: bool = False  # off by default; only used by compact-cnn (frozen features are cached)
+    color_jitter: float = 0.1  # +- brightness/contrast fraction
+    depth_noise_m: float = 0.002  # std of additive depth noise, metres
+    max_shift_px: int = 4  # random crop-and-pad shift
+
+
+@dataclass
+class DataConfig:
+    train_splits: list[str] = field(default_factory=lambda: ["train"])
+    heldout_object_splits: list[str] = field(default_factory=lambda: ["intra"])  # validation by object
+    heldout_object_fraction: float = 0.0  # else: this fraction of training objects held out
+    heldout_pose_fraction: float = 0.1  # fraction of each training demo's observations held out
+    max_obs_per_demo: int | None = None
+
+
+@dataclass
+class TrainConfig:
+    epochs: int = 60
+    batch_size: int = 128
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    patience: int = 10  # early stopping on validation (held-out poses) loss
+    seed: int = 0
+    num_threads: int = 2  # torch.set_num_threads (at most 2 on the shared machine)
+    feature_batch_size: int = 64
+    cache_features: bool = True  # frozen features on disk under <out>/features_cache
+
+
+@dataclass
+class AlignConfig:
+    name: str = "align"
+    image_size: int = 128
+    model: ModelConfig = field(default_factory=ModelConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
+
+    def validate(self) -> None:
+        if self.model.backbone not in BACKBONES:
+            raise ValueError(f"model.backbone: expected one of {BACKBONES}, got {self.model.backbone!r}")
+        if self.image_size < 32:
+            raise ValueError(f"image_size: expected >= 32, got {self.image_size}")
+        if self.train.num_threads < 1:
+            raise ValueError("train.num_threads: expected >= 1")
+        if not 0.0 <= self.data.heldout_pose_fraction < 1.0:
+            raise ValueError("data.heldout_pose_fraction: expected in [0, 1)")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def hash(self) -> str:
+        """sha256 (hex, 16 digits) of the canonical JSON of the config."""
+        text = json.dumps(self.to_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @staticmethod
+    def from_dict(d: dict) -> AlignConfig:
+        d = dict(d or {})
+        sections = {"model": ModelConfig, "data": DataConfig, "train": TrainConfig, "augment": AugmentConfig}
+        kwargs = {}
+        for key, value in d.items():
+            if key in sections:
+                cls = sections[key]
+                names = {f.name for f in dataclasses.fields(cls)}
+                unknown = set(value or {}) - names
+                if unknown:
+                    raise ValueError(f"{key}: unknown keys {sorted(unknown)}; expected some of {sorted(names)}")
+                kwargs[key] = cls(**(value or {}))
+            elif key in ("name", "image_size"):
+                kwargs[key] = value
+            else:
+                raise ValueError(f"unknown config key {key!r}")
+        cfg = AlignConfig(**kwargs)
+        cfg.validate()
+        return cfg
+
+    @staticmethod
+    def load(path: str | Path) -> AlignConfig:
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text())
+        except OSError as e:
+            raise OSError(f"{path}: cannot read the alignment config: {e}") from e
+        try:
+            return AlignConfig.from_dict(data)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{path}: {e}") from e

@@ -1,0 +1,178 @@
+"""The alignment network f_theta(o_live, o_goal) -> d^E (paper Sec. III-C-2).
+
+Two families, one TorchScript contract (docs/architecture.md):
+    forward(rgb_live u8[B,H,W,3], depth_live f32[B,H,W], rgb_goal u8[B,H,W,3], depth_goal f32[B,H,W])
+        -> f32[B,4]  (x, y, z metres, theta radians; yaw frame of the live end-effector pose)
+Preprocessing and label de-normalisation are inside the module.
+
+- FrozenAlignmentNetwork (the paper): the RGB of each image through a frozen pretrained
+  backbone (feature map average-pooled to PxP, so the layout the displacement depends on is
+  kept), the depth downsampled to SxS, concatenated per image, live and goal concatenated,
+  standardised per dimension with training-set statistics (this is what brings depth and
+  features to the same range), an MLP -> 4 normalised outputs.
+- CompactAlignmentNetwork: a small CNN trained from scratch on goal + live stacked (8 channels).
+
+theta: labels are wrapped into [-pi, pi) and then normalised like x, y, z. The displacements the
+alignment sees are small angles (starts within a few tens of degrees of the bottleneck), far from
+the +-pi seam, so a single normalised output has no discontinuity in practice and keeps the
+network's output directly in radians after de-normalisation.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from rarbot.align.backbones import Backbone
+
+
+def _check_inputs(rgb: torch.Tensor, depth: torch.Tensor, h: int, w: int, what: str) -> None:
+    if rgb.dtype != torch.uint8:
+        raise RuntimeError("rgb_" + what + ": expected dtype uint8")
+    if depth.dtype != torch.float32:
+        raise RuntimeError("depth_" + what + ": expected dtype float32")
+    if rgb.dim() != 4 or rgb.size(1) != h or rgb.size(2) != w or rgb.size(3) != 3:
+        raise RuntimeError("rgb_" + what + ": expected shape [B," + str(h) + "," + str(w) + ",3]")
+    if depth.dim() != 3 or depth.size(0) != rgb.size(0) or depth.size(1) != h or depth.size(2) != w:
+        raise RuntimeError("depth_" + what + ": expected shape [B," + str(h) + "," + str(w) + "] with B of rgb")
+    if not bool(torch.isfinite(depth).all()):
+        raise RuntimeError("depth_" + what + ": contains NaN or Inf")
+
+
+def mlp(in_dim: int, hidden: list[int], out_dim: int, dropout: float) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    d = in_dim
+    for h in hidden:
+        layers += [nn.Linear(d, h), nn.ReLU(inplace=True)]
+        if dropout > 0:
+            layers.append(nn.Dropout(dropout))
+        d = h
+    layers.append(nn.Linear(d, out_dim))
+    return nn.Sequential(*layers)
+
+
+class FrozenImageEncoder(nn.Module):
+    """One RGB-D image -> [feature map pooled PxP | depth pooled SxS], flattened. Frozen."""
+
+    def __init__(self, backbone: Backbone, feature_pool: int, depth_size: int, image_size: int):
+        super().__init__()
+        self.trunk = backbone.trunk
+        self.register_buffer("mean", torch.tensor(backbone.mean).view(1, 3, 1, 1) * 255.0)
+        self.register_buffer("std", torch.tensor(backbone.std).view(1, 3, 1, 1) * 255.0)
+        self.feature_pool = feature_pool
+        self.depth_size = depth_size
+        self.image_size = image_size
+        self.dim = backbone.channels * feature_pool * feature_pool + depth_size * depth_size
+        for p in self.parameters():
+            p.requires_grad_(False)
+        self.eval()
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        x = (rgb.permute(0, 3, 1, 2).float() - self.mean) / self.std
+        f = F.adaptive_avg_pool2d(self.trunk(x), self.feature_pool).flatten(1)
+        d = F.adaptive_avg_pool2d(depth.unsqueeze(1), self.depth_size).flatten(1)
+        return torch.cat([f, d], dim=1)
+
+
+class AlignHead(nn.Module):
+    """[features(live) | features(goal)] standardised -> MLP -> normalised d^E."""
+
+    def __init__(self, feature_dim: int, hidden: list[int], dropout: float):
+        super().__init__()
+        self.register_buffer("in_mean", torch.zeros(2 * feature_dim))
+        self.register_buffer("in_std", torch.ones(2 * feature_dim))
+        self.net = mlp(2 * feature_dim, hidden, 4, dropout)
+
+    def set_input_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        self.in_mean.copy_(mean)
+        self.in_std.copy_(std.clamp_min(1e-4))
+
+    def forward(self, f_live: torch.Tensor, f_goal: torch.Tensor) -> torch.Tensor:
+        x = (torch.cat([f_live, f_goal], dim=1) - self.in_mean) / self.in_std
+        return self.net(x)
+
+
+class FrozenAlignmentNetwork(nn.Module):
+    def __init__(self, encoder: FrozenImageEncoder, head: AlignHead):
+        super().__init__()
+        self.encoder = encoder
+        self.head = head
+        self.image_size = encoder.image_size
+        self.register_buffer("label_mean", torch.zeros(4))
+        self.register_buffer("label_std", torch.ones(4))
+
+    def forward_normalised(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
+                           depth_goal: torch.Tensor) -> torch.Tensor:
+        return self.head(self.encoder(rgb_live, depth_live), self.encoder(rgb_goal, depth_goal))
+
+    def forward(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
+                depth_goal: torch.Tensor) -> torch.Tensor:
+        _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
+        _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
+        y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
+        return y * self.label_std + self.label_mean
+
+
+class CompactAlignmentNetwork(nn.Module):
+    """Goal + live RGB-D stacked (8 channels), stride-2 conv blocks, flattened map -> MLP."""
+
+    def __init__(self, image_size: int, channels: list[int], hidden: list[int], dropout: float):
+        super().__init__()
+        self.image_size = image_size
+        layers: list[nn.Module] = []
+        c = 8
+        for ch in channels:
+            layers += [nn.Conv2d(c, ch, 3, stride=2, padding=1), nn.BatchNorm2d(ch), nn.ReLU(inplace=True)]
+            c = ch
+        self.conv = nn.Sequential(*layers)
+        side = image_size
+        for _ in channels:
+            side = (side + 1) // 2
+        self.head = mlp(c * side * side, hidden, 4, dropout)
+        self.register_buffer("depth_mean", torch.tensor(0.5))
+        self.register_buffer("depth_std", torch.tensor(0.2))
+        self.register_buffer("label_mean", torch.zeros(4))
+        self.register_buffer("label_std", torch.ones(4))
+
+    def one(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        r = rgb.permute(0, 3, 1, 2).float() / 255.0 - 0.5
+        d = ((depth - self.depth_mean) / self.depth_std).unsqueeze(1)
+        return torch.cat([r, d], dim=1)
+
+    def stack(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
+              depth_goal: torch.Tensor) -> torch.Tensor:
+        return torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
+
+    def forward_stacked(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.conv(x).flatten(1))
+
+    def forward_normalised(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
+                           depth_goal: torch.Tensor) -> torch.Tensor:
+        return self.forward_stacked(self.stack(rgb_live, depth_live, rgb_goal, depth_goal))
+
+    def forward(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
+                depth_goal: torch.Tensor) -> torch.Tensor:
+        _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
+        _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
+        y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
+        return y * self.label_std + self.label_mean
+
+
+def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
+    """AlignConfig -> (network, info dict with backbone name, weights hash/path, weights_random)."""
+    from rarbot.align.backbones import build_backbone
+
+    m = cfg.model
+    seed = cfg.train.seed if seed is None else seed
+    if m.backbone == "compact-cnn":
+        torch.manual_seed(seed)
+        net = CompactAlignmentNetwork(cfg.image_size, list(m.compact_channels), list(m.hidden), m.dropout)
+        return net, {"backbone": m.backbone, "weights_path": None, "weights_hash": "trained", "weights_random": False}
+    bb = build_backbone(m.backbone, m.weights, seed, skip_weights=skip_weights)
+    enc = FrozenImageEncoder(bb, m.feature_pool, m.depth_size, cfg.image_size)
+    torch.manual_seed(seed + 1)
+    head = AlignHead(enc.dim, list(m.hidden), m.dropout)
+    net = FrozenAlignmentNetwork(enc, head)
+    return net, {"backbone": m.backbone, "weights_path": bb.weights_path, "weights_hash": bb.weights_hash,
+                 "weights_random": bb.weights_random}

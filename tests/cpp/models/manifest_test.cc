@@ -1,0 +1,139 @@
+#include "rarbot/models/manifest.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace rarbot {
+namespace {
+
+using ::testing::HasSubstr;
+using nlohmann::json;
+
+json ValidManifest() {
+  return json{{"format", "rarbot.model"},
+              {"kind", "alignment"},
+              {"name", "m"},
+              {"artifact", "model.ts"},
+              {"sha256", std::string(64, 'a')},
+              {"config_hash", "abc"},
+              {"image_size", {128, 128}},
+              {"inputs", {{{"name", "rgb_live"}, {"dtype", "uint8"}, {"shape", {"B", 128, 128, 3}}}}},
+              {"outputs", {{{"name", "d"}, {"dtype", "float32"}, {"shape", {-1, 4}}}}},
+              {"backbone", "compact-cnn"},
+              {"weights_random", true}};
+}
+
+std::string ErrorOf(const json& j) {
+  try {
+    ModelManifest::Parse(j.dump(), "/x/manifest.json");
+  } catch (const ModelError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ModelManifest, ParsesValid) {
+  auto m = ModelManifest::Parse(ValidManifest().dump(), "/x/manifest.json");
+  EXPECT_EQ(m.kind, "alignment");
+  EXPECT_EQ(m.image_height, 128);
+  EXPECT_EQ(m.inputs.at(0).shape, (std::vector<std::int64_t>{-1, 128, 128, 3}));
+  EXPECT_EQ(m.outputs.at(0).shape, (std::vector<std::int64_t>{-1, 4}));
+  EXPECT_TRUE(m.weights_random);
+  EXPECT_EQ(m.backbone, "compact-cnn");
+  EXPECT_EQ(m.ArtifactPath(), std::filesystem::path("/x/model.ts"));
+}
+
+TEST(ModelManifest, ErrorsNameFileAndField) {
+  for (const char* field : {"format", "kind", "name", "artifact", "sha256", "config_hash", "image_size", "inputs", "outputs"}) {
+    json j = ValidManifest();
+    j.erase(field);
+    const std::string err = ErrorOf(j);
+    EXPECT_THAT(err, HasSubstr("/x/manifest.json")) << field;
+    EXPECT_THAT(err, HasSubstr(std::string("'") + field + "'")) << field;
+    EXPECT_THAT(err, HasSubstr("missing")) << field;
+  }
+}
+
+TEST(ModelManifest, RejectsBadValues) {
+  auto with = [](const char* key, json v) {
+    json j = ValidManifest();
+    j[key] = std::move(v);
+    return ErrorOf(j);
+  };
+  EXPECT_THAT(with("format", "other"), HasSubstr("expected \"rarbot.model\""));
+  EXPECT_THAT(with("kind", "policy"), HasSubstr("'kind'"));
+  EXPECT_THAT(with("sha256", "ABC"), HasSubstr("64 lowercase hex"));
+  EXPECT_THAT(with("image_size", json::array({128})), HasSubstr("'image_size'"));
+  EXPECT_THAT(with("image_size", json::array({0, 128})), HasSubstr("positive"));
+  EXPECT_THAT(with("artifact", "../model.ts"), HasSubstr("relative"));
+  EXPECT_THAT(with("inputs", json::array({{{"name", "x"}, {"dtype", "float64"}, {"shape", {1}}}})),
+              HasSubstr("'inputs[0].dtype'"));
+  EXPECT_THAT(with("inputs", json::array({{{"name", "x"}, {"dtype", "uint8"}, {"shape", {0}}}})),
+              HasSubstr("'inputs[0].shape'"));
+  EXPECT_THAT(with("weights_random", "yes"), HasSubstr("'weights_random'"));
+  EXPECT_THAT(ErrorOf(json::array()), HasSubstr("JSON object"));
+  try {
+    ModelManifest::Parse("{not json", "/x/manifest.json");
+    ADD_FAILURE();
+  } catch (const ModelError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("not valid JSON"));
+  }
+}
+
+TEST(ModelManifest, EncoderNeedsEncoderSection) {
+  json j = ValidManifest();
+  j["kind"] = "encoder";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("'encoder'"));
+  j["encoder"] = {{"name", "dino"}, {"weights_hash", "h"}, {"dim", 0}};
+  EXPECT_THAT(ErrorOf(j), HasSubstr("'encoder.dim'"));
+  j["encoder"]["dim"] = 384;
+  auto m = ModelManifest::Parse(j.dump(), "/x/manifest.json");
+  ASSERT_TRUE(m.encoder.has_value());
+  EXPECT_EQ(m.encoder->dim, 384);
+  EXPECT_THROW(m.RequireKind("alignment"), ModelError);
+}
+
+TEST(ModelManifest, LoadFromDirectoryAndVerifySha256) {
+  testing::TempDir dir;
+  { std::ofstream(dir.path() / "model.ts") << "abc"; }
+  json j = ValidManifest();
+  j["sha256"] = "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";  // sha256("abc")
+  { std::ofstream(dir.path() / "manifest.json") << j.dump(); }
+  auto m = ModelManifest::Load(dir.path());
+  EXPECT_EQ(Sha256File(dir.path() / "model.ts"), j["sha256"].get<std::string>());
+  EXPECT_NO_THROW(m.VerifyArtifact());
+  { std::ofstream(dir.path() / "model.ts") << "abd"; }
+  try {
+    m.VerifyArtifact();
+    ADD_FAILURE();
+  } catch (const ModelError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'sha256'"));
+    EXPECT_THAT(e.what(), HasSubstr("does not match"));
+  }
+  std::filesystem::remove(dir.path() / "model.ts");
+  EXPECT_THROW(m.VerifyArtifact(), ModelError);
+}
+
+TEST(ModelManifest, MissingDirectory) {
+  try {
+    ModelManifest::Load("/nonexistent/rarbot-model");
+    ADD_FAILURE();
+  } catch (const ModelError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/rarbot-model"));
+  }
+}
+
+TEST(Sha256File, KnownVectors) {
+  testing::TempDir dir;
+  { std::ofstream(dir.path() / "empty"); }
+  EXPECT_EQ(Sha256File(dir.path() / "empty"), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_THROW(Sha256File(dir.path() / "missing"), ModelError);
+}
+
+}  // namespace
+}  // namespace rarbot

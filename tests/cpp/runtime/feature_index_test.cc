@@ -1,0 +1,103 @@
+#include "rarbot/runtime/feature_index.h"
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace rarbot::runtime {
+namespace {
+
+RowMajorMatrixXf RandomFeatures(int n, int d, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<float> g;
+  RowMajorMatrixXf f(n, d);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < d; ++j) f(i, j) = g(gen);
+  return f;
+}
+
+// Brute force: cosine of every row, computed independently in double, sorted.
+std::vector<int> BruteForceTopK(const RowMajorMatrixXf& raw, const std::vector<float>& q, int k) {
+  std::vector<double> score(static_cast<std::size_t>(raw.rows()));
+  double qn = 0;
+  for (float v : q) qn += double(v) * v;
+  for (int i = 0; i < raw.rows(); ++i) {
+    double dot = 0, rn = 0;
+    for (int j = 0; j < raw.cols(); ++j) {
+      dot += double(raw(i, j)) * q[static_cast<std::size_t>(j)];
+      rn += double(raw(i, j)) * raw(i, j);
+    }
+    score[static_cast<std::size_t>(i)] = dot / std::sqrt(rn * qn);
+  }
+  std::vector<int> order(score.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[size_t(a)] > score[size_t(b)]; });
+  order.resize(static_cast<std::size_t>(k));
+  return order;
+}
+
+class TopK : public ::testing::TestWithParam<int> {};
+
+TEST_P(TopK, MatchesBruteForce) {
+  const int k = GetParam();
+  const int n = 2000, d = 64;
+  RowMajorMatrixXf raw = RandomFeatures(n, d, 7);
+  std::vector<int> row_demo(n);
+  for (int i = 0; i < n; ++i) row_demo[size_t(i)] = i / 10;
+  ExactCosineIndex index(raw, row_demo);
+  ASSERT_EQ(index.Size(), n);
+  ASSERT_EQ(index.Dim(), d);
+  std::mt19937 gen(3);
+  std::normal_distribution<float> g;
+  std::vector<SearchHit> hits(size_t(k) + 5);
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<float> q(d);
+    for (auto& v : q) v = g(gen) * 3.0f;  // not normalised on purpose
+    const int got = index.Search(q, k, hits);
+    ASSERT_EQ(got, k);
+    const auto expected = BruteForceTopK(raw, q, k);
+    for (int i = 0; i < k; ++i) {
+      EXPECT_EQ(hits[size_t(i)].row, expected[size_t(i)]) << "rank " << i << " trial " << trial;
+      EXPECT_EQ(hits[size_t(i)].demo, expected[size_t(i)] / 10);
+      if (i > 0) {
+        EXPECT_GE(hits[size_t(i - 1)].score, hits[size_t(i)].score);
+      }
+    }
+    EXPECT_LE(hits[0].score, 1.0001f);
+  }
+}
+
+// k = 1 (argmax), small k (insertion) and large k (partial sort) take different paths.
+INSTANTIATE_TEST_SUITE_P(Paths, TopK, ::testing::Values(1, 5, 32, 100));
+
+TEST(ExactCosineIndex, QueryEqualToARowFindsItWithScoreOne) {
+  RowMajorMatrixXf raw = RandomFeatures(50, 16, 1);
+  ExactCosineIndex index(raw, std::vector<int>(50, 0));
+  std::vector<float> q(raw.row(17).data(), raw.row(17).data() + 16);
+  SearchHit hit;
+  ASSERT_EQ(index.Search(q, 1, std::span<SearchHit>(&hit, 1)), 1);
+  EXPECT_EQ(hit.row, 17);
+  EXPECT_NEAR(hit.score, 1.0f, 1e-5f);
+}
+
+TEST(ExactCosineIndex, KLargerThanSizeReturnsAllRows) {
+  ExactCosineIndex index(RandomFeatures(3, 4, 2), {0, 1, 2});
+  std::vector<SearchHit> hits(10);
+  EXPECT_EQ(index.Search(std::vector<float>{1, 0, 0, 0}, 10, hits), 3);
+}
+
+TEST(ExactCosineIndex, RejectsBadInput) {
+  EXPECT_THROW(ExactCosineIndex(RandomFeatures(3, 4, 2), {0, 1}), std::invalid_argument);  // row_demo size
+  RowMajorMatrixXf zero = RandomFeatures(3, 4, 2);
+  zero.row(1).setZero();
+  EXPECT_THROW(ExactCosineIndex(zero, {0, 1, 2}), std::invalid_argument);
+  ExactCosineIndex index(RandomFeatures(3, 4, 2), {0, 1, 2});
+  std::vector<SearchHit> hits(1);
+  EXPECT_THROW(index.Search(std::vector<float>{1, 0, 0}, 1, hits), std::invalid_argument);      // dim
+  EXPECT_THROW(index.Search(std::vector<float>{0, 0, 0, 0}, 1, hits), std::invalid_argument);   // zero query
+}
+
+}  // namespace
+}  // namespace rarbot::runtime

@@ -1,0 +1,91 @@
+#include "rarbot/runtime/replay.h"
+
+#include <gtest/gtest.h>
+
+#include "test_robot.h"
+
+namespace rarbot::runtime {
+namespace {
+
+using testing::KinematicRobot;
+using testing::MakeMemory;
+
+TEST(Replay, StreamsEveryTwistAndGripperChangesOnly) {
+  Memory m = MakeMemory(1, 6);
+  KinematicRobot robot;
+  EpisodeRecord record;
+  const Pose4 start = robot.pose;
+  const Status s = Replay(robot, m.demos[0].trajectory, {}, record);
+  ASSERT_TRUE(s.ok()) << s.detail;
+  EXPECT_EQ(record.replay_steps, 6);
+  ASSERT_EQ(robot.twists.size(), 6u);
+  EXPECT_EQ(robot.twists[3].v, m.demos[0].trajectory.twist[3].v);
+  EXPECT_EQ(robot.gripper_commands, (std::vector<double>{0.0, 1.0}));  // 0 0 0 1 1 1 -> two commands
+  // The gripper points down: +z in the end-effector frame is world -z.
+  EXPECT_LT(robot.pose.z, start.z);
+}
+
+TEST(Replay, SpeedLimitStopsBeforeSending) {
+  Memory m = MakeMemory(1, 4);
+  m.demos[0].trajectory.twist[2].v = Vec3(2.0, 0, 0);
+  KinematicRobot robot;
+  EpisodeRecord record;
+  const Status s = Replay(robot, m.demos[0].trajectory, {}, record);
+  EXPECT_EQ(s.outcome, Outcome::kSpeedLimit);
+  EXPECT_NE(s.detail.find("replay step 2"), std::string::npos) << s.detail;
+  EXPECT_EQ(record.replay_steps, 2);
+}
+
+TEST(Replay, AccelerationLimit) {
+  Memory m = MakeMemory(1, 4);
+  SafetyLimits l;
+  l.max_linear_accel = 0.05;  // the first step reaches 0.005 m/s in 0.05 s from rest: 0.1 m/s^2
+  KinematicRobot robot;
+  EpisodeRecord record;
+  EXPECT_EQ(Replay(robot, m.demos[0].trajectory, l, record).outcome, Outcome::kAccelerationLimit);
+  EXPECT_EQ(record.replay_steps, 0);
+}
+
+TEST(Replay, NonFiniteTwist) {
+  Memory m = MakeMemory(1, 3);
+  m.demos[0].trajectory.twist[1].w.x() = std::nan("");
+  KinematicRobot robot;
+  EpisodeRecord record;
+  EXPECT_EQ(Replay(robot, m.demos[0].trajectory, {}, record).outcome, Outcome::kNonFiniteOutput);
+}
+
+TEST(Replay, WorkspaceViolation) {
+  Memory m = MakeMemory(1, 5);
+  SafetyLimits l;
+  l.workspace_min = Vec3(-1, -1, 0.299);  // the replay moves down from z = 0.3
+  l.workspace_max = Vec3(1, 1, 1);
+  KinematicRobot robot;
+  EpisodeRecord record;
+  EXPECT_EQ(Replay(robot, m.demos[0].trajectory, l, record).outcome, Outcome::kWorkspaceViolation);
+  EXPECT_GE(robot.pose.z, 0.299);
+}
+
+TEST(Replay, WatchdogOnASlowControlStep) {
+  Memory m = MakeMemory(1, 3);
+  SafetyLimits l;
+  l.watchdog_s = 0.01;
+  KinematicRobot robot;
+  robot.twist_sleep_s = 0.03;
+  EpisodeRecord record;
+  EXPECT_EQ(Replay(robot, m.demos[0].trajectory, l, record).outcome, Outcome::kWatchdog);
+  EXPECT_EQ(record.replay_steps, 1);
+}
+
+TEST(Replay, InterruptAndEmptyTrajectory) {
+  Memory m = MakeMemory(1, 3);
+  KinematicRobot robot;
+  EpisodeRecord record;
+  RequestInterrupt();
+  EXPECT_EQ(Replay(robot, m.demos[0].trajectory, {}, record).outcome, Outcome::kInterrupted);
+  ClearInterrupt();
+  EXPECT_TRUE(robot.twists.empty());
+  EXPECT_EQ(Replay(robot, DemoTrajectory{}, {}, record).outcome, Outcome::kEmptyTrajectory);
+}
+
+}  // namespace
+}  // namespace rarbot::runtime

@@ -1,0 +1,89 @@
+#include "rarbot/runtime/runtime.h"
+
+#include <gtest/gtest.h>
+
+#include "test_robot.h"
+
+namespace rarbot::runtime {
+namespace {
+
+using testing::AnalyticAligner;
+using testing::KinematicRobot;
+using testing::MakeMemory;
+using testing::OneHotEncoder;
+
+std::unique_ptr<Runtime> Make(RuntimeConfig config = {}, std::shared_ptr<AnalyticAligner> aligner = nullptr) {
+  if (!aligner) aligner = std::make_shared<AnalyticAligner>();
+  return std::make_unique<Runtime>(std::make_shared<OneHotEncoder>(3), aligner, MakeMemory(3, 8), config);
+}
+
+TEST(Runtime, RetrieveAlignReplay) {
+  auto rt = Make();
+  KinematicRobot robot;
+  robot.object = 1;
+  const EpisodeRecord r = rt->RunEpisode(robot, 7);
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_EQ(r.episode, 7);
+  EXPECT_EQ(r.demo, 1);
+  EXPECT_EQ(r.demo_name, "demo_00001");
+  EXPECT_EQ(r.demo_object, "object_1");
+  EXPECT_TRUE(r.aligned);
+  EXPECT_EQ(r.replay_steps, 8);
+  EXPECT_EQ(robot.twists.size(), 8u);
+  EXPECT_EQ(robot.stops, 0);
+  EXPECT_FALSE(r.iterations.empty());
+}
+
+TEST(Runtime, AbnormalEndStopsTheRobot) {
+  auto aligner = std::make_shared<AnalyticAligner>();
+  aligner->emit_nan = true;
+  auto rt = Make({}, aligner);
+  KinematicRobot robot;
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  EXPECT_EQ(r.outcome, Outcome::kNonFiniteOutput);
+  EXPECT_EQ(robot.stops, 1);
+  EXPECT_FALSE(r.aligned);
+  EXPECT_EQ(r.replay_steps, 0);
+}
+
+TEST(Runtime, AlignOnlyConfig) {
+  RuntimeConfig c;
+  c.replay = false;
+  auto rt = Make(c);
+  KinematicRobot robot;
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  EXPECT_EQ(r.outcome, Outcome::kSuccess);
+  EXPECT_TRUE(robot.twists.empty());
+}
+
+TEST(Runtime, ThrowingStopDoesNotCrash) {
+  auto aligner = std::make_shared<AnalyticAligner>();
+  aligner->emit_nan = true;
+  auto rt = Make({}, aligner);
+  class BadStop : public KinematicRobot {
+    void stop() override { throw std::runtime_error("driver bug"); }
+  } robot;
+  EXPECT_EQ(rt->RunEpisode(robot).outcome, Outcome::kNonFiniteOutput);
+}
+
+TEST(Runtime, DisagreementsAreAllNamed) {
+  class OtherEncoder : public OneHotEncoder {
+   public:
+    OtherEncoder() : OneHotEncoder(3) {}
+    std::string EncoderName() const override { return "clip"; }
+    std::string WeightsHash() const override { return "ffff"; }
+    int ImageHeight() const override { return 128; }
+  };
+  try {
+    Runtime rt(std::make_shared<OtherEncoder>(), std::make_shared<AnalyticAligner>(), MakeMemory(3), {});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("encoder image_size 128x8 != buffer image size 8x8"), std::string::npos) << what;
+    EXPECT_NE(what.find("encoder name 'clip'"), std::string::npos) << what;
+    EXPECT_NE(what.find("weights_hash 'ffff'"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace rarbot::runtime

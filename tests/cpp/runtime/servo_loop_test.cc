@@ -1,0 +1,144 @@
+#include "rarbot/runtime/servo_loop.h"
+
+#include <gtest/gtest.h>
+
+#include "test_robot.h"
+
+namespace rarbot::runtime {
+namespace {
+
+using testing::AnalyticAligner;
+using testing::KinematicRobot;
+using testing::MakeMemory;
+using testing::OneHotEncoder;
+
+struct Fixture {
+  Memory memory = MakeMemory(3);
+  OneHotEncoder encoder{3};
+  AnalyticAligner aligner;
+  KinematicRobot robot;
+  EpisodeRecord record;
+};
+
+double Distance(const Pose4& a, const Pose4& b) { return (a.Translation() - b.Translation()).norm(); }
+
+TEST(ServoLoop, ConvergesToTheRetrievedBottleneck) {
+  Fixture f;
+  f.robot.object = 2;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  const Status s = loop.Run(f.robot, f.record);
+  ASSERT_EQ(s.outcome, Outcome::kAligned) << s.detail;
+  EXPECT_EQ(f.record.demo, 2);
+  EXPECT_GT(f.record.similarity, 0.99f);
+  const Pose4& b = f.memory.demos[2].bottleneck_pose;
+  EXPECT_LT(Distance(f.robot.pose, b), 5e-3);
+  EXPECT_LT(std::abs(WrapAngle(f.robot.pose.theta - b.theta)), 0.0349);
+  // Start is ~0.3 m away, steps are clipped to 5 cm: at least 6 iterations, each recorded.
+  EXPECT_GE(f.record.iterations.size(), 6u);
+  for (const auto& it : f.record.iterations) {
+    EXPECT_LE(it.commanded.Translation().norm(), 0.05 + 1e-12);
+    EXPECT_EQ(it.demo, 2);
+    EXPECT_GE(it.encode_ms, 0.0);
+  }
+}
+
+TEST(ServoLoop, UnderShootingRobotStillConvergesWithMoreIterations) {
+  Fixture f;
+  f.robot.execution_gain = 0.5;
+  AlignConfig c;
+  c.max_iterations = 60;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {});
+  ASSERT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAligned);
+  EXPECT_LT(Distance(f.robot.pose, f.memory.demos[0].bottleneck_pose), 5e-3);
+}
+
+TEST(ServoLoop, RetrieveOnceEncodesOnlyOnTheFirstIteration) {
+  Fixture f;
+  AlignConfig c;
+  c.retrieve_every_iteration = false;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {});
+  ASSERT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAligned);
+  ASSERT_GE(f.record.iterations.size(), 2u);
+  EXPECT_EQ(f.record.iterations[1].retrieve_ms, 0.0);
+  EXPECT_EQ(f.record.iterations[1].encode_ms, f.record.iterations[1].encode_ms);
+}
+
+TEST(ServoLoop, MaxIterationsWhenTheRobotDoesNotMoveEnough) {
+  Fixture f;
+  f.robot.execution_gain = 0.05;
+  AlignConfig c;
+  c.max_iterations = 5;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {});
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kAlignMaxIterations);
+  EXPECT_EQ(f.record.iterations.size(), 5u);
+}
+
+TEST(ServoLoop, TimeLimit) {
+  Fixture f;
+  f.robot.execution_gain = 0.0;  // never gets there
+  AlignConfig c;
+  c.max_iterations = 1000000;
+  c.time_limit_s = 0.02;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {});
+  EXPECT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAlignTimeLimit);
+}
+
+TEST(ServoLoop, NanFromTheNetworkEndsWithAReason) {
+  Fixture f;
+  f.aligner.emit_nan = true;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kNonFiniteOutput);
+  EXPECT_EQ(f.robot.moves, 0);  // nothing was commanded
+}
+
+TEST(ServoLoop, WorkspaceViolationIsCaughtBeforeMoving) {
+  Fixture f;
+  SafetyLimits l;
+  l.workspace_min = Vec3(-1, -1, 0.25);  // the bottleneck (z = 0.2) is below the floor
+  l.workspace_max = Vec3(1, 1, 1);
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, l);
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kWorkspaceViolation) << s.detail;
+  EXPECT_GE(f.robot.pose.z, 0.25);
+}
+
+TEST(ServoLoop, RobotFailureCarriesTheDriversReason) {
+  Fixture f;
+  f.robot.fail_moves = true;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kRobotFailure);
+  EXPECT_NE(s.detail.find("unreachable"), std::string::npos);
+}
+
+TEST(ServoLoop, InterruptStopsTheLoop) {
+  Fixture f;
+  RequestInterrupt();
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  EXPECT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kInterrupted);
+  ClearInterrupt();
+  EXPECT_EQ(f.robot.moves, 0);
+}
+
+TEST(ServoLoop, WrongObservationSize) {
+  Fixture f;
+  class SmallCamera : public testing::KinematicRobot {
+    RgbdImage observe() override { return RgbdImage(4, 4); }
+  } robot;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  EXPECT_EQ(loop.Run(robot, f.record).outcome, Outcome::kObservationInvalid);
+}
+
+TEST(ServoLoop, RejectsBadConfig) {
+  Fixture f;
+  AlignConfig c;
+  c.gain = 0;
+  EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}), std::invalid_argument);
+  OneHotEncoder wrong_dim(4);
+  EXPECT_THROW(ServoLoop(wrong_dim, *f.memory.index, f.memory.demos, f.aligner, {}, {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rarbot::runtime

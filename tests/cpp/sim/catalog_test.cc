@@ -1,0 +1,155 @@
+// The procedural catalog: 45 objects in the paper's splits, deterministic MJCF, every object
+// compiles in the World and rests stably on the table; lookup and user-object errors.
+#include "rarbot/sim/catalog.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+
+#include "rarbot/sim/world.h"
+#include "test_support.h"
+
+namespace rarbot::sim {
+namespace {
+
+TEST(Catalog, PaperSplits) {
+  const Catalog c = Catalog::Procedural(0);
+  EXPECT_EQ(c.objects().size(), 45u);
+  EXPECT_EQ(c.Split("train").size(), 10u);
+  EXPECT_EQ(c.Split("intra").size(), 15u);
+  EXPECT_EQ(c.Split("inter").size(), 10u);
+  std::set<std::string> train_classes, tasks;
+  for (const auto& o : c.Split("train")) {
+    train_classes.insert(o.object_class);
+    tasks.insert(o.task);
+  }
+  EXPECT_EQ(tasks, (std::set<std::string>{"grasp", "pour", "close_bottle", "insert_bread", "unscrew"}));
+  for (const auto& o : c.Split("intra")) EXPECT_TRUE(train_classes.count(o.object_class)) << o.name;
+  for (const auto& o : c.Split("inter")) {
+    EXPECT_FALSE(train_classes.count(o.object_class)) << o.name;
+    EXPECT_TRUE(o.task == "grasp" || o.task == "pour") << o.name;
+  }
+  EXPECT_EQ(c.Get("mug_train_0").object_class, "mug");
+}
+
+TEST(Catalog, DeterministicFromSeed) {
+  const Catalog a = Catalog::Procedural(7), b = Catalog::Procedural(7), d = Catalog::Procedural(8);
+  for (size_t i = 0; i < a.objects().size(); ++i) {
+    EXPECT_EQ(a.objects()[i].mjcf_body, b.objects()[i].mjcf_body);
+    EXPECT_EQ(a.objects()[i].mjcf_assets, b.objects()[i].mjcf_assets);
+    EXPECT_EQ(a.objects()[i].held_body, b.objects()[i].held_body);
+  }
+  int differ = 0;
+  for (size_t i = 0; i < a.objects().size(); ++i) differ += a.objects()[i].mjcf_body != d.objects()[i].mjcf_body;
+  EXPECT_EQ(differ, 45);
+  // Objects of one class vary in shape (different MJCF) within a catalog.
+  EXPECT_NE(a.Get("can_intra_0").mjcf_body, a.Get("can_intra_1").mjcf_body);
+}
+
+TEST(Catalog, UnknownNamesSuggestCloseOnes) {
+  const Catalog c = Catalog::Procedural(0);
+  try {
+    c.Get("mug_trian_0");
+    FAIL() << "expected std::out_of_range";
+  } catch (const std::out_of_range& e) {
+    EXPECT_NE(std::string(e.what()).find("mug_train_0"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(MakeObject("spaceship", "train", 0), std::invalid_argument);
+  EXPECT_THROW(MakeObject("mug", "validation", 0), std::invalid_argument);
+  EXPECT_THROW(CheckTask("juggle"), std::invalid_argument);
+}
+
+// Every object compiles in the world; after a reset it rests where it was put (no toppling, no
+// sinking), the held object (if any) is still between the fingers and pour particles are in the cup.
+TEST(Catalog, EveryObjectCompilesAndRestsStably) {
+  const Catalog c = Catalog::Procedural(0);
+  for (const auto& o : c.objects()) {
+    SCOPED_TRACE(o.name);
+    WorldConfig cfg;
+    cfg.settle_time = 0.5;
+    World w(o, cfg);
+    const ObjectPlacement p = w.Reset(3);
+    const Pose4 q = w.ObjectPose4();
+    EXPECT_NEAR(q.x, p.x, 0.003);
+    EXPECT_NEAR(q.y, p.y, 0.003);
+    EXPECT_NEAR(q.z, 0.0, 0.003);
+    EXPECT_NEAR(WrapAngle(q.theta - p.theta), 0.0, 0.02);
+    const SE3 T = w.ObjectPose();
+    EXPECT_GT(T.linear()(2, 2), 0.999) << "object tilted";
+    if (w.has_held()) {
+      const SE3 Y = YawFrameToSE3(w.EePose());
+      const Vec3 rel = Y.inverse() * w.BodyPose(kHeldBody).translation();
+      EXPECT_NEAR(rel.z(), o.held_in_gripper.z, 0.005) << "held object slipped";
+      EXPECT_NEAR(rel.x(), 0, 0.004);
+    }
+    if (o.task == "pour") {
+      const SE3 H = w.BodyPose(kHeldBody);
+      for (int i = 0; i < 20; ++i) {
+        const Vec3 pl = H.inverse() * w.BodyPose("particle_" + std::to_string(i)).translation();
+        EXPECT_LT(pl.head<2>().norm(), o.params.at("cup_inner_radius")) << "particle " << i;
+        EXPECT_GT(pl.z(), 0.0) << "particle " << i;
+      }
+    }
+  }
+}
+
+TEST(Catalog, LoadsUserObjects) {
+  rarbot::testing::TempDir dir;
+  {
+    std::ofstream f(dir.path() / "cube.stl");
+    f << "solid c\n";
+    const double v[8][3] = {{0,0,0},{0.05,0,0},{0.05,0.05,0},{0,0.05,0},{0,0,0.05},{0.05,0,0.05},{0.05,0.05,0.05},{0,0.05,0.05}};
+    const int t[12][3] = {{0,2,1},{0,3,2},{4,5,6},{4,6,7},{0,1,5},{0,5,4},{1,2,6},{1,6,5},{2,3,7},{2,7,6},{3,0,4},{3,4,7}};
+    for (auto& tri : t) {
+      f << "facet normal 0 0 0\nouter loop\n";
+      for (int k : tri) f << "vertex " << v[k][0] - 0.025 << " " << v[k][1] - 0.025 << " " << v[k][2] << "\n";
+      f << "endloop\nendfacet\n";
+    }
+    f << "endsolid c\n";
+  }
+  {
+    std::ofstream f(dir.path() / "cube.json");
+    f << R"({"name": "my_cube", "class": "box", "task": "grasp", "split": "train",
+             "bottleneck": [0, 0, 0.23, 0], "mesh": "cube.stl", "rgba": [0.9, 0.2, 0.2, 1]})";
+  }
+  const ObjectSpec s = LoadUserObject(dir.path() / "cube.json");
+  EXPECT_EQ(s.name, "my_cube");
+  EXPECT_DOUBLE_EQ(s.params.at("lift_height"), 0.10);
+  World w(s);
+  w.Reset(1);
+  EXPECT_NEAR(w.ObjectPose4().z, 0.0, 0.003);
+
+  // An MJCF fragment with plain names gets the "object_" prefix.
+  {
+    std::ofstream f(dir.path() / "frag.xml");
+    f << R"(<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/>)";
+    std::ofstream g(dir.path() / "frag.json");
+    g << R"({"name": "my_can", "class": "can", "task": "grasp", "bottleneck": [0, 0, 0.26, 0], "mjcf": "frag.xml"})";
+  }
+  const ObjectSpec f = LoadUserObject(dir.path() / "frag.json");
+  EXPECT_NE(f.mjcf_body.find("name=\"object_body\""), std::string::npos) << f.mjcf_body;
+  World w2(f);
+  w2.Reset(2);
+
+  auto expect_error = [&](const std::string& json, const std::string& needle) {
+    std::ofstream(dir.path() / "bad.json") << json;
+    try {
+      LoadUserObject(dir.path() / "bad.json");
+      ADD_FAILURE() << "expected an error for " << json;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
+  };
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "mesh": "cube.stl"})", "bottleneck");
+  expect_error(R"({"name": "x", "class": "box", "task": "juggle", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})", "juggle");
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2], "mesh": "cube.stl"})", "bottleneck");
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "nope.obj"})", "nope.obj");
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0]})", "mesh");
+  expect_error(R"({"name": "x", "class": "box", "task": "pour", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})", "rim_z");
+  expect_error("{not json", "invalid JSON");
+}
+
+}  // namespace
+}  // namespace rarbot::sim
