@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -24,24 +25,29 @@ namespace py = pybind11;
 namespace rarbot::bindings {
 namespace {
 
-// Every virtual forwards to Python. The override macros acquire the GIL themselves, so C++
-// may call these from any thread, with or without the GIL.
+// Every virtual forwards to Python. Like pybind11's PYBIND11_OVERRIDE* macros (used as-is for
+// the void methods), Call() acquires the GIL itself, so C++ may call from any thread, with or
+// without the GIL; it differs only in turning a wrong return type (a forgotten `return`, a
+// tuple for a Pose4) into a TypeError that names the method and the expected type.
 class PyRobot : public Robot, public py::trampoline_self_life_support {
  public:
   RgbdImage observe() override {
-    RgbdImage image = ObserveInPython();
+    RgbdImage image = Call<RgbdImage>("observe", "rarbot._core.RgbdImage");
     CheckObservation(image, "Robot.observe() of the Python driver");  // no GIL needed
     return image;
   }
-  Pose4 ee_pose() override { PYBIND11_OVERRIDE_PURE(Pose4, Robot, ee_pose); }
+  Pose4 ee_pose() override { return Call<Pose4>("ee_pose", "rarbot._core.Pose4"); }
   MoveResult move_to(const Pose4& target_world) override {
-    PYBIND11_OVERRIDE_PURE(MoveResult, Robot, move_to, target_world);
+    return Call<MoveResult>("move_to", "rarbot._core.MoveResult", target_world);
   }
   MoveResult move_by(const Pose4& displacement_ee) override {
-    PYBIND11_OVERRIDE(MoveResult, Robot, move_by, displacement_ee);
+    if (auto r = CallIfOverridden<MoveResult>("move_by", "rarbot._core.MoveResult", displacement_ee)) {
+      return *r;
+    }
+    return Robot::move_by(displacement_ee);  // GIL released again: it calls back in per method
   }
   MoveResult apply_twist(const Twist& twist_ee, double dt) override {
-    PYBIND11_OVERRIDE_PURE(MoveResult, Robot, apply_twist, twist_ee, dt);
+    return Call<MoveResult>("apply_twist", "rarbot._core.MoveResult", twist_ee, dt);
   }
   void set_gripper(double command) override { PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command); }
   // The safety path must never throw: a Python exception is reported as unraisable.
@@ -59,8 +65,30 @@ class PyRobot : public Robot, public py::trampoline_self_life_support {
   }
 
  private:
-  RgbdImage ObserveInPython() { PYBIND11_OVERRIDE_PURE_NAME(RgbdImage, Robot, "observe", observe); }
   void StopInPython() { PYBIND11_OVERRIDE_PURE_NAME(void, Robot, "stop", stop); }
+
+  template <typename T, typename... Args>
+  std::optional<T> CallIfOverridden(const char* name, const char* type_name, const Args&... args) {
+    py::gil_scoped_acquire gil;
+    py::function override = py::get_override(static_cast<const Robot*>(this), name);
+    if (!override) return std::nullopt;
+    py::object result = override(args...);
+    // None casts to a null reference, which pybind11 reports with reference_cast_error (not a
+    // cast_error, and read by the dispatcher as "wrong arguments"); both mean a wrong type here.
+    try {
+      return result.cast<T>();
+    } catch (const py::cast_error&) {
+    } catch (const py::reference_cast_error&) {
+    }
+    throw py::type_error(std::string("Robot.") + name + "() of the Python driver must return " + type_name +
+                         ", got " + std::string(py::str(py::type::handle_of(result).attr("__name__"))));
+  }
+
+  template <typename T, typename... Args>
+  T Call(const char* name, const char* type_name, const Args&... args) {
+    if (auto r = CallIfOverridden<T>(name, type_name, args...)) return *std::move(r);
+    pybind11::pybind11_fail(std::string("Tried to call pure virtual function \"Robot::") + name + "\"");
+  }
 };
 
 // uint8 (H, W, 3) and float (H, W) arrays -> RgbdImage (copies). Shapes and dtypes are
@@ -69,7 +97,7 @@ RgbdImage ImageFromNumpy(const py::object& rgb_obj, const py::object& depth_obj)
   const py::array rgb = AsArray(rgb_obj, "RgbdImage: rgb");
   const py::array depth = AsArray(depth_obj, "RgbdImage: depth");
   if (!HasShape(rgb, {kAnySize, kAnySize, 3})) ThrowShape(rgb, "RgbdImage: rgb", "(H, W, 3)");
-  if (!rgb.dtype().is(py::dtype::of<std::uint8_t>())) {
+  if (rgb.dtype().kind() != 'u' || rgb.dtype().itemsize() != 1) {
     throw py::value_error("RgbdImage: rgb: expected dtype uint8 (0..255), got " + std::string(py::str(rgb.dtype())));
   }
   const std::string expected_depth =

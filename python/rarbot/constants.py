@@ -86,3 +86,11 @@ WEIGHTS_DEFAULT_DIR = "~/.cache/rarbot/weights"
 WEIGHTS_OFFICIAL = "official"  # --weights value meaning "the registry's official file"
 ENCODER_CHECKPOINT_NAME = "encoder.pt"  # trained rarbot encoders: models/enc_<name>/encoder.pt
 ENCODER_CKPT_FORMAT = "rarbot.encoder_checkpoint"
+
+# ---- deployment runtime and evaluation (owner: runtime) ----
+EPISODE_RECORD_FORMAT = "rarbot.episode"  # one JSON line per episode (cpp/include/rarbot/runtime/episode_record.h)
+RESULTS_FORMAT = "rarbot.results"
+SPLIT_ALL = "all"
+EVAL_METHOD_RAR = "rar"
+EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
+SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}

@@ -72,6 +72,14 @@ Header ReadHeaderFrom(const h5::File& f) {
   Expect(f, schema::kObsDepth, Dtype::kF32, {n, h, w});
   const long long t = static_cast<long long>(Expect(f, schema::kTrajTwist, Dtype::kF64, {-1, 6})[0]);
   Expect(f, schema::kTrajGripper, Dtype::kF64, {t});
+  // Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
+  std::error_code ec;
+  const double file_bytes = static_cast<double>(fs::file_size(f.path, ec));
+  const double data_bytes = static_cast<double>(n) * static_cast<double>(h * w) * 7.0 + static_cast<double>(t) * 56.0;
+  if (ec || data_bytes > 1000.0 * file_bytes + static_cast<double>(1 << 20))
+    throw BufferError(Kind::kCorrupt, f.path, K(schema::kObsPose), "dataset sizes consistent with the file size",
+                      std::to_string(n) + " observations and " + std::to_string(t) + " steps in " +
+                          std::to_string(static_cast<long long>(file_bytes)) + " bytes");
   hd.num_observations = n;
   hd.num_steps = t;
   hd.object_id = h5::ReadStringAttribute(f, root, "", K(schema::kAttrObjectId));

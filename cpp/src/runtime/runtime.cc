@@ -54,6 +54,12 @@ Runtime::Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPred
   loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_, config_.align, config_.safety);
 }
 
+void Runtime::SetSafetyLimits(const SafetyLimits& limits) {
+  ValidateLimits(limits);
+  config_.safety = limits;
+  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_, config_.align, config_.safety);
+}
+
 EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
   using Clock = std::chrono::steady_clock;
   const bool installed = config_.handle_sigint && InstallSigintHandler();

@@ -62,11 +62,12 @@ const std::vector<ClassInfo>& Classes() {
   return k;
 }
 
-// How many intra-class test objects each training class gets (15 in all).
+// How many intra-class test objects each training class gets (25 in all: the paper tests on
+// 35 objects, 25 novel objects of the training classes and 10 of novel classes).
 const std::map<std::string, int>& IntraCounts() {
   static const std::map<std::string, int> k = {
-      {"can", 2}, {"cup", 2}, {"box", 2}, {"teapot", 1}, {"mug", 2},
-      {"bowl", 2}, {"pan", 1}, {"bottle", 1}, {"toaster", 1}, {"screwbottle", 1}};
+      {"can", 3}, {"cup", 3}, {"box", 3}, {"teapot", 2}, {"mug", 3},
+      {"bowl", 3}, {"pan", 2}, {"bottle", 2}, {"toaster", 2}, {"screwbottle", 2}};
   return k;
 }
 
@@ -110,7 +111,7 @@ void SetGrasp(ObjectSpec& s, double x, double y, double z_tip, double yaw, doubl
 // The held cup of a pour, with its particles (top-level free spheres placed in the cup's frame).
 void PourCup(ObjectSpec& s, Rng& rng) {
   Builder h("held_");
-  const double r_in = rng.Uniform(0.026, 0.029), thick = 0.004, height = 0.07;
+  const double r_in = rng.Uniform(0.026, 0.029), thick = 0.005, height = 0.07;
   const Palette p = RandomPalette(rng);
   const std::string m = h.FlatMaterial(p.main, 0.5);
   h.Cylinder("bottom", r_in + thick, 0.003, Vec3(0, 0, 0.003), m, Density(600));
@@ -195,6 +196,7 @@ void MakeTeapot(ObjectSpec& s, Rng& rng, Builder& b) {
   const std::string body = BodyMaterial(b, rng, p), acc = b.FlatMaterial(p.accent, 0.6);
   // Fingers close along x: the spout and handle point along +-y, out of their way.
   b.Ellipsoid("body", Vec3(rxy, rx, rz), Vec3(0, 0, rz), body, Density(350));
+  b.Cylinder("foot", 0.6 * rxy, 0.003, Vec3(0, 0, 0.003), acc, Density(350));  // stands flat
   b.Cylinder("lid", 0.6 * rxy, 0.003, Vec3(0, 0, 2 * rz - 0.001), acc, Density(350));
   b.Sphere("knob", 0.006, Vec3(0, 0, 2 * rz + 0.005), acc, Density(350));
   const double sp = rng.Uniform(0.006, 0.009);
@@ -265,7 +267,7 @@ void MakeBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   const double top = BottleBody(b, rng, p, r, hb, neck_r, neck_len);
   // The held cap: a hollow ring over the neck plus a top disc; inner clearance 2.5 mm.
   Builder h("held_");
-  const double c_in = neck_r + 0.0025, c_t = 0.003, c_h = 0.02, c_top = 0.003;
+  const double c_in = neck_r + 0.0025, c_t = 0.0045, c_h = 0.02, c_top = 0.003;
   const std::string cm = h.FlatMaterial(p.accent, 0.4);
   h.Ring("cap_wall", c_in, c_t, 0.0, c_h, 0.0, 12, cm, Density(700));
   h.Cylinder("cap_top", c_in + c_t, c_top / 2, Vec3(0, 0, c_h - c_top / 2), cm, Density(700));
@@ -369,8 +371,8 @@ void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {
   auto pt = [&](double a) { return Vec3(R * std::cos(a) - R, R * std::sin(a), r); };
   for (int i = 0; i < n; ++i) {
     const double a0 = -span / 2 + span * i / n, a1 = -span / 2 + span * (i + 1) / n;
-    const double ri = r * (1.0 - 0.35 * std::pow(std::abs(a0 + a1) / span, 2));
-    b.Capsule("seg" + std::to_string(i), ri, pt(a0), pt(a1), m, Density(900));
+    // Constant radius so the banana lies flat; the ends taper with smaller visual-only caps.
+    b.Capsule("seg" + std::to_string(i), r, pt(a0), pt(a1), m, Density(900));
   }
   b.Sphere("stem", r * 0.45, pt(span / 2 + 0.05), b.FlatMaterial(Hsv(0.08, 0.6, 0.3)), Density(900));
   SetGrasp(s, 0, 0, 0.008, 0, 2 * r);

@@ -181,9 +181,11 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     const char* name = side == 0 ? "gripper_finger_left" : "gripper_finger_right";
     const double s = side == 0 ? -1.0 : 1.0;  // left finger on -x_E
     // Joint q = distance of the pad's inner face from the gripper axis.
+    // Damping 40 (was 5, changed by helper "catalog"): at 5 the closing pads reach ~4 m/s
+    // (8 mm per step) and tunnel through the 3-5 mm walls of held caps and cups.
     x << "      <body name=\"" << name << "\" pos=\"0 0 0\">\n"
       << "        <joint name=\"" << name << "\" type=\"slide\" axis=\"" << Vec(s, 0, 0)
-      << "\" range=\"0 " << Num(half_open) << "\" limited=\"true\" damping=\"5\" armature=\"0.01\"/>\n"
+      << "\" range=\"0 " << Num(half_open) << "\" limited=\"true\" damping=\"40\" armature=\"0.01\"/>\n"
       << "        <geom name=\"" << name << "_pad\" type=\"box\" size=\"" << Vec(pad_half_thick, 0.012, g.finger_length / 2)
       << "\" pos=\"" << Vec(s * pad_half_thick, 0, g.finger_length / 2) << "\" mass=\"" << Num(g.finger_mass)
       << "\" material=\"gripper_pad\" friction=\"1.2 0.01 0.0002\"/>\n"

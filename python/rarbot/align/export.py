@@ -111,3 +111,27 @@ def export_checkpoint(checkpoint: str | Path, out_dir: str | Path, name: str | N
 
     net, cfg, bundle = load_checkpoint(checkpoint)
     return export_network(net, cfg, bundle.get("info", {}), out_dir, name, bundle.get("metrics", {}))
+
+
+def load_exported(model_dir: str | Path) -> tuple[torch.jit.ScriptModule, dict]:
+    """Loads models/<name> (manifest.json + model.ts) after checking kind and sha256."""
+    d = Path(model_dir)
+    mpath = d / C.MODEL_MANIFEST_NAME
+    try:
+        man = json.loads(mpath.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise OSError(f"{mpath}: cannot read the model manifest: {e}") from e
+    for key in ("format", "kind", "artifact", "sha256", "image_size"):
+        if key not in man:
+            raise ValueError(f"{mpath}: field '{key}': missing")
+    if man["kind"] != C.MODEL_KIND_ALIGNMENT:
+        raise ValueError(f"{mpath}: field 'kind': expected {C.MODEL_KIND_ALIGNMENT!r}, got {man['kind']!r}")
+    artifact = d / man["artifact"]
+    if not artifact.is_file():
+        raise FileNotFoundError(f"{mpath}: field 'artifact': {artifact} does not exist")
+    digest = sha256_file(artifact)
+    if digest != man["sha256"]:
+        raise ValueError(f"{mpath}: field 'sha256': expected {man['sha256']} (manifest), {artifact} hashes to {digest}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return torch.jit.load(str(artifact)), man

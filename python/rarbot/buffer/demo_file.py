@@ -8,6 +8,7 @@ Files are written with HDF5 format bounds readable by HDF5 1.10 (the C++ side's 
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from rarbot.buffer.errors import BufferError, CorruptFileError, SchemaVersionErr
 
 LIBVER = ("earliest", "v110")  # readable by libhdf5 1.10 (Debian), whatever h5py bundles
 # What a malformed file can make h5py/numpy raise; all become CorruptFileError.
-_PARSE_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError, UnicodeDecodeError, OverflowError)
+_PARSE_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError, UnicodeDecodeError, OverflowError, MemoryError)
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,10 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
     _dataset(f, path, C.OBS_DEPTH, "f", 4, (n, h, w))
     t = _dataset(f, path, C.TRAJ_TWIST, "f", 8, (None, 6)).shape[0]
     _dataset(f, path, C.TRAJ_GRIPPER, "f", 8, (t,))
+    # Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
+    file_bytes = os.path.getsize(path)
+    if n * h * w * 7 + t * 56 > 1000 * file_bytes + (1 << 20):
+        raise CorruptFileError(path, C.OBS_POSE, "dataset sizes consistent with the file size", f"{n} observations and {t} steps in {file_bytes} bytes")
     return DemoHeader(
         object_id=_attr(f, path, C.ATTR_OBJECT_ID, str),
         object_class=_attr(f, path, C.ATTR_OBJECT_CLASS, str),

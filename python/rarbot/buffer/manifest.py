@@ -9,7 +9,7 @@ from pathlib import Path
 
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_write_bytes
-from rarbot.buffer.errors import BufferIOError, ManifestError, SchemaVersionError
+from rarbot.buffer.errors import BufferIOError, BufferNotFoundError, ManifestError, SchemaVersionError
 
 DEMO_NAME_RE = re.compile(r"^demo_(\d{5,})$")
 
@@ -88,7 +88,7 @@ def read_manifest(directory: Path) -> list[DemoEntry]:
     try:
         text = path.read_bytes()
     except FileNotFoundError as exc:
-        raise ManifestError(path, "file", "a buffer manifest (create the buffer first)", "missing") from exc
+        raise BufferNotFoundError(path, "file", "a buffer manifest (create the buffer first)", "missing") from exc
     except OSError as exc:
         raise BufferIOError(path, "file", "a readable manifest", exc) from exc
     try:

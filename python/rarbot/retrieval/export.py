@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import warnings
 from pathlib import Path
 
 import torch
@@ -28,7 +29,9 @@ def to_torchscript(encoder: Encoder) -> torch.jit.ScriptModule:
     """Traced (timm / open_clip models are not all scriptable); checked at another batch size."""
     encoder = encoder.eval()
     rgb, depth = example_inputs(2, encoder.image_size)
-    with torch.no_grad():
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # torch.jit is what LibTorch loads
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)  # shape asserts in timm/open_clip
         ts = torch.jit.trace(encoder, (rgb, depth), check_trace=False)
         rgb3, depth3 = example_inputs(3, encoder.image_size, seed=1)
         diff = (ts(rgb3, depth3) - encoder(rgb3, depth3)).abs().max().item()

@@ -75,7 +75,7 @@ def train_contrastive(buffer, out_dir: str | Path, cfg: TrainConfig = TrainConfi
         loss.backward()
         opt.step()
         sched.step()
-        losses.append(float(loss))
+        losses.append(loss.item())
     net.eval()
     path = Path(out_dir) / C.ENCODER_CHECKPOINT_NAME
     save_checkpoint(net, net_cfg, path, {"train": asdict(cfg), "demos": len(data),

@@ -89,7 +89,9 @@ def load_openai_clip_visual(visual: nn.Module, path: str | Path) -> None:
     if not path.is_file():
         raise WeightsError(f"weights file {path} does not exist")
     try:
-        sd = torch.jit.load(str(path), map_location="cpu").state_dict()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # torch.jit deprecation notice
+            sd = torch.jit.load(str(path), map_location="cpu").state_dict()
     except RuntimeError:  # not a TorchScript archive: a state dict
         sd = load_torch_file(path)
     if not isinstance(sd, Mapping):

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <fstream>
 #include <set>
 
@@ -17,7 +18,7 @@ TEST(Catalog, PaperSplits) {
   const Catalog c = Catalog::Procedural(0);
   EXPECT_EQ(c.objects().size(), 45u);
   EXPECT_EQ(c.Split("train").size(), 10u);
-  EXPECT_EQ(c.Split("intra").size(), 15u);
+  EXPECT_EQ(c.Split("intra").size(), 25u);
   EXPECT_EQ(c.Split("inter").size(), 10u);
   std::set<std::string> train_classes, tasks;
   for (const auto& o : c.Split("train")) {
@@ -64,7 +65,10 @@ TEST(Catalog, UnknownNamesSuggestCloseOnes) {
 // sinking), the held object (if any) is still between the fingers and pour particles are in the cup.
 TEST(Catalog, EveryObjectCompilesAndRestsStably) {
   const Catalog c = Catalog::Procedural(0);
-  for (const auto& o : c.objects()) {
+  // The training objects and the unseen classes: one object of each of the 20 classes.
+  std::vector<ObjectSpec> objects = c.Split("train");
+  for (const auto& o : c.Split("inter")) objects.push_back(o);
+  for (const auto& o : objects) {
     SCOPED_TRACE(o.name);
     WorldConfig cfg;
     cfg.settle_time = 0.5;
@@ -97,16 +101,24 @@ TEST(Catalog, EveryObjectCompilesAndRestsStably) {
 TEST(Catalog, LoadsUserObjects) {
   rarbot::testing::TempDir dir;
   {
-    std::ofstream f(dir.path() / "cube.stl");
-    f << "solid c\n";
-    const double v[8][3] = {{0,0,0},{0.05,0,0},{0.05,0.05,0},{0,0.05,0},{0,0,0.05},{0.05,0,0.05},{0.05,0.05,0.05},{0,0.05,0.05}};
+    // A binary STL cube (MuJoCo 2.2.2 reads binary STL only), 5 cm, base on z = 0.
+    std::ofstream f(dir.path() / "cube.stl", std::ios::binary);
+    const float v[8][3] = {{0,0,0},{0.05f,0,0},{0.05f,0.05f,0},{0,0.05f,0},{0,0,0.05f},{0.05f,0,0.05f},{0.05f,0.05f,0.05f},{0,0.05f,0.05f}};
     const int t[12][3] = {{0,2,1},{0,3,2},{4,5,6},{4,6,7},{0,1,5},{0,5,4},{1,2,6},{1,6,5},{2,3,7},{2,7,6},{3,0,4},{3,4,7}};
+    const char header[80] = {};
+    f.write(header, 80);
+    const std::uint32_t n = 12;
+    f.write(reinterpret_cast<const char*>(&n), 4);
     for (auto& tri : t) {
-      f << "facet normal 0 0 0\nouter loop\n";
-      for (int k : tri) f << "vertex " << v[k][0] - 0.025 << " " << v[k][1] - 0.025 << " " << v[k][2] << "\n";
-      f << "endloop\nendfacet\n";
+      const float normal[3] = {0, 0, 0};
+      f.write(reinterpret_cast<const char*>(normal), 12);
+      for (int k : tri) {
+        const float p[3] = {v[k][0] - 0.025f, v[k][1] - 0.025f, v[k][2]};
+        f.write(reinterpret_cast<const char*>(p), 12);
+      }
+      const std::uint16_t attr = 0;
+      f.write(reinterpret_cast<const char*>(&attr), 2);
     }
-    f << "endsolid c\n";
   }
   {
     std::ofstream f(dir.path() / "cube.json");

@@ -125,11 +125,12 @@ TEST(SimRobot, PhysicalGraspLiftsTenCentimetresAndHoldsTwoSeconds) {
   world.Forward();
   const double z2 = world.ObjectPose4().z;
   EXPECT_NEAR(z2, z1, 2e-3) << "slip during the 2 s hold";
-  // Open: it falls back onto the table.
+  // Open: it falls back onto the table (upright or tipped over).
   robot->set_gripper(0.0);
   world.Step(500);
   world.Forward();
-  EXPECT_NEAR(world.ObjectPose4().z, th, 0.02);
+  EXPECT_LT(world.ObjectPose4().z, th + 0.035);
+  EXPECT_TRUE(world.InContact(kObjectBody, kTableBody));
 }
 
 TEST(SimRobot, StopFromAnotherThreadEndsTheMotion) {

@@ -20,6 +20,7 @@ struct RuntimeConfig {
   SafetyLimits safety;
   bool replay = true;            // false: stop after alignment (for alignment-only evaluation)
   bool handle_sigint = true;     // install the SIGINT handler for the duration of an episode
+  int intra_op_threads = 0;      // LibTorch intra-op threads for the loaded models (0: default)
 };
 
 // Throws std::invalid_argument naming the field.
@@ -48,6 +49,9 @@ class Runtime {
 
   // One episode on the robot. Never throws for robot, model or safety failures.
   EpisodeRecord RunEpisode(Robot& robot, int episode = 0);
+
+  // Replaces the safety limits (e.g. the workspace box of the current scene); validated.
+  void SetSafetyLimits(const SafetyLimits& limits);
 
   const Memory& memory() const { return memory_; }
   const RuntimeConfig& config() const { return config_; }

@@ -3,7 +3,8 @@
 //
 // Splits follow the paper (Di Palo & Johns 2024, Sec. IV): 10 training objects (one
 // demonstration each, tasks across grasp / pour / close_bottle / insert_bread / unscrew),
-// 15 unseen objects of the training classes ("intra") and 10 objects of classes never
+// 25 unseen objects of the training classes ("intra"; the paper tests on 35 objects: 25 novel
+// objects of the training classes) and 10 objects of classes never
 // demonstrated ("inter", grasp and pour only). Names are "<class>_<split>_<index>".
 #pragma once
 

@@ -1,0 +1,113 @@
+"""Closed-loop alignment (paper Algorithm 2 with the correct bottleneck observation): from a start
+pose, repeatedly predict d^E = f_theta(o_live, o_b) and move by it, until ||d_xyz|| < gamma (5 mm)
+or an iteration limit; then measure the true error to b^W.
+
+The environment is any object with `observe() -> (rgb u8[H,W,3], depth f32[H,W])`, `pose() ->
+(x, y, z, theta)` world and `move_to(pose4)`. SyntheticAlignEnv (rarbot.align.synthetic
+renderer) is built in; the MuJoCo scene adapter belongs with rarbot.sim once its bindings exist.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from rarbot import constants as C
+from rarbot.align.dataset import wrap_angle
+
+
+class AlignEnv(Protocol):
+    def observe(self) -> tuple[np.ndarray, np.ndarray]: ...
+    def pose(self) -> np.ndarray: ...
+    def move_to(self, pose: np.ndarray) -> None: ...
+
+
+def displacement_in_ee(p: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """d^E (geometry.h): R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b - theta_p)."""
+    c, s = np.cos(p[3]), np.sin(p[3])
+    dx, dy = b[0] - p[0], b[1] - p[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, b[2] - p[2], wrap_angle(b[3] - p[3])])
+
+
+def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
+    c, s = np.cos(p[3]), np.sin(p[3])
+    return np.array([p[0] + c * d[0] - s * d[1], p[1] + s * d[0] + c * d[1], p[2] + d[2], wrap_angle(p[3] + d[3])])
+
+
+@dataclass
+class TrialResult:
+    iterations: int
+    trans_mm: float
+    rot_deg: float
+    success: bool  # within 5 mm and 2 degrees of b^W
+
+
+Predictor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+def torchscript_predictor(module) -> Predictor:
+    import torch
+
+    def predict(rgb, depth, goal_rgb, goal_depth):
+        with torch.no_grad():
+            out = module(torch.from_numpy(rgb[None]), torch.from_numpy(depth[None]),
+                         torch.from_numpy(goal_rgb[None]), torch.from_numpy(goal_depth[None]))
+        return out[0].double().numpy()
+
+    return predict
+
+
+def align_closed_loop(predict: Predictor, env: AlignEnv, goal_rgb: np.ndarray, goal_depth: np.ndarray,
+                      bottleneck: np.ndarray, max_iterations: int = 10,
+                      stop_m: float = C.ALIGN_STOP_TRANSLATION_M) -> TrialResult:
+    it = 0
+    while it < max_iterations:
+        rgb, depth = env.observe()
+        d = predict(rgb, depth, goal_rgb, goal_depth)
+        if not np.all(np.isfinite(d)):
+            raise ValueError(f"alignment network returned non-finite displacement {d}")
+        env.move_to(apply_displacement(env.pose(), d))
+        it += 1
+        if np.linalg.norm(d[:3]) < stop_m:
+            break
+    err = displacement_in_ee(env.pose(), bottleneck)
+    t = float(np.linalg.norm(err[:3]) * 1000)
+    r = float(abs(np.degrees(err[3])))
+    return TrialResult(it, t, r, t < 5.0 and r < np.degrees(C.ALIGN_STOP_ROTATION_RAD))
+
+
+def summarise(results: list[TrialResult]) -> dict:
+    t = np.array([r.trans_mm for r in results])
+    r = np.array([r.rot_deg for r in results])
+    n = np.array([r.iterations for r in results])
+    return {"trials": len(results), "success_rate": float(np.mean([x.success for x in results])),
+            "trans_mm_median": float(np.median(t)), "trans_mm_p95": float(np.percentile(t, 95)),
+            "rot_deg_median": float(np.median(r)), "rot_deg_p95": float(np.percentile(r, 95)),
+            "iterations_mean": float(n.mean()), "iterations_max": int(n.max())}
+
+
+class SyntheticAlignEnv:
+    """The synthetic renderer as an environment: the image is a function of d^E(pose -> b)."""
+
+    def __init__(self, bottleneck: np.ndarray, start: np.ndarray, size: int, seed: int = 0):
+        from rarbot.align.synthetic import render
+
+        self._render = render
+        self.b = np.asarray(bottleneck, float)
+        self.p = np.asarray(start, float)
+        self.size = size
+        self.seed = seed
+        self.steps = 0
+
+    def observe(self):
+        self.steps += 1
+        return self._render(displacement_in_ee(self.p, self.b), self.size, self.seed + self.steps)
+
+    def pose(self):
+        return self.p.copy()
+
+    def move_to(self, pose):
+        self.p = np.asarray(pose, float)

@@ -1,0 +1,60 @@
+"""Typed configuration of the C++ deployment runtime, converted to rarbot._core.RuntimeConfig."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from rarbot import constants as C
+
+
+@dataclass
+class AlignSettings:
+    gain: float = 1.0
+    max_step_m: float = 0.05
+    max_step_rad: float = 0.35
+    stop_translation_m: float = C.ALIGN_STOP_TRANSLATION_M
+    stop_rotation_rad: float = C.ALIGN_STOP_ROTATION_RAD
+    max_iterations: int = 30
+    time_limit_s: float = 60.0
+    retrieve_every_iteration: bool = True  # Algorithm 2; False retrieves once
+
+
+@dataclass
+class SafetySettings:
+    max_linear_speed: float = 0.5
+    max_angular_speed: float = 3.0
+    max_linear_accel: float = 10.0
+    max_angular_accel: float = 60.0
+    watchdog_s: float = 5.0
+    workspace_min: tuple[float, float, float] | None = None  # None: unbounded (the scene sets it)
+    workspace_max: tuple[float, float, float] | None = None
+
+
+@dataclass
+class RuntimeSettings:
+    align: AlignSettings = field(default_factory=AlignSettings)
+    safety: SafetySettings = field(default_factory=SafetySettings)
+    replay: bool = True
+    handle_sigint: bool = True
+    intra_op_threads: int = 0
+
+    def to_core(self):
+        from rarbot import _core
+
+        cfg = _core.RuntimeConfig()
+        align = _core.AlignConfig()
+        for name, value in vars(self.align).items():
+            setattr(align, name, value)
+        safety = _core.SafetyLimits()
+        for name, value in vars(self.safety).items():
+            if name.startswith("workspace_"):
+                if value is not None:
+                    setattr(safety, name, list(value))
+            else:
+                setattr(safety, name, value)
+        cfg.align = align
+        cfg.safety = safety
+        cfg.replay = self.replay
+        cfg.handle_sigint = self.handle_sigint
+        cfg.intra_op_threads = self.intra_op_threads
+        return cfg

@@ -1,0 +1,218 @@
+#include "rarbot/buffer.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "buffer_fixtures.h"
+#include "test_support.h"
+
+namespace rarbot {
+namespace {
+
+using Kind = BufferError::Kind;
+using testing::RandomDemonstration;
+namespace fs = std::filesystem;
+
+TEST(MemoryBuffer, CreateAppendOpenLoad) {
+  testing::TempDir dir;
+  const fs::path root = dir.path() / "buf";
+  MemoryBuffer b = MemoryBuffer::Create(root);
+  EXPECT_EQ(b.size(), 0u);
+  EXPECT_EQ(b.Append(RandomDemonstration(0)), "demo_00000");
+  EXPECT_EQ(b.Append(RandomDemonstration(1), WriteOptions{3}), "demo_00001");
+  EXPECT_EQ(b.Names(), (std::vector<std::string>{"demo_00000", "demo_00001"}));
+  MemoryBuffer o = MemoryBuffer::Open(root, OpenOptions{false, true});
+  ASSERT_EQ(o.size(), 2u);
+  EXPECT_EQ(o.Entries()[1].object_id, "mug_1");
+  EXPECT_EQ(o.Entries()[1].num_observations, 4);
+  EXPECT_EQ(o.Entries()[1].sha256.size(), 64u);
+  testing::ExpectSameDemo(RandomDemonstration(1), o.Load("demo_00001"));
+  EXPECT_TRUE(o.Load("demo_00000", false).obs_rgb.empty());
+  EXPECT_TRUE(o.Ignored().empty());
+  EXPECT_THROW(o.Load("demo_00009"), BufferError);
+  EXPECT_NO_THROW(MemoryBuffer::Create(dir.path() / "empty"));
+  EXPECT_NO_THROW(MemoryBuffer::Create(dir.path() / "empty"));  // an empty buffer is fine
+}
+
+TEST(MemoryBuffer, CreateRefusesDataAndOpenRefusesNonBuffers) {
+  testing::TempDir dir;
+  std::ofstream(dir.path() / "notes.txt") << "mine";
+  EXPECT_THROW(MemoryBuffer::Create(dir.path()), BufferError);
+  EXPECT_TRUE(fs::exists(dir.path() / "notes.txt"));
+  try {
+    MemoryBuffer::Open(dir.path());
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kNotFound);
+    EXPECT_NE(e.file().find("manifest.json"), std::string::npos);
+  }
+  MemoryBuffer b = MemoryBuffer::Create(dir.path() / "b");
+  b.Append(RandomDemonstration(0));
+  EXPECT_THROW(MemoryBuffer::Create(dir.path() / "b"), BufferError);
+  EXPECT_THROW(MemoryBuffer::Open(dir.path() / "absent"), BufferError);
+}
+
+TEST(MemoryBuffer, InvalidAppendWritesNothing) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  Demonstration d = RandomDemonstration(0);
+  d.obs_label[0].x = std::nan("");
+  EXPECT_THROW(b.Append(d), BufferError);
+  EXPECT_EQ(MemoryBuffer::Open(dir.path()).size(), 0u);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) files += e.path().extension() == ".h5";
+  EXPECT_EQ(files, 0);
+}
+
+TEST(MemoryBuffer, SkipInvalidAndIgnoredFiles) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  for (unsigned i = 0; i < 3; ++i) b.Append(RandomDemonstration(i));
+  fs::resize_file(dir.path() / "demo_00001.h5", 100);        // corrupt one listed file
+  std::ofstream(dir.path() / ".tmp-1-x-demo_00003.h5") << "half";  // a killed writer's leftover
+  try {
+    MemoryBuffer::Open(dir.path());
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_NE(e.file().find("demo_00001.h5"), std::string::npos);
+  }
+  MemoryBuffer o = MemoryBuffer::Open(dir.path(), OpenOptions{true, false});
+  EXPECT_EQ(o.Names(), (std::vector<std::string>{"demo_00000", "demo_00002"}));
+  ASSERT_EQ(o.Invalid().size(), 1u);
+  EXPECT_EQ(o.Invalid()[0].file, "demo_00001.h5");
+  EXPECT_EQ(o.Ignored(), (std::vector<std::string>{".tmp-1-x-demo_00003.h5"}));
+  fs::remove(dir.path() / "demo_00002.h5");  // a missing listed file
+  MemoryBuffer m = MemoryBuffer::Open(dir.path(), OpenOptions{true, false});
+  EXPECT_EQ(m.Names(), (std::vector<std::string>{"demo_00000"}));
+  EXPECT_EQ(m.Invalid().size(), 2u);
+}
+
+TEST(MemoryBuffer, ChecksumVerification) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  b.Append(RandomDemonstration(0));
+  {  // flip one pixel byte with the header intact
+    std::fstream f(dir.path() / "demo_00000.h5", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-2000, std::ios::end);
+    char c;
+    f.get(c);
+    f.seekp(-2000, std::ios::end);
+    f.put(static_cast<char>(c ^ 1));
+  }
+  EXPECT_NO_THROW(MemoryBuffer::Open(dir.path()));
+  try {
+    MemoryBuffer::Open(dir.path(), OpenOptions{false, true});
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "sha256");
+  }
+}
+
+TEST(MemoryBuffer, OrphanFileIsNotOverwritten) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  b.Append(RandomDemonstration(0));
+  std::ofstream(dir.path() / "demo_00001.h5") << "renamed before the manifest was written";
+  MemoryBuffer o = MemoryBuffer::Open(dir.path());
+  EXPECT_EQ(o.Ignored(), (std::vector<std::string>{"demo_00001.h5"}));
+  EXPECT_EQ(o.Append(RandomDemonstration(2)), "demo_00002");
+}
+
+TEST(MemoryBuffer, FeaturesMergeAndErrors) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  for (unsigned i = 0; i < 3; ++i) b.Append(RandomDemonstration(i, 8, 8, 2 + static_cast<int>(i)));
+  const std::string hash = "0123456789abcdef";
+  auto feats = [](const std::string& name, int rows, float base) {
+    FeatureSet s;
+    std::vector<float> obs(static_cast<size_t>(rows) * 3);
+    for (size_t k = 0; k < obs.size(); ++k) obs[k] = base + static_cast<float>(k);
+    s.Add(name, obs, {base, base, base});
+    return s;
+  };
+  b.WriteFeatures("dino", hash, feats("demo_00002", 4, 20));
+  b.WriteFeatures("dino", hash, feats("demo_00000", 2, 0));  // merged, not replaced
+  b.WriteFeatures("clip", "fedcba9876543210", feats("demo_00001", 3, 10));
+  EXPECT_EQ(b.FeatureKeys(), (std::vector<std::string>{"clip@fedcba987654", "dino@0123456789ab"}));
+  FeatureSet r = MemoryBuffer::Open(dir.path()).ReadFeatures("dino", hash);
+  EXPECT_EQ(r.demo_names, (std::vector<std::string>{"demo_00000", "demo_00002"}));  // buffer order
+  EXPECT_EQ(r.rows(), 6u);
+  EXPECT_EQ(r.row_demo, (std::vector<std::int32_t>{0, 0, 1, 1, 1, 1}));
+  EXPECT_EQ(r.obs[3 * 2], 20.0f);
+  EXPECT_EQ(r.bottleneck, (std::vector<float>{0, 0, 0, 20, 20, 20}));
+  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00001", 2, 0)), BufferError);  // 3 observations
+  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00009", 2, 0)), BufferError);  // unknown demo
+  try {
+    b.ReadFeatures("siglip", hash);
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kNotFound);
+    EXPECT_NE(e.expected().find("clip@fedcba987654, dino@0123456789ab"), std::string::npos) << e.what();
+    EXPECT_NE(e.got().find("siglip@0123456789ab"), std::string::npos);
+  }
+  // Same 12-character prefix, different full hash: refused, never mixed.
+  EXPECT_THROW(b.ReadFeatures("dino", "0123456789abXXXX"), BufferError);
+}
+
+TEST(MemoryBuffer, ConcurrentAppendersGetDistinctNames) {
+  testing::TempDir dir;
+  MemoryBuffer::Create(dir.path());
+  constexpr int kProcs = 3, kEach = 4;
+  std::vector<pid_t> kids;
+  for (int p = 0; p < kProcs; ++p) {
+    pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      try {
+        MemoryBuffer b = MemoryBuffer::Open(dir.path());
+        for (int i = 0; i < kEach; ++i) b.Append(RandomDemonstration(static_cast<unsigned>(100 * p + i), 8, 8, 2));
+      } catch (...) {
+        _exit(1);
+      }
+      _exit(0);
+    }
+    kids.push_back(pid);
+  }
+  for (pid_t pid : kids) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  }
+  MemoryBuffer o = MemoryBuffer::Open(dir.path(), OpenOptions{false, true});
+  EXPECT_EQ(o.size(), static_cast<size_t>(kProcs * kEach));
+  EXPECT_TRUE(o.Ignored().empty());
+}
+
+TEST(MemoryBuffer, KillMidAppendKeepsEarlierDemos) {
+  testing::TempDir dir;
+  MemoryBuffer::Create(dir.path());
+  std::mt19937 gen(7);
+  for (int trial = 0; trial < 4; ++trial) {
+    pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      MemoryBuffer b = MemoryBuffer::Open(dir.path(), OpenOptions{true, false});
+      for (unsigned i = 0;; ++i) b.Append(RandomDemonstration(1000u * static_cast<unsigned>(trial) + i, 64, 64, 16));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20 + gen() % 200));
+    kill(pid, SIGKILL);
+    waitpid(pid, nullptr, 0);
+    MemoryBuffer o = MemoryBuffer::Open(dir.path(), OpenOptions{false, true});  // all listed demos intact
+    for (const DemoEntry& e : o.Entries()) {  // byte-identical to what was appended
+      const unsigned seed = static_cast<unsigned>(std::stoul(e.object_id.substr(4)));
+      testing::ExpectSameDemo(RandomDemonstration(seed, 64, 64, 16), o.Load(e.name));
+    }
+    for (const std::string& f : o.Ignored()) EXPECT_TRUE(f.starts_with(".tmp-") || f.starts_with("demo_")) << f;
+  }
+  EXPECT_GT(MemoryBuffer::Open(dir.path()).size(), 0u);  // the kills did not all come before any append
+}
+
+}  // namespace
+}  // namespace rarbot

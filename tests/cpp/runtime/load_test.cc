@@ -1,0 +1,109 @@
+// The runtime on the real components: TorchScript models loaded by LibTorch (written by the
+// venv's python, tests/cpp/runtime/make_test_models.py) and a real HDF5 memory buffer.
+#include "rarbot/runtime/adapters.h"
+#include "rarbot/runtime/runtime.h"
+
+#include <gtest/gtest.h>
+
+#if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
+#include "rarbot/buffer.h"
+#include "test_robot.h"
+#include "test_support.h"
+
+namespace rarbot::runtime {
+namespace {
+
+constexpr int kObjects = 3;
+
+class RuntimeLoad : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new rarbot::testing::TempDir();
+    const std::string cmd = rarbot::testing::PythonExecutable() + " " +
+                            (rarbot::testing::SourceDir() / "tests/cpp/runtime/make_test_models.py").string() + " " +
+                            dir_->path().string() + " " + std::to_string(testing::kSize) + " " + std::to_string(kObjects) +
+                            " 2>/dev/null";
+    ASSERT_EQ(rarbot::testing::RunCommand(cmd), 0) << cmd;
+    // A real buffer: the test memory's demos, 2 observations each, features from the encoder.
+    const Memory src = testing::MakeMemory(kObjects, 6);
+    MemoryBuffer buffer = MemoryBuffer::Create(dir_->path() / "buffer");
+    auto encoder = LoadEncoder(dir_->path() / "encoder");
+    FeatureSet fs;
+    for (const Demo& d : src.demos) {
+      Demonstration demo;
+      demo.object_id = d.object_id;
+      demo.object_class = "thing";
+      demo.task = "grasp";
+      demo.split = "train";
+      demo.bottleneck_pose = d.bottleneck_pose;
+      demo.bottleneck = d.bottleneck;
+      std::vector<float> obs_features;
+      for (int i = 0; i < 2; ++i) {
+        const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y, d.bottleneck_pose.z + 0.05, 0.1 * i};
+        const RgbdImage view = testing::EncodeView(p, testing::DecodeObject(d.bottleneck));
+        demo.obs_rgb.insert(demo.obs_rgb.end(), view.rgb.begin(), view.rgb.end());
+        demo.obs_depth.insert(demo.obs_depth.end(), view.depth.begin(), view.depth.end());
+        demo.obs_pose.push_back(p);
+        demo.obs_label.push_back(DisplacementInEndEffector(p, d.bottleneck_pose));
+        std::vector<float> f(size_t(encoder->Dim()));
+        encoder->Encode(view, f);
+        obs_features.insert(obs_features.end(), f.begin(), f.end());
+      }
+      demo.traj_twist = d.trajectory.twist;
+      demo.traj_gripper = d.trajectory.gripper;
+      demo.dt = d.trajectory.dt;
+      const std::string name = buffer.Append(demo);
+      std::vector<float> fb(size_t(encoder->Dim()));
+      encoder->Encode(d.bottleneck, fb);
+      fs.Add(name, obs_features, fb);
+    }
+    buffer.WriteFeatures(encoder->EncoderName(), encoder->WeightsHash(), fs);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static RuntimePaths Paths() { return {dir_->path() / "buffer", dir_->path() / "align", dir_->path() / "encoder"}; }
+  static rarbot::testing::TempDir* dir_;
+};
+rarbot::testing::TempDir* RuntimeLoad::dir_ = nullptr;
+
+TEST_F(RuntimeLoad, TorchScriptModelsMatchTheAnalyticOnes) {
+  auto aligner = LoadAlignmentPredictor(Paths().alignment_model);
+  testing::AnalyticAligner reference;
+  const RgbdImage live = testing::EncodeView({0.3, 0.1, 0.3, 0.5}, 1);
+  const RgbdImage goal = testing::EncodeView({0.35, -0.02, 0.2, -0.4}, 1);
+  const Pose4 got = aligner->Predict(live, goal), want = reference.Predict(live, goal);
+  EXPECT_NEAR(got.x, want.x, 1e-5);
+  EXPECT_NEAR(got.y, want.y, 1e-5);
+  EXPECT_NEAR(got.z, want.z, 1e-5);
+  EXPECT_NEAR(got.theta, want.theta, 1e-5);
+}
+
+TEST_F(RuntimeLoad, EndToEndOnTheKinematicRobot) {
+  auto rt = Runtime::Load(Paths(), {});
+  EXPECT_EQ(rt->memory().demos.size(), 3u);
+  EXPECT_EQ(rt->memory().index->Size(), 6);
+  for (int object = 0; object < kObjects; ++object) {
+    testing::KinematicRobot robot;
+    robot.object = object;
+    const EpisodeRecord r = rt->RunEpisode(robot, object);
+    ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+    EXPECT_EQ(r.demo_object, "object_" + std::to_string(object));
+    EXPECT_EQ(r.replay_steps, 6);
+    EXPECT_LT((robot.pose.Translation() - rt->memory().demos[size_t(r.demo)].bottleneck_pose.Translation()).norm(), 0.05);
+  }
+}
+
+TEST_F(RuntimeLoad, MissingFeaturesForTheEncoderAreAnError) {
+  try {
+    LoadMemory(Paths().buffer, "clip", "ffffffffffff");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("clip"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rarbot::runtime
+#endif

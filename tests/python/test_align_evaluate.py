@@ -1,0 +1,41 @@
+"""Closed-loop alignment (Algorithm 2) on the synthetic environment."""
+
+import numpy as np
+import pytest
+
+from rarbot.align.evaluate import (
+    SyntheticAlignEnv,
+    align_closed_loop,
+    apply_displacement,
+    displacement_in_ee,
+    summarise,
+)
+
+
+def test_displacement_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        p = np.r_[rng.normal(size=3), rng.uniform(-np.pi, np.pi)]
+        b = np.r_[rng.normal(size=3), rng.uniform(-np.pi, np.pi)]
+        np.testing.assert_allclose(apply_displacement(p, displacement_in_ee(p, b)), b, atol=1e-12)
+
+
+def test_closed_loop_converges_with_a_noisy_oracle_and_fails_with_a_bad_one():
+    b = np.array([0.5, 0.0, 0.1, 0.2])
+    rng = np.random.default_rng(1)
+
+    def oracle(env, scale):
+        return lambda rgb, depth, grgb, gdepth: scale * displacement_in_ee(env.p, b) + rng.normal(0, 1e-4, 4)
+
+    results = []
+    for k in range(5):
+        env = SyntheticAlignEnv(b, b + np.r_[rng.uniform(-0.03, 0.03, 3), 0.3], size=32, seed=k)
+        goal = env._render(np.zeros(4), 32, 0)
+        results.append(align_closed_loop(oracle(env, 0.7), env, goal[0], goal[1], b))
+    s = summarise(results)
+    assert s["success_rate"] == 1.0 and 2 <= s["iterations_mean"] <= 10
+    env = SyntheticAlignEnv(b, b + np.r_[0.03, 0, 0, 0], size=32)
+    bad = align_closed_loop(lambda *a: np.zeros(4), env, goal[0], goal[1], b, max_iterations=3)
+    assert not bad.success and bad.iterations == 1 and bad.trans_mm == pytest.approx(30.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        align_closed_loop(lambda *a: np.full(4, np.nan), env, goal[0], goal[1], b)

@@ -1,0 +1,111 @@
+"""Alignment network: TorchScript parity, in-graph input checks, backbones and their weights."""
+
+import warnings
+
+import numpy as np
+import pytest
+import torch
+
+from rarbot.align.backbones import build_backbone, map_lukemelas_to_timm
+from rarbot.align.config import AlignConfig
+from rarbot.align.export import example_inputs, script_network
+from rarbot.align.model import build_network
+
+SIZE = 32
+ERR = (RuntimeError, torch.jit.Error)  # TorchScript raises torch.jit.Error
+
+
+def tiny(backbone, **model):
+    return AlignConfig.from_dict({"image_size": SIZE, "model": {"backbone": backbone, "hidden": [16],
+                                                                 "compact_channels": [8, 8], "feature_pool": 1,
+                                                                 "depth_size": 4, **model}})
+
+
+@pytest.mark.parametrize("backbone", ["compact-cnn", "resnet18-frozen"])
+def test_torchscript_matches_eager(backbone):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        net, info = build_network(tiny(backbone))
+    net.label_mean.copy_(torch.tensor([0.01, 0.02, -0.01, 0.1]))
+    net.label_std.copy_(torch.tensor([0.02, 0.02, 0.03, 0.2]))
+    net.eval()
+    ts = script_network(net)
+    x = example_inputs(SIZE, batch=3)
+    with torch.no_grad():
+        a, b = net(*x), ts(*x)
+    assert a.shape == (3, 4) and a.dtype == torch.float32
+    assert float((a - b).abs().max()) <= 1e-5
+    assert info["weights_random"] == (backbone != "compact-cnn")
+
+
+def test_scripted_forward_checks_its_inputs():
+    net, _ = build_network(tiny("compact-cnn"))
+    ts = script_network(net.eval())
+    rl, dl, rg, dg = example_inputs(SIZE, batch=1)
+    with pytest.raises(ERR, match="expected dtype uint8"):
+        ts(rl.float(), dl, rg, dg)
+    with pytest.raises(ERR, match="expected dtype float32"):
+        ts(rl, dl.double(), rg, dg)
+    with pytest.raises(ERR, match=r"expected shape \[B,32,32,3\]"):
+        ts(rl[:, :16], dl, rg, dg)
+    bad = dg.clone()
+    bad[0, 0, 0] = float("nan")
+    with pytest.raises(ERR, match="NaN or Inf"):
+        ts(rl, dl, rg, bad)
+
+
+def test_frozen_backbone_without_weights_warns_loudly():
+    with pytest.warns(UserWarning, match="RANDOM"):
+        bb = build_backbone("resnet18-frozen", None, seed=0)
+    assert bb.weights_random and bb.weights_hash == "random-seed0"
+
+
+def test_torchvision_format_weights_are_loaded(tmp_path):
+    import torchvision
+
+    torch.manual_seed(123)
+    ref = torchvision.models.resnet18(weights=None)
+    path = tmp_path / "resnet18-test.pth"
+    torch.save(ref.state_dict(), path)
+    bb = build_backbone("resnet18-frozen", str(path), seed=0)
+    assert not bb.weights_random and bb.weights_path == str(path)
+    torch.testing.assert_close(bb.trunk[0].weight, ref.conv1.weight)
+    torch.save({"not": torch.zeros(1)}, tmp_path / "bad.pth")
+    with pytest.raises(ValueError, match="not a torchvision resnet18 state dict"):
+        build_backbone("resnet18-frozen", str(tmp_path / "bad.pth"), seed=0)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        build_backbone("resnet18-frozen", str(tmp_path / "missing.pth"), seed=0)
+
+
+def test_efficientnet_lite0_wheel_weights_are_real_imagenet_weights():
+    """The PyPI wheel's weights, mapped onto timm, classify Grace Hopper as 'military uniform'
+    (ImageNet class 652), the classic check for an ImageNet classifier."""
+    import matplotlib.cbook as cbook
+    from PIL import Image
+
+    bb = build_backbone("efficientnet-lite0-frozen", None, seed=0)
+    assert not bb.weights_random
+    img = Image.open(cbook.get_sample_data("grace_hopper.jpg")).convert("RGB").resize((224, 224))
+    x = torch.tensor(np.asarray(img)).permute(2, 0, 1).float()[None] / 255
+    x = (x - torch.tensor(bb.mean).view(1, 3, 1, 1)) / torch.tensor(bb.std).view(1, 3, 1, 1)
+    with torch.no_grad():
+        top = bb.trunk.model.eval()(x).argmax(1).item()
+    assert top == 652
+
+
+def test_lukemelas_mapping_checks_shapes():
+    src = {"a": torch.zeros(2, 3), "b": torch.zeros(4)}
+    with pytest.raises(ValueError, match="expected"):
+        map_lukemelas_to_timm(src, {"x": torch.zeros(2, 3), "y": torch.zeros(5)}, "f.pth")
+    out = map_lukemelas_to_timm(src, {"x": torch.zeros(2, 3), "y": torch.zeros(4)}, "f.pth")
+    assert list(out) == ["x", "y"]
+
+
+def test_config_rejects_unknown_keys_and_backbones(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("model: {backbone: vgg}\n")
+    with pytest.raises(ValueError, match="c.yaml.*model.backbone"):
+        AlignConfig.load(p)
+    p.write_text("train: {epochz: 3}\n")
+    with pytest.raises(ValueError, match="unknown keys"):
+        AlignConfig.load(p)

@@ -1,0 +1,99 @@
+"""End to end: train-align on a tiny synthetic buffer -> checkpoint, metrics, curve, TorchScript."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from rarbot import constants as C
+from rarbot.align.export import load_exported, sha256_file
+from rarbot.align.synthetic import write_synthetic_buffer
+
+SIZE = 32
+
+
+@pytest.fixture(scope="module")
+def buffer(tmp_path_factory):
+    path = tmp_path_factory.mktemp("align") / "buf"
+    write_synthetic_buffer(path, num_train=3, num_intra=1, num_observations=24, size=SIZE)
+    return path
+
+
+@pytest.mark.slow
+def test_train_export_and_reload_through_the_cli(buffer, tmp_path):
+    from rarbot.cli import main
+
+    cfg = tmp_path / "align_tiny.yaml"
+    cfg.write_text(f"""name: tiny
+image_size: {SIZE}
+model: {{backbone: resnet18-frozen, feature_pool: 1, depth_size: 4, hidden: [64]}}
+train: {{epochs: 25, batch_size: 16, patience: 30}}
+""")
+    out = tmp_path / "models" / "tiny"
+    with pytest.warns(UserWarning, match="RANDOM"):
+        assert main(["train-align", "--buffer", str(buffer), "--config", str(cfg), "--out", str(out), "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    man = json.loads((out / C.MODEL_MANIFEST_NAME).read_text())
+    assert (out / "learning_curve.png").stat().st_size > 1000
+    assert man["kind"] == "alignment" and man["weights_random"] is True and metrics["weights_random"] is True
+    assert man["sha256"] == sha256_file(out / C.MODEL_ARTIFACT_NAME)
+    assert man["image_size"] == [SIZE, SIZE] and [i["dtype"] for i in man["inputs"]] == ["uint8", "float32"] * 2
+    assert metrics["pairs"]["val_object"] == 24 and metrics["pairs"]["val_pose"] > 0
+    # it learned: held-out pose error well below predicting the mean displacement
+    labels = np.array(metrics["label_stats"]["std"])
+    chance_mm = 1000 * np.linalg.norm(labels[:3])
+    assert metrics["val_pose"]["trans_mm_median"] < 0.6 * chance_mm
+    # the features were cached on disk and are reused
+    assert list((out / "features_cache").rglob("*.npz"))
+
+    ts, _ = load_exported(out)
+    from rarbot.align.checkpoint import load_checkpoint
+    from rarbot.align.export import example_inputs
+
+    net, _, _ = load_checkpoint(out)
+    x = example_inputs(SIZE, batch=2, seed=5)
+    with torch.no_grad():
+        assert float((net(*x) - ts(*x)).abs().max()) <= 1e-5
+
+    # export-align re-exports the checkpoint with the same behaviour
+    out2 = tmp_path / "models" / "tiny2"
+    assert main(["export-align", "--checkpoint", str(out), "--out", str(out2)]) == 0
+    ts2, man2 = load_exported(out2)
+    with torch.no_grad():
+        assert float((ts(*x) - ts2(*x)).abs().max()) <= 1e-5
+    assert man2["config_hash"] == man["config_hash"]
+
+
+@pytest.mark.slow
+def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.train import train_alignment
+
+    cfg = AlignConfig.from_dict({"name": "c", "image_size": SIZE, "augment": {"enabled": True},
+                                 "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+                                 "train": {"epochs": 2, "batch_size": 16}})
+    res = train_alignment(buffer, cfg, tmp_path / "c", progress=False)
+    assert res.metrics["epochs_run"] == 2 and res.manifest.is_file()
+    assert np.isfinite(res.metrics["val_pose"]["trans_mm_median"])
+
+
+def test_manifest_that_does_not_match_the_artefact(tmp_path):
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.export import export_network
+    from rarbot.align.model import build_network
+
+    cfg = AlignConfig.from_dict({"image_size": SIZE, "model": {"backbone": "compact-cnn", "compact_channels": [4],
+                                                               "hidden": [8]}})
+    net, info = build_network(cfg)
+    export_network(net, cfg, info, tmp_path / "m")
+    load_exported(tmp_path / "m")
+    with open(tmp_path / "m" / C.MODEL_ARTIFACT_NAME, "ab") as f:
+        f.write(b"x")
+    with pytest.raises(ValueError, match="field 'sha256'"):
+        load_exported(tmp_path / "m")
+    man = json.loads((tmp_path / "m" / C.MODEL_MANIFEST_NAME).read_text())
+    man["kind"] = "encoder"
+    (tmp_path / "m" / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man))
+    with pytest.raises(ValueError, match="field 'kind'"):
+        load_exported(tmp_path / "m")
