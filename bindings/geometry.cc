@@ -1,6 +1,8 @@
 // Python bindings for cpp/src/geometry: Pose4, Twist, angle wrapping, the paper's 4-DoF
 // displacement (single and batched) and the exact SE(3) maps. SE(3) poses cross the boundary
 // as (4, 4) float64 numpy arrays, Pose4 as (4,) and twists as (6,) = (v, w).
+#include "rarbot/geometry.h"
+
 #include <pybind11/numpy.h>
 #include <pybind11/operators.h>
 #include <pybind11/pybind11.h>
@@ -11,7 +13,6 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
-#include "rarbot/geometry.h"
 
 namespace py = pybind11;
 
@@ -76,13 +77,15 @@ SE3 SE3FromNumpy(const py::handle& obj, const std::string& where) {
   if (!M.allFinite()) throw py::value_error(where + ": expected finite values, got NaN or inf");
   const double row_error = (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff();
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-  const double ortho_error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double ortho_error =
+      (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (row_error > kRigidTolerance || ortho_error > kRigidTolerance || R.determinant() < 0) {
     throw py::value_error(where +
                           ": expected a rigid transform (orthonormal rotation with det +1, last "
                           "row [0, 0, 0, 1]); got |R^T R - I| = " +
-                          std::to_string(ortho_error) + ", det R = " + std::to_string(R.determinant()) +
-                          ", last-row error " + std::to_string(row_error));
+                          std::to_string(ortho_error) +
+                          ", det R = " + std::to_string(R.determinant()) + ", last-row error " +
+                          std::to_string(row_error));
   }
   SE3 T;
   T.matrix() = M;
@@ -115,7 +118,8 @@ py::array_t<double> BatchPoses(const char* fn, const char* name_a, const py::han
                           "; expected equal N, or one of them of shape (4,)");
   }
   const py::ssize_t rows = std::max(a.rows, b.rows);
-  py::array_t<double> out = rows ? py::array_t<double>({rows, py::ssize_t{4}}) : py::array_t<double>(4);
+  py::array_t<double> out =
+      rows ? py::array_t<double>({rows, py::ssize_t{4}}) : py::array_t<double>(4);
   double* dst = out.mutable_data();
   {
     py::gil_scoped_release release;
@@ -137,17 +141,24 @@ void BindPose4(py::module_& m) {
   py::class_<Pose4>(m, "Pose4",
                     "The paper's 4-DoF pose (x, y, z, theta) in the world frame, or a 4-DoF "
                     "displacement in an end-effector yaw frame (metres, radians).")
-      .def(py::init([](double x, double y, double z, double theta) { return Pose4{x, y, z, theta}; }),
+      .def(py::init([](double x, double y, double z, double theta) {
+             return Pose4{x, y, z, theta};
+           }),
            py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("z") = 0.0, py::arg("theta") = 0.0)
       .def_readwrite("x", &Pose4::x)
       .def_readwrite("y", &Pose4::y)
       .def_readwrite("z", &Pose4::z)
       .def_readwrite("theta", &Pose4::theta)
-      .def("to_numpy", [](const Pose4& p) { return ToNumpy(p.ToVector()); },
-           "(4,) float64 array (x, y, z, theta).")
-      .def_static("from_numpy", [](const py::object& a) { return Pose4FromNumpy(a, "Pose4.from_numpy: a"); },
-                  py::arg("a"), "Pose4 from a (4,) array (x, y, z, theta).")
-      .def("translation", [](const Pose4& p) { return ToNumpy(p.Translation()); }, "(3,) array (x, y, z).")
+      .def(
+          "to_numpy", [](const Pose4& p) { return ToNumpy(p.ToVector()); },
+          "(4,) float64 array (x, y, z, theta).")
+      .def_static(
+          "from_numpy",
+          [](const py::object& a) { return Pose4FromNumpy(a, "Pose4.from_numpy: a"); },
+          py::arg("a"), "Pose4 from a (4,) array (x, y, z, theta).")
+      .def(
+          "translation", [](const Pose4& p) { return ToNumpy(p.Translation()); },
+          "(3,) array (x, y, z).")
       .def("is_finite", [](const Pose4& p) { return IsFinite(p); })
       .def(
           "__array__",
@@ -161,7 +172,8 @@ void BindPose4(py::module_& m) {
       .def(py::self != py::self)
       .def(py::pickle([](const Pose4& p) { return py::make_tuple(p.x, p.y, p.z, p.theta); },
                       [](const py::tuple& t) {
-                        if (t.size() != 4) throw py::value_error("Pose4.__setstate__: expected 4 values");
+                        if (t.size() != 4)
+                          throw py::value_error("Pose4.__setstate__: expected 4 values");
                         return Pose4{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<double>(),
                                      t[3].cast<double>()};
                       }));
@@ -184,20 +196,28 @@ void BindTwist(py::module_& m) {
       .def_property(
           "w", [](const Twist& t) { return ToNumpy(t.w); },
           [](Twist& t, const py::object& w) { t.w = Vec3FromNumpy(w, "Twist.w"); })
-      .def("to_numpy", [](const Twist& t) { return ToNumpy(t.ToVector()); }, "(6,) array (v, w).")
-      .def_static("from_numpy", [](const py::object& a) { return Twist::FromVector(Vec6FromNumpy(a, "Twist.from_numpy: a")); },
-                  py::arg("a"))
+      .def(
+          "to_numpy", [](const Twist& t) { return ToNumpy(t.ToVector()); }, "(6,) array (v, w).")
+      .def_static(
+          "from_numpy",
+          [](const py::object& a) {
+            return Twist::FromVector(Vec6FromNumpy(a, "Twist.from_numpy: a"));
+          },
+          py::arg("a"))
       .def("__eq__", [](const Twist& a, const Twist& b) { return a.v == b.v && a.w == b.w; })
-      .def("__repr__", [](const Twist& t) {
-        const auto list = [](const Vec3& u) {
-          return "[" + std::string(py::repr(py::float_(u.x()))) + ", " + std::string(py::repr(py::float_(u.y()))) +
-                 ", " + std::string(py::repr(py::float_(u.z()))) + "]";
-        };
-        return "Twist(v=" + list(t.v) + ", w=" + list(t.w) + ")";
-      })
+      .def("__repr__",
+           [](const Twist& t) {
+             const auto list = [](const Vec3& u) {
+               return "[" + std::string(py::repr(py::float_(u.x()))) + ", " +
+                      std::string(py::repr(py::float_(u.y()))) + ", " +
+                      std::string(py::repr(py::float_(u.z()))) + "]";
+             };
+             return "Twist(v=" + list(t.v) + ", w=" + list(t.w) + ")";
+           })
       .def(py::pickle([](const Twist& t) { return py::make_tuple(ToNumpy(t.v), ToNumpy(t.w)); },
                       [](const py::tuple& s) {
-                        if (s.size() != 2) throw py::value_error("Twist.__setstate__: expected (v, w)");
+                        if (s.size() != 2)
+                          throw py::value_error("Twist.__setstate__: expected (v, w)");
                         return Twist{Vec3FromNumpy(s[0], "Twist.__setstate__: v"),
                                      Vec3FromNumpy(s[1], "Twist.__setstate__: w")};
                       }));
@@ -211,18 +231,26 @@ void BindGeometry(py::module_& m) {
 
   m.def("wrap_angle", py::vectorize(&WrapAngle), py::arg("angle"),
         "Wraps angles (scalar or array) to [-pi, pi); +pi maps to -pi.");
-  m.def("gripper_down", [] { return ToNumpy(GripperDown()); },
-        "(4, 4) rotation by pi about x: the gripper relative to its yaw frame.");
-  m.def("yaw_frame_to_se3", [](const Pose4& p) { return ToNumpy(YawFrameToSE3(p)); }, py::arg("pose"),
-        "4-DoF world pose -> (4, 4) pose of the yaw frame (z up).");
-  m.def("end_effector_to_se3", [](const Pose4& p) { return ToNumpy(EndEffectorToSE3(p)); },
-        py::arg("pose"), "4-DoF world pose -> (4, 4) pose T_WE of the (downward) end-effector.");
-  m.def("yaw_frame_from_se3",
-        [](const py::object& T) { return YawFrameFromSE3(SE3FromNumpy(T, "yaw_frame_from_se3: T")); },
-        py::arg("T"), "(4, 4) yaw-frame pose -> Pose4 (roll/pitch dropped).");
-  m.def("end_effector_from_se3",
-        [](const py::object& T) { return EndEffectorFromSE3(SE3FromNumpy(T, "end_effector_from_se3: T")); },
-        py::arg("T"), "(4, 4) end-effector pose T_WE -> Pose4 (yaw of the projected gripper x axis).");
+  m.def(
+      "gripper_down", [] { return ToNumpy(GripperDown()); },
+      "(4, 4) rotation by pi about x: the gripper relative to its yaw frame.");
+  m.def(
+      "yaw_frame_to_se3", [](const Pose4& p) { return ToNumpy(YawFrameToSE3(p)); }, py::arg("pose"),
+      "4-DoF world pose -> (4, 4) pose of the yaw frame (z up).");
+  m.def(
+      "end_effector_to_se3", [](const Pose4& p) { return ToNumpy(EndEffectorToSE3(p)); },
+      py::arg("pose"), "4-DoF world pose -> (4, 4) pose T_WE of the (downward) end-effector.");
+  m.def(
+      "yaw_frame_from_se3",
+      [](const py::object& T) { return YawFrameFromSE3(SE3FromNumpy(T, "yaw_frame_from_se3: T")); },
+      py::arg("T"), "(4, 4) yaw-frame pose -> Pose4 (roll/pitch dropped).");
+  m.def(
+      "end_effector_from_se3",
+      [](const py::object& T) {
+        return EndEffectorFromSE3(SE3FromNumpy(T, "end_effector_from_se3: T"));
+      },
+      py::arg("T"),
+      "(4, 4) end-effector pose T_WE -> Pose4 (yaw of the projected gripper x axis).");
   m.def("displacement_in_end_effector", &DisplacementInEndEffector, py::arg("p"), py::arg("b"),
         "Algorithm 1: d^E, the displacement in p's yaw frame that brings p to b.");
   m.def("apply_displacement", &ApplyDisplacement, py::arg("p"), py::arg("d"),
@@ -230,7 +258,8 @@ void BindGeometry(py::module_& m) {
   m.def(
       "displacements_in_end_effector",
       [](const py::object& p, const py::object& b) {
-        return BatchPoses("displacements_in_end_effector", "p", p, "b", b, &DisplacementInEndEffector);
+        return BatchPoses("displacements_in_end_effector", "p", p, "b", b,
+                          &DisplacementInEndEffector);
       },
       py::arg("p"), py::arg("b"),
       "Batched displacement_in_end_effector: p (N, 4) or (4,), b (N, 4) or (4,) -> (N, 4).");
@@ -241,10 +270,13 @@ void BindGeometry(py::module_& m) {
       },
       py::arg("p"), py::arg("d"),
       "Batched apply_displacement: p (N, 4) or (4,), d (N, 4) or (4,) -> (N, 4).");
-  m.def("exp_se3", [](const py::object& xi) { return ToNumpy(ExpSE3(Vec6FromNumpy(xi, "exp_se3: xi"))); },
-        py::arg("xi"), "Exact SE(3) exponential of xi = (v, w), (6,) -> (4, 4).");
-  m.def("log_se3", [](const py::object& T) { return ToNumpy(LogSE3(SE3FromNumpy(T, "log_se3: T"))); },
-        py::arg("T"), "Exact SE(3) logarithm, (4, 4) -> (6,) = (v, w) with |w| <= pi.");
+  m.def(
+      "exp_se3",
+      [](const py::object& xi) { return ToNumpy(ExpSE3(Vec6FromNumpy(xi, "exp_se3: xi"))); },
+      py::arg("xi"), "Exact SE(3) exponential of xi = (v, w), (6,) -> (4, 4).");
+  m.def(
+      "log_se3", [](const py::object& T) { return ToNumpy(LogSE3(SE3FromNumpy(T, "log_se3: T"))); },
+      py::arg("T"), "Exact SE(3) logarithm, (4, 4) -> (6,) = (v, w) with |w| <= pi.");
   m.def(
       "integrate_twist",
       [](const py::object& T, const Twist& twist, double dt) {
@@ -255,8 +287,10 @@ void BindGeometry(py::module_& m) {
   m.def(
       "twist_between",
       [](const py::object& from, const py::object& to, double dt) {
-        if (!(dt > 0)) throw py::value_error("twist_between: dt: expected > 0, got " + std::to_string(dt));
-        return TwistBetween(SE3FromNumpy(from, "twist_between: from_T"), SE3FromNumpy(to, "twist_between: to_T"), dt);
+        if (!(dt > 0))
+          throw py::value_error("twist_between: dt: expected > 0, got " + std::to_string(dt));
+        return TwistBetween(SE3FromNumpy(from, "twist_between: from_T"),
+                            SE3FromNumpy(to, "twist_between: to_T"), dt);
       },
       py::arg("from_T"), py::arg("to_T"), py::arg("dt"),
       "The constant end-effector-frame twist that moves from_T to to_T in dt seconds.");

@@ -30,8 +30,9 @@ inline pybind11::array AsArray(const pybind11::handle& obj, const std::string& w
   pybind11::array a = pybind11::array::ensure(obj);
   if (!a) {
     PyErr_Clear();
-    throw pybind11::value_error(where + ": expected a numpy array, got " +
-                                std::string(pybind11::str(pybind11::type::handle_of(obj).attr("__name__"))));
+    throw pybind11::value_error(
+        where + ": expected a numpy array, got " +
+        std::string(pybind11::str(pybind11::type::handle_of(obj).attr("__name__"))));
   }
   return a;
 }
@@ -61,7 +62,8 @@ inline pybind11::array_t<double, pybind11::array::c_style> AsFloat64(const pybin
     throw pybind11::value_error(where + ": expected a real floating-point array, got dtype " +
                                 std::string(pybind11::str(a.dtype())));
   }
-  return pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>::ensure(a);
+  return pybind11::array_t<double, pybind11::array::c_style | pybind11::array::forcecast>::ensure(
+      a);
 }
 
 // Checks shape then dtype; returns the float64 C-contiguous array.

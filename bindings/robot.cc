@@ -5,6 +5,8 @@
 // Robot uses pybind11's smart_holder with trampoline_self_life_support: a C++ std::shared_ptr
 // to a Python driver keeps the Python object (and its overrides) alive. C++ subclasses bound
 // elsewhere (e.g. the simulator robot) must also be bound with py::smart_holder.
+#include "rarbot/robot.h"
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -18,7 +20,6 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
-#include "rarbot/robot.h"
 
 namespace py = pybind11;
 
@@ -41,7 +42,8 @@ class PyRobot : public Robot, public py::trampoline_self_life_support {
     return Call<MoveResult>("move_to", "rarbot._core.MoveResult", target_world);
   }
   MoveResult move_by(const Pose4& displacement_ee) override {
-    if (auto r = CallIfOverridden<MoveResult>("move_by", "rarbot._core.MoveResult", displacement_ee)) {
+    if (auto r =
+            CallIfOverridden<MoveResult>("move_by", "rarbot._core.MoveResult", displacement_ee)) {
       return *r;
     }
     return Robot::move_by(displacement_ee);  // GIL released again: it calls back in per method
@@ -49,7 +51,9 @@ class PyRobot : public Robot, public py::trampoline_self_life_support {
   MoveResult apply_twist(const Twist& twist_ee, double dt) override {
     return Call<MoveResult>("apply_twist", "rarbot._core.MoveResult", twist_ee, dt);
   }
-  void set_gripper(double command) override { PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command); }
+  void set_gripper(double command) override {
+    PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command);
+  }
   // The safety path must never throw: a Python exception is reported as unraisable.
   void stop() override {
     try {
@@ -80,14 +84,16 @@ class PyRobot : public Robot, public py::trampoline_self_life_support {
     } catch (const py::cast_error&) {
     } catch (const py::reference_cast_error&) {
     }
-    throw py::type_error(std::string("Robot.") + name + "() of the Python driver must return " + type_name +
-                         ", got " + std::string(py::str(py::type::handle_of(result).attr("__name__"))));
+    throw py::type_error(std::string("Robot.") + name + "() of the Python driver must return " +
+                         type_name + ", got " +
+                         std::string(py::str(py::type::handle_of(result).attr("__name__"))));
   }
 
   template <typename T, typename... Args>
   T Call(const char* name, const char* type_name, const Args&... args) {
     if (auto r = CallIfOverridden<T>(name, type_name, args...)) return *std::move(r);
-    pybind11::pybind11_fail(std::string("Tried to call pure virtual function \"Robot::") + name + "\"");
+    pybind11::pybind11_fail(std::string("Tried to call pure virtual function \"Robot::") + name +
+                            "\"");
   }
 };
 
@@ -98,16 +104,19 @@ RgbdImage ImageFromNumpy(const py::object& rgb_obj, const py::object& depth_obj)
   const py::array depth = AsArray(depth_obj, "RgbdImage: depth");
   if (!HasShape(rgb, {kAnySize, kAnySize, 3})) ThrowShape(rgb, "RgbdImage: rgb", "(H, W, 3)");
   if (rgb.dtype().kind() != 'u' || rgb.dtype().itemsize() != 1) {
-    throw py::value_error("RgbdImage: rgb: expected dtype uint8 (0..255), got " + std::string(py::str(rgb.dtype())));
+    throw py::value_error("RgbdImage: rgb: expected dtype uint8 (0..255), got " +
+                          std::string(py::str(rgb.dtype())));
   }
   const std::string expected_depth =
       "(" + std::to_string(rgb.shape(0)) + ", " + std::to_string(rgb.shape(1)) + ") (H, W of rgb)";
-  if (!HasShape(depth, {rgb.shape(0), rgb.shape(1)})) ThrowShape(depth, "RgbdImage: depth", expected_depth);
+  if (!HasShape(depth, {rgb.shape(0), rgb.shape(1)}))
+    ThrowShape(depth, "RgbdImage: depth", expected_depth);
   if (depth.dtype().kind() != 'f') {
     throw py::value_error("RgbdImage: depth: expected a float dtype (metres), got " +
                           std::string(py::str(depth.dtype())));
   }
-  const auto rgb_c = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(rgb);
+  const auto rgb_c =
+      py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(rgb);
   const auto depth_c = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth);
   RgbdImage image(static_cast<int>(rgb.shape(0)), static_cast<int>(rgb.shape(1)));
   std::copy(rgb_c.data(), rgb_c.data() + image.rgb.size(), image.rgb.begin());
@@ -116,7 +125,8 @@ RgbdImage ImageFromNumpy(const py::object& rgb_obj, const py::object& depth_obj)
 }
 
 py::array_t<std::uint8_t> RgbToNumpy(const RgbdImage& image) {
-  py::array_t<std::uint8_t> out({py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
+  py::array_t<std::uint8_t> out(
+      {py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
   std::copy(image.rgb.begin(), image.rgb.end(), out.mutable_data());
   return out;
 }
@@ -161,7 +171,8 @@ DriveSummary DriveRobot(Robot& robot, int steps) {
 
 py::dict DriveRobotWithoutGil(const std::shared_ptr<Robot>& robot, int steps, bool in_thread) {
   if (!robot) throw py::value_error("_drive_robot_for_test: robot: expected a Robot, got None");
-  if (steps < 0) throw py::value_error("_drive_robot_for_test: n: expected >= 0, got " + std::to_string(steps));
+  if (steps < 0)
+    throw py::value_error("_drive_robot_for_test: n: expected >= 0, got " + std::to_string(steps));
   DriveSummary s;
   std::exception_ptr error;
   {
@@ -215,16 +226,18 @@ void BindRobot(py::module_& m) {
       .def_readwrite("height", &CameraIntrinsics::height)
       .def_readwrite("width", &CameraIntrinsics::width)
       .def_readwrite("fovy_deg", &CameraIntrinsics::fovy_deg)
-      .def("__eq__", [](const CameraIntrinsics& a, const CameraIntrinsics& b) {
-        return a.height == b.height && a.width == b.width && a.fovy_deg == b.fovy_deg;
-      })
+      .def("__eq__",
+           [](const CameraIntrinsics& a, const CameraIntrinsics& b) {
+             return a.height == b.height && a.width == b.width && a.fovy_deg == b.fovy_deg;
+           })
       .def("__repr__", [](const CameraIntrinsics& c) {
-        return "CameraIntrinsics(height=" + std::to_string(c.height) + ", width=" + std::to_string(c.width) +
+        return "CameraIntrinsics(height=" + std::to_string(c.height) +
+               ", width=" + std::to_string(c.width) +
                ", fovy_deg=" + std::string(py::repr(py::float_(c.fovy_deg))) + ")";
       });
 
-  py::class_<RgbdImage>(m, "RgbdImage",
-                        "Wrist RGB-D observation: rgb uint8 (H, W, 3), depth float32 metres (H, W).")
+  py::class_<RgbdImage>(
+      m, "RgbdImage", "Wrist RGB-D observation: rgb uint8 (H, W, 3), depth float32 metres (H, W).")
       .def(py::init<>())
       .def(py::init(&ImageFromNumpy), py::arg("rgb"), py::arg("depth"))
       .def_readonly("height", &RgbdImage::height)
@@ -232,35 +245,45 @@ void BindRobot(py::module_& m) {
       .def_property_readonly("rgb", &RgbToNumpy, "A copy, uint8 (H, W, 3).")
       .def_property_readonly("depth", &DepthToNumpy, "A copy, float32 (H, W), metres.")
       .def("empty", &RgbdImage::empty)
-      .def("__repr__", [](const RgbdImage& i) {
-        return "RgbdImage(height=" + std::to_string(i.height) + ", width=" + std::to_string(i.width) + ")";
-      })
-      .def(py::pickle([](const RgbdImage& i) { return py::make_tuple(RgbToNumpy(i), DepthToNumpy(i)); },
-                      [](const py::tuple& t) {
-                        if (t.size() != 2) throw py::value_error("RgbdImage.__setstate__: expected (rgb, depth)");
-                        return ImageFromNumpy(t[0], t[1]);
-                      }));
+      .def("__repr__",
+           [](const RgbdImage& i) {
+             return "RgbdImage(height=" + std::to_string(i.height) +
+                    ", width=" + std::to_string(i.width) + ")";
+           })
+      .def(py::pickle(
+          [](const RgbdImage& i) { return py::make_tuple(RgbToNumpy(i), DepthToNumpy(i)); },
+          [](const py::tuple& t) {
+            if (t.size() != 2)
+              throw py::value_error("RgbdImage.__setstate__: expected (rgb, depth)");
+            return ImageFromNumpy(t[0], t[1]);
+          }));
 
-  py::class_<MoveResult>(m, "MoveResult",
-                         "Outcome of a motion command; ok=False carries a reason a person can act on.")
-      .def(py::init([](bool ok, std::string reason) { return MoveResult{ok, std::move(reason)}; }),
+  py::class_<MoveResult>(
+      m, "MoveResult",
+      "Outcome of a motion command; ok=False carries a reason a person can act on.")
+      .def(py::init([](bool ok, std::string reason) {
+             return MoveResult{ok, std::move(reason)};
+           }),
            py::arg("ok") = true, py::arg("reason") = "")
       .def_static("success", &MoveResult::Ok)
       .def_static("failure", &MoveResult::Fail, py::arg("reason"))
       .def_readwrite("ok", &MoveResult::ok)
       .def_readwrite("reason", &MoveResult::reason)
       .def("__bool__", [](const MoveResult& r) { return r.ok; })
-      .def("__eq__", [](const MoveResult& a, const MoveResult& b) { return a.ok == b.ok && a.reason == b.reason; })
+      .def("__eq__", [](const MoveResult& a,
+                        const MoveResult& b) { return a.ok == b.ok && a.reason == b.reason; })
       .def("__repr__", &Repr);
 
   m.def("validate_pose4", &ValidatePose4, py::arg("pose"), py::arg("what"),
         "MoveResult.success() when every field is finite, else a failure naming `what`.");
   m.def("check_observation", &CheckObservation, py::arg("image"), py::arg("source"),
-        "Raises ValueError naming `source` unless the image is non-empty, consistent and has finite depth >= 0.");
+        "Raises ValueError naming `source` unless the image is non-empty, consistent and has "
+        "finite depth >= 0.");
 
   py::class_<Robot, PyRobot, py::smart_holder>(
       m, "Robot",
-      "Abstract robot driver. Subclass it in Python (call super().__init__()) and implement observe, "
+      "Abstract robot driver. Subclass it in Python (call super().__init__()) and implement "
+      "observe, "
       "ee_pose, move_to, apply_twist, set_gripper and stop; move_by defaults to "
       "move_to(apply_displacement(ee_pose(), d)).")
       .def(py::init<>())
@@ -268,25 +291,31 @@ void BindRobot(py::module_& m) {
            "Wrist RGB-D observation (RgbdImage).")
       .def("ee_pose", &Robot::ee_pose, py::call_guard<py::gil_scoped_release>(),
            "Current 4-DoF end-effector pose in the world frame.")
-      .def("move_to", &Robot::move_to, py::arg("target_world"), py::call_guard<py::gil_scoped_release>(),
-           "Blocking motion to a world 4-DoF pose.")
-      .def("move_by", &Robot::move_by, py::arg("displacement_ee"), py::call_guard<py::gil_scoped_release>(),
+      .def("move_to", &Robot::move_to, py::arg("target_world"),
+           py::call_guard<py::gil_scoped_release>(), "Blocking motion to a world 4-DoF pose.")
+      .def("move_by", &Robot::move_by, py::arg("displacement_ee"),
+           py::call_guard<py::gil_scoped_release>(),
            "Blocking motion by a 4-DoF displacement in the end-effector yaw frame.")
       .def("apply_twist", &Robot::apply_twist, py::arg("twist_ee"), py::arg("dt"),
-           py::call_guard<py::gil_scoped_release>(), "Applies an end-effector-frame twist for dt seconds.")
-      .def("set_gripper", &Robot::set_gripper, py::arg("command"), py::call_guard<py::gil_scoped_release>(),
-           "Gripper command in [0, 1]: 0 open, 1 closed.")
-      .def("stop", &Robot::stop, py::call_guard<py::gil_scoped_release>(), "Stops all motion now; never raises.");
+           py::call_guard<py::gil_scoped_release>(),
+           "Applies an end-effector-frame twist for dt seconds.")
+      .def("set_gripper", &Robot::set_gripper, py::arg("command"),
+           py::call_guard<py::gil_scoped_release>(), "Gripper command in [0, 1]: 0 open, 1 closed.")
+      .def("stop", &Robot::stop, py::call_guard<py::gil_scoped_release>(),
+           "Stops all motion now; never raises.");
 
   m.def("_drive_robot_for_test", &DriveRobotWithoutGil, py::arg("robot"), py::arg("n"),
         py::arg("in_thread") = true,
         "Test helper: C++ calls observe, move_by, apply_twist, set_gripper n times then stop and "
         "ee_pose, with the GIL released (from a new thread when in_thread).");
   py::class_<RobotHolderForTest>(m, "_RobotHolderForTest")
-      .def(py::init([](std::shared_ptr<Robot> robot) { return RobotHolderForTest{std::move(robot)}; }),
+      .def(py::init(
+               [](std::shared_ptr<Robot> robot) { return RobotHolderForTest{std::move(robot)}; }),
            py::arg("robot"))
-      .def("drive", [](const RobotHolderForTest& h, int n) { return DriveRobotWithoutGil(h.robot, n, true); },
-           py::arg("n"));
+      .def(
+          "drive",
+          [](const RobotHolderForTest& h, int n) { return DriveRobotWithoutGil(h.robot, n, true); },
+          py::arg("n"));
 }
 
 }  // namespace rarbot::bindings

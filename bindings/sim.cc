@@ -10,6 +10,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -289,6 +291,22 @@ void BindSim(py::module_& m) {
       .def_property_readonly("last_motion_time", &SimRobot::last_motion_time)
       .def("observe_arrays", [](SimRobot& r) { return RgbDepth(r.observe()); },
            "observe() as (rgb uint8 (H, W, 3), depth float32 (H, W)).")
+      .def("wait", &SimRobot::Wait, py::arg("seconds"), py::call_guard<py::gil_scoped_release>(),
+           "Steps physics for `seconds` holding the current targets.")
+      .def("record",
+           [](SimRobot& r, std::shared_ptr<sim::VideoRecorder> video, double fps) {
+             if (!video) {
+               r.SetStepCallback(nullptr, 1);
+               return;
+             }
+             if (!(fps > 0)) throw py::value_error("SimRobot.record: fps: expected > 0, got " + std::to_string(fps));
+             const int period = std::max(1, static_cast<int>(std::lround(1.0 / (fps * r.world().dt()))));
+             World* world = &r.world();
+             Renderer* renderer = &r.renderer();
+             r.SetStepCallback([video, world, renderer] { video->Capture(*world, *renderer); }, period);
+           },
+           py::arg("video"), py::arg("fps") = 30.0,
+           "Captures a video frame every 1/fps s of simulated time during commands (None stops).")
       .def("move_to_matrix",
            [](SimRobot& r, const py::object& T) {
              const SE3 target = FromMatrix(T, "move_to_matrix: T");

@@ -136,8 +136,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
       if (run.run_type == Run::RT_Iteration && run.iterations > 0) {
-        ns_per_item_[run.benchmark_name()] =
-            run.GetAdjustedCPUTime() * 1e9 / benchmark::GetTimeUnitMultiplier(run.time_unit) / kBatch;
+        ns_per_item_[run.benchmark_name()] = run.GetAdjustedCPUTime() * 1e9 /
+                                             benchmark::GetTimeUnitMultiplier(run.time_unit) /
+                                             kBatch;
       }
     }
     ConsoleReporter::ReportRuns(runs);
@@ -145,7 +146,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void PrintRatios() const {
     const auto ref = ns_per_item_.find(kReference);
     if (ref == ns_per_item_.end()) return;
-    std::printf("\n%-32s %12s %14s %16s\n", "operation (CPU time)", "ns/op", "Mops/s", "x Matrix4d product");
+    std::printf("\n%-32s %12s %14s %16s\n", "operation (CPU time)", "ns/op", "Mops/s",
+                "x Matrix4d product");
     for (const auto& [name, ns] : ns_per_item_) {
       std::printf("%-32s %12.2f %14.1f %16.2f\n", name.c_str(), ns, 1e3 / ns, ns / ref->second);
     }

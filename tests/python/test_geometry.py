@@ -114,8 +114,11 @@ def test_displacement_matches_reference_and_round_trips(p, b):
     back = g.apply_displacement(g.Pose4.from_numpy(p), d).to_numpy()
     np.testing.assert_allclose(back[:3], b[:3], atol=1e-12)
     assert angle_dist(back[3], b[3]) < 1e-12
-    np.testing.assert_allclose(g.apply_displacement(g.Pose4.from_numpy(p), d).to_numpy()[:3],
-                               ref_apply(p, ref)[:3], atol=1e-12)
+    np.testing.assert_allclose(
+        g.apply_displacement(g.Pose4.from_numpy(p), d).to_numpy()[:3],
+        ref_apply(p, ref)[:3],
+        atol=1e-12,
+    )
 
 
 @SETTINGS
@@ -140,22 +143,48 @@ def test_batched_forms_match_reference(n, seed, broadcast_b):
 
 def test_batched_accepts_float32_int_and_non_contiguous():
     p = np.zeros((6, 8))[:, ::2]  # non-contiguous (6, 4)
-    np.testing.assert_array_equal(g.displacements_in_end_effector(p, np.ones(4, np.float32))[:, :3], 1.0)
+    np.testing.assert_array_equal(
+        g.displacements_in_end_effector(p, np.ones(4, np.float32))[:, :3], 1.0
+    )
     assert g.apply_displacements(np.zeros(4, np.int64), np.zeros(4, np.int32)).shape == (4,)
 
 
 @pytest.mark.parametrize(
     ("fn", "args", "message"),
     [
-        (g.displacements_in_end_effector, (np.zeros((3, 5)), np.zeros(4)), r"displacements_in_end_effector: p: expected shape \(4,\) or \(N, 4\), got \(3, 5\)"),
-        (g.displacements_in_end_effector, (np.zeros((3, 4)), np.zeros((2, 4))), r"p has 3 rows but b has 2"),
-        (g.displacements_in_end_effector, (np.zeros((3, 4)), np.zeros(4, complex)), r"b: expected a real floating-point array, got dtype complex128"),
-        (g.apply_displacements, (np.zeros((2, 4)), np.zeros((2, 4, 1))), r"apply_displacements: d: expected shape \(4,\) or \(N, 4\), got \(2, 4, 1\)"),
-        (g.apply_displacements, (np.zeros((2, 4), bool), np.zeros(4)), r"p: expected a real floating-point array, got dtype bool"),
+        (
+            g.displacements_in_end_effector,
+            (np.zeros((3, 5)), np.zeros(4)),
+            r"displacements_in_end_effector: p: expected shape \(4,\) or \(N, 4\), got \(3, 5\)",
+        ),
+        (
+            g.displacements_in_end_effector,
+            (np.zeros((3, 4)), np.zeros((2, 4))),
+            r"p has 3 rows but b has 2",
+        ),
+        (
+            g.displacements_in_end_effector,
+            (np.zeros((3, 4)), np.zeros(4, complex)),
+            r"b: expected a real floating-point array, got dtype complex128",
+        ),
+        (
+            g.apply_displacements,
+            (np.zeros((2, 4)), np.zeros((2, 4, 1))),
+            r"apply_displacements: d: expected shape \(4,\) or \(N, 4\), got \(2, 4, 1\)",
+        ),
+        (
+            g.apply_displacements,
+            (np.zeros((2, 4), bool), np.zeros(4)),
+            r"p: expected a real floating-point array, got dtype bool",
+        ),
         (g.exp_se3, (np.zeros(5),), r"exp_se3: xi: expected shape \(6,\)"),
         (g.log_se3, (np.eye(3),), r"log_se3: T: expected shape \(4, 4\)"),
         (g.log_se3, (2 * np.eye(4),), r"log_se3: T: expected a rigid transform"),
-        (g.end_effector_from_se3, (np.diag([1.0, 1.0, -1.0, 1.0]),), r"end_effector_from_se3: T: expected a rigid transform"),
+        (
+            g.end_effector_from_se3,
+            (np.diag([1.0, 1.0, -1.0, 1.0]),),
+            r"end_effector_from_se3: T: expected a rigid transform",
+        ),
         (g.end_effector_from_se3, (np.full((4, 4), np.nan),), r"expected finite values"),
         (g.Pose4.from_numpy, (np.zeros(3),), r"Pose4.from_numpy: a: expected shape \(4,\)"),
         (g.Twist, (np.zeros(4), None), r"Twist: v: expected shape \(3,\)"),
@@ -174,8 +203,10 @@ def test_se3_conversions_match_reference_and_invert(p):
     np.testing.assert_allclose(g.end_effector_to_se3(pose), ref_end_effector(p), atol=1e-15)
     np.testing.assert_allclose(g.yaw_frame_to_se3(pose), ref_yaw_frame(p), atol=1e-15)
     np.testing.assert_allclose(g.gripper_down(), np.diag([1.0, -1.0, -1.0, 1.0]))
-    for back in (g.end_effector_from_se3(g.end_effector_to_se3(pose)),
-                 g.yaw_frame_from_se3(g.yaw_frame_to_se3(pose))):
+    for back in (
+        g.end_effector_from_se3(g.end_effector_to_se3(pose)),
+        g.yaw_frame_from_se3(g.yaw_frame_to_se3(pose)),
+    ):
         np.testing.assert_allclose(back.to_numpy()[:3], p[:3], atol=1e-12)
         assert angle_dist(back.theta, p[3]) < 1e-12
         assert -PI <= back.theta < PI

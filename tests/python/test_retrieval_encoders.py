@@ -10,8 +10,17 @@ from rarbot.retrieval import registry
 from rarbot.retrieval.export import example_inputs
 from rarbot.retrieval.registry import Encoder, UnknownEncoderError, build_encoder, register_encoder
 
-ALL = ["dino_vits16", "dino_vits8", "dino_vitb16", "dinov2_vits14", "clip_vitb32", "r3m_rn50",
-       "imagenet_rn50", "colour_shape", "contrastive_rgbd"]
+ALL = [
+    "dino_vits16",
+    "dino_vits8",
+    "dino_vitb16",
+    "dinov2_vits14",
+    "clip_vitb32",
+    "r3m_rn50",
+    "imagenet_rn50",
+    "colour_shape",
+    "contrastive_rgbd",
+]
 
 
 def test_available_lists_the_paper_encoders():
@@ -82,7 +91,9 @@ def test_preprocessing_resolutions_and_normalisation():
     assert clip.size == 224 and clip.interpolation == "bicubic"
     grey = torch.full((1, 128, 128, 3), 255, dtype=torch.uint8)
     x = clip(grey)
-    want = (1.0 - torch.tensor(OPENAI_CLIP_MEAN)) / torch.tensor([0.26862954, 0.26130258, 0.27577711])
+    want = (1.0 - torch.tensor(OPENAI_CLIP_MEAN)) / torch.tensor(
+        [0.26862954, 0.26130258, 0.27577711]
+    )
     assert torch.allclose(x[0, :, 100, 100], want, atol=1e-5)
 
 
@@ -96,6 +107,10 @@ def test_colour_shape_sees_colour_and_height():
     depth[1, 20:40, 20:40] = depth[3, 20:40, 20:40] = 0.45  # 5 cm
     f = enc.encode(rgb, depth)
     same = float(f[0] @ enc.encode(rgb[:1], depth[:1])[0])
-    other_height, other_colour, other_both = float(f[0] @ f[1]), float(f[0] @ f[2]), float(f[0] @ f[3])
+    other_height, other_colour, other_both = (
+        float(f[0] @ f[1]),
+        float(f[0] @ f[2]),
+        float(f[0] @ f[3]),
+    )
     assert same == pytest.approx(1.0)
     assert other_both < min(other_height, other_colour) and max(other_height, other_colour) < 0.9

@@ -13,14 +13,20 @@ from rarbot.retrieval.evaluate import accuracy, confusion, evaluate_encoder, wil
 from rarbot.retrieval.features import extract_features
 from rarbot.retrieval.index import FeatureIndex, FeatureMismatchError
 from rarbot.retrieval.registry import build_encoder
-from rarbot.retrieval.synthetic import CLASSES, ObjectClass, make_synthetic_buffer, make_synthetic_pair
+from rarbot.retrieval.synthetic import (
+    CLASSES,
+    ObjectClass,
+    make_synthetic_buffer,
+    make_synthetic_pair,
+)
 
 
 @pytest.fixture(scope="module")
 def buffers(tmp_path_factory):
     root = tmp_path_factory.mktemp("retrieval")
-    memory, queries = make_synthetic_pair(root, train_instances=2, query_instances=2, size=48,
-                                          num_observations=4)
+    memory, queries = make_synthetic_pair(
+        root, train_instances=2, query_instances=2, size=48, num_observations=4
+    )
     return root, memory, queries
 
 
@@ -43,7 +49,11 @@ def test_extract_features_stores_obs_and_bottleneck(buffers):
     obs, bott = feats[memory.names()[0]]
     assert obs.shape == (4, enc.dim) and bott.shape == (enc.dim,)
     np.testing.assert_allclose(obs, enc.encode(demo.obs_rgb, demo.obs_depth).numpy(), atol=1e-6)
-    np.testing.assert_allclose(bott, enc.encode(demo.bottleneck_rgb[None], demo.bottleneck_depth[None])[0].numpy(), atol=1e-6)
+    np.testing.assert_allclose(
+        bott,
+        enc.encode(demo.bottleneck_rgb[None], demo.bottleneck_depth[None])[0].numpy(),
+        atol=1e-6,
+    )
 
 
 def test_index_refuses_features_of_another_encoder(buffers):
@@ -52,8 +62,15 @@ def test_index_refuses_features_of_another_encoder(buffers):
     extract_features(memory, enc, progress=False)
     index = FeatureIndex.from_buffer(memory, enc.name, enc.weights_hash)
     other = build_encoder("contrastive_rgbd", tiny=True)
-    q = other.encode(*map(lambda a: a[None], (memory.load(memory.names()[0]).bottleneck_rgb,
-                                                memory.load(memory.names()[0]).bottleneck_depth)))
+    q = other.encode(
+        *map(
+            lambda a: a[None],
+            (
+                memory.load(memory.names()[0]).bottleneck_rgb,
+                memory.load(memory.names()[0]).bottleneck_depth,
+            ),
+        )
+    )
     with pytest.raises(FeatureMismatchError):
         index.retrieve(q.numpy(), other.name, other.weights_hash)
     with pytest.raises(BufferNotFoundError):  # never extracted for this encoder + hash
@@ -74,8 +91,14 @@ def test_colour_shape_beats_chance_on_unseen_objects(buffers):
 
 def test_inter_class_queries_give_a_confusion_table(buffers, tmp_path):
     _, memory, _ = buffers
-    inter = make_synthetic_buffer(tmp_path / "inter", "inter", range(200, 201), size=48,
-                                  num_observations=3, classes=[ObjectClass("banana", "bar", 0.15, 0.04, 0.4)])
+    inter = make_synthetic_buffer(
+        tmp_path / "inter",
+        "inter",
+        range(200, 201),
+        size=48,
+        num_observations=3,
+        classes=[ObjectClass("banana", "bar", 0.15, 0.04, 0.4)],
+    )
     results = evaluate_encoder(build_encoder("colour_shape"), memory, inter, progress=False)
     assert accuracy(results, {c.name for c in CLASSES}) == []  # no banana in the memory
     assert set(confusion(results)) == {"banana"}
@@ -85,8 +108,19 @@ def test_inter_class_queries_give_a_confusion_table(buffers, tmp_path):
 def test_eval_retrieval_cli_writes_csv_and_pngs(buffers, tmp_path, capsys):
     root, _, _ = buffers
     out = tmp_path / "eval"
-    rc = cli_main(["eval-retrieval", "--buffer", str(root / "memory"), "--queries", str(root / "queries"),
-                   "--encoders", "colour_shape,contrastive_rgbd", "--out", str(out)])
+    rc = cli_main(
+        [
+            "eval-retrieval",
+            "--buffer",
+            str(root / "memory"),
+            "--queries",
+            str(root / "queries"),
+            "--encoders",
+            "colour_shape,contrastive_rgbd",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     rows = list(csv.DictReader(open(out / "retrieval_accuracy.csv")))
     assert [r["encoder"] for r in rows] == ["colour_shape", "contrastive_rgbd"]

@@ -14,8 +14,15 @@ from rarbot.retrieval.export import example_inputs, export_encoder
 from rarbot.retrieval.registry import build_encoder
 from rarbot.weights.hashing import sha256_file
 
-ENCODERS = ["dino_vits16", "dino_vits8", "dinov2_vits14", "clip_vitb32", "r3m_rn50", "colour_shape",
-            "contrastive_rgbd"]
+ENCODERS = [
+    "dino_vits16",
+    "dino_vits8",
+    "dinov2_vits14",
+    "clip_vitb32",
+    "r3m_rn50",
+    "colour_shape",
+    "contrastive_rgbd",
+]
 
 
 def _load(path):
@@ -49,10 +56,14 @@ def test_export_with_weights_records_their_hash(tmp_path):
 
     path = tmp_path / "w.pth"
     torch.save(build_vit("vit_small_patch16_224", 224, tiny=True).state_dict(), path)
-    m = json.loads(export_encoder("dino_vits16", tmp_path / "out", weights=path, tiny=True).read_text())
+    m = json.loads(
+        export_encoder("dino_vits16", tmp_path / "out", weights=path, tiny=True).read_text()
+    )
     assert m["encoder"]["weights_hash"] == sha256_file(path)
 
 
 def test_export_cli(tmp_path):
-    assert cli_main(["export-encoder", "--encoder", "colour_shape", "--out", str(tmp_path / "e")]) == 0
+    assert (
+        cli_main(["export-encoder", "--encoder", "colour_shape", "--out", str(tmp_path / "e")]) == 0
+    )
     assert (tmp_path / "e" / "model.ts").is_file() and (tmp_path / "e" / "manifest.json").is_file()

@@ -15,13 +15,19 @@ from rarbot.weights.registry import WeightsError
 
 @pytest.fixture(scope="module")
 def buffer(tmp_path_factory):
-    return make_synthetic_buffer(tmp_path_factory.mktemp("train") / "b", "train", range(2), size=32,
-                                 num_observations=4)
+    return make_synthetic_buffer(
+        tmp_path_factory.mktemp("train") / "b", "train", range(2), size=32, num_observations=4
+    )
 
 
 def test_training_lowers_the_infonce_loss_and_loads(buffer, tmp_path):
-    path = train_contrastive(buffer, tmp_path / "enc", TrainConfig(steps=60, demos_per_batch=8, lr=3e-3),
-                             CnnConfig(widths=(8, 16), dim=16), progress=False)
+    path = train_contrastive(
+        buffer,
+        tmp_path / "enc",
+        TrainConfig(steps=60, demos_per_batch=8, lr=3e-3),
+        CnnConfig(widths=(8, 16), dim=16, input_size=32),
+        progress=False,
+    )
     ckpt = torch.load(path, weights_only=True)
     assert ckpt["meta"]["loss_last"] < ckpt["meta"]["loss_first"]
     net, cfg = load_checkpoint(tmp_path / "enc")  # a directory works too
@@ -46,7 +52,21 @@ def test_too_few_demos(tmp_path, buffer):
 @pytest.mark.slow
 def test_train_encoder_cli_exports(buffer, tmp_path):
     out = tmp_path / "enc_contrastive"
-    assert cli_main(["train-encoder", "--buffer", str(buffer.path), "--out", str(out), "--steps", "3",
-                     "--demos-per-batch", "4"]) == 0
+    assert (
+        cli_main(
+            [
+                "train-encoder",
+                "--buffer",
+                str(buffer.path),
+                "--out",
+                str(out),
+                "--steps",
+                "3",
+                "--demos-per-batch",
+                "4",
+            ]
+        )
+        == 0
+    )
     for f in ("encoder.pt", "model.ts", "manifest.json"):
         assert (out / f).is_file()

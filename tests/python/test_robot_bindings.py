@@ -154,14 +154,20 @@ def test_missing_method_and_bad_observation_are_clear_errors():
         def ee_pose(self):
             return (0.0, 0.0, 0.0, 0.0)
 
-    with pytest.raises(TypeError, match=r"Robot.ee_pose\(\) of the Python driver must return rarbot._core.Pose4, got tuple"):
+    with pytest.raises(
+        TypeError,
+        match=r"Robot.ee_pose\(\) of the Python driver must return rarbot._core.Pose4, got tuple",
+    ):
         _core._drive_robot_for_test(WrongType(), 0)
 
     class ForgotReturn(KinematicRobot):
         def move_to(self, target_world):
             self.pose = target_world
 
-    with pytest.raises(TypeError, match=r"move_to\(\) of the Python driver must return rarbot._core.MoveResult, got NoneType"):
+    with pytest.raises(
+        TypeError,
+        match=r"move_to\(\) of the Python driver must return rarbot._core.MoveResult, got NoneType",
+    ):
         _core._drive_robot_for_test(ForgotReturn(), 1)
 
 
@@ -186,11 +192,15 @@ def test_rgbd_image_round_trip_and_checks():
     np.testing.assert_array_equal(again.rgb, rgb)
     assert repr(image) == "RgbdImage(height=6, width=9)"
     assert _core.RgbdImage().empty()
-    with pytest.raises(ValueError, match=r"RgbdImage: rgb: expected shape \(H, W, 3\), got \(6, 9\)"):
+    with pytest.raises(
+        ValueError, match=r"RgbdImage: rgb: expected shape \(H, W, 3\), got \(6, 9\)"
+    ):
         _core.RgbdImage(depth, depth)
     with pytest.raises(ValueError, match=r"RgbdImage: rgb: expected dtype uint8"):
         _core.RgbdImage(rgb.astype(np.float32), depth)
-    with pytest.raises(ValueError, match=r"RgbdImage: depth: expected shape \(6, 9\) \(H, W of rgb\), got \(9, 6\)"):
+    with pytest.raises(
+        ValueError, match=r"RgbdImage: depth: expected shape \(6, 9\) \(H, W of rgb\), got \(9, 6\)"
+    ):
         _core.RgbdImage(rgb, depth.T)
     with pytest.raises(ValueError, match=r"RgbdImage: depth: expected a float dtype"):
         _core.RgbdImage(rgb, np.zeros((6, 9), np.uint16))

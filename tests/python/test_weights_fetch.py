@@ -105,7 +105,9 @@ def test_fetch_registry_entry_prints_unknown_sha(server, tmp_path, monkeypatch, 
 def test_fetch_cli_reports_mismatch_of_published_sha(server, tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("RARBOT_WEIGHTS_DIR", str(tmp_path))
     # CLIP's sha256 is published (in its URL): a different file must be rejected
-    rc = cli_main(["weights", "fetch", "clip_vitb32", "--url", f"{server}/weights.pth", "--no-progress"])
+    rc = cli_main(
+        ["weights", "fetch", "clip_vitb32", "--url", f"{server}/weights.pth", "--no-progress"]
+    )
     assert rc == 1
     assert "sha256 mismatch" in capsys.readouterr().out
     assert _leftovers(tmp_path) == []
@@ -142,4 +144,7 @@ def test_registry_urls_are_official():
         assert w.url.startswith("https://"), w.name
         assert w.sha256 is None or len(w.sha256) == 64
     assert registry.WEIGHTS["clip_vitb32"].sha256 in registry.WEIGHTS["clip_vitb32"].url
-    assert registry.WEIGHTS["imagenet_rn50"].sha256_prefix in registry.WEIGHTS["imagenet_rn50"].filename
+    assert (
+        registry.WEIGHTS["imagenet_rn50"].sha256_prefix
+        in registry.WEIGHTS["imagenet_rn50"].filename
+    )

@@ -32,8 +32,14 @@ def test_dino_pth_layout_loads_and_resamples_pos_embed(tmp_path):
     src = dino_enc.build_vit("vit_small_patch16_224", 224, tiny=True)  # DINO's released 224 grid
     sd = src.state_dict()
     # facebookresearch/dino key layout: raw ViT keys, no head
-    assert {"cls_token", "pos_embed", "patch_embed.proj.weight", "blocks.1.attn.qkv.weight",
-            "blocks.0.mlp.fc2.bias", "norm.weight"} <= sd.keys()
+    assert {
+        "cls_token",
+        "pos_embed",
+        "patch_embed.proj.weight",
+        "blocks.1.attn.qkv.weight",
+        "blocks.0.mlp.fc2.bias",
+        "norm.weight",
+    } <= sd.keys()
     assert not any(k.startswith("head") for k in sd)
     path = tmp_path / "dino_deitsmall16_pretrain.pth"
     torch.save(sd, path)
@@ -80,12 +86,20 @@ def test_wrong_architecture_names_first_offending_key(tmp_path):
     vits16 = dino_enc.build_vit("vit_small_patch16_224", 224, tiny=True)
     path = tmp_path / "s16.pth"
     torch.save(vits16.state_dict(), path)
-    with pytest.raises(WeightsError, match=r"patch_embed\.proj\.weight.*\(48, 3, 16, 16\).*\(48, 3, 8, 8\)"):
+    with pytest.raises(
+        WeightsError, match=r"patch_embed\.proj\.weight.*\(48, 3, 16, 16\).*\(48, 3, 8, 8\)"
+    ):
         build_encoder("dino_vits8", weights=path, tiny=True)
-    with pytest.raises(WeightsError, match=r"\(48, 3, 16, 16\), the model expects \(384, 3, 16, 16\)"):
+    with pytest.raises(
+        WeightsError, match=r"\(48, 3, 16, 16\), the model expects \(384, 3, 16, 16\)"
+    ):
         build_encoder("dino_vits16", weights=path, tiny=False)  # tiny file, full model
-    r3m = {"r3m": {f"module.convnet.{k}": v for k, v in
-                   __import__("torchvision").models.resnet18().state_dict().items()}}
+    r3m = {
+        "r3m": {
+            f"module.convnet.{k}": v
+            for k, v in __import__("torchvision").models.resnet18().state_dict().items()
+        }
+    }
     torch.save(r3m, tmp_path / "r18.pt")
     with pytest.raises(WeightsError, match=r"key 'layer1\.0\.conv1\.weight' has shape"):
         build_encoder("r3m_rn50", weights=tmp_path / "r18.pt", tiny=True)
@@ -95,20 +109,34 @@ def test_wrong_architecture_names_first_offending_key(tmp_path):
 def test_r3m_checkpoint_layout(tmp_path):
     torch.manual_seed(2)
     src = resnet_enc.build_resnet50(tiny=True)
-    ckpt = {"r3m": {**{f"module.convnet.{k}": v for k, v in src.state_dict().items()},
-                    "module.lang_rew.pred.0.weight": torch.zeros(3, 3),
-                    "module.normlayer.mean": torch.zeros(3)}}
+    ckpt = {
+        "r3m": {
+            **{f"module.convnet.{k}": v for k, v in src.state_dict().items()},
+            "module.lang_rew.pred.0.weight": torch.zeros(3, 3),
+            "module.normlayer.mean": torch.zeros(3),
+        }
+    }
     path = tmp_path / "model.pt"
     torch.save(ckpt, path)
     enc = build_encoder("r3m_rn50", weights=path, tiny=True)
     _same_params(enc.features.backbone, src)
     rgb, depth = example_inputs(2)
     # R3M's own forward: 0-255 input, /255, ImageNet normalisation, convnet
-    img = F.interpolate(rgb.permute(0, 3, 1, 2).float(), size=(224, 224), mode="bilinear",
-                        align_corners=False, antialias=True) / 255.0
+    img = (
+        F.interpolate(
+            rgb.permute(0, 3, 1, 2).float(),
+            size=(224, 224),
+            mode="bilinear",
+            align_corners=False,
+            antialias=True,
+        )
+        / 255.0
+    )
     mean = torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1)
     std = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1)
-    assert torch.allclose(enc(rgb, depth), F.normalize(src.eval()((img - mean) / std), dim=-1), atol=1e-5)
+    assert torch.allclose(
+        enc(rgb, depth), F.normalize(src.eval()((img - mean) / std), dim=-1), atol=1e-5
+    )
     bad = tmp_path / "not_r3m.pt"
     torch.save({"r3m": {"conv1.weight": torch.zeros(1)}}, bad)
     with pytest.raises(WeightsError, match="module.convnet"):

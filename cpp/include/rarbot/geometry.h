@@ -7,15 +7,15 @@
 //   the end-effector: origin at the end-effector, z parallel to world z, rotated by theta about z.
 //   The physical gripper (and its wrist camera) points down: T_WE = T_WY * kGripperDown, where
 //   kGripperDown is a rotation by pi about x. All 4-DoF displacements d^E (alignment labels and
-//   network outputs) are expressed in Y: d^E = (R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b - theta_p)).
+//   network outputs) are expressed in Y: d^E = (R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b -
+//   theta_p)).
 // - A twist (v, w) is expressed in the physical end-effector frame E (what a replayed
 //   demonstration streams), and integrated by the exact SE(3) exponential map.
 #pragma once
 
-#include <string>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 
 namespace rarbot {
 

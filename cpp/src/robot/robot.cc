@@ -20,9 +20,9 @@ MoveResult ValidatePose4(const Pose4& pose, std::string_view what) {
 void CheckObservation(const RgbdImage& image, std::string_view source) {
   const std::string where(source);
   if (image.height <= 0 || image.width <= 0) {
-    throw std::invalid_argument(where + ": expected a non-empty RGB-D image, got height=" +
-                                std::to_string(image.height) +
-                                " width=" + std::to_string(image.width));
+    throw std::invalid_argument(
+        where + ": expected a non-empty RGB-D image, got height=" + std::to_string(image.height) +
+        " width=" + std::to_string(image.width));
   }
   const size_t pixels = static_cast<size_t>(image.height) * static_cast<size_t>(image.width);
   if (image.rgb.size() != pixels * 3) {

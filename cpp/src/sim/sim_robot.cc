@@ -43,6 +43,22 @@ bool SimRobot::InWorkspace(const Vec3& p) const {
   return world_->Workspace(config_.workspace_margin).contains(p);
 }
 
+void SimRobot::SetStepCallback(std::function<void()> callback, int period_steps) {
+  if (period_steps < 1) throw std::invalid_argument("SimRobot::SetStepCallback: period_steps must be >= 1");
+  step_callback_ = std::move(callback);
+  callback_period_ = period_steps;
+}
+
+void SimRobot::Step() {
+  world_->Step();
+  if (step_callback_ && ++steps_ % callback_period_ == 0) step_callback_();
+}
+
+void SimRobot::Wait(double seconds) {
+  const int n = static_cast<int>(std::lround(seconds / world_->dt()));
+  for (int i = 0; i < n; ++i) Step();
+}
+
 void SimRobot::Hold() { world_->SetMocapPose(world_->GripperPose()); }
 
 MoveResult SimRobot::move_to(const Pose4& target_world) {
@@ -83,7 +99,7 @@ MoveResult SimRobot::MoveToSE3(const SE3& target) {
     T.linear() = q0.slerp(a, q1).toRotationMatrix();
     T.translation() = (1 - a) * start.translation() + a * p;
     world_->SetMocapPose(T);
-    world_->Step();
+    Step();
   }
   world_->SetMocapPose(target);
   MoveResult r = WaitSettled(target, config_.settle_timeout, generation);
@@ -108,7 +124,7 @@ MoveResult SimRobot::WaitSettled(const SE3& target, double timeout, unsigned gen
       Hold();
       return MoveResult::Fail("stopped");
     }
-    world_->Step();
+    Step();
   }
   std::ostringstream s;
   s.precision(3);
@@ -145,7 +161,7 @@ MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
     }
     T = next;
     world_->SetMocapPose(T);
-    world_->Step();
+    Step();
   }
   last_motion_time_ = world_->time() - t0;
   return MoveResult::Ok();
@@ -160,7 +176,7 @@ void SimRobot::set_gripper(double command) {
   int still = 0;
   for (int i = 0; i < max_steps && still < 10; ++i) {
     if (stop_generation_.load() != generation) return;
-    world_->Step();
+    Step();
     still = (i > 20 && world_->FingerSpeed() < config_.gripper_settle_speed) ? still + 1 : 0;
   }
 }

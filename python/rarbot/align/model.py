@@ -8,8 +8,8 @@ Preprocessing and label de-normalisation are inside the module.
 - FrozenAlignmentNetwork (the paper): the RGB of each image through a frozen pretrained
   backbone (feature map average-pooled to PxP, so the layout the displacement depends on is
   kept), the depth downsampled to SxS, concatenated per image, live and goal concatenated,
-  standardised per dimension with training-set statistics (this is what brings depth and
-  features to the same range), an MLP -> 4 normalised outputs.
+  centred with training-set means and scaled by one factor per group (features, depth), which
+  brings depth to the range of the features, an MLP -> 4 normalised outputs.
 - CompactAlignmentNetwork: a small CNN trained from scratch on goal + live stacked (8 channels).
 
 theta: labels are wrapped into [-pi, pi) and then normalised like x, y, z. The displacements the
@@ -86,7 +86,7 @@ class AlignHead(nn.Module):
 
     def set_input_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         self.in_mean.copy_(mean)
-        self.in_std.copy_(std.clamp_min(1e-4))
+        self.in_std.copy_(std.clamp_min(1e-6))
 
     def forward(self, f_live: torch.Tensor, f_goal: torch.Tensor) -> torch.Tensor:
         x = (torch.cat([f_live, f_goal], dim=1) - self.in_mean) / self.in_std

@@ -39,6 +39,21 @@ def _frozen_arrays(feats, rows):
     return torch.from_numpy(live), torch.from_numpy(goal)
 
 
+def input_stats(live: torch.Tensor, n_rgb: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per-dimension mean and ONE scale per group (backbone features, depth) from the live
+    features of the training pairs, used for both the live and the goal half of the head's input.
+    A group scale (not a per-dimension std) brings depth to the range of the features without
+    blowing up dimensions that hardly vary in training: with one goal image per demonstration,
+    per-dimension goal statistics would come from a handful of images and amplify any new
+    object's goal features by orders of magnitude."""
+    mean = live.mean(0)
+    centred = live - mean
+    std = torch.empty_like(mean)
+    std[:n_rgb] = centred[:, :n_rgb].std().clamp_min(1e-6) if n_rgb else 1.0
+    std[n_rgb:] = centred[:, n_rgb:].std().clamp_min(1e-6) if live.shape[1] > n_rgb else 1.0
+    return mean, std
+
+
 def _augment(rgb: torch.Tensor, depth: torch.Tensor, cfg, gen: torch.Generator):
     """Colour jitter, depth noise and a small random shift (same for the whole batch item)."""
     a = cfg.augment
@@ -110,9 +125,9 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
         cache_dir = out / "features_cache" if cfg.train.cache_features else None
         feats = demo_features(net.encoder, demos, cache_dir, key, cfg.train.feature_batch_size, progress)
         data = {k: _frozen_arrays(feats, v) if len(v) else None for k, v in idx.splits.items()}
-        live, goal = data[D.SPLIT_TRAIN]
-        both = torch.cat([live, goal], 1)
-        net.head.set_input_stats(both.mean(0), both.std(0) if len(both) > 1 else torch.ones(both.shape[1]))
+        live, _ = data[D.SPLIT_TRAIN]
+        mean, std = input_stats(live, net.encoder.dim - cfg.model.depth_size**2)
+        net.head.set_input_stats(torch.cat([mean, mean]), torch.cat([std, std]))
         model = net.head
     else:
         train_depth = np.concatenate([demos[i].obs_depth[j][None] for i, j in idx[D.SPLIT_TRAIN][:2000]])

@@ -47,8 +47,14 @@ def bench_encoder(name: str, batch: int, min_time: float) -> dict:
         enc(rgb, depth)
     flops = counter.get_total_flops() / batch
     sec = _time(lambda: enc(rgb, depth), min_time)
-    return {"encoder": name, "dim": enc.dim, "batch": batch, "images_per_s": batch / sec,
-            "gflop_per_image": flops / 1e9, "achieved_gflops": flops * batch / sec / 1e9}
+    return {
+        "encoder": name,
+        "dim": enc.dim,
+        "batch": batch,
+        "images_per_s": batch / sec,
+        "gflop_per_image": flops / 1e9,
+        "achieved_gflops": flops * batch / sec / 1e9,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,21 +67,31 @@ def main(argv: list[str] | None = None) -> int:
     names = [n for n in args.encoders.split(",") if n]
     unknown = set(names) - set(available_encoders())
     if unknown:
-        raise SystemExit(f"unknown encoders {sorted(unknown)}; available: {', '.join(available_encoders())}")
+        raise SystemExit(
+            f"unknown encoders {sorted(unknown)}; available: {', '.join(available_encoders())}"
+        )
     ref = matmul_gflops()
-    print(f"reference: dense fp32 matmul 1024^3 = {ref:.1f} GFLOP/s, {torch.get_num_threads()} threads")
-    print(f"{'encoder':<17} {'dim':>5} {'img/s':>8} {'GFLOP/img':>10} {'GFLOP/s':>8} {'vs matmul':>9}")
+    print(
+        f"reference: dense fp32 matmul 1024^3 = {ref:.1f} GFLOP/s, {torch.get_num_threads()} threads"
+    )
+    print(
+        f"{'encoder':<17} {'dim':>5} {'img/s':>8} {'GFLOP/img':>10} {'GFLOP/s':>8} {'vs matmul':>9}"
+    )
     rows = []
     for name in names:
         r = bench_encoder(name, args.batch, args.min_time)
         r["ratio_vs_matmul"] = r["achieved_gflops"] / ref if r["gflop_per_image"] > 0 else 0.0
         rows.append(r)
-        print(f"{name:<17} {r['dim']:>5} {r['images_per_s']:>8.1f} {r['gflop_per_image']:>10.3f} "
-              f"{r['achieved_gflops']:>8.1f} {r['ratio_vs_matmul']:>9.2f}", flush=True)
+        print(
+            f"{name:<17} {r['dim']:>5} {r['images_per_s']:>8.1f} {r['gflop_per_image']:>10.3f} "
+            f"{r['achieved_gflops']:>8.1f} {r['ratio_vs_matmul']:>9.2f}",
+            flush=True,
+        )
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "retrieval_bench.json").write_text(
-            json.dumps({"matmul_gflops": ref, "results": rows}, indent=2))
+            json.dumps({"matmul_gflops": ref, "results": rows}, indent=2)
+        )
     return 0
 
 

@@ -67,15 +67,24 @@ def _entries(buffer) -> dict[str, object]:
     return {entry_name(e): e for e in buffer.entries}
 
 
-def evaluate_encoder(encoder: Encoder, memory, queries, batch_size: int = 32,
-                     progress: bool = True, cache: bool = True) -> list[QueryResult]:
+def evaluate_encoder(
+    encoder: Encoder,
+    memory,
+    queries,
+    batch_size: int = 32,
+    progress: bool = True,
+    cache: bool = True,
+) -> list[QueryResult]:
     """One QueryResult per alignment observation of every demonstration in `queries`."""
     if cache:
         extract_features(memory, encoder, batch_size=batch_size, progress=progress)
         index = FeatureIndex.from_buffer(memory, encoder.name, encoder.weights_hash)
     else:
-        index = FeatureIndex(encoder.name, encoder.weights_hash,
-                             compute_features(memory, encoder, batch_size=batch_size, progress=progress))
+        index = FeatureIndex(
+            encoder.name,
+            encoder.weights_hash,
+            compute_features(memory, encoder, batch_size=batch_size, progress=progress),
+        )
     mem = _entries(memory)
     qfeats = compute_features(queries, encoder, batch_size=batch_size, progress=progress)
     results = []
@@ -83,9 +92,21 @@ def evaluate_encoder(encoder: Encoder, memory, queries, batch_size: int = 32,
         obs, _ = qfeats[qname]
         for i, hit in enumerate(index.retrieve(obs, encoder.name, encoder.weights_hash)):
             r = mem[hit.demo]
-            results.append(QueryResult(encoder.name, qname, str(entry.object_id), str(entry.object_class),
-                                       str(entry.split), i, hit.demo, str(r.object_id),
-                                       str(r.object_class), hit.obs_index, hit.score))
+            results.append(
+                QueryResult(
+                    encoder.name,
+                    qname,
+                    str(entry.object_id),
+                    str(entry.object_class),
+                    str(entry.split),
+                    i,
+                    hit.demo,
+                    str(r.object_id),
+                    str(r.object_class),
+                    hit.obs_index,
+                    hit.score,
+                )
+            )
     return results
 
 
@@ -103,8 +124,20 @@ def accuracy(results: list[QueryResult], memory_classes: set[str]) -> list[Accur
         for r in rs:
             per_obj[r.query_object].append(r.correct)
         accs = [float(np.mean(v)) for v in per_obj.values()]
-        out.append(Accuracy(rs[0].encoder, split, len(rs), k, k / len(rs), lo, hi, len(per_obj),
-                            min(accs), max(accs)))
+        out.append(
+            Accuracy(
+                rs[0].encoder,
+                split,
+                len(rs),
+                k,
+                k / len(rs),
+                lo,
+                hi,
+                len(per_obj),
+                min(accs),
+                max(accs),
+            )
+        )
     return out
 
 
@@ -118,7 +151,9 @@ def confusion(results: list[QueryResult]) -> dict[str, Counter]:
 
 def write_csv(path: Path, rows: list) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    dicts = [asdict(r) | ({"correct": r.correct} if isinstance(r, QueryResult) else {}) for r in rows]
+    dicts = [
+        asdict(r) | ({"correct": r.correct} if isinstance(r, QueryResult) else {}) for r in rows
+    ]
     with open(path, "w", newline="") as f:
         if not dicts:
             return
@@ -142,6 +177,7 @@ def write_confusion_csv(path: Path, results: list[QueryResult]) -> None:
 
 def plot_accuracy(path: Path, accs: list[Accuracy], split: str = "intra") -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -155,22 +191,32 @@ def plot_accuracy(path: Path, accs: list[Accuracy], split: str = "intra") -> Non
     ax.set_ylim(0, 1)
     ax.set_ylabel("same-class retrieval accuracy")
     ax.set_title(f"retrieval accuracy ({rows[0].split} queries, Wilson 95% CI)" if rows else "")
-    for xi, a in zip(x, rows):
-        ax.text(xi, min(a.ci_high + 0.02, 0.97), f"{a.accuracy:.2f}\nn={a.n}", ha="center", fontsize=7)
+    for xi, a in zip(x, rows, strict=False):
+        ax.text(
+            xi, min(a.ci_high + 0.02, 0.97), f"{a.accuracy:.2f}\nn={a.n}", ha="center", fontsize=7
+        )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
-def plot_gallery(path: Path, results: dict[str, list[QueryResult]], memory, queries, per_encoder: int = 4) -> None:
+def plot_gallery(
+    path: Path, results: dict[str, list[QueryResult]], memory, queries, per_encoder: int = 4
+) -> None:
     """Rows: encoders; pairs of columns: query observation -> retrieved observation."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     encs = list(results)
-    fig, axes = plt.subplots(len(encs), 2 * per_encoder, figsize=(2 * per_encoder * 1.3, 1.5 * len(encs)),
-                             dpi=110, squeeze=False)
+    fig, axes = plt.subplots(
+        len(encs),
+        2 * per_encoder,
+        figsize=(2 * per_encoder * 1.3, 1.5 * len(encs)),
+        dpi=110,
+        squeeze=False,
+    )
     cache: dict[tuple[int, str], tuple] = {}
 
     def image(buf, name: str, obs: int) -> np.ndarray:
@@ -182,7 +228,11 @@ def plot_gallery(path: Path, results: dict[str, list[QueryResult]], memory, quer
 
     for row, enc in enumerate(encs):
         rs = results[enc]
-        picks = [rs[i] for i in np.linspace(0, len(rs) - 1, min(per_encoder, len(rs))).astype(int)] if rs else []
+        picks = (
+            [rs[i] for i in np.linspace(0, len(rs) - 1, min(per_encoder, len(rs))).astype(int)]
+            if rs
+            else []
+        )
         for j in range(per_encoder):
             for c in range(2):
                 ax = axes[row, 2 * j + c]
@@ -195,18 +245,36 @@ def plot_gallery(path: Path, results: dict[str, list[QueryResult]], memory, quer
                     ax.set_title(f"{r.query_class}", fontsize=7)
                 else:
                     ax.imshow(image(memory, r.retrieved_demo, r.retrieved_obs))
-                    ax.set_title(f"-> {r.retrieved_class} {r.score:.2f}", fontsize=7,
-                                 color="green" if r.correct else "red")
-        axes[row, 0].text(-0.1, 0.5, enc, transform=axes[row, 0].transAxes, rotation=90,
-                          ha="right", va="center", fontsize=8)
+                    ax.set_title(
+                        f"-> {r.retrieved_class} {r.score:.2f}",
+                        fontsize=7,
+                        color="green" if r.correct else "red",
+                    )
+        axes[row, 0].text(
+            -0.1,
+            0.5,
+            enc,
+            transform=axes[row, 0].transAxes,
+            rotation=90,
+            ha="right",
+            va="center",
+            fontsize=8,
+        )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
-def run_evaluation(memory, queries, encoders: list[str], out_dir: Path,
-                   weights: dict[str, str | None] | None = None, tiny: bool = False,
-                   batch_size: int = 32, progress: bool = True) -> tuple[list[Accuracy], dict[str, list[QueryResult]]]:
+def run_evaluation(
+    memory,
+    queries,
+    encoders: list[str],
+    out_dir: Path,
+    weights: dict[str, str | None] | None = None,
+    tiny: bool = False,
+    batch_size: int = 32,
+    progress: bool = True,
+) -> tuple[list[Accuracy], dict[str, list[QueryResult]]]:
     """Evaluates each encoder; writes retrieval_accuracy.csv, queries.csv, confusion.csv,
     retrieval_accuracy.png and retrieval_gallery.png under out_dir."""
     out_dir = Path(out_dir)

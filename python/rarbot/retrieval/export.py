@@ -18,7 +18,9 @@ from rarbot.retrieval.registry import Encoder, build_encoder
 from rarbot.weights.hashing import sha256_file
 
 
-def example_inputs(batch: int = 2, size: int = C.IMAGE_SIZE, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+def example_inputs(
+    batch: int = 2, size: int = C.IMAGE_SIZE, seed: int = 0
+) -> tuple[torch.Tensor, torch.Tensor]:
     g = torch.Generator().manual_seed(seed)
     rgb = torch.randint(0, 256, (batch, size, size, 3), dtype=torch.uint8, generator=g)
     depth = 0.4 + 0.2 * torch.rand(batch, size, size, generator=g)
@@ -36,12 +38,19 @@ def to_torchscript(encoder: Encoder) -> torch.jit.ScriptModule:
         rgb3, depth3 = example_inputs(3, encoder.image_size, seed=1)
         diff = (ts(rgb3, depth3) - encoder(rgb3, depth3)).abs().max().item()
     if diff > 1e-4:
-        raise RuntimeError(f"traced encoder {encoder.name!r} differs from eager by {diff} at batch 3")
+        raise RuntimeError(
+            f"traced encoder {encoder.name!r} differs from eager by {diff} at batch 3"
+        )
     return ts
 
 
-def export_encoder(name: str, out_dir: str | Path, weights: str | Path | None = None,
-                   tiny: bool = False, encoder: Encoder | None = None) -> Path:
+def export_encoder(
+    name: str,
+    out_dir: str | Path,
+    weights: str | Path | None = None,
+    tiny: bool = False,
+    encoder: Encoder | None = None,
+) -> Path:
     """Writes out_dir/model.ts and out_dir/manifest.json; returns the manifest path."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -61,8 +70,10 @@ def export_encoder(name: str, out_dir: str | Path, weights: str | Path | None = 
         "sha256": sha256_file(artifact),
         "config_hash": hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest(),
         "image_size": [size, size],
-        "inputs": [{"name": "rgb", "dtype": "uint8", "shape": ["B", size, size, 3]},
-                   {"name": "depth", "dtype": "float32", "shape": ["B", size, size]}],
+        "inputs": [
+            {"name": "rgb", "dtype": "uint8", "shape": ["B", size, size, 3]},
+            {"name": "depth", "dtype": "float32", "shape": ["B", size, size]},
+        ],
         "outputs": [{"name": "features", "dtype": "float32", "shape": ["B", enc.dim]}],
         "encoder": {"name": enc.name, "weights_hash": enc.weights_hash, "dim": enc.dim},
     }

@@ -25,30 +25,42 @@ def entry_name(entry) -> str:
 
 
 @torch.no_grad()
-def encode_batched(encoder: Encoder, rgb: np.ndarray, depth: np.ndarray, batch_size: int = 32) -> np.ndarray:
+def encode_batched(
+    encoder: Encoder, rgb: np.ndarray, depth: np.ndarray, batch_size: int = 32
+) -> np.ndarray:
     out = []
     for i in range(0, len(rgb), batch_size):
-        out.append(encoder.encode(rgb[i:i + batch_size], depth[i:i + batch_size]).numpy())
+        out.append(encoder.encode(rgb[i : i + batch_size], depth[i : i + batch_size]).numpy())
     return np.concatenate(out, 0) if out else np.zeros((0, encoder.dim), np.float32)
 
 
-def compute_features(buffer, encoder: Encoder, names: Iterable[str] | None = None,
-                     batch_size: int = 32, progress: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def compute_features(
+    buffer,
+    encoder: Encoder,
+    names: Iterable[str] | None = None,
+    batch_size: int = 32,
+    progress: bool = True,
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """{demo name: (obs [I,D] f32, bottleneck [D] f32)} for every (or the named) demonstration."""
     names = [entry_name(e) for e in buffer.entries] if names is None else list(names)
     feats: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for name in tqdm(names, desc=f"features {encoder.name}", unit="demo", disable=not progress):
         bottleneck = buffer.load(name, observations=False)
-        b = encode_batched(encoder, bottleneck.bottleneck_rgb[None], bottleneck.bottleneck_depth[None], 1)
-        obs = [encode_batched(encoder, batch.rgb, batch.depth, batch_size)
-               for batch in buffer.iter_observations(name, batch=batch_size)]
+        b = encode_batched(
+            encoder, bottleneck.bottleneck_rgb[None], bottleneck.bottleneck_depth[None], 1
+        )
+        obs = [
+            encode_batched(encoder, batch.rgb, batch.depth, batch_size)
+            for batch in buffer.iter_observations(name, batch=batch_size)
+        ]
         obs = np.concatenate(obs, 0) if obs else np.zeros((0, encoder.dim), np.float32)
         feats[name] = (obs.astype(np.float32), b[0].astype(np.float32))
     return feats
 
 
-def extract_features(buffer, encoder: Encoder, batch_size: int = 32, progress: bool = True,
-                     overwrite: bool = False) -> str:
+def extract_features(
+    buffer, encoder: Encoder, batch_size: int = 32, progress: bool = True, overwrite: bool = False
+) -> str:
     """Extracts and stores the features of `encoder` in `buffer`; returns the feature key.
     Skips the work when the buffer already holds features for this encoder + weights hash."""
     if not overwrite and has_features(buffer, encoder.name, encoder.weights_hash):

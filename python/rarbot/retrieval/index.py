@@ -24,8 +24,13 @@ class Hit:
 
 
 class FeatureIndex:
-    def __init__(self, encoder: str, weights_hash: str, features: Mapping[str, tuple[np.ndarray, np.ndarray]],
-                 include_bottlenecks: bool = True):
+    def __init__(
+        self,
+        encoder: str,
+        weights_hash: str,
+        features: Mapping[str, tuple[np.ndarray, np.ndarray]],
+        include_bottlenecks: bool = True,
+    ):
         if not features:
             raise ValueError(f"no features for encoder {encoder!r}: the buffer is empty")
         self.encoder = encoder
@@ -68,7 +73,8 @@ class FeatureIndex:
             raise FeatureMismatchError(
                 f"query features from encoder {encoder!r} (weights {weights_hash[:12]}) but the index "
                 f"holds {self.encoder!r} (weights {self.weights_hash[:12]}): extract the buffer's "
-                f"features with the same encoder and weights")
+                f"features with the same encoder and weights"
+            )
 
     def similarities(self, query: np.ndarray, encoder: str, weights_hash: str) -> np.ndarray:
         """[Q, N] cosine similarity of each query with every stored feature."""
@@ -76,7 +82,9 @@ class FeatureIndex:
         q = np.asarray(query, np.float32)
         q = q[None] if q.ndim == 1 else q
         if q.shape[1] != self.dim:
-            raise FeatureMismatchError(f"query features have dim {q.shape[1]}, the index {self.dim}")
+            raise FeatureMismatchError(
+                f"query features have dim {q.shape[1]}, the index {self.dim}"
+            )
         q = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-12)
         return q @ self.features.T
 
@@ -84,8 +92,14 @@ class FeatureIndex:
         """argmax over all stored features, one hit per query (the paper's retrieval)."""
         return [h[0] for h in self.topk(query, encoder, weights_hash, k=1)]
 
-    def topk(self, query: np.ndarray, encoder: str, weights_hash: str, k: int = 5,
-             aggregate: str | None = None) -> list[list[Hit]]:
+    def topk(
+        self,
+        query: np.ndarray,
+        encoder: str,
+        weights_hash: str,
+        k: int = 5,
+        aggregate: str | None = None,
+    ) -> list[list[Hit]]:
         """Top-k per query. aggregate=None ranks observations; "max"/"mean" ranks demonstrations
         by the max / mean similarity over their stored features (obs_index is then the best row)."""
         sims = self.similarities(query, encoder, weights_hash)
@@ -93,8 +107,17 @@ class FeatureIndex:
         for s in sims:
             if aggregate is None:
                 order = np.argsort(-s, kind="stable")[:k]
-                out.append([Hit(self.demo_names[self.row_demo[r]], int(self.row_demo[r]),
-                                int(self.row_obs[r]), float(s[r])) for r in order])
+                out.append(
+                    [
+                        Hit(
+                            self.demo_names[self.row_demo[r]],
+                            int(self.row_demo[r]),
+                            int(self.row_obs[r]),
+                            float(s[r]),
+                        )
+                        for r in order
+                    ]
+                )
                 continue
             if aggregate not in ("max", "mean"):
                 raise ValueError(f"aggregate: expected None, 'max' or 'mean', got {aggregate!r}")
@@ -103,7 +126,9 @@ class FeatureIndex:
                 per = np.full(n, -np.inf)
                 np.maximum.at(per, self.row_demo, s)
             else:
-                per = np.bincount(self.row_demo, weights=s, minlength=n) / np.bincount(self.row_demo, minlength=n)
+                per = np.bincount(self.row_demo, weights=s, minlength=n) / np.bincount(
+                    self.row_demo, minlength=n
+                )
             hits = []
             for d in np.argsort(-per, kind="stable")[:k]:
                 rows = np.nonzero(self.row_demo == d)[0]

@@ -35,14 +35,23 @@ class RgbPreprocess(nn.Module):
         self.size = int(cfg.size)
         self.interpolation = cfg.interpolation
         self.scale = float(cfg.scale)
-        self.register_buffer("mean", torch.tensor(cfg.mean).view(1, 3, 1, 1) * cfg.scale, persistent=False)
-        self.register_buffer("std", torch.tensor(cfg.std).view(1, 3, 1, 1) * cfg.scale, persistent=False)
+        self.register_buffer(
+            "mean", torch.tensor(cfg.mean).view(1, 3, 1, 1) * cfg.scale, persistent=False
+        )
+        self.register_buffer(
+            "std", torch.tensor(cfg.std).view(1, 3, 1, 1) * cfg.scale, persistent=False
+        )
 
     def forward(self, rgb: torch.Tensor) -> torch.Tensor:
         x = rgb.permute(0, 3, 1, 2).float() * (self.scale / 255.0)
         if x.shape[-2] != self.size or x.shape[-1] != self.size:
-            x = F.interpolate(x, size=(self.size, self.size), mode=self.interpolation,
-                              align_corners=False, antialias=True)
+            x = F.interpolate(
+                x,
+                size=(self.size, self.size),
+                mode=self.interpolation,
+                align_corners=False,
+                antialias=True,
+            )
         return (x - self.mean) / self.std
 
 
@@ -50,6 +59,12 @@ def check_images(rgb: torch.Tensor, depth: torch.Tensor) -> None:
     """Clear errors for the encoder contract (eager mode; TorchScript checks shapes itself)."""
     if rgb.dtype != torch.uint8 or rgb.dim() != 4 or rgb.shape[-1] != 3:
         raise ValueError(f"rgb: expected uint8 [B,H,W,3], got {rgb.dtype} {tuple(rgb.shape)}")
-    if depth.dtype != torch.float32 or depth.dim() != 3 or tuple(depth.shape) != tuple(rgb.shape[:3]):
-        raise ValueError(f"depth: expected float32 [B,H,W]={tuple(rgb.shape[:3])}, "
-                         f"got {depth.dtype} {tuple(depth.shape)}")
+    if (
+        depth.dtype != torch.float32
+        or depth.dim() != 3
+        or tuple(depth.shape) != tuple(rgb.shape[:3])
+    ):
+        raise ValueError(
+            f"depth: expected float32 [B,H,W]={tuple(rgb.shape[:3])}, "
+            f"got {depth.dtype} {tuple(depth.shape)}"
+        )

@@ -28,8 +28,14 @@ class UnknownEncoderError(KeyError):
 class Encoder(nn.Module):
     """Any feature extractor, wrapped to the runtime contract."""
 
-    def __init__(self, features: nn.Module, name: str, weights_hash: str, dim: int,
-                 image_size: int = C.IMAGE_SIZE):
+    def __init__(
+        self,
+        features: nn.Module,
+        name: str,
+        weights_hash: str,
+        dim: int,
+        image_size: int = C.IMAGE_SIZE,
+    ):
         super().__init__()
         self.features = features  # (rgb u8 [B,H,W,3], depth f32 [B,H,W]) -> f32 [B,D]
         self.name = name
@@ -76,14 +82,17 @@ class EncoderSpec:
 _REGISTRY: dict[str, EncoderSpec] = {}
 
 
-def register_encoder(name: str, description: str = "", weights: str | None = None,
-                     needs_weights: bool = True) -> Callable[[Builder], Builder]:
+def register_encoder(
+    name: str, description: str = "", weights: str | None = None, needs_weights: bool = True
+) -> Callable[[Builder], Builder]:
     def wrap(builder: Builder) -> Builder:
         if name in _REGISTRY:
             raise ValueError(f"encoder {name!r} registered twice")
-        _REGISTRY[name] = EncoderSpec(name, builder, description or (builder.__doc__ or "").strip(),
-                                      weights, needs_weights)
+        _REGISTRY[name] = EncoderSpec(
+            name, builder, description or (builder.__doc__ or "").strip(), weights, needs_weights
+        )
         return builder
+
     return wrap
 
 
@@ -99,7 +108,9 @@ def available_encoders() -> list[str]:
 def get_spec(name: str) -> EncoderSpec:
     _ensure_builtin()
     if name not in _REGISTRY:
-        raise UnknownEncoderError(f"unknown encoder {name!r}; available: {', '.join(sorted(_REGISTRY))}")
+        raise UnknownEncoderError(
+            f"unknown encoder {name!r}; available: {', '.join(sorted(_REGISTRY))}"
+        )
     return _REGISTRY[name]
 
 
@@ -111,6 +122,7 @@ def resolve_weights(spec: EncoderSpec, weights: str | Path | None) -> Path | Non
         if spec.weights is None:
             raise ValueError(f"encoder {spec.name!r} has no official weights; pass a file")
         from rarbot.weights.registry import resolve
+
         return resolve(spec.weights)
     path = Path(weights).expanduser()
     if path.is_dir() and (path / C.ENCODER_CHECKPOINT_NAME).is_file():  # models/enc_<name>/
@@ -124,12 +136,14 @@ def weights_hash_of(path: Path | None, name: str, tiny: bool, seed: int = 0) -> 
     """sha256 of the weight file; for random init, of a description of the init."""
     if path is not None:
         from rarbot.weights.hashing import sha256_file
+
         return sha256_file(path)
     return hashlib.sha256(f"{name}:random-init:seed={seed}:tiny={tiny}".encode()).hexdigest()
 
 
-def build_encoder(name: str, weights: str | Path | None = None, tiny: bool = False,
-                  seed: int = 0) -> Encoder:
+def build_encoder(
+    name: str, weights: str | Path | None = None, tiny: bool = False, seed: int = 0
+) -> Encoder:
     """The encoder `name` in eval mode. weights: None (random init, seeded), "official" or a path.
     tiny: a 2-block configuration with the same key layout, for tests only."""
     spec = get_spec(name)
@@ -137,5 +151,7 @@ def build_encoder(name: str, weights: str | Path | None = None, tiny: bool = Fal
     with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's RNG
         torch.manual_seed(seed)
         enc = spec.builder(weights=path, tiny=tiny)
-    enc.weights_hash = weights_hash_of(path, name, tiny, seed) if enc.weights_hash == "" else enc.weights_hash
+    enc.weights_hash = (
+        weights_hash_of(path, name, tiny, seed) if enc.weights_hash == "" else enc.weights_hash
+    )
     return enc.eval()

@@ -38,8 +38,15 @@ CLASSES = (
 )
 
 
-def _render(cls: ObjectClass, inst: np.random.Generator, view: np.random.Generator, size: int,
-            hue_jit: float, size_jit: float, h_jit: float):
+def _render(
+    cls: ObjectClass,
+    inst: np.random.Generator,
+    view: np.random.Generator,
+    size: int,
+    hue_jit: float,
+    size_jit: float,
+    h_jit: float,
+):
     yy, xx = np.mgrid[0:size, 0:size].astype(np.float32) / size
     cx, cy = 0.5 + view.uniform(-0.15, 0.15, 2)
     ang = view.uniform(0, np.pi)
@@ -55,7 +62,9 @@ def _render(cls: ObjectClass, inst: np.random.Generator, view: np.random.Generat
         mask = (np.abs(u) < scale / 2) & (np.abs(v) < scale / 3)
     else:  # bar
         mask = (np.abs(u) < scale / 2) & (np.abs(v) < scale / 10)
-    table = np.array([150, 140, 130], np.float32) + view.normal(0, 6, (size, size, 1)).astype(np.float32)
+    table = np.array([150, 140, 130], np.float32) + view.normal(0, 6, (size, size, 1)).astype(
+        np.float32
+    )
     colour = np.array(colorsys.hsv_to_rgb((cls.hue + hue_jit) % 1.0, 0.75, 0.85), np.float32) * 255
     shade = 1.0 - 0.25 * (r / max(scale, 1e-3))[..., None]
     rgb = np.where(mask[..., None], colour * shade, table)
@@ -65,24 +74,61 @@ def _render(cls: ObjectClass, inst: np.random.Generator, view: np.random.Generat
     return rgb, depth + view.normal(0, 1e-3, depth.shape).astype(np.float32)
 
 
-def synthetic_demonstration(cls: ObjectClass, instance: int, split: str, size: int = 64,
-                            num_observations: int = 6, seed: int = 0) -> Demonstration:
+def synthetic_demonstration(
+    cls: ObjectClass,
+    instance: int,
+    split: str,
+    size: int = 64,
+    num_observations: int = 6,
+    seed: int = 0,
+) -> Demonstration:
     inst = np.random.default_rng([seed, instance, sum(map(ord, cls.name))])
-    hue_jit, size_jit, h_jit = inst.uniform(-0.08, 0.08), inst.uniform(0.8, 1.2), inst.uniform(0.8, 1.2)
-    views = [_render(cls, inst, np.random.default_rng([seed, instance, i, sum(map(ord, cls.name))]),
-                     size, hue_jit, size_jit, h_jit) for i in range(num_observations + 1)]
+    hue_jit, size_jit, h_jit = (
+        inst.uniform(-0.08, 0.08),
+        inst.uniform(0.8, 1.2),
+        inst.uniform(0.8, 1.2),
+    )
+    views = [
+        _render(
+            cls,
+            inst,
+            np.random.default_rng([seed, instance, i, sum(map(ord, cls.name))]),
+            size,
+            hue_jit,
+            size_jit,
+            h_jit,
+        )
+        for i in range(num_observations + 1)
+    ]
     n, t = num_observations, 4
     return Demonstration(
-        object_id=f"{cls.name}_{instance:03d}", object_class=cls.name, task="grasp", split=split,
-        bottleneck_pose=np.zeros(4), bottleneck_rgb=views[0][0], bottleneck_depth=views[0][1],
-        obs_rgb=np.stack([v[0] for v in views[1:]]), obs_depth=np.stack([v[1] for v in views[1:]]),
-        obs_pose=inst.normal(size=(n, 4)), obs_label=inst.normal(size=(n, 4)),
-        traj_twist=np.zeros((t, 6)), traj_gripper=np.zeros(t), dt=0.05,
-        attributes={"synthetic": True})
+        object_id=f"{cls.name}_{instance:03d}",
+        object_class=cls.name,
+        task="grasp",
+        split=split,
+        bottleneck_pose=np.zeros(4),
+        bottleneck_rgb=views[0][0],
+        bottleneck_depth=views[0][1],
+        obs_rgb=np.stack([v[0] for v in views[1:]]),
+        obs_depth=np.stack([v[1] for v in views[1:]]),
+        obs_pose=inst.normal(size=(n, 4)),
+        obs_label=inst.normal(size=(n, 4)),
+        traj_twist=np.zeros((t, 6)),
+        traj_gripper=np.zeros(t),
+        dt=0.05,
+        attributes={"synthetic": True},
+    )
 
 
-def make_synthetic_buffer(path: str | Path, split: str, instances: range, size: int = 64,
-                          num_observations: int = 6, classes=CLASSES, seed: int = 0) -> MemoryBuffer:
+def make_synthetic_buffer(
+    path: str | Path,
+    split: str,
+    instances: range,
+    size: int = 64,
+    num_observations: int = 6,
+    classes=CLASSES,
+    seed: int = 0,
+) -> MemoryBuffer:
     """A buffer with one demonstration per (class, instance)."""
     buf = MemoryBuffer.create(path)
     for cls in classes:
@@ -91,11 +137,19 @@ def make_synthetic_buffer(path: str | Path, split: str, instances: range, size: 
     return buf
 
 
-def make_synthetic_pair(root: str | Path, train_instances: int = 3, query_instances: int = 2,
-                        size: int = 64, num_observations: int = 6) -> tuple[MemoryBuffer, MemoryBuffer]:
+def make_synthetic_pair(
+    root: str | Path,
+    train_instances: int = 3,
+    query_instances: int = 2,
+    size: int = 64,
+    num_observations: int = 6,
+) -> tuple[MemoryBuffer, MemoryBuffer]:
     """(memory buffer of training objects, buffer of unseen intra-class query objects)."""
     root = Path(root)
-    memory = make_synthetic_buffer(root / "memory", "train", range(train_instances), size, num_observations)
-    queries = make_synthetic_buffer(root / "queries", "intra",
-                                    range(100, 100 + query_instances), size, num_observations)
+    memory = make_synthetic_buffer(
+        root / "memory", "train", range(train_instances), size, num_observations
+    )
+    queries = make_synthetic_buffer(
+        root / "queries", "intra", range(100, 100 + query_instances), size, num_observations
+    )
     return memory, queries

@@ -36,18 +36,35 @@ def _augment(rgb: torch.Tensor, depth: torch.Tensor, g: torch.Generator, cfg: Tr
     gain = 1 + cfg.brightness * (2 * torch.rand(b, 1, 1, 3, generator=g) - 1)
     x = (x * gain).clamp(0, 255).to(torch.uint8)
     k = int(torch.randint(0, 4, (1,), generator=g))  # the gripper yaw is arbitrary
-    return torch.rot90(x, k, dims=(1, 2)).contiguous(), torch.rot90(depth, k, dims=(1, 2)).contiguous()
+    return torch.rot90(x, k, dims=(1, 2)).contiguous(), torch.rot90(
+        depth, k, dims=(1, 2)
+    ).contiguous()
 
 
-def train_contrastive(buffer, out_dir: str | Path, cfg: TrainConfig = TrainConfig(),
-                      net_cfg: CnnConfig = CnnConfig(), progress: bool = True) -> Path:
+def _stack(data, demos: list[int], obs: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+    rgb = np.stack([data[d][0][i] for d, i in zip(demos, obs, strict=True)])
+    depth = np.stack([data[d][1][i] for d, i in zip(demos, obs, strict=True)])
+    return torch.from_numpy(rgb), torch.from_numpy(depth)
+
+
+def train_contrastive(
+    buffer,
+    out_dir: str | Path,
+    cfg: TrainConfig | None = None,
+    net_cfg: CnnConfig | None = None,
+    progress: bool = True,
+) -> Path:
     """Trains and writes out_dir/encoder.pt; returns its path."""
+    cfg = cfg or TrainConfig()
+    net_cfg = net_cfg or CnnConfig()
     names = [entry_name(e) for e in buffer.entries if not cfg.split or str(e.split) == cfg.split]
     data = [demo_images(buffer, n)[:2] for n in names]
     data = [(r, d) for r, d in data if len(r) >= 2]
     if len(data) < 2:
-        raise ValueError(f"need at least 2 demonstrations with >= 2 observations in split "
-                         f"{cfg.split!r} of the buffer, found {len(data)}")
+        raise ValueError(
+            f"need at least 2 demonstrations with >= 2 observations in split "
+            f"{cfg.split!r} of the buffer, found {len(data)}"
+        )
     g = torch.Generator().manual_seed(cfg.seed)
     torch.manual_seed(cfg.seed)
     net = RgbdCnn(net_cfg)
@@ -58,14 +75,13 @@ def train_contrastive(buffer, out_dir: str | Path, cfg: TrainConfig = TrainConfi
     net.train()
     for _ in tqdm(range(cfg.steps), desc="train-encoder", disable=not progress):
         pick = torch.randperm(len(data), generator=g)[:n].tolist()
-        views = ([], [], [], [])
+        first, second = [], []  # two different observations of each picked demonstration
         for p in pick:
-            rgb, depth = data[p]
-            i, j = torch.randperm(len(rgb), generator=g)[:2].tolist()
-            views[0].append(rgb[i]); views[1].append(depth[i])
-            views[2].append(rgb[j]); views[3].append(depth[j])
-        a = _augment(torch.from_numpy(np.stack(views[0])), torch.from_numpy(np.stack(views[1])), g, cfg)
-        b = _augment(torch.from_numpy(np.stack(views[2])), torch.from_numpy(np.stack(views[3])), g, cfg)
+            i, j = torch.randperm(len(data[p][0]), generator=g)[:2].tolist()
+            first.append(i)
+            second.append(j)
+        a = _augment(*_stack(data, pick, first), g, cfg)
+        b = _augment(*_stack(data, pick, second), g, cfg)
         za = F.normalize(net(*a), dim=1)
         zb = F.normalize(net(*b), dim=1)
         logits = za @ zb.T / cfg.temperature
@@ -78,6 +94,15 @@ def train_contrastive(buffer, out_dir: str | Path, cfg: TrainConfig = TrainConfi
         losses.append(loss.item())
     net.eval()
     path = Path(out_dir) / C.ENCODER_CHECKPOINT_NAME
-    save_checkpoint(net, net_cfg, path, {"train": asdict(cfg), "demos": len(data),
-                                         "loss_first": losses[0], "loss_last": float(np.mean(losses[-20:]))})
+    save_checkpoint(
+        net,
+        net_cfg,
+        path,
+        {
+            "train": asdict(cfg),
+            "demos": len(data),
+            "loss_first": losses[0],
+            "loss_last": float(np.mean(losses[-20:])),
+        },
+    )
     return path

@@ -24,8 +24,7 @@ def main(args: argparse.Namespace) -> int:
         for name, w in sorted(WEIGHTS.items()):
             present = "present" if local_path(name).is_file() else "missing"
             digest = w.sha256 or (f"{w.sha256_prefix}..." if w.sha256_prefix else "unpublished")
-            print(f"  {name:<15} {present:<8} {w.filename:<34} sha256 {digest}\n"
-                  f"  {'':<15} {w.url}")
+            print(f"  {name:<15} {present:<8} {w.filename:<34} sha256 {digest}\n  {'':<15} {w.url}")
         return 0
     try:
         fetch(args.name, force=args.force, progress=not args.no_progress, url=args.url)

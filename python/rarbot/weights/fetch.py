@@ -18,8 +18,14 @@ from rarbot.weights.registry import WeightsError, get_weights_file, local_path
 _CHUNK = 1 << 16
 
 
-def download(url: str, dest: str | Path, sha256: str | None = None,
-             sha256_prefix: str | None = None, progress: bool = True, timeout: float = 60.0) -> str:
+def download(
+    url: str,
+    dest: str | Path,
+    sha256: str | None = None,
+    sha256_prefix: str | None = None,
+    progress: bool = True,
+    timeout: float = 60.0,
+) -> str:
     """Downloads `url` to `dest`; returns the file's sha256. Raises WeightsError on a short read,
     an HTML page where a binary was expected, or a digest that differs from `sha256`/`sha256_prefix`."""
     dest = Path(dest)
@@ -30,12 +36,20 @@ def download(url: str, dest: str | Path, sha256: str | None = None,
         with urllib.request.urlopen(url, timeout=timeout) as resp, open(tmp, "wb") as out:
             ctype = resp.headers.get("Content-Type", "")
             if ctype.startswith("text/html"):
-                raise WeightsError(f"{url} answered with an HTML page, not the weight file "
-                                   f"(a login or confirmation page?); download it by hand to {dest}")
+                raise WeightsError(
+                    f"{url} answered with an HTML page, not the weight file "
+                    f"(a login or confirmation page?); download it by hand to {dest}"
+                )
             total = int(resp.headers.get("Content-Length") or 0) or None
             got = 0
-            with tqdm(total=total, unit="B", unit_scale=True, unit_divisor=1024,
-                      desc=dest.name, disable=not progress) as bar:
+            with tqdm(
+                total=total,
+                unit="B",
+                unit_scale=True,
+                unit_divisor=1024,
+                desc=dest.name,
+                disable=not progress,
+            ) as bar:
                 while True:
                     block = resp.read(_CHUNK)
                     if not block:
@@ -50,11 +64,14 @@ def download(url: str, dest: str | Path, sha256: str | None = None,
             os.fsync(out.fileno())
         digest = h.hexdigest()
         if sha256 is not None and digest != sha256.lower():
-            raise WeightsError(f"sha256 mismatch for {url}: expected {sha256}, got {digest}; "
-                               f"the file was not kept")
+            raise WeightsError(
+                f"sha256 mismatch for {url}: expected {sha256}, got {digest}; the file was not kept"
+            )
         if sha256_prefix is not None and not digest.startswith(sha256_prefix.lower()):
-            raise WeightsError(f"sha256 mismatch for {url}: expected a digest starting "
-                               f"{sha256_prefix}, got {digest}; the file was not kept")
+            raise WeightsError(
+                f"sha256 mismatch for {url}: expected a digest starting "
+                f"{sha256_prefix}, got {digest}; the file was not kept"
+            )
         os.replace(tmp, dest)
         return digest
     except BaseException as exc:  # KeyboardInterrupt included: never leave a partial file
@@ -72,8 +89,9 @@ def fetch(name: str, force: bool = False, progress: bool = True, url: str | None
     if dest.is_file() and not force:
         print(f"{name}: already present at {dest}")
         return dest
-    digest = download(url or w.url, dest, sha256=w.sha256, sha256_prefix=w.sha256_prefix,
-                      progress=progress)
+    digest = download(
+        url or w.url, dest, sha256=w.sha256, sha256_prefix=w.sha256_prefix, progress=progress
+    )
     if w.sha256 is None:
         print(f"{name}: no published sha256; downloaded file has sha256 {digest}")
     print(f"{name}: saved {dest}")

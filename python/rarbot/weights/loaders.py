@@ -19,8 +19,12 @@ from torch import nn
 from rarbot.weights.registry import WeightsError
 
 
-def check_state_dict(module: nn.Module, state_dict: Mapping[str, torch.Tensor], source: str | Path,
-                     ignore: Iterable[str] = ()) -> None:
+def check_state_dict(
+    module: nn.Module,
+    state_dict: Mapping[str, torch.Tensor],
+    source: str | Path,
+    ignore: Iterable[str] = (),
+) -> None:
     """Raises WeightsError naming the first key that is missing, unexpected or of another shape."""
     ignore = set(ignore)
     expected = {k: v for k, v in module.state_dict().items() if k not in ignore}
@@ -28,15 +32,21 @@ def check_state_dict(module: nn.Module, state_dict: Mapping[str, torch.Tensor], 
         if key in ignore:
             continue
         if key not in expected:
-            raise WeightsError(f"{source}: unexpected key {key!r} (shape {tuple(value.shape)}) "
-                               f"for {type(module).__name__}: weights of another architecture?")
+            raise WeightsError(
+                f"{source}: unexpected key {key!r} (shape {tuple(value.shape)}) "
+                f"for {type(module).__name__}: weights of another architecture?"
+            )
         if tuple(expected[key].shape) != tuple(value.shape):
-            raise WeightsError(f"{source}: key {key!r} has shape {tuple(value.shape)}, the model "
-                               f"expects {tuple(expected[key].shape)}: weights of another architecture?")
+            raise WeightsError(
+                f"{source}: key {key!r} has shape {tuple(value.shape)}, the model "
+                f"expects {tuple(expected[key].shape)}: weights of another architecture?"
+            )
     for key, value in expected.items():
         if key not in state_dict:
-            raise WeightsError(f"{source}: missing key {key!r} (model shape {tuple(value.shape)}) "
-                               f"for {type(module).__name__}: weights of another architecture?")
+            raise WeightsError(
+                f"{source}: missing key {key!r} (model shape {tuple(value.shape)}) "
+                f"for {type(module).__name__}: weights of another architecture?"
+            )
 
 
 def load_torch_file(path: str | Path) -> object:
@@ -48,8 +58,9 @@ def load_torch_file(path: str | Path) -> object:
     except pickle.UnpicklingError:
         # Some official checkpoints pickle more than tensors (argparse namespaces in DINO's
         # full training checkpoints); the user chose this file, so load it in full.
-        warnings.warn(f"{path}: not a plain tensor checkpoint; loading with weights_only=False",
-                      stacklevel=2)
+        warnings.warn(
+            f"{path}: not a plain tensor checkpoint; loading with weights_only=False", stacklevel=2
+        )
         return torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:
         raise WeightsError(f"{path}: not a readable torch checkpoint ({exc})") from exc
@@ -68,13 +79,18 @@ def load_dino(model: nn.Module, path: str | Path) -> None:
     if not isinstance(sd, Mapping):
         raise WeightsError(f"{path}: expected a state dict, got {type(sd).__name__}")
     if "teacher" in sd:  # full DINO checkpoint: keep the teacher's backbone
-        sd = {k.removeprefix("module.").removeprefix("backbone."): v for k, v in sd["teacher"].items()
-              if not k.removeprefix("module.").startswith("head.")}
+        sd = {
+            k.removeprefix("module.").removeprefix("backbone."): v
+            for k, v in sd["teacher"].items()
+            if not k.removeprefix("module.").startswith("head.")
+        }
     key = "patch_embed.proj.weight"
     want = tuple(model.state_dict()[key].shape)
     if key in sd and tuple(sd[key].shape) != want:  # timm would silently resample the patch size
-        raise WeightsError(f"{path}: key {key!r} has shape {tuple(sd[key].shape)}, the model "
-                           f"expects {want}: weights of another architecture?")
+        raise WeightsError(
+            f"{path}: key {key!r} has shape {tuple(sd[key].shape)}, the model "
+            f"expects {want}: weights of another architecture?"
+        )
     filtered = checkpoint_filter_fn(_float(sd), model)
     check_state_dict(model, filtered, path)
     model.load_state_dict(filtered, strict=True)
@@ -101,8 +117,10 @@ def load_openai_clip_visual(visual: nn.Module, path: str | Path) -> None:
         raise WeightsError(f"{path}: no 'visual.*' keys: not an OpenAI CLIP checkpoint")
     key = "visual.positional_embedding"
     if tuple(sd[key].shape[1:]) != tuple(visual.positional_embedding.shape[1:]):
-        raise WeightsError(f"{path}: key {key!r} has shape {tuple(sd[key].shape)}, the model "
-                           f"expects {tuple(visual.positional_embedding.shape)}: another architecture?")
+        raise WeightsError(
+            f"{path}: key {key!r} has shape {tuple(sd[key].shape)}, the model "
+            f"expects {tuple(visual.positional_embedding.shape)}: another architecture?"
+        )
     resize_pos_embed(sd, types.SimpleNamespace(visual=visual))  # 224 grid -> the model's grid
     sd = {k.removeprefix("visual."): v for k, v in sd.items()}
     check_state_dict(visual, sd, path)
@@ -117,10 +135,12 @@ def load_r3m(resnet: nn.Module, path: str | Path) -> None:
     if not isinstance(sd, Mapping):
         raise WeightsError(f"{path}: expected R3M's checkpoint dict with an 'r3m' state dict")
     prefix = "module.convnet."
-    conv = {k[len(prefix):]: v for k, v in sd.items() if k.startswith(prefix)}
+    conv = {k[len(prefix) :]: v for k, v in sd.items() if k.startswith(prefix)}
     if not conv:
         first = next(iter(sd), None)
-        raise WeightsError(f"{path}: no {prefix!r} keys (first key {first!r}): not an R3M checkpoint")
+        raise WeightsError(
+            f"{path}: no {prefix!r} keys (first key {first!r}): not an R3M checkpoint"
+        )
     conv = {k: v for k, v in conv.items() if not k.startswith("fc.")}
     check_state_dict(resnet, conv, path)
     resnet.load_state_dict(_float(conv), strict=True)

@@ -5,12 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include <unsupported/Eigen/MatrixFunctions>
-
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
 namespace rarbot {
@@ -24,7 +23,9 @@ class GeometryProperty : public ::testing::Test {
  protected:
   std::mt19937_64 rng{20240613};
 
-  double Uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+  double Uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  }
 
   Pose4 RandomPose() {
     return {Uniform(-1.0, 1.0), Uniform(-1.0, 1.0), Uniform(0.0, 1.0), Uniform(-kPi, kPi)};
@@ -40,9 +41,12 @@ class GeometryProperty : public ::testing::Test {
   // are fragile.
   double RandomAngle() {
     switch (std::uniform_int_distribution<int>(0, 3)(rng)) {
-      case 0: return std::pow(10.0, Uniform(-12.0, -1.0));
-      case 1: return kPi - std::pow(10.0, Uniform(-10.0, -1.0));
-      default: return Uniform(0.0, kPi);
+      case 0:
+        return std::pow(10.0, Uniform(-12.0, -1.0));
+      case 1:
+        return kPi - std::pow(10.0, Uniform(-10.0, -1.0));
+      default:
+        return Uniform(0.0, kPi);
     }
   }
 
@@ -54,7 +58,9 @@ class GeometryProperty : public ::testing::Test {
   }
 };
 
-double MaxAbs(const SE3& a, const SE3& b) { return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff(); }
+double MaxAbs(const SE3& a, const SE3& b) {
+  return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff();
+}
 
 // Independent reference for ExpSE3: the 4x4 matrix exponential (Pade approximant with
 // scaling and squaring) of the se(3) element [[w]x v; 0 0].
@@ -153,7 +159,8 @@ TEST_F(GeometryProperty, EndEffectorFromSE3DropsRollAndPitchOnly) {
   for (int i = 0; i < 200; ++i) {
     const Pose4 p = RandomPose();
     SE3 T = EndEffectorToSE3(p);
-    T.linear() = T.linear() * Eigen::AngleAxisd(Uniform(-0.5, 0.5), Vec3::UnitX()).toRotationMatrix();
+    T.linear() =
+        T.linear() * Eigen::AngleAxisd(Uniform(-0.5, 0.5), Vec3::UnitX()).toRotationMatrix();
     ExpectPoseNear(EndEffectorFromSE3(T), p, kTol);
   }
 }
@@ -229,7 +236,8 @@ TEST_F(GeometryProperty, LogOfExpIsIdentityInsideInjectivityRadius) {
     xi << Vec3(Uniform(-2, 2), Uniform(-2, 2), Uniform(-2, 2)),
         std::min(RandomAngle(), kPi - 1e-6) * RandomUnit();
     const Vec6 back = LogSE3(ExpSE3(xi));
-    ASSERT_LT((back - xi).cwiseAbs().maxCoeff(), 1e-8) << xi.transpose() << "\n" << back.transpose();
+    ASSERT_LT((back - xi).cwiseAbs().maxCoeff(), 1e-8) << xi.transpose() << "\n"
+                                                       << back.transpose();
   }
 }
 

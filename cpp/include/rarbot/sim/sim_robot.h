@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 
 #include "rarbot/robot.h"
@@ -46,6 +47,14 @@ class SimRobot : public Robot {
   void set_gripper(double command) override;
   void stop() override;
 
+  // Calls `callback` every `period_steps` physics steps that a command of this robot takes
+  // (e.g. to record a video at a frame rate: period = 1 / (fps * dt)); an empty callback
+  // removes it. The callback runs on the calling thread, inside the command.
+  void SetStepCallback(std::function<void()> callback, int period_steps);
+
+  // Steps physics for `seconds` with the current targets (the step callback runs).
+  void Wait(double seconds);
+
   // Full-SE(3) version of move_to (used by scripted demonstrations that tilt the gripper).
   MoveResult MoveToSE3(const SE3& target_T_WE);
 
@@ -61,12 +70,16 @@ class SimRobot : public Robot {
   bool InWorkspace(const Vec3& p) const;
   MoveResult WaitSettled(const SE3& target, double timeout, unsigned generation);
   void Hold();
+  void Step();  // one physics step, plus the step callback when due
 
   std::shared_ptr<World> world_;
   std::shared_ptr<Renderer> renderer_;
   SimRobotConfig config_;
   std::atomic<unsigned> stop_generation_{0};
   double last_motion_time_ = 0;
+  std::function<void()> step_callback_;
+  int callback_period_ = 1;
+  long long steps_ = 0;
 };
 
 }  // namespace rarbot::sim

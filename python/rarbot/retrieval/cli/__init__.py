@@ -15,11 +15,19 @@ def open_buffer(path: str | Path):
 
 def add_weights_argument(parser: argparse.ArgumentParser, many: bool = False) -> None:
     if many:
-        parser.add_argument("--weights", default="", help="per encoder: NAME=official|PATH[,NAME=...]; "
-                            "encoders not named use random init (their hash says so)")
+        parser.add_argument(
+            "--weights",
+            default="",
+            help="per encoder: NAME=official|PATH[,NAME=...]; "
+            "encoders not named use random init (their hash says so)",
+        )
     else:
-        parser.add_argument("--weights", default=None, help="'official' (the registry's file, see "
-                            "`rarbot weights list`), a file, or omitted for random init")
+        parser.add_argument(
+            "--weights",
+            default=None,
+            help="'official' (the registry's file, see "
+            "`rarbot weights list`), a file, or omitted for random init",
+        )
 
 
 def parse_weights_map(text: str) -> dict[str, str]:

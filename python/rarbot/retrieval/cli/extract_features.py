@@ -20,6 +20,8 @@ def main(args: argparse.Namespace) -> int:
     from rarbot.retrieval.registry import build_encoder
 
     enc = build_encoder(args.encoder, weights=args.weights)
-    key = extract_features(open_buffer(args.buffer), enc, batch_size=args.batch_size, overwrite=args.overwrite)
+    key = extract_features(
+        open_buffer(args.buffer), enc, batch_size=args.batch_size, overwrite=args.overwrite
+    )
     print(f"features {key} in {args.buffer}")
     return 0

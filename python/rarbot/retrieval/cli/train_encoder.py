@@ -21,9 +21,11 @@ def main(args: argparse.Namespace) -> int:
     from rarbot.retrieval.export import export_encoder
     from rarbot.retrieval.train import TrainConfig, train_contrastive
 
-    ckpt = train_contrastive(open_buffer(args.buffer), args.out,
-                             TrainConfig(steps=args.steps, demos_per_batch=args.demos_per_batch,
-                                         split=args.split))
+    ckpt = train_contrastive(
+        open_buffer(args.buffer),
+        args.out,
+        TrainConfig(steps=args.steps, demos_per_batch=args.demos_per_batch, split=args.split),
+    )
     print(f"wrote {ckpt}")
     if not args.no_export:
         print(f"wrote {export_encoder('contrastive_rgbd', args.out, weights=ckpt)}")

@@ -18,8 +18,14 @@ TINY = dict(depth=2, embed_dim=48, num_heads=2)  # same key layout, tests only
 
 
 def build_vit(timm_name: str, img_size: int, tiny: bool, **kwargs):
-    return timm.create_model(timm_name, pretrained=False, num_classes=0, img_size=img_size,
-                             **(TINY if tiny else {}), **kwargs)
+    return timm.create_model(
+        timm_name,
+        pretrained=False,
+        num_classes=0,
+        img_size=img_size,
+        **(TINY if tiny else {}),
+        **kwargs,
+    )
 
 
 def _dino(name: str, timm_name: str, size: int, weights: Path | None, tiny: bool, **kw) -> Encoder:
@@ -30,8 +36,9 @@ def _dino(name: str, timm_name: str, size: int, weights: Path | None, tiny: bool
     return Encoder(RgbBackbone(pre, vit), name, "", vit.num_features)
 
 
-@register_encoder("dino_vits16", "DINO ViT-S/16 CLS token at 128x128 (the paper's choice)",
-                  weights="dino_vits16")
+@register_encoder(
+    "dino_vits16", "DINO ViT-S/16 CLS token at 128x128 (the paper's choice)", weights="dino_vits16"
+)
 def dino_vits16(weights: Path | None = None, tiny: bool = False) -> Encoder:
     return _dino("dino_vits16", "vit_small_patch16_224", C.IMAGE_SIZE, weights, tiny)
 

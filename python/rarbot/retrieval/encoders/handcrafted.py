@@ -37,15 +37,25 @@ class ColourShapeStats(nn.Module):
         # joint colour histogram over object pixels
         q = (rgb.reshape(b, h * w, 3).long() * COLOUR_BINS) // 256
         idx = (q[..., 0] * COLOUR_BINS + q[..., 1]) * COLOUR_BINS + q[..., 2]
-        colour = torch.zeros(b, COLOUR_BINS ** 3, dtype=torch.float32, device=rgb.device)
+        colour = torch.zeros(b, COLOUR_BINS**3, dtype=torch.float32, device=rgb.device)
         colour = colour.scatter_add(1, idx, mask)
         # object height histogram
         hb = (height / HEIGHT_MAX_M * HEIGHT_BINS).long().clamp(0, HEIGHT_BINS - 1)
         heights = torch.zeros(b, HEIGHT_BINS, dtype=torch.float32, device=rgb.device)
         heights = heights.scatter_add(1, hb, mask)
         # area and elongation from the second moments of the mask
-        ys = torch.arange(h, dtype=torch.float32, device=rgb.device).view(h, 1).expand(h, w).reshape(1, h * w)
-        xs = torch.arange(w, dtype=torch.float32, device=rgb.device).view(1, w).expand(h, w).reshape(1, h * w)
+        ys = (
+            torch.arange(h, dtype=torch.float32, device=rgb.device)
+            .view(h, 1)
+            .expand(h, w)
+            .reshape(1, h * w)
+        )
+        xs = (
+            torch.arange(w, dtype=torch.float32, device=rgb.device)
+            .view(1, w)
+            .expand(h, w)
+            .reshape(1, h * w)
+        )
         n = area.clamp(min=1.0)
         my = (mask * ys).sum(1, keepdim=True) / n
         mx = (mask * xs).sum(1, keepdim=True) / n
@@ -53,7 +63,7 @@ class ColourShapeStats(nn.Module):
         sxx = (mask * (xs - mx) ** 2).sum(1) / n.squeeze(1)
         sxy = (mask * (ys - my) * (xs - mx)).sum(1) / n.squeeze(1)
         tr = sxx + syy
-        disc = torch.sqrt(((sxx - syy) ** 2 + 4 * sxy ** 2).clamp(min=0.0))
+        disc = torch.sqrt(((sxx - syy) ** 2 + 4 * sxy**2).clamp(min=0.0))
         l1 = (tr + disc) / 2
         l2 = (tr - disc) / 2
         elong = l2.clamp(min=0.0) / l1.clamp(min=1e-6)
@@ -65,14 +75,20 @@ class ColourShapeStats(nn.Module):
         return torch.cat([hell(colour), hell(heights), torch.sqrt(shape)], dim=1)
 
 
-DIM = COLOUR_BINS ** 3 + HEIGHT_BINS + 2
+DIM = COLOUR_BINS**3 + HEIGHT_BINS + 2
 
 
-@register_encoder("colour_shape", "hand-crafted colour histogram + depth-shape statistics (no weights)",
-                  needs_weights=False)
+@register_encoder(
+    "colour_shape",
+    "hand-crafted colour histogram + depth-shape statistics (no weights)",
+    needs_weights=False,
+)
 def colour_shape(weights: Path | None = None, tiny: bool = False) -> Encoder:
     if weights is not None:
         raise ValueError("encoder 'colour_shape' has no weights")
     import hashlib
+
     cfg = f"colour_shape:v1:{COLOUR_BINS}:{HEIGHT_BINS}:{HEIGHT_MAX_M}:{OBJECT_MIN_HEIGHT_M}:{TABLE_QUANTILE}"
-    return Encoder(ColourShapeStats(), "colour_shape", hashlib.sha256(cfg.encode()).hexdigest(), DIM)
+    return Encoder(
+        ColourShapeStats(), "colour_shape", hashlib.sha256(cfg.encode()).hexdigest(), DIM
+    )

@@ -30,12 +30,15 @@ def _resnet(name: str, loader, weights: Path | None, tiny: bool) -> Encoder:
     return Encoder(RgbBackbone(pre, net), name, "", 2048)
 
 
-@register_encoder("r3m_rn50", "R3M ResNet-50 (Ego4D, robotics-focused), 224x224", weights="r3m_rn50")
+@register_encoder(
+    "r3m_rn50", "R3M ResNet-50 (Ego4D, robotics-focused), 224x224", weights="r3m_rn50"
+)
 def r3m_rn50(weights: Path | None = None, tiny: bool = False) -> Encoder:
     return _resnet("r3m_rn50", load_r3m, weights, tiny)
 
 
-@register_encoder("imagenet_rn50", "torchvision ResNet-50 (ImageNet supervised), 224x224",
-                  weights="imagenet_rn50")
+@register_encoder(
+    "imagenet_rn50", "torchvision ResNet-50 (ImageNet supervised), 224x224", weights="imagenet_rn50"
+)
 def imagenet_rn50(weights: Path | None = None, tiny: bool = False) -> Encoder:
     return _resnet("imagenet_rn50", load_torchvision, weights, tiny)

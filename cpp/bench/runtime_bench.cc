@@ -1,0 +1,280 @@
+// Runtime benchmarks. Figures, never assertions; each beside a reference from the same run:
+//  - Retrieve/N: exact cosine retrieval over N x 256 features vs the memory-bandwidth bound
+//    (bytes scanned / copy bandwidth of a memcpy of the same size, measured in the same run).
+//  - ServoStep: one servo iteration of the real ServoLoop (observe, encode, retrieve, align,
+//    command), its split into encode / retrieve / align / command ms, and heap allocations per
+//    step MEASURED by counting every global operator new in this binary, split by phase.
+//    With --models DIR (DIR/encoder, DIR/align: TorchScript exports, e.g. written by
+//    python -m rarbot.bench.runtime_bench) the LibTorch models run; otherwise analytic ones.
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <new>
+#include <random>
+#include <type_traits>
+#include <string>
+#include <vector>
+
+#include "rarbot/runtime/adapters.h"
+#include "rarbot/runtime/feature_index.h"
+#include "rarbot/runtime/servo_loop.h"
+
+// ---- allocation counting: every global operator new of the process (LibTorch's included) ----
+// GCC pairs the replaced operators with malloc/free and then flags its own inlined pairing
+// (new -> free) as mismatched; here the pairing is the definition of the replacement.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long long> g_news{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  g_news.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return ::operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  g_news.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return ::operator new(n, t); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  g_news.fetch_add(1, std::memory_order_relaxed);
+  void* p = nullptr;
+  if (posix_memalign(&p, std::max(sizeof(void*), static_cast<std::size_t>(a)), n ? n : 1) != 0) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return ::operator new(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace rarbot;
+using namespace rarbot::runtime;
+using Clock = std::chrono::steady_clock;
+
+std::string g_models_dir;
+constexpr int kImage = 128;
+
+RowMajorMatrixXf RandomFeatures(Eigen::Index n, Eigen::Index d) {
+  std::mt19937 gen(1);
+  std::normal_distribution<float> g;
+  RowMajorMatrixXf f(n, d);
+  for (Eigen::Index i = 0; i < f.size(); ++i) f.data()[i] = g(gen);
+  return f;
+}
+
+// ---- retrieval vs the bandwidth bound ----
+void BM_Retrieve(benchmark::State& state) {
+  const Eigen::Index n = state.range(0), d = 256;
+  ExactCosineIndex index(RandomFeatures(n, d), std::vector<int>(static_cast<std::size_t>(n), 0));
+  std::vector<float> q(static_cast<std::size_t>(d), 0.1f);
+  q[3] = 1.0f;
+  std::vector<SearchHit> hits(1);
+  // Same-run reference: memcpy of the same number of bytes (capped at 256 MiB: the bandwidth
+  // is flat beyond the caches), best of 5.
+  const std::size_t bytes = index.BytesScanned(), copy_bytes = std::min<std::size_t>(bytes, 256u << 20);
+  std::vector<char> src(copy_bytes, 1), dst(copy_bytes);
+  double best_copy = 1e30;
+  for (int r = 0; r < 5; ++r) {
+    const auto t0 = Clock::now();
+    std::memcpy(dst.data(), src.data(), copy_bytes);
+    benchmark::DoNotOptimize(dst.data());
+    best_copy = std::min(best_copy, std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  const double copy_bw = copy_bytes / best_copy;  // bytes/s
+  const long long news0 = g_news.load();
+  for (auto _ : state) {
+    index.Search(q, 1, hits);
+    benchmark::DoNotOptimize(hits.data());
+  }
+  state.counters["allocs_per_query"] = double(g_news.load() - news0) / state.iterations();
+  state.counters["scan_Bps"] = benchmark::Counter(double(bytes), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["copy_Bps"] = copy_bw;
+  state.counters["bound_us"] = 1e6 * double(bytes) / copy_bw;
+  state.SetBytesProcessed(static_cast<int64_t>(bytes) * state.iterations());
+}
+BENCHMARK(BM_Retrieve)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMicrosecond);
+
+// ---- one servo step ----
+RgbdImage BenchImage(unsigned seed) {
+  RgbdImage img(kImage, kImage);
+  std::mt19937 gen(seed);
+  for (auto& v : img.rgb) v = static_cast<std::uint8_t>(gen() & 0xff);
+  for (auto& v : img.depth) v = 0.3f + 0.001f * static_cast<float>(gen() % 100);
+  return img;
+}
+
+class BenchRobot final : public Robot {
+ public:
+  RgbdImage view = BenchImage(7);
+  Pose4 pose{0.4, 0.0, 0.3, 0.0};
+  RgbdImage observe() override { return view; }  // a copy, as a camera driver returns one
+  Pose4 ee_pose() override { return pose; }
+  MoveResult move_to(const Pose4&) override { return MoveResult::Ok(); }  // stays: a steady state
+  MoveResult apply_twist(const Twist&, double) override { return MoveResult::Ok(); }
+  void set_gripper(double) override {}
+  void stop() override {}
+};
+
+class AnalyticEncoder final : public Encoder {
+ public:
+  int Dim() const override { return 256; }
+  void Encode(const RgbdImage& img, std::span<float> out) override {
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = img.depth[i] + float(img.rgb[i]) * 1e-3f;
+  }
+  int ImageHeight() const override { return kImage; }
+  int ImageWidth() const override { return kImage; }
+  std::string EncoderName() const override { return "analytic"; }
+  std::string WeightsHash() const override { return "0"; }
+};
+class AnalyticAligner final : public AlignmentPredictor {
+ public:
+  Pose4 Predict(const RgbdImage& a, const RgbdImage& b) override { return {1e-3 * (a.depth[0] - b.depth[0]), 0.02, 0, 0.1}; }
+  int ImageHeight() const override { return kImage; }
+  int ImageWidth() const override { return kImage; }
+  std::string Name() const override { return "analytic"; }
+};
+
+// Counts the allocations of each phase (decorators snapshot the global counter).
+struct PhaseAllocs {
+  long long encode = 0, align = 0, robot = 0;
+};
+class CountingEncoder final : public Encoder {
+ public:
+  CountingEncoder(Encoder& e, PhaseAllocs& c) : e_(e), c_(c) {}
+  int Dim() const override { return e_.Dim(); }
+  void Encode(const RgbdImage& img, std::span<float> out) override {
+    const long long n0 = g_news.load();
+    e_.Encode(img, out);
+    c_.encode += g_news.load() - n0;
+  }
+  int ImageHeight() const override { return e_.ImageHeight(); }
+  int ImageWidth() const override { return e_.ImageWidth(); }
+  std::string EncoderName() const override { return e_.EncoderName(); }
+  std::string WeightsHash() const override { return e_.WeightsHash(); }
+
+ private:
+  Encoder& e_;
+  PhaseAllocs& c_;
+};
+class CountingAligner final : public AlignmentPredictor {
+ public:
+  CountingAligner(AlignmentPredictor& a, PhaseAllocs& c) : a_(a), c_(c) {}
+  Pose4 Predict(const RgbdImage& l, const RgbdImage& g) override {
+    const long long n0 = g_news.load();
+    Pose4 d = a_.Predict(l, g);
+    c_.align += g_news.load() - n0;
+    return d;
+  }
+  int ImageHeight() const override { return a_.ImageHeight(); }
+  int ImageWidth() const override { return a_.ImageWidth(); }
+  std::string Name() const override { return a_.Name(); }
+
+ private:
+  AlignmentPredictor& a_;
+  PhaseAllocs& c_;
+};
+class CountingRobot final : public Robot {
+ public:
+  CountingRobot(Robot& r, PhaseAllocs& c) : r_(r), c_(c) {}
+  RgbdImage observe() override { return Count([&] { return r_.observe(); }); }
+  Pose4 ee_pose() override { return Count([&] { return r_.ee_pose(); }); }
+  MoveResult move_to(const Pose4& p) override { return Count([&] { return r_.move_to(p); }); }
+  MoveResult move_by(const Pose4& d) override { return Count([&] { return r_.move_by(d); }); }
+  MoveResult apply_twist(const Twist& t, double dt) override { return Count([&] { return r_.apply_twist(t, dt); }); }
+  void set_gripper(double c) override { r_.set_gripper(c); }
+  void stop() override { r_.stop(); }
+
+ private:
+  template <typename F>
+  std::invoke_result_t<F> Count(F f) {
+    const long long n0 = g_news.load();
+    auto r = f();
+    c_.robot += g_news.load() - n0;
+    return r;
+  }
+  Robot& r_;
+  PhaseAllocs& c_;
+};
+
+void BM_ServoStep(benchmark::State& state) {
+  const bool torch = !g_models_dir.empty();
+  std::shared_ptr<Encoder> encoder;
+  std::shared_ptr<AlignmentPredictor> aligner;
+  if (torch) {
+    encoder = LoadEncoder(g_models_dir + "/encoder", 1);
+    aligner = LoadAlignmentPredictor(g_models_dir + "/align", 1);
+  } else {
+    encoder = std::make_shared<AnalyticEncoder>();
+    aligner = std::make_shared<AnalyticAligner>();
+  }
+  const Eigen::Index rows = state.range(0);
+  std::vector<Demo> demos(10);
+  for (std::size_t i = 0; i < demos.size(); ++i) demos[i].bottleneck = BenchImage(100 + unsigned(i));
+  std::vector<int> row_demo(static_cast<std::size_t>(rows));
+  for (Eigen::Index i = 0; i < rows; ++i) row_demo[size_t(i)] = int(i % 10);
+  ExactCosineIndex index(RandomFeatures(rows, encoder->Dim()), row_demo);
+  PhaseAllocs phase;
+  CountingEncoder cenc(*encoder, phase);
+  CountingAligner calign(*aligner, phase);
+  AlignConfig config;
+  config.max_iterations = 1;  // one Run() = one servo step
+  ServoLoop loop(cenc, index, demos, calign, config, {});
+  BenchRobot bench_robot;
+  CountingRobot robot(bench_robot, phase);
+  EpisodeRecord record;
+  for (int w = 0; w < 3; ++w) loop.Run(robot, record);  // warm-up (LibTorch profiling runs)
+  phase = {};
+  double enc = 0, ret = 0, ali = 0, cmd = 0;
+  const long long news0 = g_news.load();
+  for (auto _ : state) {
+    loop.Run(robot, record);
+    const IterationRecord& it = record.iterations[0];
+    enc += it.encode_ms, ret += it.retrieve_ms, ali += it.align_ms, cmd += it.command_ms;
+  }
+  const double n = double(state.iterations());
+  const double total_allocs = double(g_news.load() - news0) / n;
+  state.counters["encode_ms"] = enc / n;
+  state.counters["retrieve_ms"] = ret / n;
+  state.counters["align_ms"] = ali / n;
+  state.counters["command_ms"] = cmd / n;
+  state.counters["allocs_step"] = total_allocs;
+  state.counters["allocs_encode"] = double(phase.encode) / n;
+  state.counters["allocs_align"] = double(phase.align) / n;
+  state.counters["allocs_robot"] = double(phase.robot) / n;  // observe() returns an image by value
+  state.counters["allocs_runtime"] = total_allocs - double(phase.encode + phase.align + phase.robot) / n;
+  state.SetLabel(torch ? "torchscript" : "analytic");
+}
+BENCHMARK(BM_ServoStep)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // --models DIR is ours; everything else goes to Google Benchmark.
+  std::vector<char*> rest;
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]) == "--models" && i + 1 < argc) {
+      g_models_dir = argv[++i];
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  if (const char* env = std::getenv("RARBOT_BENCH_MODELS"); g_models_dir.empty() && env) g_models_dir = env;
+  int n = static_cast<int>(rest.size());
+  benchmark::Initialize(&n, rest.data());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

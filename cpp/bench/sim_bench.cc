@@ -1,0 +1,116 @@
+// Simulator throughput: 128x128 RGB-D frames/s (wrist camera, including kinematics and scene
+// update) and physics steps/s (dt 0.002), each for an object scene beside the EMPTY scene
+// (table, floor, gripper) on the same GL context in the same run; the ratio is printed last.
+// Figures only, never asserted. Back-end: RARBOT_GL (egl default).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rarbot/sim/renderer.h"
+#include "rarbot/sim/sim_robot.h"
+#include "rarbot/sim/world.h"
+
+namespace {
+
+using rarbot::RgbdImage;
+using rarbot::sim::ObjectSpec;
+using rarbot::sim::Renderer;
+using rarbot::sim::World;
+
+// A can (the grasp experiments' object) and a held 4 cm cube: contacts in the scene.
+ObjectSpec ObjectScene() {
+  ObjectSpec s;
+  s.name = "bench_can";
+  s.mjcf_body =
+      "<geom name=\"object_geom\" type=\"cylinder\" size=\"0.03 0.06\" pos=\"0 0 0.06\" mass=\"0.35\" "
+      "rgba=\"0.2 0.4 0.8 1\"/><geom name=\"object_lid\" type=\"cylinder\" size=\"0.032 0.005\" pos=\"0 0 0.125\" "
+      "rgba=\"0.8 0.8 0.8 1\"/>";
+  s.held_body = "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\" rgba=\"0.9 0.8 0.2 1\"/>";
+  s.held_in_gripper = {0.0, 0.0, -0.03, 0.0};
+  return s;
+}
+ObjectSpec EmptyScene() {
+  ObjectSpec s;
+  s.name = "empty";
+  return s;
+}
+
+void RenderRgbd(benchmark::State& state, bool with_object) {
+  World world(with_object ? ObjectScene() : EmptyScene());
+  world.Reset(0);
+  Renderer renderer(world);
+  RgbdImage image(128, 128);
+  const int cam = world.CameraId(rarbot::sim::kWristCamera);
+  renderer.RenderInto(world, cam, image);  // warm-up
+  int64_t frames = 0;
+  for (auto _ : state) {
+    renderer.RenderInto(world, cam, image);
+    benchmark::DoNotOptimize(image.depth.data());
+    ++frames;
+  }
+  state.SetItemsProcessed(frames);
+  state.SetLabel(std::string(rarbot::sim::GlBackendName(renderer.backend())) + " 128x128 RGB-D");
+}
+
+void PhysicsSteps(benchmark::State& state, bool with_object) {
+  World world(with_object ? ObjectScene() : EmptyScene());
+  world.Reset(0);
+  int64_t steps = 0;
+  for (auto _ : state) {
+    world.Step(100);
+    steps += 100;
+  }
+  state.SetItemsProcessed(steps);
+  state.SetLabel(with_object ? "can + held cube, dt 0.002" : "empty scene, dt 0.002");
+}
+
+void BM_RenderRgbd_Empty(benchmark::State& s) { RenderRgbd(s, false); }
+void BM_RenderRgbd_Object(benchmark::State& s) { RenderRgbd(s, true); }
+void BM_PhysicsStep_Empty(benchmark::State& s) { PhysicsSteps(s, false); }
+void BM_PhysicsStep_Object(benchmark::State& s) { PhysicsSteps(s, true); }
+
+BENCHMARK(BM_RenderRgbd_Empty)->UseRealTime()->MinTime(1.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderRgbd_Object)->UseRealTime()->MinTime(1.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PhysicsStep_Empty)->UseRealTime()->MinTime(1.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PhysicsStep_Object)->UseRealTime()->MinTime(1.0)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  // Collects each benchmark's items/s (real time) while printing as usual.
+  class RateReporter : public benchmark::ConsoleReporter {
+   public:
+    void ReportRuns(const std::vector<Run>& runs) override {
+      for (const Run& run : runs) {
+        if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
+        auto it = run.counters.find("items_per_second");
+        if (it != run.counters.end()) rates_[run.benchmark_name()] = it->second.value;
+      }
+      ConsoleReporter::ReportRuns(runs);
+    }
+    std::map<std::string, double> rates_;
+  } reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  auto rate = [&](const std::string& prefix) {
+    for (const auto& [name, value] : reporter.rates_)
+      if (name.rfind(prefix, 0) == 0) return value;
+    return 0.0;
+  };
+  const double re = rate("BM_RenderRgbd_Empty"), ro = rate("BM_RenderRgbd_Object");
+  const double pe = rate("BM_PhysicsStep_Empty"), po = rate("BM_PhysicsStep_Object");
+  std::printf("\nsim_bench summary (same process, same GL context)\n");
+  if (re > 0 && ro > 0)
+    std::printf("  RGB-D 128x128 frames/s: object %.0f, empty %.0f, ratio object/empty %.2f (goal >= 500)\n", ro,
+                re, ro / re);
+  if (pe > 0 && po > 0)
+    std::printf("  physics steps/s (dt 0.002): object %.0f, empty %.0f, ratio object/empty %.2f\n", po, pe,
+                po / pe);
+  benchmark::Shutdown();
+  return 0;
+}

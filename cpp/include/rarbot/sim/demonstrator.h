@@ -1,0 +1,71 @@
+// The demonstrator: a scripted expert standing in for kinesthetic teaching. For every catalog
+// object it knows b^O (ObjectSpec::bottleneck_in_object); starting at b^W it performs the task
+// and records exactly what a human demonstration gives: end-effector-frame twists and gripper
+// commands at 20 Hz. Twists are derived from successive commanded poses with LogSE3, so an
+// open-loop replay through Robot::apply_twist from b^W reproduces the motion relative to b^W.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rarbot/robot.h"
+#include "rarbot/sim/sim_robot.h"
+#include "rarbot/sim/tasks.h"
+#include "rarbot/sim/world.h"
+
+namespace rarbot::sim {
+
+struct Trajectory {
+  std::vector<Twist> twist;      // end-effector frame, constant over each step
+  std::vector<double> gripper;   // command in [0, 1] during each step
+  double dt = 0.05;              // 20 Hz
+  std::size_t size() const { return twist.size(); }
+};
+
+// One segment of the expert's plan: go to `pose` (world SE(3) end-effector pose) in `duration`
+// seconds with the gripper at `gripper`.
+struct Waypoint {
+  SE3 pose;
+  double gripper = 0;
+  double duration = 1.0;
+};
+
+// Perturbations of the expert (for near-miss tests): an offset of every approach pose in the
+// object frame, and a scale of the task motion (lift height, pour tilt, unscrew angle).
+struct ExpertPerturbation {
+  Vec3 offset = Vec3::Zero();
+  double motion_scale = 1.0;
+};
+
+// b^W for the current object pose: T_WO * b^O (4-DoF).
+Pose4 BottleneckInWorld(const World& world);
+// The expert's plan from b^W for the world's current object (throws for an unknown task).
+std::vector<Waypoint> ExpertPlan(const World& world, const ExpertPerturbation& perturbation = {});
+// Interpolates waypoints from `start` into a 20 Hz twist trajectory (screw-linear segments).
+Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan, double dt = 0.05);
+
+struct EpisodeResult {
+  MoveResult motion;    // failure of a motion command, if any
+  TaskStatus status;    // task predicate at the end
+  Pose4 bottleneck;     // b^W used
+};
+
+// Streams a trajectory open-loop (set_gripper + apply_twist per step), updating `monitor`.
+MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& trajectory, World* world = nullptr,
+                             TaskMonitor* monitor = nullptr);
+
+// Records a demonstration in the robot's current episode: moves to b^W, runs the expert,
+// returns the trajectory recorded from b^W and the task outcome. `settle_after` seconds of
+// physics after the last step let the outcome settle (particles, released caps).
+struct RecordedDemo {
+  Trajectory trajectory;
+  EpisodeResult result;
+};
+RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation = {},
+                                 double settle_after = 0.5);
+
+// Open-loop replay in the robot's current episode: moves to b^W of the current object pose,
+// streams the trajectory, evaluates the task.
+EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory, double settle_after = 0.5);
+
+}  // namespace rarbot::sim

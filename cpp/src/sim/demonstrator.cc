@@ -1,0 +1,158 @@
+#include "rarbot/sim/demonstrator.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace rarbot::sim {
+namespace {
+
+constexpr double kFingerLength = 0.05;
+
+double P(const World& w, const char* key) {
+  const auto& p = w.object().params;
+  const auto it = p.find(key);
+  if (it == p.end())
+    throw std::invalid_argument("demonstrator: object '" + w.object().name + "' has no param \"" + key + "\"");
+  return it->second;
+}
+
+// Object-frame 4-DoF end-effector pose -> world SE(3) end-effector pose.
+SE3 InWorld(const World& w, double x, double y, double z, double yaw) {
+  const Pose4 o = w.ObjectPose4();
+  const double c = std::cos(o.theta), s = std::sin(o.theta);
+  return EndEffectorToSE3({o.x + c * x - s * y, o.y + s * x + c * y, o.z + z, WrapAngle(o.theta + yaw)});
+}
+
+}  // namespace
+
+Pose4 BottleneckInWorld(const World& w) {
+  const Pose4& b = w.object().bottleneck_in_object;
+  return EndEffectorFromSE3(InWorld(w, b.x, b.y, b.z, b.theta));
+}
+
+std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert) {
+  const std::string& task = w.object().task;
+  const Vec3 d = pert.offset;
+  const double k = pert.motion_scale;
+  const double gx = P(w, "grasp_x") + d.x(), gy = P(w, "grasp_y") + d.y(), gz = P(w, "grasp_z") + d.z();
+  const double yaw = P(w, "grasp_yaw");
+  std::vector<Waypoint> plan;
+  if (task == "grasp") {
+    const SE3 above = InWorld(w, gx, gy, gz + kFingerLength + 0.04, yaw);
+    const SE3 grasp = InWorld(w, gx, gy, gz + kFingerLength, yaw);
+    const SE3 lifted = InWorld(w, gx, gy, gz + kFingerLength + k * (P(w, "lift_height") + 0.04), yaw);
+    plan = {{above, 0, 1.2}, {grasp, 0, 0.8}, {grasp, 1, 0.6}, {lifted, 1, 1.5},
+            {lifted, 1, P(w, "hold_time") + 0.4}};
+  } else if (task == "pour") {
+    // Cup above the container, tilted about the finger-closing axis (x_E) so the particles
+    // leave its rim over the container centre.
+    const double rim = P(w, "rim_z");
+    const SE3 over = InWorld(w, gx, gy, rim + 0.11, 0);
+    const double tilt = k * 2.2;  // ~126 degrees
+    SE3 tilted = over * ExpSE3((Vec6() << 0, 0, 0, tilt, 0, 0).finished());
+    // Shift so that the cup's opening (1.5 cm along the cup axis from E, +z_E) is over the centre.
+    const Vec3 opening = tilted * Vec3(0, 0, 0.015 + 0.01);
+    tilted.translation() += Vec3(over.translation().x() - opening.x(), over.translation().y() - opening.y(), 0);
+    SE3 over_shifted = over;
+    over_shifted.translation() = tilted.translation();
+    plan = {{over, 1, 1.5}, {over_shifted, 1, 0.5}, {tilted, 1, 2.0}, {tilted, 1, 1.5}, {over_shifted, 1, 1.5}};
+  } else if (task == "close_bottle") {
+    // Cap lower edge at the seated height, pressed 2 mm, released, gripper backs off.
+    const double seated = P(w, "neck_top_z") - P(w, "cap_inner_depth");
+    const double e = 0.053;  // E origin above the cap's lower edge (held_in_gripper)
+    const SE3 above = InWorld(w, gx, gy, P(w, "neck_top_z") + 0.01 + e, yaw);
+    const SE3 seat = InWorld(w, gx, gy, seated - 0.002 + e, yaw);
+    const SE3 up = InWorld(w, gx, gy, seated + e + 0.06, yaw);
+    plan = {{above, 1, 1.2}, {seat, 1, 1.0}, {seat, 0, 0.6}, {up, 0, 1.0}};
+  } else if (task == "insert_bread") {
+    const double top = P(w, "top_z"), sh = P(w, "slice_height");
+    const double e = 0.025 + sh;  // E origin above the slice's bottom
+    const SE3 above = InWorld(w, gx, gy, top + 0.02 + e, yaw);
+    const SE3 in = InWorld(w, gx, gy, top - k * (P(w, "insert_depth") + 0.012) + e, yaw);
+    const SE3 up = InWorld(w, gx, gy, top + 0.12 + e, yaw);
+    plan = {{above, 1, 1.0}, {in, 1, 1.5}, {in, 0, 0.6}, {up, 0, 1.0}};
+  } else if (task == "unscrew") {
+    const SE3 above = InWorld(w, gx, gy, gz + kFingerLength + 0.03, yaw);
+    const SE3 grasp = InWorld(w, gx, gy, gz + kFingerLength, yaw);
+    // Counter-clockwise seen from above = rotation about -z_E (z_E points down).
+    const double turn = k * (P(w, "unscrew_angle") + 0.35);
+    const SE3 turned = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn).finished());
+    const SE3 up = turned * ExpSE3((Vec6() << 0, 0, -0.05, 0, 0, 0).finished());
+    plan = {{above, 0, 1.0}, {grasp, 0, 0.6}, {grasp, 1, 0.6}, {turned, 1, 3.0}, {turned, 0, 0.5}, {up, 0, 0.8}};
+  } else {
+    throw std::invalid_argument("demonstrator: unknown task '" + task + "' of object '" + w.object().name + "'");
+  }
+  return plan;
+}
+
+Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan, double dt) {
+  Trajectory t;
+  t.dt = dt;
+  SE3 from = start;
+  for (const Waypoint& wp : plan) {
+    const int n = std::max(1, static_cast<int>(std::lround(wp.duration / dt)));
+    const Vec6 xi = LogSE3(from.inverse() * wp.pose) / (n * dt);
+    for (int i = 0; i < n; ++i) {
+      t.twist.push_back(Twist::FromVector(xi));
+      t.gripper.push_back(wp.gripper);
+    }
+    from = wp.pose;
+  }
+  return t;
+}
+
+MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world, TaskMonitor* monitor) {
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    robot.set_gripper(traj.gripper[i]);
+    const MoveResult r = robot.apply_twist(traj.twist[i], traj.dt);
+    if (monitor && world) monitor->Update(*world);
+    if (!r.ok) return MoveResult::Fail("step " + std::to_string(i) + ": " + r.reason);
+  }
+  return MoveResult::Ok();
+}
+
+namespace {
+void Settle(SimRobot& robot, TaskMonitor& monitor, double seconds) {
+  const int n = static_cast<int>(std::lround(seconds / 0.05));
+  for (int i = 0; i < n; ++i) {
+    robot.apply_twist(Twist{}, 0.05);
+    monitor.Update(robot.world());
+  }
+}
+}  // namespace
+
+RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation, double settle_after) {
+  World& w = robot.world();
+  RecordedDemo demo;
+  TaskMonitor monitor(w);
+  demo.result.bottleneck = BottleneckInWorld(w);
+  demo.result.motion = robot.move_to(demo.result.bottleneck);
+  if (!demo.result.motion.ok) {
+    demo.result.motion.reason = "moving to the bottleneck: " + demo.result.motion.reason;
+    return demo;
+  }
+  demo.trajectory = PlanToTrajectory(w.MocapPose(), ExpertPlan(w, perturbation));
+  demo.result.motion = ExecuteTrajectory(robot, demo.trajectory, &w, &monitor);
+  Settle(robot, monitor, settle_after);
+  demo.result.status = monitor.Status();
+  return demo;
+}
+
+EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory, double settle_after) {
+  World& w = robot.world();
+  EpisodeResult r;
+  TaskMonitor monitor(w);
+  r.bottleneck = BottleneckInWorld(w);
+  r.motion = robot.move_to(r.bottleneck);
+  if (!r.motion.ok) {
+    r.motion.reason = "moving to the bottleneck: " + r.motion.reason;
+    return r;
+  }
+  r.motion = ExecuteTrajectory(robot, trajectory, &w, &monitor);
+  Settle(robot, monitor, settle_after);
+  r.status = monitor.Status();
+  return r;
+}
+
+}  // namespace rarbot::sim

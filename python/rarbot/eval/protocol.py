@@ -1,0 +1,101 @@
+"""The paper's evaluation protocol (Sec. IV) on the simulated catalog: every object of the chosen
+split(s), N episodes each from reproducible placements, run by the C++ runtime."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rarbot import constants as C
+from rarbot.runtime import RuntimeSettings, load_runtime
+
+
+@dataclass
+class EvalConfig:
+    buffer: Path
+    align_model: Path
+    encoder_model: Path
+    method: str = C.EVAL_METHOD_RAR
+    split: str = C.SPLIT_ALL
+    objects: list[str] = field(default_factory=list)  # explicit names override split
+    episodes: int = C.EVAL_EPISODES_PER_OBJECT
+    seed: int = 0
+    catalog_seed: int = 0
+    workspace_margin: float = 0.05
+    runtime: RuntimeSettings = field(default_factory=RuntimeSettings)
+
+    def validate(self) -> None:
+        if self.method != C.EVAL_METHOD_RAR:
+            raise ValueError(f"EvalConfig.method: expected {C.EVAL_METHOD_RAR!r}, got {self.method!r}")
+        if self.split != C.SPLIT_ALL and self.split not in C.SPLITS:
+            raise ValueError(f"EvalConfig.split: expected one of {(C.SPLIT_ALL, *C.SPLITS)}, got {self.split!r}")
+        if self.episodes < 1:
+            raise ValueError(f"EvalConfig.episodes: expected >= 1, got {self.episodes}")
+
+
+def select_objects(catalog, split: str, names: list[str]):
+    if names:
+        return [catalog.get(n) for n in names]
+    if split == C.SPLIT_ALL:
+        return list(catalog.objects())
+    return list(catalog.split(split))
+
+
+def _task_success(world, spec, record: dict) -> tuple[bool, str]:
+    """The catalog's task predicate when the simulator exposes one, else the runtime's outcome."""
+    from rarbot import _core
+
+    predicate = getattr(_core, "task_success", None)
+    if predicate is not None:
+        return bool(predicate(world, spec)), "task"
+    return bool(record["success"]), "runtime"
+
+
+def run_protocol(config: EvalConfig, records_path: Path | None = None, progress: bool = True) -> list[dict]:
+    """Runs every episode; returns one row per episode (also written as JSON lines if asked)."""
+    from tqdm import tqdm
+
+    from rarbot import _core
+
+    config.validate()
+    runtime = load_runtime(config.buffer, config.align_model, config.encoder_model, config.runtime)
+    base_limits = config.runtime.to_core().safety
+    catalog = _core.Catalog.procedural(config.catalog_seed)
+    specs = select_objects(catalog, config.split, config.objects)
+    rows: list[dict] = []
+    records = open(records_path, "w") if records_path else None
+    bar = tqdm(total=len(specs) * config.episodes, disable=not progress, unit="ep")
+    try:
+        index = 0
+        for spec in specs:
+            world = _core.World(spec)
+            robot = _core.SimRobot(world)
+            lo, hi = world.workspace(config.workspace_margin)
+            base_limits.workspace_min, base_limits.workspace_max = list(lo), list(hi)
+            runtime.set_safety_limits(base_limits)
+            for e in range(config.episodes):
+                seed = config.seed + 1000003 * index
+                world.reset(seed)
+                record = runtime.run_episode(robot, index)
+                success, source = _task_success(world, spec, record)
+                record["object"], record["seed"] = spec.name, seed
+                record["extra"].update({"split": spec.split, "task": spec.task, "task_success": success})
+                if records:
+                    records.write(json.dumps(record) + "\n")
+                    records.flush()
+                rows.append({"episode": index, "object": spec.name, "class": spec.object_class, "split": spec.split,
+                             "task": spec.task, "seed": seed, "success": success, "success_source": source,
+                             "outcome": record["outcome"], "reason": record["reason"],
+                             "retrieved": record["retrieved"]["object"], "similarity": record["retrieved"]["similarity"],
+                             "iterations": len(record["iterations"])})
+                bar.set_postfix_str(f"{spec.name} {'ok' if success else record['outcome']}")
+                bar.update(1)
+                index += 1
+                if record["outcome"] == "interrupted":
+                    raise KeyboardInterrupt
+    finally:
+        bar.close()
+        if records:
+            records.close()
+    return rows
