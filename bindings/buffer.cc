@@ -193,12 +193,12 @@ void BindBuffer(py::module_& m) {
           py::arg("path"), py::arg("skip_invalid") = false, py::arg("verify_checksums") = false)
       .def(
           "append",
-          [](MemoryBuffer& b, py::handle demo, int gzip_level) {
+          [](MemoryBuffer& b, py::handle demo, int gzip_level, bool checksum) {
             Demonstration d = DemoFromPython(demo);
             py::gil_scoped_release release;
-            return b.Append(d, WriteOptions{gzip_level});
+            return b.Append(d, WriteOptions{gzip_level, checksum});
           },
-          py::arg("demo"), py::arg("gzip_level") = 0, "Appends a rarbot.buffer.Demonstration; returns its name.")
+          py::arg("demo"), py::arg("gzip_level") = 0, py::arg("checksum") = true, "Appends a rarbot.buffer.Demonstration; returns its name.")
       .def("names", &MemoryBuffer::Names)
       .def_property_readonly("entries",
                              [](const MemoryBuffer& b) {

@@ -70,7 +70,11 @@ std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog, const st
         for (const auto& o : catalog.Split(split)) out.push_back(o);
       }
     } else {
-      if (!catalog.Contains(item)) throw std::invalid_argument("--objects: unknown object '" + item + "' (see the catalog names)");
+      if (!catalog.Contains(item)) {
+        std::string names;
+        for (const auto& n : catalog.Names()) names += (names.empty() ? "" : ", ") + n;
+        throw std::invalid_argument("--objects: unknown object '" + item + "' (expected one of: " + names + ")");
+      }
       out.push_back(catalog.Get(item));
     }
   }
@@ -100,7 +104,7 @@ int main(int argc, char** argv) {
   RuntimePaths paths;
   std::string robot_kind = "sim", objects = "split:all", retrieve = "every";
   std::string out_path, records_path, video_dir;
-  int episodes = 10, threads = 0;
+  int episodes = 10, threads = 0, max_objects = 0;
   std::uint64_t seed = 0, catalog_seed = 0;
   RuntimeConfig config;
   double workspace_margin = 0.05;
@@ -111,6 +115,7 @@ int main(int argc, char** argv) {
       ->required()->check(CLI::ExistingDirectory);
   app.add_option("--robot", robot_kind, "robot driver")->check(CLI::IsMember({"sim"}));
   app.add_option("--objects", objects, "comma-separated object names or split:all|train|intra|inter");
+  app.add_option("--max-objects", max_objects, "use only the first N selected objects (0: all)")->check(CLI::NonNegativeNumber);
   app.add_option("--episodes", episodes, "episodes per object")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "base seed of the object placements");
   app.add_option("--catalog-seed", catalog_seed, "seed of the procedural catalog (must match the buffer's)");
@@ -132,7 +137,8 @@ int main(int argc, char** argv) {
     std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s), alignment %s\n", runtime->memory().demos.size(),
                 runtime->memory().index->Size(), runtime->encoder().EncoderName().c_str(), runtime->aligner().Name().c_str());
     const sim::Catalog catalog = sim::Catalog::Procedural(catalog_seed);
-    const std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, objects);
+    std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, objects);
+    if (max_objects > 0 && static_cast<int>(selected.size()) > max_objects) selected.resize(static_cast<std::size_t>(max_objects));
     std::unique_ptr<EpisodeRecordWriter> writer;
     if (!records_path.empty()) writer = std::make_unique<EpisodeRecordWriter>(records_path);
     if (!video_dir.empty()) std::filesystem::create_directories(video_dir);

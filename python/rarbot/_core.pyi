@@ -148,7 +148,7 @@ class MemoryBuffer:
     def open(
         path: str | os.PathLike[str], skip_invalid: bool = False, verify_checksums: bool = False
     ) -> MemoryBuffer: ...
-    def append(self, demo: Demonstration, gzip_level: int = 0) -> str: ...
+    def append(self, demo: Demonstration, gzip_level: int = 0, checksum: bool = True) -> str: ...
     def names(self) -> list[str]: ...
     @property
     def entries(self) -> list[dict[str, object]]: ...
@@ -172,3 +172,62 @@ class MemoryBuffer:
     def read_feature_matrix(self, encoder: str, weights_hash: str) -> dict[str, object]:
         """demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], bottleneck f32[N, D]."""
     def feature_keys(self) -> list[str]: ...
+
+# ---------------------------------------------------------------------------------------------
+# runtime (bindings/runtime.cc): Algorithm 2 in C++; episodes run with the GIL released.
+# ---------------------------------------------------------------------------------------------
+
+class AlignConfig:
+    gain: float
+    max_step_m: float
+    max_step_rad: float
+    stop_translation_m: float
+    stop_rotation_rad: float
+    max_iterations: int
+    time_limit_s: float
+    retrieve_every_iteration: bool
+    def __init__(self) -> None: ...
+
+class SafetyLimits:
+    workspace_min: npt.NDArray[np.float64]
+    workspace_max: npt.NDArray[np.float64]
+    max_linear_speed: float
+    max_angular_speed: float
+    max_linear_accel: float
+    max_angular_accel: float
+    watchdog_s: float
+    def __init__(self) -> None: ...
+
+class RuntimeConfig:
+    align: AlignConfig
+    safety: SafetyLimits
+    replay: bool
+    handle_sigint: bool
+    intra_op_threads: int
+    def __init__(self) -> None: ...
+
+class ExactCosineIndex:
+    size: int
+    dim: int
+    def __init__(self, features: npt.ArrayLike, row_demo: npt.ArrayLike) -> None: ...
+    def search(
+        self, query: npt.ArrayLike, k: int = 1
+    ) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int32], npt.NDArray[np.float32]]: ...
+
+class Runtime:
+    num_demos: int
+    num_features: int
+    demo_objects: list[str]
+    @staticmethod
+    def load(
+        buffer: os.PathLike[str] | str,
+        align_model: os.PathLike[str] | str,
+        encoder_model: os.PathLike[str] | str,
+        config: RuntimeConfig = ...,
+    ) -> Runtime: ...
+    def run_episode(self, robot: Robot, episode: int = 0) -> dict: ...
+    def set_safety_limits(self, limits: SafetyLimits) -> None: ...
+
+def request_interrupt() -> None: ...
+def clear_interrupt() -> None: ...
+def interrupt_requested() -> bool: ...

@@ -17,6 +17,7 @@ VERBS: dict[str, str] = {
     "export-encoder": "rarbot.retrieval.cli.export_encoder",
     "train-encoder": "rarbot.retrieval.cli.train_encoder",
     "demo": "rarbot.demo",
+    "sim": "rarbot.sim.cli",
     "eval": "rarbot.eval.cli",
 }
 

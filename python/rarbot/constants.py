@@ -94,3 +94,14 @@ SPLIT_ALL = "all"
 EVAL_METHOD_RAR = "rar"
 EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
 SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}
+
+# ---- simulator (owner: sim core; mirrors cpp/include/rarbot/sim/world.h) ----
+SIM_GL_ENV = "RARBOT_GL"  # "egl" (default) or "osmesa"
+SIM_GL_BACKENDS = ("egl", "osmesa")
+SIM_WRIST_CAMERA = "wrist"
+SIM_THIRD_PERSON_CAMERA = "third_person"
+SIM_OBJECT_BODY = "object"
+SIM_HELD_BODY = "held"
+SIM_START_HEIGHT_M = 0.70  # wrist camera above the table at episode start (paper Sec. IV)
+SIM_PHYSICS_DT = 0.002
+SIM_VIDEO_FPS = 30.0

@@ -109,3 +109,15 @@ def test_config_rejects_unknown_keys_and_backbones(tmp_path):
     p.write_text("train: {epochz: 3}\n")
     with pytest.raises(ValueError, match="unknown keys"):
         AlignConfig.load(p)
+
+
+def test_head_input_scaling_is_per_group_not_per_dimension():
+    """A dimension that hardly varies in training must not be amplified (one goal per demo)."""
+    from rarbot.align.train import input_stats
+
+    g = torch.Generator().manual_seed(0)
+    live = torch.cat([torch.rand(50, 6, generator=g), torch.full((50, 1), 2.0), 0.5 + 0.01 * torch.rand(50, 4, generator=g)], 1)
+    mean, std = input_stats(live, n_rgb=7)
+    assert torch.allclose(std[:7], std[0].expand(7)) and torch.allclose(std[7:], std[7].expand(4))
+    assert std[0] > 0.1 and std[7] < 0.05  # depth has its own scale, features theirs
+    torch.testing.assert_close(mean, live.mean(0))

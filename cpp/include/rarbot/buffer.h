@@ -103,6 +103,7 @@ struct OpenOptions {
 
 struct WriteOptions {
   int gzip_level = 0;  // 0: no compression (fast); 1-9: gzip (+shuffle) on the images
+  bool checksum = true;  // Fletcher-32 per chunk: flipped bytes fail on read (costs ~half the read speed)
 };
 
 struct InvalidDemo {

@@ -97,7 +97,7 @@ std::vector<T> ReadAll(const h5::File& f, std::string_view name, Dtype type, siz
 }
 }  // namespace
 
-void Write(const fs::path& path, const Demonstration& demo, int gzip_level) {
+void Write(const fs::path& path, const Demonstration& demo, const WriteOptions& options) {
   std::lock_guard lock(h5::Mutex());
   const hsize_t h = static_cast<hsize_t>(demo.height()), w = static_cast<hsize_t>(demo.width());
   const hsize_t n = demo.num_observations(), t = demo.num_steps();
@@ -114,7 +114,7 @@ void Write(const fs::path& path, const Demonstration& demo, int gzip_level) {
   h5::WriteStringAttribute(f, root, K(schema::kAttrAttributesJson), demo.attributes_json);
 
   auto opts = [&](std::vector<hsize_t> chunk, bool image) {
-    return h5::DatasetOptions{std::move(chunk), image ? gzip_level : 0, /*fletcher32=*/true};
+    return h5::DatasetOptions{std::move(chunk), image ? options.gzip_level : 0, options.checksum};
   };
   h5::CreateGroup(f, K(schema::kBottleneck));
   const auto bpose = demo.bottleneck_pose.ToVector();

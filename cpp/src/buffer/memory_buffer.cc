@@ -118,7 +118,7 @@ std::string MemoryBuffer::Append(const Demonstration& demo, const WriteOptions& 
   const fs::path tmp = fileops::TempPathFor(final);
   {
     fileops::TempFileGuard guard(tmp);
-    demofile::Write(tmp, demo, options.gzip_level);
+    demofile::Write(tmp, demo, options);
     entry.sha256 = fileops::Sha256File(tmp);
     fileops::CommitReplace(tmp, final);
     guard.Release();

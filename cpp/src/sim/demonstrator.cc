@@ -76,7 +76,7 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     const SE3 above = InWorld(w, gx, gy, gz + kFingerLength + 0.03, yaw);
     const SE3 grasp = InWorld(w, gx, gy, gz + kFingerLength, yaw);
     // Counter-clockwise seen from above = rotation about -z_E (z_E points down).
-    const double turn = k * (P(w, "unscrew_angle") + 0.35);
+    const double turn = k * (P(w, "unscrew_angle") + 1.5);  // the grip slips ~20%
     const SE3 turned = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn).finished());
     const SE3 up = turned * ExpSE3((Vec6() << 0, 0, -0.05, 0, 0, 0).finished());
     plan = {{above, 0, 1.0}, {grasp, 0, 0.6}, {grasp, 1, 0.6}, {turned, 1, 3.0}, {turned, 0, 0.5}, {up, 0, 0.8}};

@@ -1,7 +1,7 @@
 """One demonstration <-> one HDF5 file (h5py). The C++ reader/writer uses the same layout.
 
-Every dataset is chunked with a Fletcher-32 checksum per chunk (one chunk per image), so
-flipped bytes in the data are detected on read, not returned as silently wrong pixels.
+Every dataset is chunked (one chunk per image), by default with a Fletcher-32 checksum per
+chunk, so flipped bytes in the data are detected on read, not returned as silently wrong pixels.
 Files are written with HDF5 format bounds readable by HDF5 1.10 (the C++ side's library).
 """
 
@@ -39,8 +39,11 @@ class DemoHeader:
     num_steps: int
 
 
-def write_demo_file(path: Path, demo: Demonstration, gzip_level: int = 0) -> None:
-    """Writes `demo` (validated by the caller) to a new file at `path`."""
+def write_demo_file(path: Path, demo: Demonstration, gzip_level: int = 0, checksum: bool = True) -> None:
+    """Writes `demo` (validated by the caller) to a new file at `path`.
+
+    checksum: a Fletcher-32 per chunk, so flipped bytes fail on read (about half the read speed).
+    """
     h, w = demo.image_size
     img = {"compression": "gzip", "compression_opts": gzip_level, "shuffle": True} if gzip_level else {}
     with h5py.File(path, "w-", libver=LIBVER) as f:
@@ -55,7 +58,7 @@ def write_demo_file(path: Path, demo: Demonstration, gzip_level: int = 0) -> Non
         f.attrs[C.ATTR_ATTRIBUTES_JSON] = demo.attributes_json()
 
         def put(name, data, chunks, **kw):
-            f.create_dataset(name, data=data, chunks=chunks, fletcher32=True, **kw)
+            f.create_dataset(name, data=data, chunks=chunks, fletcher32=checksum, **kw)
 
         put(C.BOTTLENECK_POSE, demo.bottleneck_pose, (4,))
         put(C.BOTTLENECK_RGB, demo.bottleneck_rgb, (h, w, 3), **img)

@@ -131,7 +131,7 @@ class MemoryBuffer:
         return self._check_entries(self.path, self._entries, True, True)[1]
 
     # ---- writing ----
-    def append(self, demo: Demonstration, gzip_level: int = 0) -> str:
+    def append(self, demo: Demonstration, gzip_level: int = 0, checksum: bool = True) -> str:
         """Validates and writes `demo` as a new file, then the manifest; returns its name."""
         demo.validate(MEMORY)
         if not 0 <= gzip_level <= 9:
@@ -145,7 +145,7 @@ class MemoryBuffer:
             final = self.path / (name + C.DEMO_SUFFIX)
             with atomic_path(final) as tmp:
                 try:
-                    write_demo_file(tmp, demo, gzip_level)
+                    write_demo_file(tmp, demo, gzip_level, checksum)
                 except OSError as exc:
                     raise BufferIOError(tmp, "file", "a writable demonstration file", exc) from exc
                 digest = sha256_file(tmp)

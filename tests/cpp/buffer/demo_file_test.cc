@@ -38,7 +38,7 @@ TEST(DemoFile, RoundTripIsBitExact) {
   for (int gzip : {0, 4}) {
     const fs::path p = dir.path() / ("d" + std::to_string(gzip) + ".h5");
     const Demonstration d = testing::RandomDemonstration(5, 12, 20, 3, 7);
-    Write(p, d, gzip);
+    Write(p, d, WriteOptions{gzip, /*checksum=*/gzip == 0});
     testing::ExpectSameDemo(d, Read(p));
     const Header hd = ReadHeader(p);
     EXPECT_EQ(hd.image_height, 12);

@@ -1,0 +1,77 @@
+// Task predicates through real contact physics: for each task a scripted expert run succeeds
+// and a scripted near miss (offset approach or too small a motion) fails.
+#include "rarbot/sim/tasks.h"
+
+#include <gtest/gtest.h>
+
+#include "rarbot/sim/catalog.h"
+#include "rarbot/sim/demonstrator.h"
+
+namespace rarbot::sim {
+namespace {
+
+TaskStatus RunExpert(const std::string& name, const ExpertPerturbation& p) {
+  const Catalog c = Catalog::Procedural(0);
+  auto world = std::make_shared<World>(c.Get(name));
+  world->Reset(11);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;  // streamed gripper commands, as in replay
+  SimRobot robot(world, rc);
+  const RecordedDemo d = RecordDemonstration(robot, p, 0.3);
+  EXPECT_TRUE(d.result.motion.ok) << d.result.motion.reason;
+  return d.result.status;
+}
+
+struct Case {
+  const char* object;
+  ExpertPerturbation near_miss;
+};
+
+class TaskPhysics : public ::testing::TestWithParam<Case> {};
+
+TEST_P(TaskPhysics, ExpertSucceedsNearMissFails) {
+  const Case& c = GetParam();
+  const TaskStatus ok = RunExpert(c.object, {});
+  EXPECT_TRUE(ok.success) << c.object << ": " << ok.detail;
+  EXPECT_DOUBLE_EQ(ok.progress, 1.0);
+  const TaskStatus miss = RunExpert(c.object, c.near_miss);
+  EXPECT_FALSE(miss.success) << c.object << " near miss: " << miss.detail;
+  EXPECT_LT(miss.progress, 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Tasks, TaskPhysics,
+    ::testing::Values(Case{"can_train_0", {Vec3::Zero(), 0.5}},                   // lifted 7 cm only
+                      Case{"bottle_train_0", {Vec3(0.008, 0, 0), 1.0}},           // cap on the rim
+                      Case{"toaster_train_0", {Vec3(0, 0.02, 0), 1.0}},           // slice on the wall
+                      Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}}),          // turned too little
+    [](const auto& info) { return std::string(info.param.object).substr(0, std::string(info.param.object).find('_')); });
+
+TEST(TaskMonitor, GraspNeedsTheHoldTime) {
+  const Catalog c = Catalog::Procedural(0);
+  ObjectSpec o = c.Get("box_train_0");
+  o.params["hold_time"] = 30.0;  // longer than the expert holds
+  auto world = std::make_shared<World>(o);
+  world->Reset(2);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;
+  SimRobot robot(world, rc);
+  const RecordedDemo d = RecordDemonstration(robot, {}, 0.1);
+  EXPECT_FALSE(d.result.status.success) << d.result.status.detail;
+  EXPECT_GT(EvaluateTaskNow(*world, 0.0).progress, 0.99);  // lifted, just not long enough
+}
+
+TEST(TaskMonitor, UntouchedSceneIsNoSuccess) {
+  const Catalog c = Catalog::Procedural(0);
+  for (const char* name : {"can_train_0", "bottle_train_0", "toaster_train_0", "screwbottle_train_0", "mug_train_0"}) {
+    World w(c.Get(name));
+    w.Reset(5);
+    TaskMonitor m(w);
+    w.Step(100);
+    m.Update(w);
+    EXPECT_FALSE(m.Status().success) << name << ": " << m.Status().detail;
+  }
+}
+
+}  // namespace
+}  // namespace rarbot::sim

@@ -1,0 +1,149 @@
+"""rarbot._core.Runtime from Python: the C++ episode loop drives a robot written in Python
+(through the Robot trampoline, GIL released around the episode), real TorchScript models and a
+real HDF5 buffer. The models read the pose the test robot encodes in its depth image."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from rarbot import _core
+from rarbot.buffer import Demonstration, MemoryBuffer
+from rarbot.runtime import RuntimeSettings, load_runtime
+
+ROOT = Path(__file__).resolve().parents[2]
+SIZE, OBJECTS, OFFSET = 8, 3, 10.0
+pytestmark = pytest.mark.skipif(not hasattr(_core, "Runtime"), reason="rarbot._core built without the runtime")
+
+
+def view(pose, obj: int) -> tuple[np.ndarray, np.ndarray]:
+    rgb = np.zeros((SIZE, SIZE, 3), np.uint8)
+    depth = np.full((SIZE, SIZE), 0.5, np.float32)
+    depth[0, :4] = np.asarray(pose, np.float32) + OFFSET
+    depth[0, 4] = obj + 1
+    return rgb, depth
+
+
+class PyKinematicRobot(_core.Robot):
+    """A driver written in Python: exact motion, observations encoding its pose."""
+
+    def __init__(self, obj: int):
+        super().__init__()
+        self.pose = np.array([0.3, 0.1, 0.3, 0.2])
+        self.obj, self.twists, self.gripper, self.stops = obj, 0, [], 0
+
+    def observe(self):
+        return _core.RgbdImage(*view(self.pose, self.obj))
+
+    def ee_pose(self):
+        return _core.Pose4.from_numpy(self.pose)
+
+    def move_to(self, target):
+        self.pose = target.to_numpy()
+        return _core.MoveResult.success()
+
+    def apply_twist(self, twist, dt):
+        T = _core.integrate_twist(_core.end_effector_to_se3(_core.Pose4.from_numpy(self.pose)), twist, dt)
+        self.pose = _core.end_effector_from_se3(T).to_numpy()
+        self.twists += 1
+        return _core.MoveResult.success()
+
+    def set_gripper(self, command):
+        self.gripper.append(command)
+
+    def stop(self):
+        self.stops += 1
+
+
+@pytest.fixture(scope="module")
+def artefacts(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("runtime")
+    subprocess.run([sys.executable, str(ROOT / "tests/cpp/runtime/make_test_models.py"), str(root), str(SIZE),
+                    str(OBJECTS)], check=True, capture_output=True)
+    encoder = torch.jit.load(str(root / "encoder" / "model.ts"))
+    buffer = MemoryBuffer.create(root / "buffer")
+    feats = {}
+    for k in range(OBJECTS):
+        b = np.array([0.4 + 0.01 * k, -0.05, 0.2, -0.3])
+        poses = np.array([b + [0.05, 0, 0.05, 0.0], b + [0.1, 0, 0.05, 0.1]])
+        obs = [view(p, k) for p in poses]
+        rgb_b, depth_b = view(b, k)
+        demo = Demonstration(
+            object_id=f"object_{k}", object_class="thing", task="grasp", split="train", bottleneck_pose=b,
+            bottleneck_rgb=rgb_b, bottleneck_depth=depth_b, obs_rgb=np.stack([o[0] for o in obs]),
+            obs_depth=np.stack([o[1] for o in obs]), obs_pose=poses,
+            obs_label=np.stack([_core.displacement_in_end_effector(_core.Pose4.from_numpy(p),
+                                                                    _core.Pose4.from_numpy(b)).to_numpy() for p in poses]),
+            traj_twist=np.tile([0.0, 0.0, 0.01, 0.0, 0.0, 0.0], (6, 1)), traj_gripper=np.array([0, 0, 0, 1, 1, 1.0]),
+            dt=0.05)
+        name = buffer.append(demo)
+        with torch.no_grad():
+            f = lambda r, d: encoder(torch.from_numpy(r)[None], torch.from_numpy(d)[None])[0].numpy()  # noqa: E731
+            feats[name] = (np.stack([f(*o) for o in obs]), f(rgb_b, depth_b))
+    buffer.write_features("onehot", "0123456789abcdef0123", feats)
+    return root
+
+
+def test_python_driver_runs_retrieve_align_replay(artefacts):
+    rt = load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder")
+    assert rt.num_demos == OBJECTS and rt.num_features == 2 * OBJECTS
+    robot = PyKinematicRobot(obj=2)
+    # Another Python thread keeps running while the episode holds no GIL.
+    ticks, done = [], threading.Event()
+    t = threading.Thread(target=lambda: [ticks.append(1) for _ in iter(lambda: done.wait(0.001), True)])
+    t.start()
+    record = rt.run_episode(robot, 5)
+    done.set()
+    t.join()
+    assert record["outcome"] == "success", record["reason"]
+    assert record["format"] == "rarbot.episode" and record["episode"] == 5
+    assert record["retrieved"]["object"] == "object_2"
+    assert record["replay_steps"] == 6 and robot.twists == 6
+    assert robot.gripper == [0.0, 1.0] and robot.stops == 0
+    assert set(record["iterations"][0]["timings_ms"]) == {"encode", "retrieve", "align", "command"}
+
+
+def test_safety_limits_end_the_episode_and_stop_the_robot(artefacts):
+    settings = RuntimeSettings()
+    settings.safety.workspace_min, settings.safety.workspace_max = (-1, -1, 0.25), (1, 1, 1)  # bottleneck z = 0.2
+    rt = load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)
+    robot = PyKinematicRobot(obj=0)
+    record = rt.run_episode(robot)
+    assert record["outcome"] == "workspace_violation" and not record["success"]
+    assert "workspace" in record["reason"] and robot.stops == 1
+
+
+def test_missing_features_for_encoder_name_the_key(artefacts, tmp_path):
+    import json
+    import shutil
+
+    enc = tmp_path / "encoder"
+    shutil.copytree(artefacts / "encoder", enc)
+    m = json.loads((enc / "manifest.json").read_text())
+    m["encoder"]["weights_hash"] = "f" * 20
+    (enc / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(Exception, match="onehot"):
+        load_runtime(artefacts / "buffer", artefacts / "align", enc)
+
+
+def test_exact_index_matches_numpy_and_checks_shapes():
+    rng = np.random.default_rng(0)
+    feats = rng.normal(size=(500, 32)).astype(np.float32)
+    index = _core.ExactCosineIndex(feats, np.arange(500, dtype=np.int32) // 5)
+    q = rng.normal(size=32).astype(np.float32)
+    rows, demos, scores = index.search(q, 5)
+    normed = feats / np.linalg.norm(feats, axis=1, keepdims=True)
+    expected = np.argsort(-(normed @ (q / np.linalg.norm(q))))[:5]
+    np.testing.assert_array_equal(rows, expected)
+    np.testing.assert_array_equal(demos, expected // 5)
+    assert np.all(np.diff(scores) <= 0)
+    with pytest.raises(ValueError, match="shape"):
+        index.search(np.zeros(31, np.float32))
+    with pytest.raises(ValueError):
+        _core.ExactCosineIndex(feats, np.arange(10, dtype=np.int32))
