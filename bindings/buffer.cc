@@ -34,13 +34,18 @@ const char* ErrorClassName(Kind kind) {
   return "BufferError";
 }
 
+// Messages may quote damaged bytes: decode with replacement so the error itself cannot fail.
+py::str Text(const std::string& s) {
+  return py::reinterpret_steal<py::str>(PyUnicode_DecodeUTF8(s.data(), static_cast<Py_ssize_t>(s.size()), "replace"));
+}
+
 void TranslateBufferError(const BufferError& e) {
   try {
     py::object cls = py::module_::import("rarbot.buffer.errors").attr(ErrorClassName(e.kind()));
-    py::object exc = cls(e.file(), e.field(), e.expected(), e.got());
+    py::object exc = cls(Text(e.file()), Text(e.field()), Text(e.expected()), Text(e.got()));
     PyErr_SetObject(cls.ptr(), exc.ptr());
   } catch (py::error_already_set&) {  // rarbot.buffer not importable: still a clear error
-    PyErr_SetString(e.kind() == Kind::kIo ? PyExc_OSError : PyExc_ValueError, e.what());
+    PyErr_SetObject(e.kind() == Kind::kIo ? PyExc_OSError : PyExc_ValueError, Text(e.what()).ptr());
   }
 }
 

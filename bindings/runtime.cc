@@ -1,6 +1,8 @@
 // Python bindings for the deployment runtime (cpp/include/rarbot/runtime/): the configs, the
 // exact feature index (numpy in/out) and Runtime, whose episodes run with the GIL released (a
 // Python robot driver re-acquires it inside its overrides through the Robot trampoline).
+#include "rarbot/runtime/runtime.h"
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -11,7 +13,6 @@
 
 #include "bindings.h"
 #include "rarbot/runtime/adapters.h"
-#include "rarbot/runtime/runtime.h"
 
 namespace py = pybind11;
 
@@ -20,7 +21,9 @@ namespace {
 
 using namespace rarbot::runtime;
 
-py::object JsonToPython(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+py::object JsonToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
 
 py::array_t<double> Vec3ToNumpy(const Vec3& v) {
   py::array_t<double> a(3);
@@ -38,9 +41,11 @@ Vec3 Vec3FromPython(const py::handle& obj, const char* field) {
 std::unique_ptr<ExactCosineIndex> MakeIndex(const py::array& features, const py::array& row_demo) {
   auto f = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(features);
   auto r = py::array_t<int, py::array::c_style | py::array::forcecast>::ensure(row_demo);
-  if (!f || f.ndim() != 2) throw py::value_error("ExactCosineIndex: features must be a float32 array of shape (N, D)");
+  if (!f || f.ndim() != 2)
+    throw py::value_error("ExactCosineIndex: features must be a float32 array of shape (N, D)");
   if (!r || r.ndim() != 1 || r.shape(0) != f.shape(0))
-    throw py::value_error("ExactCosineIndex: row_demo must be an int array of shape (" + std::to_string(f.shape(0)) + ",)");
+    throw py::value_error("ExactCosineIndex: row_demo must be an int array of shape (" +
+                          std::to_string(f.shape(0)) + ",)");
   RowMajorMatrixXf m = Eigen::Map<const RowMajorMatrixXf>(f.data(), f.shape(0), f.shape(1));
   std::vector<int> rd(r.data(), r.data() + r.shape(0));
   try {
@@ -53,13 +58,15 @@ std::unique_ptr<ExactCosineIndex> MakeIndex(const py::array& features, const py:
 py::tuple Search(ExactCosineIndex& index, const py::array& query, int k) {
   auto q = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(query);
   if (!q || q.ndim() != 1 || q.shape(0) != index.Dim())
-    throw py::value_error("ExactCosineIndex.search: query must have shape (" + std::to_string(index.Dim()) + ",)");
+    throw py::value_error("ExactCosineIndex.search: query must have shape (" +
+                          std::to_string(index.Dim()) + ",)");
   if (k < 1) throw py::value_error("ExactCosineIndex.search: k must be >= 1");
   std::vector<SearchHit> hits(static_cast<std::size_t>(k));
   int n = 0;
   {
     py::gil_scoped_release release;
-    n = index.Search(std::span<const float>(q.data(), static_cast<std::size_t>(q.shape(0))), k, hits);
+    n = index.Search(std::span<const float>(q.data(), static_cast<std::size_t>(q.shape(0))), k,
+                     hits);
   }
   py::array_t<int> rows(n), demos(n);
   py::array_t<float> scores(n);
@@ -85,21 +92,27 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("time_limit_s", &AlignConfig::time_limit_s)
       .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration);
 
-  py::class_<SafetyLimits>(m, "SafetyLimits", "Workspace box, speed/acceleration limits and watchdog of the runtime.")
+  py::class_<SafetyLimits>(m, "SafetyLimits",
+                           "Workspace box, speed/acceleration limits and watchdog of the runtime.")
       .def(py::init<>())
       .def_property(
           "workspace_min", [](const SafetyLimits& l) { return Vec3ToNumpy(l.workspace_min); },
-          [](SafetyLimits& l, const py::object& v) { l.workspace_min = Vec3FromPython(v, "workspace_min"); })
+          [](SafetyLimits& l, const py::object& v) {
+            l.workspace_min = Vec3FromPython(v, "workspace_min");
+          })
       .def_property(
           "workspace_max", [](const SafetyLimits& l) { return Vec3ToNumpy(l.workspace_max); },
-          [](SafetyLimits& l, const py::object& v) { l.workspace_max = Vec3FromPython(v, "workspace_max"); })
+          [](SafetyLimits& l, const py::object& v) {
+            l.workspace_max = Vec3FromPython(v, "workspace_max");
+          })
       .def_readwrite("max_linear_speed", &SafetyLimits::max_linear_speed)
       .def_readwrite("max_angular_speed", &SafetyLimits::max_angular_speed)
       .def_readwrite("max_linear_accel", &SafetyLimits::max_linear_accel)
       .def_readwrite("max_angular_accel", &SafetyLimits::max_angular_accel)
       .def_readwrite("watchdog_s", &SafetyLimits::watchdog_s);
 
-  py::class_<RuntimeConfig>(m, "RuntimeConfig", "Runtime settings: align, safety, replay on/off, SIGINT handling.")
+  py::class_<RuntimeConfig>(m, "RuntimeConfig",
+                            "Runtime settings: align, safety, replay on/off, SIGINT handling.")
       .def(py::init<>())
       .def_readwrite("align", &RuntimeConfig::align)
       .def_readwrite("safety", &RuntimeConfig::safety)
@@ -107,15 +120,17 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("handle_sigint", &RuntimeConfig::handle_sigint)
       .def_readwrite("intra_op_threads", &RuntimeConfig::intra_op_threads);
 
-  py::class_<ExactCosineIndex>(m, "ExactCosineIndex",
-                               "Exact cosine retrieval index: one matrix-vector product per query, then top-k.")
+  py::class_<ExactCosineIndex>(
+      m, "ExactCosineIndex",
+      "Exact cosine retrieval index: one matrix-vector product per query, then top-k.")
       .def(py::init(&MakeIndex), py::arg("features"), py::arg("row_demo"))
       .def("search", &Search, py::arg("query"), py::arg("k") = 1,
            "Returns (rows int32[k], demos int32[k], scores float32[k]), best first.")
       .def_property_readonly("size", &ExactCosineIndex::Size)
       .def_property_readonly("dim", &ExactCosineIndex::Dim);
 
-  py::class_<Runtime>(m, "Runtime", "Algorithm 2 (retrieve, align, replay) on any rarbot._core.Robot.")
+  py::class_<Runtime>(m, "Runtime",
+                      "Algorithm 2 (retrieve, align, replay) on any rarbot._core.Robot.")
       .def_static(
           "load",
           [](const std::filesystem::path& buffer, const std::filesystem::path& align_model,
@@ -126,8 +141,10 @@ void BindRuntime(py::module_& m) {
               throw py::value_error(e.what());
             }
           },
-          py::arg("buffer"), py::arg("align_model"), py::arg("encoder_model"), py::arg("config") = RuntimeConfig{},
-          "Loads the memory buffer, the encoder and alignment TorchScript exports; checks they agree.")
+          py::arg("buffer"), py::arg("align_model"), py::arg("encoder_model"),
+          py::arg("config") = RuntimeConfig{},
+          "Loads the memory buffer, the encoder and alignment TorchScript exports; checks they "
+          "agree.")
       .def(
           "run_episode",
           [](Runtime& rt, Robot& robot, int episode) {
@@ -139,10 +156,13 @@ void BindRuntime(py::module_& m) {
             return JsonToPython(ToJson(record));
           },
           py::arg("robot"), py::arg("episode") = 0,
-          "Runs one episode (GIL released) and returns its record as a dict (the JSON-lines schema).")
+          "Runs one episode (GIL released) and returns its record as a dict (the JSON-lines "
+          "schema).")
       .def("set_safety_limits", &Runtime::SetSafetyLimits, py::arg("limits"))
-      .def_property_readonly("num_demos", [](const Runtime& rt) { return rt.memory().demos.size(); })
-      .def_property_readonly("num_features", [](const Runtime& rt) { return rt.memory().index->Size(); })
+      .def_property_readonly("num_demos",
+                             [](const Runtime& rt) { return rt.memory().demos.size(); })
+      .def_property_readonly("num_features",
+                             [](const Runtime& rt) { return rt.memory().index->Size(); })
       .def_property_readonly("demo_objects", [](const Runtime& rt) {
         std::vector<std::string> out;
         for (const auto& d : rt.memory().demos) out.push_back(d.object_id);

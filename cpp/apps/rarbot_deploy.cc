@@ -3,7 +3,6 @@
 // evaluation protocol on the simulated catalog: N episodes per object, a progress line per
 // episode, a summary by split and task, a results JSON and the per-episode JSON-lines records.
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -11,10 +10,9 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rarbot/runtime/episode_record.h"
 #include "rarbot/runtime/runtime.h"
@@ -22,40 +20,44 @@
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/renderer.h"
 #include "rarbot/sim/sim_robot.h"
+#include "rarbot/sim/tasks.h"
 #include "rarbot/sim/video.h"
 #include "rarbot/sim/world.h"
-
-#if __has_include("rarbot/sim/tasks.h")
-#include "rarbot/sim/tasks.h"
-#endif
 
 namespace {
 
 using namespace rarbot;
 using namespace rarbot::runtime;
 
-// Forwards to the simulated robot and appends a video frame after every motion command.
-class FilmedRobot final : public Robot {
+// Forwards to the simulated robot; after every motion command it updates the task monitor (the
+// catalog's physical success predicate) and appends a video frame.
+class MonitoredRobot final : public Robot {
  public:
-  FilmedRobot(sim::SimRobot& robot, sim::VideoRecorder* video) : robot_(robot), video_(video) {}
+  MonitoredRobot(sim::SimRobot& robot, sim::TaskMonitor& monitor, sim::VideoRecorder* video)
+      : robot_(robot), monitor_(monitor), video_(video) {}
   RgbdImage observe() override { return robot_.observe(); }
   Pose4 ee_pose() override { return robot_.ee_pose(); }
   MoveResult move_to(const Pose4& target) override { return Filmed(robot_.move_to(target)); }
   MoveResult move_by(const Pose4& d) override { return Filmed(robot_.move_by(d)); }
-  MoveResult apply_twist(const Twist& t, double dt) override { return Filmed(robot_.apply_twist(t, dt)); }
+  MoveResult apply_twist(const Twist& t, double dt) override {
+    return Filmed(robot_.apply_twist(t, dt));
+  }
   void set_gripper(double c) override { robot_.set_gripper(c); }
   void stop() override { robot_.stop(); }
 
  private:
   MoveResult Filmed(MoveResult r) {
+    monitor_.Update(robot_.world());
     if (video_) video_->Capture(robot_.world(), robot_.renderer());
     return r;
   }
   sim::SimRobot& robot_;
+  sim::TaskMonitor& monitor_;
   sim::VideoRecorder* video_;
 };
 
-std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog, const std::string& selection) {
+std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog,
+                                           const std::string& selection) {
   std::vector<sim::ObjectSpec> out;
   std::stringstream ss(selection);
   std::string item;
@@ -73,7 +75,8 @@ std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog, const st
       if (!catalog.Contains(item)) {
         std::string names;
         for (const auto& n : catalog.Names()) names += (names.empty() ? "" : ", ") + n;
-        throw std::invalid_argument("--objects: unknown object '" + item + "' (expected one of: " + names + ")");
+        throw std::invalid_argument("--objects: unknown object '" + item +
+                                    "' (expected one of: " + names + ")");
       }
       out.push_back(catalog.Get(item));
     }
@@ -82,13 +85,16 @@ std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog, const st
   return out;
 }
 
-// Task success from the catalog's predicate when the simulator provides one; null otherwise.
-nlohmann::json TaskSuccess([[maybe_unused]] sim::World& world, [[maybe_unused]] const sim::ObjectSpec& spec) {
-#if defined(RARBOT_SIM_HAS_TASK_SUCCESS)
-  return sim::TaskSuccess(world, spec);
-#else
-  return nullptr;
-#endif
+// After the episode the arm holds still for `seconds` of physics (the grasp predicate needs the
+// object held for its hold time), the monitor updated every control period.
+void Settle(sim::World& world, sim::TaskMonitor& monitor, double seconds, sim::VideoRecorder* video,
+            sim::Renderer& renderer) {
+  const int per_update = std::max(1, static_cast<int>(0.05 / world.dt()));
+  for (double t = 0; t < seconds; t += per_update * world.dt()) {
+    world.Step(per_update);
+    monitor.Update(world);
+    if (video) video->Capture(world, renderer);
+  }
 }
 
 struct Tally {
@@ -107,38 +113,54 @@ int main(int argc, char** argv) {
   int episodes = 10, threads = 0, max_objects = 0;
   std::uint64_t seed = 0, catalog_seed = 0;
   RuntimeConfig config;
-  double workspace_margin = 0.05;
-  app.add_option("--buffer", paths.buffer, "memory buffer directory")->required()->check(CLI::ExistingDirectory);
-  app.add_option("--align-model", paths.alignment_model, "alignment model directory (manifest.json + model.ts)")
-      ->required()->check(CLI::ExistingDirectory);
-  app.add_option("--encoder-model", paths.encoder_model, "encoder model directory (manifest.json + model.ts)")
-      ->required()->check(CLI::ExistingDirectory);
+  double workspace_margin = 0.05, settle_s = 2.5;
+  app.add_option("--buffer", paths.buffer, "memory buffer directory")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--align-model", paths.alignment_model,
+                 "alignment model directory (manifest.json + model.ts)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--encoder-model", paths.encoder_model,
+                 "encoder model directory (manifest.json + model.ts)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   app.add_option("--robot", robot_kind, "robot driver")->check(CLI::IsMember({"sim"}));
-  app.add_option("--objects", objects, "comma-separated object names or split:all|train|intra|inter");
-  app.add_option("--max-objects", max_objects, "use only the first N selected objects (0: all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--objects", objects,
+                 "comma-separated object names or split:all|train|intra|inter");
+  app.add_option("--max-objects", max_objects, "use only the first N selected objects (0: all)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--episodes", episodes, "episodes per object")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "base seed of the object placements");
-  app.add_option("--catalog-seed", catalog_seed, "seed of the procedural catalog (must match the buffer's)");
+  app.add_option("--catalog-seed", catalog_seed,
+                 "seed of the procedural catalog (must match the buffer's)");
   app.add_option("--video", video_dir, "write one MP4 per episode into this directory");
   app.add_option("--out", out_path, "results JSON");
   app.add_option("--records", records_path, "episode records, JSON lines");
-  app.add_option("--retrieve", retrieve, "retrieve every iteration (Algorithm 2) or once")->check(CLI::IsMember({"every", "once"}));
-  app.add_option("--max-iterations", config.align.max_iterations, "alignment iterations before giving up");
+  app.add_option("--retrieve", retrieve, "retrieve every iteration (Algorithm 2) or once")
+      ->check(CLI::IsMember({"every", "once"}));
+  app.add_option("--max-iterations", config.align.max_iterations,
+                 "alignment iterations before giving up");
   app.add_option("--gain", config.align.gain, "fraction of each predicted displacement executed");
   app.add_option("--time-limit", config.align.time_limit_s, "alignment time limit (s)");
   app.add_option("--threads", threads, "LibTorch intra-op threads (0: default)");
-  app.add_option("--workspace-margin", workspace_margin, "workspace box margin around the table (m)");
+  app.add_option("--settle", settle_s,
+                 "physics seconds after a completed episode before judging the task");
+  app.add_option("--workspace-margin", workspace_margin,
+                 "workspace box margin around the table (m)");
   CLI11_PARSE(app, argc, argv);
   config.align.retrieve_every_iteration = retrieve == "every";
 
   try {
     config.intra_op_threads = threads;
     std::unique_ptr<Runtime> runtime = Runtime::Load(paths, config);
-    std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s), alignment %s\n", runtime->memory().demos.size(),
-                runtime->memory().index->Size(), runtime->encoder().EncoderName().c_str(), runtime->aligner().Name().c_str());
+    std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s), alignment %s\n",
+                runtime->memory().demos.size(), runtime->memory().index->Size(),
+                runtime->encoder().EncoderName().c_str(), runtime->aligner().Name().c_str());
     const sim::Catalog catalog = sim::Catalog::Procedural(catalog_seed);
     std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, objects);
-    if (max_objects > 0 && static_cast<int>(selected.size()) > max_objects) selected.resize(static_cast<std::size_t>(max_objects));
+    if (max_objects > 0 && static_cast<int>(selected.size()) > max_objects)
+      selected.resize(static_cast<std::size_t>(max_objects));
     std::unique_ptr<EpisodeRecordWriter> writer;
     if (!records_path.empty()) writer = std::make_unique<EpisodeRecordWriter>(records_path);
     if (!video_dir.empty()) std::filesystem::create_directories(video_dir);
@@ -167,53 +189,88 @@ int main(int argc, char** argv) {
         runtime->SetSafetyLimits(limits);
         std::unique_ptr<sim::VideoRecorder> video;
         if (!video_dir.empty())
-          video = std::make_unique<sim::VideoRecorder>(std::filesystem::path(video_dir) /
-                                                       (spec.name + "_" + std::to_string(e) + ".mp4"));
-        FilmedRobot robot(sim_robot, video.get());
+          video = std::make_unique<sim::VideoRecorder>(
+              std::filesystem::path(video_dir) / (spec.name + "_" + std::to_string(e) + ".mp4"));
+        sim::TaskMonitor monitor(*world);
+        MonitoredRobot robot(sim_robot, monitor, video.get());
         const auto t0 = std::chrono::steady_clock::now();
         EpisodeRecord record = runtime->RunEpisode(robot, index);
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (record.outcome == Outcome::kSuccess)
+          Settle(*world, monitor, settle_s, video.get(), *renderer);
+        monitor.Update(*world);
+        const double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (video) video->Close();
         record.object = spec.name;
         record.seed = episode_seed;
-        const nlohmann::json task_success = TaskSuccess(*world, spec);
-        record.extra["task_success"] = task_success;
+        const sim::TaskStatus task = monitor.Status();
+        const bool success = task.success;  // the catalog's physical predicate decides
+        record.extra["task_success"] = task.success;
+        record.extra["task_progress"] = task.progress;
+        record.extra["task_detail"] = task.detail;
         record.extra["split"] = spec.split;
         record.extra["task"] = spec.task;
-        const bool success = task_success.is_boolean() ? task_success.get<bool>() : record.outcome == Outcome::kSuccess;
         by_split[spec.split].Add(success);
         by_task[spec.task].Add(success);
         by_object[spec.name].Add(success);
         ++reasons[std::string(OutcomeName(record.outcome))];
         if (writer) writer->Write(record);
-        results.push_back({{"episode", index}, {"object", spec.name}, {"split", spec.split}, {"task", spec.task},
-                           {"seed", episode_seed}, {"success", success}, {"outcome", OutcomeName(record.outcome)},
-                           {"reason", record.detail}, {"retrieved", record.demo_object},
-                           {"similarity", record.similarity}, {"iterations", record.iterations.size()}, {"seconds", secs}});
-        std::printf("[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu its  %.1f s%s%s\n", index + 1, total,
-                    spec.name.c_str(), spec.split.c_str(), spec.task.c_str(), success ? "SUCCESS" : "FAIL   ",
-                    record.demo_object.c_str(), record.similarity, record.iterations.size(), secs,
-                    record.detail.empty() ? "" : "  ", record.detail.c_str());
+        results.push_back({{"episode", index},
+                           {"object", spec.name},
+                           {"split", spec.split},
+                           {"task", spec.task},
+                           {"seed", episode_seed},
+                           {"success", success},
+                           {"outcome", OutcomeName(record.outcome)},
+                           {"reason", record.detail},
+                           {"task_detail", task.detail},
+                           {"retrieved", record.demo_object},
+                           {"similarity", record.similarity},
+                           {"iterations", record.iterations.size()},
+                           {"seconds", secs}});
+        std::printf(
+            "[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu its  %.1f s  %s  %s%s%s\n",
+            index + 1, total, spec.name.c_str(), spec.split.c_str(), spec.task.c_str(),
+            success ? "SUCCESS" : "FAIL   ", record.demo_object.c_str(), record.similarity,
+            record.iterations.size(), secs, std::string(OutcomeName(record.outcome)).c_str(),
+            task.detail.c_str(), record.detail.empty() ? "" : "; ", record.detail.c_str());
         std::fflush(stdout);
       }
     }
     std::printf("\n%-12s %-14s %8s %8s\n", "group", "name", "episodes", "success");
-    for (const auto& [name, t] : by_split) std::printf("%-12s %-14s %8d %7.1f%%\n", "split", name.c_str(), t.episodes, 100 * t.Rate());
-    for (const auto& [name, t] : by_task) std::printf("%-12s %-14s %8d %7.1f%%\n", "task", name.c_str(), t.episodes, 100 * t.Rate());
+    for (const auto& [name, t] : by_split)
+      std::printf("%-12s %-14s %8d %7.1f%%\n", "split", name.c_str(), t.episodes, 100 * t.Rate());
+    for (const auto& [name, t] : by_task)
+      std::printf("%-12s %-14s %8d %7.1f%%\n", "task", name.c_str(), t.episodes, 100 * t.Rate());
     std::printf("outcomes:");
     for (const auto& [name, n] : reasons) std::printf(" %s=%d", name.c_str(), n);
     std::printf("\n");
     if (!out_path.empty()) {
-      nlohmann::json summary = {{"by_split", nlohmann::json::object()}, {"by_task", nlohmann::json::object()},
-                                {"by_object", nlohmann::json::object()}, {"outcomes", reasons}};
-      for (const auto& [n, t] : by_split) summary["by_split"][n] = {{"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
-      for (const auto& [n, t] : by_task) summary["by_task"][n] = {{"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
+      nlohmann::json summary = {{"by_split", nlohmann::json::object()},
+                                {"by_task", nlohmann::json::object()},
+                                {"by_object", nlohmann::json::object()},
+                                {"outcomes", reasons}};
+      for (const auto& [n, t] : by_split)
+        summary["by_split"][n] = {
+            {"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
+      for (const auto& [n, t] : by_task)
+        summary["by_task"][n] = {
+            {"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
       for (const auto& [n, t] : by_object)
-        summary["by_object"][n] = {{"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()},
-                                   {"split", object_split[n]}, {"task", object_task[n]}};
-      const nlohmann::json doc = {{"format", "rarbot.results"}, {"method", "rar"}, {"buffer", paths.buffer.string()},
-                                  {"align_model", paths.alignment_model.string()}, {"encoder_model", paths.encoder_model.string()},
-                                  {"episodes_per_object", episodes}, {"seed", seed}, {"summary", summary}, {"episodes", results}};
+        summary["by_object"][n] = {{"episodes", t.episodes},
+                                   {"success", t.success},
+                                   {"rate", t.Rate()},
+                                   {"split", object_split[n]},
+                                   {"task", object_task[n]}};
+      const nlohmann::json doc = {{"format", "rarbot.results"},
+                                  {"method", "rar"},
+                                  {"buffer", paths.buffer.string()},
+                                  {"align_model", paths.alignment_model.string()},
+                                  {"encoder_model", paths.encoder_model.string()},
+                                  {"episodes_per_object", episodes},
+                                  {"seed", seed},
+                                  {"summary", summary},
+                                  {"episodes", results}};
       std::ofstream(out_path) << doc.dump(2) << "\n";
     }
     RestoreSigintHandler();

@@ -16,8 +16,8 @@
 #include <memory>
 #include <new>
 #include <random>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "rarbot/runtime/adapters.h"
@@ -41,11 +41,14 @@ void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
   g_news.fetch_add(1, std::memory_order_relaxed);
   return std::malloc(n ? n : 1);
 }
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return ::operator new(n, t); }
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept {
+  return ::operator new(n, t);
+}
 void* operator new(std::size_t n, std::align_val_t a) {
   g_news.fetch_add(1, std::memory_order_relaxed);
   void* p = nullptr;
-  if (posix_memalign(&p, std::max(sizeof(void*), static_cast<std::size_t>(a)), n ? n : 1) != 0) throw std::bad_alloc();
+  if (posix_memalign(&p, std::max(sizeof(void*), static_cast<std::size_t>(a)), n ? n : 1) != 0)
+    throw std::bad_alloc();
   return p;
 }
 void* operator new[](std::size_t n, std::align_val_t a) { return ::operator new(n, a); }
@@ -84,7 +87,8 @@ void BM_Retrieve(benchmark::State& state) {
   std::vector<SearchHit> hits(1);
   // Same-run reference: memcpy of the same number of bytes (capped at 256 MiB: the bandwidth
   // is flat beyond the caches), best of 5.
-  const std::size_t bytes = index.BytesScanned(), copy_bytes = std::min<std::size_t>(bytes, 256u << 20);
+  const std::size_t bytes = index.BytesScanned(),
+                    copy_bytes = std::min<std::size_t>(bytes, 256u << 20);
   std::vector<char> src(copy_bytes, 1), dst(copy_bytes);
   double best_copy = 1e30;
   for (int r = 0; r < 5; ++r) {
@@ -100,7 +104,8 @@ void BM_Retrieve(benchmark::State& state) {
     benchmark::DoNotOptimize(hits.data());
   }
   state.counters["allocs_per_query"] = double(g_news.load() - news0) / state.iterations();
-  state.counters["scan_Bps"] = benchmark::Counter(double(bytes), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["scan_Bps"] =
+      benchmark::Counter(double(bytes), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["copy_Bps"] = copy_bw;
   state.counters["bound_us"] = 1e6 * double(bytes) / copy_bw;
   state.SetBytesProcessed(static_cast<int64_t>(bytes) * state.iterations());
@@ -141,7 +146,9 @@ class AnalyticEncoder final : public Encoder {
 };
 class AnalyticAligner final : public AlignmentPredictor {
  public:
-  Pose4 Predict(const RgbdImage& a, const RgbdImage& b) override { return {1e-3 * (a.depth[0] - b.depth[0]), 0.02, 0, 0.1}; }
+  Pose4 Predict(const RgbdImage& a, const RgbdImage& b) override {
+    return {1e-3 * (a.depth[0] - b.depth[0]), 0.02, 0, 0.1};
+  }
   int ImageHeight() const override { return kImage; }
   int ImageWidth() const override { return kImage; }
   std::string Name() const override { return "analytic"; }
@@ -189,11 +196,21 @@ class CountingAligner final : public AlignmentPredictor {
 class CountingRobot final : public Robot {
  public:
   CountingRobot(Robot& r, PhaseAllocs& c) : r_(r), c_(c) {}
-  RgbdImage observe() override { return Count([&] { return r_.observe(); }); }
-  Pose4 ee_pose() override { return Count([&] { return r_.ee_pose(); }); }
-  MoveResult move_to(const Pose4& p) override { return Count([&] { return r_.move_to(p); }); }
-  MoveResult move_by(const Pose4& d) override { return Count([&] { return r_.move_by(d); }); }
-  MoveResult apply_twist(const Twist& t, double dt) override { return Count([&] { return r_.apply_twist(t, dt); }); }
+  RgbdImage observe() override {
+    return Count([&] { return r_.observe(); });
+  }
+  Pose4 ee_pose() override {
+    return Count([&] { return r_.ee_pose(); });
+  }
+  MoveResult move_to(const Pose4& p) override {
+    return Count([&] { return r_.move_to(p); });
+  }
+  MoveResult move_by(const Pose4& d) override {
+    return Count([&] { return r_.move_by(d); });
+  }
+  MoveResult apply_twist(const Twist& t, double dt) override {
+    return Count([&] { return r_.apply_twist(t, dt); });
+  }
   void set_gripper(double c) override { r_.set_gripper(c); }
   void stop() override { r_.stop(); }
 
@@ -222,7 +239,8 @@ void BM_ServoStep(benchmark::State& state) {
   }
   const Eigen::Index rows = state.range(0);
   std::vector<Demo> demos(10);
-  for (std::size_t i = 0; i < demos.size(); ++i) demos[i].bottleneck = BenchImage(100 + unsigned(i));
+  for (std::size_t i = 0; i < demos.size(); ++i)
+    demos[i].bottleneck = BenchImage(100 + unsigned(i));
   std::vector<int> row_demo(static_cast<std::size_t>(rows));
   for (Eigen::Index i = 0; i < rows; ++i) row_demo[size_t(i)] = int(i % 10);
   ExactCosineIndex index(RandomFeatures(rows, encoder->Dim()), row_demo);
@@ -254,7 +272,8 @@ void BM_ServoStep(benchmark::State& state) {
   state.counters["allocs_encode"] = double(phase.encode) / n;
   state.counters["allocs_align"] = double(phase.align) / n;
   state.counters["allocs_robot"] = double(phase.robot) / n;  // observe() returns an image by value
-  state.counters["allocs_runtime"] = total_allocs - double(phase.encode + phase.align + phase.robot) / n;
+  state.counters["allocs_runtime"] =
+      total_allocs - double(phase.encode + phase.align + phase.robot) / n;
   state.SetLabel(torch ? "torchscript" : "analytic");
 }
 BENCHMARK(BM_ServoStep)->Arg(1000)->Unit(benchmark::kMillisecond);
@@ -271,7 +290,8 @@ int main(int argc, char** argv) {
       rest.push_back(argv[i]);
     }
   }
-  if (const char* env = std::getenv("RARBOT_BENCH_MODELS"); g_models_dir.empty() && env) g_models_dir = env;
+  if (const char* env = std::getenv("RARBOT_BENCH_MODELS"); g_models_dir.empty() && env)
+    g_models_dir = env;
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
   benchmark::RunSpecifiedBenchmarks();

@@ -62,12 +62,15 @@ def test_missing_bottleneck_is_a_clear_error():
         D.from_demonstration("demo_00000", d, SIZE)
 
 
-@pytest.mark.parametrize("field,value,match", [
-    ("obs_depth", "nan", "NaN or Inf"),
-    ("obs_depth", "inf", "NaN or Inf"),
-    ("obs_rgb", "float", "expected uint8"),
-    ("bottleneck_depth", "size", "expected float32"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("obs_depth", "nan", "NaN or Inf"),
+        ("obs_depth", "inf", "NaN or Inf"),
+        ("obs_rgb", "float", "expected uint8"),
+        ("bottleneck_depth", "size", "expected float32"),
+    ],
+)
 def test_bad_arrays_name_the_field(field, value, match):
     d = synthetic_demonstration(0, 4, SIZE)
     arr = getattr(d, field)

@@ -25,7 +25,9 @@ def test_closed_loop_converges_with_a_noisy_oracle_and_fails_with_a_bad_one():
     rng = np.random.default_rng(1)
 
     def oracle(env, scale):
-        return lambda rgb, depth, grgb, gdepth: scale * displacement_in_ee(env.p, b) + rng.normal(0, 1e-4, 4)
+        return lambda rgb, depth, grgb, gdepth: (
+            scale * displacement_in_ee(env.p, b) + rng.normal(0, 1e-4, 4)
+        )
 
     results = []
     for k in range(5):

@@ -16,9 +16,19 @@ ERR = (RuntimeError, torch.jit.Error)  # TorchScript raises torch.jit.Error
 
 
 def tiny(backbone, **model):
-    return AlignConfig.from_dict({"image_size": SIZE, "model": {"backbone": backbone, "hidden": [16],
-                                                                 "compact_channels": [8, 8], "feature_pool": 1,
-                                                                 "depth_size": 4, **model}})
+    return AlignConfig.from_dict(
+        {
+            "image_size": SIZE,
+            "model": {
+                "backbone": backbone,
+                "hidden": [16],
+                "compact_channels": [8, 8],
+                "feature_pool": 1,
+                "depth_size": 4,
+                **model,
+            },
+        }
+    )
 
 
 @pytest.mark.parametrize("backbone", ["compact-cnn", "resnet18-frozen"])
@@ -116,7 +126,14 @@ def test_head_input_scaling_is_per_group_not_per_dimension():
     from rarbot.align.train import input_stats
 
     g = torch.Generator().manual_seed(0)
-    live = torch.cat([torch.rand(50, 6, generator=g), torch.full((50, 1), 2.0), 0.5 + 0.01 * torch.rand(50, 4, generator=g)], 1)
+    live = torch.cat(
+        [
+            torch.rand(50, 6, generator=g),
+            torch.full((50, 1), 2.0),
+            0.5 + 0.01 * torch.rand(50, 4, generator=g),
+        ],
+        1,
+    )
     mean, std = input_stats(live, n_rgb=7)
     assert torch.allclose(std[:7], std[0].expand(7)) and torch.allclose(std[7:], std[7].expand(4))
     assert std[0] > 0.1 and std[7] < 0.05  # depth has its own scale, features theirs

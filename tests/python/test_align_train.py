@@ -32,13 +32,34 @@ train: {{epochs: 25, batch_size: 16, patience: 30}}
 """)
     out = tmp_path / "models" / "tiny"
     with pytest.warns(UserWarning, match="RANDOM"):
-        assert main(["train-align", "--buffer", str(buffer), "--config", str(cfg), "--out", str(out), "--quiet"]) == 0
+        assert (
+            main(
+                [
+                    "train-align",
+                    "--buffer",
+                    str(buffer),
+                    "--config",
+                    str(cfg),
+                    "--out",
+                    str(out),
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
     metrics = json.loads((out / "metrics.json").read_text())
     man = json.loads((out / C.MODEL_MANIFEST_NAME).read_text())
     assert (out / "learning_curve.png").stat().st_size > 1000
-    assert man["kind"] == "alignment" and man["weights_random"] is True and metrics["weights_random"] is True
+    assert (
+        man["kind"] == "alignment"
+        and man["weights_random"] is True
+        and metrics["weights_random"] is True
+    )
     assert man["sha256"] == sha256_file(out / C.MODEL_ARTIFACT_NAME)
-    assert man["image_size"] == [SIZE, SIZE] and [i["dtype"] for i in man["inputs"]] == ["uint8", "float32"] * 2
+    assert (
+        man["image_size"] == [SIZE, SIZE]
+        and [i["dtype"] for i in man["inputs"]] == ["uint8", "float32"] * 2
+    )
     assert metrics["pairs"]["val_object"] == 24 and metrics["pairs"]["val_pose"] > 0
     # it learned: held-out pose error well below predicting the mean displacement
     labels = np.array(metrics["label_stats"]["std"])
@@ -70,9 +91,15 @@ def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
     from rarbot.align.config import AlignConfig
     from rarbot.align.train import train_alignment
 
-    cfg = AlignConfig.from_dict({"name": "c", "image_size": SIZE, "augment": {"enabled": True},
-                                 "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
-                                 "train": {"epochs": 2, "batch_size": 16}})
+    cfg = AlignConfig.from_dict(
+        {
+            "name": "c",
+            "image_size": SIZE,
+            "augment": {"enabled": True},
+            "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+            "train": {"epochs": 2, "batch_size": 16},
+        }
+    )
     res = train_alignment(buffer, cfg, tmp_path / "c", progress=False)
     assert res.metrics["epochs_run"] == 2 and res.manifest.is_file()
     assert np.isfinite(res.metrics["val_pose"]["trans_mm_median"])
@@ -83,8 +110,12 @@ def test_manifest_that_does_not_match_the_artefact(tmp_path):
     from rarbot.align.export import export_network
     from rarbot.align.model import build_network
 
-    cfg = AlignConfig.from_dict({"image_size": SIZE, "model": {"backbone": "compact-cnn", "compact_channels": [4],
-                                                               "hidden": [8]}})
+    cfg = AlignConfig.from_dict(
+        {
+            "image_size": SIZE,
+            "model": {"backbone": "compact-cnn", "compact_channels": [4], "hidden": [8]},
+        }
+    )
     net, info = build_network(cfg)
     export_network(net, cfg, info, tmp_path / "m")
     load_exported(tmp_path / "m")

@@ -31,27 +31,70 @@ def deploy_binary() -> Path | None:
 @pytest.mark.slow
 @pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
 def test_deploy_one_sim_episode(tmp_path):
-    subprocess.run([sys.executable, str(ROOT / "tests/cpp/runtime/make_test_models.py"), str(tmp_path), str(SIZE), "3"],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "tests/cpp/runtime/make_test_models.py"),
+            str(tmp_path),
+            str(SIZE),
+            "3",
+        ],
+        check=True,
+        capture_output=True,
+    )
     encoder = torch.jit.load(str(tmp_path / "encoder" / "model.ts"))
     buffer = MemoryBuffer.create(tmp_path / "buffer")
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (2, SIZE, SIZE, 3), dtype=np.uint8)
     depth = np.full((2, SIZE, SIZE), 0.5, np.float32)
     b = np.array([0.0, 0.0, 0.3, 0.0])
-    demo = Demonstration(object_id="mug_00", object_class="mug", task="grasp", split="train", bottleneck_pose=b,
-                         bottleneck_rgb=rgb[0], bottleneck_depth=depth[0], obs_rgb=rgb, obs_depth=depth,
-                         obs_pose=np.stack([b, b]), obs_label=np.zeros((2, 4)),
-                         traj_twist=np.zeros((3, 6)), traj_gripper=np.zeros(3), dt=0.05)
+    demo = Demonstration(
+        object_id="mug_00",
+        object_class="mug",
+        task="grasp",
+        split="train",
+        bottleneck_pose=b,
+        bottleneck_rgb=rgb[0],
+        bottleneck_depth=depth[0],
+        obs_rgb=rgb,
+        obs_depth=depth,
+        obs_pose=np.stack([b, b]),
+        obs_label=np.zeros((2, 4)),
+        traj_twist=np.zeros((3, 6)),
+        traj_gripper=np.zeros(3),
+        dt=0.05,
+    )
     name = buffer.append(demo)
     with torch.no_grad():
         f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
     buffer.write_features("onehot", "0123456789abcdef0123", {name: (f, f[0])})
     out, records = tmp_path / "results.json", tmp_path / "episodes.jsonl"
-    proc = subprocess.run([str(deploy_binary()), "--buffer", str(tmp_path / "buffer"), "--align-model",
-                           str(tmp_path / "align"), "--encoder-model", str(tmp_path / "encoder"), "--objects", "split:train",
-                           "--max-objects", "1", "--episodes", "1", "--max-iterations", "3", "--out", str(out), "--records", str(records)],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            str(deploy_binary()),
+            "--buffer",
+            str(tmp_path / "buffer"),
+            "--align-model",
+            str(tmp_path / "align"),
+            "--encoder-model",
+            str(tmp_path / "encoder"),
+            "--objects",
+            "split:train",
+            "--max-objects",
+            "1",
+            "--episodes",
+            "1",
+            "--max-iterations",
+            "3",
+            "--out",
+            str(out),
+            "--records",
+            str(records),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "[1/1] " in proc.stdout and "outcomes:" in proc.stdout
     results = json.loads(out.read_text())
@@ -62,6 +105,7 @@ def test_deploy_one_sim_episode(tmp_path):
     record = json.loads(records.read_text().splitlines()[0])
     assert record["format"] == "rarbot.episode" and record["object"] == obj
     assert record["outcome"] == episode["outcome"] and record["retrieved"]["object"] == "mug_00"
+    assert record["extra"]["task_success"] is False and record["extra"]["task_detail"]  # the catalog's predicate
 
 
 def test_deploy_rejects_missing_flags():

@@ -202,6 +202,34 @@ void WriteDoubleAttribute(const File& f, hid_t obj, const std::string& name, dou
   WriteAttribute(f, obj, name, H5T_NATIVE_DOUBLE, &value);
 }
 
+namespace {
+// Strict UTF-8 (no overlongs, surrogates or code points past U+10FFFF): what h5py and Python
+// accept, so a damaged attribute is reported here rather than failing later in a decoder.
+bool IsUtf8(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const size_t n = s.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = p[i];
+    size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || i + len > n) return false;
+    unsigned cp = len == 1 ? c : c & (0x7F >> len);
+    for (size_t k = 1; k < len; ++k) {
+      if ((p[i + k] & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (p[i + k] & 0x3F);
+    }
+    static constexpr unsigned kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < kMin[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += len;
+  }
+  return true;
+}
+
+std::string CheckedUtf8(const File& f, const std::string& field, std::string s) {
+  if (!IsUtf8(s)) throw BufferError(Kind::kCorrupt, f.path, field, "UTF-8 text", std::to_string(s.size()) + " bytes that are not");
+  return s;
+}
+}  // namespace
+
 std::string ReadStringAttribute(const File& f, hid_t obj, const std::string& where, const std::string& name) {
   const std::string field = AttrField(where, name);
   auto [attr, ftype] = OpenScalarAttribute(f, obj, where, name, H5T_STRING, "a string attribute");
@@ -215,7 +243,7 @@ std::string ReadStringAttribute(const File& f, hid_t obj, const std::string& whe
     CheckStatus(H5Aread(attr, mem, &p), f.path, field, "a readable string attribute");
     std::string out = p ? p : "";
     H5free_memory(p);
-    return out;
+    return CheckedUtf8(f, field, std::move(out));
   }
   size_t size = H5Tget_size(ftype);
   if (size == 0 || size > (64u << 20))
@@ -223,7 +251,7 @@ std::string ReadStringAttribute(const File& f, hid_t obj, const std::string& whe
   std::string out(size, '\0');
   CheckStatus(H5Aread(attr, ftype, out.data()), f.path, field, "a readable string attribute");
   out.resize(out.find('\0') == std::string::npos ? out.size() : out.find('\0'));
-  return out;
+  return CheckedUtf8(f, field, std::move(out));
 }
 
 std::int64_t ReadInt64Attribute(const File& f, hid_t obj, const std::string& where, const std::string& name) {

@@ -31,8 +31,10 @@ std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& li
                                                 const std::vector<RgbdImage>& goal) const {
   const auto& m = impl_->manifest;
   if (live.empty() || live.size() != goal.size())
-    throw ModelError(m.file.string() + ": PredictBatch: expected equal, non-zero numbers of live and goal images, got " +
-                     std::to_string(live.size()) + " and " + std::to_string(goal.size()));
+    throw ModelError(
+        m.file.string() +
+        ": PredictBatch: expected equal, non-zero numbers of live and goal images, got " +
+        std::to_string(live.size()) + " and " + std::to_string(goal.size()));
   std::vector<const RgbdImage*> lp, gp;
   for (size_t i = 0; i < live.size(); ++i) {
     models_internal::CheckImage(live[i], m, "live image " + std::to_string(i));
@@ -47,12 +49,14 @@ std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& li
   try {
     out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
   } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() + ": forward() failed: " + e.what_without_backtrace());
+    throw ModelError(m.ArtifactPath().string() +
+                     ": forward() failed: " + e.what_without_backtrace());
   }
   auto t = models_internal::CheckOutput(out, m, static_cast<int64_t>(live.size()), 4);
   const float* p = t.data_ptr<float>();
   std::vector<Pose4> result(live.size());
-  for (size_t i = 0; i < live.size(); ++i) result[i] = {p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]};
+  for (size_t i = 0; i < live.size(); ++i)
+    result[i] = {p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]};
   return result;
 }
 
@@ -67,7 +71,8 @@ Pose4 AlignmentModel::Predict(const RgbdImage& live, const RgbdImage& goal) cons
   try {
     out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
   } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() + ": forward() failed: " + e.what_without_backtrace());
+    throw ModelError(m.ArtifactPath().string() +
+                     ": forward() failed: " + e.what_without_backtrace());
   }
   auto t = models_internal::CheckOutput(out, m, 1, 4);
   const float* p = t.data_ptr<float>();

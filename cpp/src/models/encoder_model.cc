@@ -29,13 +29,16 @@ EncoderModel EncoderModel::Load(const std::filesystem::path& dir, const ModelOpt
 
 int EncoderModel::Dim() const { return impl_->manifest.encoder->dim; }
 const std::string& EncoderModel::EncoderName() const { return impl_->manifest.encoder->name; }
-const std::string& EncoderModel::WeightsHash() const { return impl_->manifest.encoder->weights_hash; }
+const std::string& EncoderModel::WeightsHash() const {
+  return impl_->manifest.encoder->weights_hash;
+}
 const ModelManifest& EncoderModel::manifest() const { return impl_->manifest; }
 
 void EncoderModel::Encode(const RgbdImage& image, std::span<float> out) const {
   const auto& m = impl_->manifest;
   if (out.size() != static_cast<size_t>(Dim()))
-    throw ModelError(m.file.string() + ": Encode: output buffer holds " + std::to_string(out.size()) +
+    throw ModelError(m.file.string() + ": Encode: output buffer holds " +
+                     std::to_string(out.size()) +
                      " floats, expected encoder.dim = " + std::to_string(Dim()));
   models_internal::CheckImage(image, m, "image");
   c10::InferenceMode guard;
@@ -44,7 +47,8 @@ void EncoderModel::Encode(const RgbdImage& image, std::span<float> out) const {
   try {
     result = impl_->module.forward({rgb, depth});
   } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() + ": forward() failed: " + e.what_without_backtrace());
+    throw ModelError(m.ArtifactPath().string() +
+                     ": forward() failed: " + e.what_without_backtrace());
   }
   auto t = models_internal::CheckOutput(result, m, 1, Dim());
   std::memcpy(out.data(), t.data_ptr<float>(), out.size() * sizeof(float));

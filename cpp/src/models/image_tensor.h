@@ -14,32 +14,38 @@
 
 namespace rarbot::models_internal {
 
-// Throws ModelError unless `img` has the manifest's image size, consistent buffers and finite depth.
+// Throws ModelError unless `img` has the manifest's image size, consistent buffers and finite
+// depth.
 inline void CheckImage(const RgbdImage& img, const ModelManifest& m, const std::string& what) {
   const std::string where = m.file.string() + ": " + what + ": ";
   if (img.height != m.image_height || img.width != m.image_width)
-    throw ModelError(where + "image size " + std::to_string(img.height) + "x" + std::to_string(img.width) +
-                     ", expected " + std::to_string(m.image_height) + "x" + std::to_string(m.image_width) +
-                     " (manifest image_size)");
+    throw ModelError(where + "image size " + std::to_string(img.height) + "x" +
+                     std::to_string(img.width) + ", expected " + std::to_string(m.image_height) +
+                     "x" + std::to_string(m.image_width) + " (manifest image_size)");
   const size_t n = static_cast<size_t>(img.height) * img.width;
   if (img.rgb.size() != n * 3)
-    throw ModelError(where + "rgb has " + std::to_string(img.rgb.size()) + " bytes, expected H*W*3 = " + std::to_string(n * 3));
+    throw ModelError(where + "rgb has " + std::to_string(img.rgb.size()) +
+                     " bytes, expected H*W*3 = " + std::to_string(n * 3));
   if (img.depth.size() != n)
-    throw ModelError(where + "depth has " + std::to_string(img.depth.size()) + " values, expected H*W = " + std::to_string(n));
+    throw ModelError(where + "depth has " + std::to_string(img.depth.size()) +
+                     " values, expected H*W = " + std::to_string(n));
   for (size_t i = 0; i < n; ++i)
     if (!std::isfinite(img.depth[i]))
-      throw ModelError(where + "depth[" + std::to_string(i) + "] is not finite (NaN or Inf); expected metres");
+      throw ModelError(where + "depth[" + std::to_string(i) +
+                       "] is not finite (NaN or Inf); expected metres");
 }
 
 // Stacks images into rgb u8[B,H,W,3] and depth f32[B,H,W] (copies; the images may be temporaries).
-inline std::pair<torch::Tensor, torch::Tensor> ToTensors(const std::vector<const RgbdImage*>& imgs) {
+inline std::pair<torch::Tensor, torch::Tensor> ToTensors(
+    const std::vector<const RgbdImage*>& imgs) {
   const int64_t b = static_cast<int64_t>(imgs.size());
   const int64_t h = imgs.front()->height, w = imgs.front()->width;
   auto rgb = torch::empty({b, h, w, 3}, torch::kUInt8);
   auto depth = torch::empty({b, h, w}, torch::kFloat32);
   for (int64_t i = 0; i < b; ++i) {
     std::memcpy(rgb[i].data_ptr<uint8_t>(), imgs[i]->rgb.data(), imgs[i]->rgb.size());
-    std::memcpy(depth[i].data_ptr<float>(), imgs[i]->depth.data(), imgs[i]->depth.size() * sizeof(float));
+    std::memcpy(depth[i].data_ptr<float>(), imgs[i]->depth.data(),
+                imgs[i]->depth.size() * sizeof(float));
   }
   return {rgb, depth};
 }
@@ -51,17 +57,22 @@ inline torch::jit::script::Module LoadScript(const ModelManifest& m) {
     module.eval();
     return module;
   } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() + ": cannot load as TorchScript: " + e.what_without_backtrace());
+    throw ModelError(m.ArtifactPath().string() +
+                     ": cannot load as TorchScript: " + e.what_without_backtrace());
   }
 }
 
 // Checks a model output: float32 [B, cols], finite.
-inline torch::Tensor CheckOutput(const c10::IValue& out, const ModelManifest& m, int64_t batch, int64_t cols) {
-  if (!out.isTensor()) throw ModelError(m.ArtifactPath().string() + ": forward() returned a non-tensor");
+inline torch::Tensor CheckOutput(const c10::IValue& out, const ModelManifest& m, int64_t batch,
+                                 int64_t cols) {
+  if (!out.isTensor())
+    throw ModelError(m.ArtifactPath().string() + ": forward() returned a non-tensor");
   auto t = out.toTensor().contiguous();
-  if (t.scalar_type() != torch::kFloat32 || t.dim() != 2 || t.size(0) != batch || (cols > 0 && t.size(1) != cols))
-    throw ModelError(m.ArtifactPath().string() + ": forward() returned " + std::string(c10::toString(t.scalar_type())) +
-                     " of shape " + c10::str(t.sizes()) + ", expected float32 [" + std::to_string(batch) + ", " +
+  if (t.scalar_type() != torch::kFloat32 || t.dim() != 2 || t.size(0) != batch ||
+      (cols > 0 && t.size(1) != cols))
+    throw ModelError(m.ArtifactPath().string() + ": forward() returned " +
+                     std::string(c10::toString(t.scalar_type())) + " of shape " +
+                     c10::str(t.sizes()) + ", expected float32 [" + std::to_string(batch) + ", " +
                      (cols > 0 ? std::to_string(cols) : std::string("D")) + "]");
   if (!torch::isfinite(t).all().item<bool>())
     throw ModelError(m.ArtifactPath().string() + ": forward() returned non-finite values");
@@ -71,12 +82,14 @@ inline torch::Tensor CheckOutput(const c10::IValue& out, const ModelManifest& m,
 // Checks the manifest's tensor specs against the runtime contract: dtypes in order.
 inline void CheckSpecs(const ModelManifest& m, const std::vector<std::string>& input_dtypes) {
   if (m.inputs.size() != input_dtypes.size())
-    throw ModelError(m.file.string() + ": field 'inputs': " + std::to_string(m.inputs.size()) + " inputs, expected " +
-                     std::to_string(input_dtypes.size()) + " for kind \"" + m.kind + "\"");
+    throw ModelError(m.file.string() + ": field 'inputs': " + std::to_string(m.inputs.size()) +
+                     " inputs, expected " + std::to_string(input_dtypes.size()) + " for kind \"" +
+                     m.kind + "\"");
   for (size_t i = 0; i < input_dtypes.size(); ++i)
     if (m.inputs[i].dtype != input_dtypes[i])
-      throw ModelError(m.file.string() + ": field 'inputs[" + std::to_string(i) + "].dtype': expected \"" +
-                       input_dtypes[i] + "\", got \"" + m.inputs[i].dtype + "\"");
+      throw ModelError(m.file.string() + ": field 'inputs[" + std::to_string(i) +
+                       "].dtype': expected \"" + input_dtypes[i] + "\", got \"" +
+                       m.inputs[i].dtype + "\"");
   if (m.outputs.size() != 1 || m.outputs[0].dtype != "float32")
     throw ModelError(m.file.string() + ": field 'outputs': expected one float32 output");
 }

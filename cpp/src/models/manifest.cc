@@ -34,7 +34,8 @@ std::string RequireString(const json& j, const std::string& key, const std::file
   return s;
 }
 
-TensorSpec ParseTensorSpec(const json& j, const std::filesystem::path& file, const std::string& field) {
+TensorSpec ParseTensorSpec(const json& j, const std::filesystem::path& file,
+                           const std::string& field) {
   if (!j.is_object()) Fail(file, field, "expected an object {name, dtype, shape}, got " + j.dump());
   TensorSpec spec;
   spec.name = RequireString(j, "name", file, field + ".");
@@ -42,20 +43,24 @@ TensorSpec ParseTensorSpec(const json& j, const std::filesystem::path& file, con
   if (spec.dtype != "uint8" && spec.dtype != "float32")
     Fail(file, field + ".dtype", "expected \"uint8\" or \"float32\", got \"" + spec.dtype + "\"");
   const json& shape = Require(j, "shape", file, field + ".");
-  if (!shape.is_array() || shape.empty()) Fail(file, field + ".shape", "expected a non-empty array");
+  if (!shape.is_array() || shape.empty())
+    Fail(file, field + ".shape", "expected a non-empty array");
   for (const json& d : shape) {
     if (d.is_string()) {
       spec.shape.push_back(-1);  // symbolic, e.g. "B"
-    } else if (d.is_number_integer() && (d.get<std::int64_t>() > 0 || d.get<std::int64_t>() == -1)) {
+    } else if (d.is_number_integer() &&
+               (d.get<std::int64_t>() > 0 || d.get<std::int64_t>() == -1)) {
       spec.shape.push_back(d.get<std::int64_t>());
     } else {
-      Fail(file, field + ".shape", "expected positive integers, -1 or a symbolic name, got " + d.dump());
+      Fail(file, field + ".shape",
+           "expected positive integers, -1 or a symbolic name, got " + d.dump());
     }
   }
   return spec;
 }
 
-std::vector<TensorSpec> ParseSpecs(const json& j, const std::string& key, const std::filesystem::path& file) {
+std::vector<TensorSpec> ParseSpecs(const json& j, const std::string& key,
+                                   const std::filesystem::path& file) {
   const json& arr = Require(j, key, file);
   if (!arr.is_array() || arr.empty()) Fail(file, key, "expected a non-empty array of tensor specs");
   std::vector<TensorSpec> specs;
@@ -67,7 +72,9 @@ std::vector<TensorSpec> ParseSpecs(const json& j, const std::string& key, const 
 bool IsLowerHex64(const std::string& s) {
   if (s.size() != 64) return false;
   for (char c : s)
-    if (!std::isxdigit(static_cast<unsigned char>(c)) || std::isupper(static_cast<unsigned char>(c))) return false;
+    if (!std::isxdigit(static_cast<unsigned char>(c)) ||
+        std::isupper(static_cast<unsigned char>(c)))
+      return false;
   return true;
 }
 
@@ -78,7 +85,8 @@ ModelManifest ModelManifest::Load(const std::filesystem::path& dir_or_file) {
   if (std::filesystem::is_directory(dir_or_file)) file = dir_or_file / kModelManifestName;
   std::ifstream in(file);
   if (!in) {
-    throw ModelError(file.string() + ": cannot open the model manifest (expected a directory "
+    throw ModelError(file.string() +
+                     ": cannot open the model manifest (expected a directory "
                      "models/<name>/ holding manifest.json, or the manifest file itself)");
   }
   std::stringstream ss;
@@ -86,7 +94,8 @@ ModelManifest ModelManifest::Load(const std::filesystem::path& dir_or_file) {
   return Parse(ss.str(), file);
 }
 
-ModelManifest ModelManifest::Parse(const std::string& json_text, const std::filesystem::path& file) {
+ModelManifest ModelManifest::Parse(const std::string& json_text,
+                                   const std::filesystem::path& file) {
   json j;
   try {
     j = json::parse(json_text);
@@ -97,20 +106,24 @@ ModelManifest ModelManifest::Parse(const std::string& json_text, const std::file
   ModelManifest m;
   m.file = file;
   m.format = RequireString(j, "format", file);
-  if (m.format != kModelFormat) Fail(file, "format", std::string("expected \"") + kModelFormat + "\", got \"" + m.format + "\"");
+  if (m.format != kModelFormat)
+    Fail(file, "format",
+         std::string("expected \"") + kModelFormat + "\", got \"" + m.format + "\"");
   m.kind = RequireString(j, "kind", file);
   if (m.kind != kModelKindAlignment && m.kind != kModelKindEncoder)
     Fail(file, "kind", "expected \"alignment\" or \"encoder\", got \"" + m.kind + "\"");
   m.name = RequireString(j, "name", file);
   m.artifact = RequireString(j, "artifact", file);
   if (std::filesystem::path(m.artifact).is_absolute() || m.artifact.find("..") != std::string::npos)
-    Fail(file, "artifact", "expected a file name relative to the manifest's directory, got \"" + m.artifact + "\"");
+    Fail(file, "artifact",
+         "expected a file name relative to the manifest's directory, got \"" + m.artifact + "\"");
   m.sha256 = RequireString(j, "sha256", file);
-  if (!IsLowerHex64(m.sha256)) Fail(file, "sha256", "expected 64 lowercase hex digits, got \"" + m.sha256 + "\"");
+  if (!IsLowerHex64(m.sha256))
+    Fail(file, "sha256", "expected 64 lowercase hex digits, got \"" + m.sha256 + "\"");
   m.config_hash = RequireString(j, "config_hash", file);
   const json& size = Require(j, "image_size", file);
-  if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() || !size[1].is_number_integer() ||
-      size[0].get<int>() <= 0 || size[1].get<int>() <= 0)
+  if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() ||
+      !size[1].is_number_integer() || size[0].get<int>() <= 0 || size[1].get<int>() <= 0)
     Fail(file, "image_size", "expected [H, W] with positive integers, got " + size.dump());
   m.image_height = size[0].get<int>();
   m.image_width = size[1].get<int>();
@@ -131,7 +144,8 @@ ModelManifest ModelManifest::Parse(const std::string& json_text, const std::file
     info.name = RequireString(e, "name", file, "encoder.");
     info.weights_hash = RequireString(e, "weights_hash", file, "encoder.");
     const json& dim = Require(e, "dim", file, "encoder.");
-    if (!dim.is_number_integer() || dim.get<int>() <= 0) Fail(file, "encoder.dim", "expected a positive integer, got " + dim.dump());
+    if (!dim.is_number_integer() || dim.get<int>() <= 0)
+      Fail(file, "encoder.dim", "expected a positive integer, got " + dim.dump());
     info.dim = dim.get<int>();
     m.encoder = info;
   }
@@ -146,12 +160,14 @@ void ModelManifest::VerifyArtifact() const {
     Fail(file, "artifact", "file " + path.string() + " does not exist");
   const std::string actual = Sha256File(path);
   if (actual != sha256)
-    Fail(file, "sha256", "expected " + sha256 + " (manifest), but " + path.string() + " hashes to " + actual +
-                             "; the artefact does not match its manifest (re-export the model)");
+    Fail(file, "sha256",
+         "expected " + sha256 + " (manifest), but " + path.string() + " hashes to " + actual +
+             "; the artefact does not match its manifest (re-export the model)");
 }
 
 void ModelManifest::RequireKind(const std::string& expected_kind) const {
-  if (kind != expected_kind) Fail(file, "kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
+  if (kind != expected_kind)
+    Fail(file, "kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
 }
 
 std::string Sha256File(const std::filesystem::path& path) {
@@ -170,7 +186,8 @@ std::string Sha256File(const std::filesystem::path& path) {
   if (in.bad()) throw ModelError(path.string() + ": read error while hashing");
   std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
   unsigned int len = 0;
-  if (EVP_DigestFinal_ex(ctx.get(), md.data(), &len) != 1) throw ModelError("sha256: digest final failed");
+  if (EVP_DigestFinal_ex(ctx.get(), md.data(), &len) != 1)
+    throw ModelError("sha256: digest final failed");
   static constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
   hex.reserve(len * 2);

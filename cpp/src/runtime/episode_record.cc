@@ -8,13 +8,16 @@ namespace {
 nlohmann::json PoseJson(const Pose4& p) { return nlohmann::json::array({p.x, p.y, p.z, p.theta}); }
 
 Pose4 PoseFrom(const nlohmann::json& j, const char* field) {
-  if (!j.is_array() || j.size() != 4) throw std::invalid_argument(std::string("episode record: field '") + field + "' must be [x, y, z, theta]");
+  if (!j.is_array() || j.size() != 4)
+    throw std::invalid_argument(std::string("episode record: field '") + field +
+                                "' must be [x, y, z, theta]");
   return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>(), j[3].get<double>()};
 }
 
 const nlohmann::json& Field(const nlohmann::json& j, const char* name) {
   auto it = j.find(name);
-  if (it == j.end()) throw std::invalid_argument(std::string("episode record: missing field '") + name + "'");
+  if (it == j.end())
+    throw std::invalid_argument(std::string("episode record: missing field '") + name + "'");
   return *it;
 }
 
@@ -29,14 +32,21 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
                    {"predicted", PoseJson(it.predicted)},
                    {"commanded", PoseJson(it.commanded)},
                    {"timings_ms",
-                    {{"encode", it.encode_ms}, {"retrieve", it.retrieve_ms}, {"align", it.align_ms}, {"command", it.command_ms}}}});
+                    {{"encode", it.encode_ms},
+                     {"retrieve", it.retrieve_ms},
+                     {"align", it.align_ms},
+                     {"command", it.command_ms}}}});
   }
   return {{"format", kEpisodeRecordFormat},
           {"schema_version", kEpisodeRecordSchemaVersion},
           {"episode", r.episode},
           {"object", r.object},
           {"seed", r.seed},
-          {"retrieved", {{"demo", r.demo}, {"name", r.demo_name}, {"object", r.demo_object}, {"similarity", r.similarity}}},
+          {"retrieved",
+           {{"demo", r.demo},
+            {"name", r.demo_name},
+            {"object", r.demo_object},
+            {"similarity", r.similarity}}},
           {"iterations", std::move(its)},
           {"aligned", r.aligned},
           {"replay_steps", r.replay_steps},
@@ -50,10 +60,13 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
 
 EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
   if (Field(j, "format") != kEpisodeRecordFormat)
-    throw std::invalid_argument(std::string("episode record: field 'format' is ") + Field(j, "format").dump() + " (expected \"" + kEpisodeRecordFormat + "\")");
+    throw std::invalid_argument(std::string("episode record: field 'format' is ") +
+                                Field(j, "format").dump() + " (expected \"" + kEpisodeRecordFormat +
+                                "\")");
   if (Field(j, "schema_version").get<int>() != kEpisodeRecordSchemaVersion)
-    throw std::invalid_argument("episode record: field 'schema_version' is " + Field(j, "schema_version").dump() +
-                                " (expected " + std::to_string(kEpisodeRecordSchemaVersion) + ")");
+    throw std::invalid_argument("episode record: field 'schema_version' is " +
+                                Field(j, "schema_version").dump() + " (expected " +
+                                std::to_string(kEpisodeRecordSchemaVersion) + ")");
   EpisodeRecord r;
   r.episode = Field(j, "episode").get<int>();
   r.object = Field(j, "object").get<std::string>();
@@ -89,7 +102,8 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
 
 EpisodeRecordWriter::EpisodeRecordWriter(const std::filesystem::path& path, bool append)
     : path_(path), out_(path, append ? std::ios::app : std::ios::trunc) {
-  if (!out_) throw std::runtime_error("cannot open episode records file " + path.string() + " for writing");
+  if (!out_)
+    throw std::runtime_error("cannot open episode records file " + path.string() + " for writing");
 }
 
 void EpisodeRecordWriter::Write(const EpisodeRecord& record) {

@@ -1,9 +1,9 @@
 // Runtime::Load and the adapters to the TorchScript loaders and the memory buffer, compiled
 // against the real components when they are part of the build.
+#include <stdexcept>
+
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/runtime.h"
-
-#include <stdexcept>
 
 #if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
 #include "rarbot/buffer.h"
@@ -20,7 +20,9 @@ namespace {
 class TorchAlignment final : public AlignmentPredictor {
  public:
   explicit TorchAlignment(AlignmentModel model) : model_(std::move(model)) {}
-  Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) override { return model_.Predict(live, goal); }
+  Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) override {
+    return model_.Predict(live, goal);
+  }
   int ImageHeight() const override { return model_.manifest().image_height; }
   int ImageWidth() const override { return model_.manifest().image_width; }
   std::string Name() const override { return model_.manifest().name; }
@@ -45,7 +47,8 @@ class TorchEncoder final : public Encoder {
 
 }  // namespace
 
-std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir, int threads) {
+std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir,
+                                                           int threads) {
   ModelOptions o;
   o.intra_op_threads = threads;
   return std::make_shared<TorchAlignment>(AlignmentModel::Load(dir, o));
@@ -57,7 +60,8 @@ std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int threa
   return std::make_shared<TorchEncoder>(EncoderModel::Load(dir, o));
 }
 
-Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& encoder_name, const std::string& weights_hash) {
+Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& encoder_name,
+                  const std::string& weights_hash) {
   const MemoryBuffer buffer = MemoryBuffer::Open(buffer_dir);
   const FeatureSet fs = buffer.ReadFeatures(encoder_name, weights_hash);
   Memory m;
@@ -65,8 +69,9 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
   m.encoder_name = fs.encoder;
   m.weights_hash = fs.weights_hash;
   if (fs.rows() == 0)
-    throw std::invalid_argument(buffer_dir.string() + ": features " + FeatureKey(encoder_name, weights_hash) +
-                                " have no observation rows (expected features of every demo's observations)");
+    throw std::invalid_argument(
+        buffer_dir.string() + ": features " + FeatureKey(encoder_name, weights_hash) +
+        " have no observation rows (expected features of every demo's observations)");
   // Demos in the feature set's row order; the index's row_demo points into m.demos.
   for (const std::string& name : fs.demo_names) {
     const Demonstration d = buffer.Load(name, /*observations=*/false);
@@ -87,7 +92,8 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
     }
     m.demos.push_back(std::move(demo));
   }
-  RowMajorMatrixXf features = Eigen::Map<const RowMajorMatrixXf>(fs.obs.data(), static_cast<Eigen::Index>(fs.rows()), fs.dim);
+  RowMajorMatrixXf features = Eigen::Map<const RowMajorMatrixXf>(
+      fs.obs.data(), static_cast<Eigen::Index>(fs.rows()), fs.dim);
   std::vector<int> row_demo(fs.row_demo.begin(), fs.row_demo.end());
   m.index = std::make_unique<ExactCosineIndex>(std::move(features), std::move(row_demo));
   return m;
@@ -97,20 +103,30 @@ std::unique_ptr<Runtime> Runtime::Load(const RuntimePaths& paths, RuntimeConfig 
   auto encoder = LoadEncoder(paths.encoder_model, config.intra_op_threads);
   auto aligner = LoadAlignmentPredictor(paths.alignment_model, config.intra_op_threads);
   Memory memory = LoadMemory(paths.buffer, encoder->EncoderName(), encoder->WeightsHash());
-  return std::make_unique<Runtime>(std::move(encoder), std::move(aligner), std::move(memory), config);
+  return std::make_unique<Runtime>(std::move(encoder), std::move(aligner), std::move(memory),
+                                   config);
 }
 
 #else
 
 namespace {
 [[noreturn]] void NotBuilt(const std::string& what) {
-  throw std::runtime_error(what + ": this build has no models/buffer components (rarbot_models, rarbot_buffer)");
+  throw std::runtime_error(
+      what + ": this build has no models/buffer components (rarbot_models, rarbot_buffer)");
 }
 }  // namespace
-std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir, int) { NotBuilt(dir.string()); }
-std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int) { NotBuilt(dir.string()); }
-Memory LoadMemory(const std::filesystem::path& dir, const std::string&, const std::string&) { NotBuilt(dir.string()); }
-std::unique_ptr<Runtime> Runtime::Load(const RuntimePaths& paths, RuntimeConfig) { NotBuilt(paths.buffer.string()); }
+std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir, int) {
+  NotBuilt(dir.string());
+}
+std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int) {
+  NotBuilt(dir.string());
+}
+Memory LoadMemory(const std::filesystem::path& dir, const std::string&, const std::string&) {
+  NotBuilt(dir.string());
+}
+std::unique_ptr<Runtime> Runtime::Load(const RuntimePaths& paths, RuntimeConfig) {
+  NotBuilt(paths.buffer.string());
+}
 
 #endif
 

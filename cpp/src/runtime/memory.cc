@@ -8,24 +8,32 @@ namespace rarbot::runtime {
 
 void ValidateMemory(const Memory& m) {
   const std::string where = "memory buffer " + m.source;
-  if (m.demos.empty()) throw std::invalid_argument(where + ": no demonstrations (expected at least one)");
+  if (m.demos.empty())
+    throw std::invalid_argument(where + ": no demonstrations (expected at least one)");
   if (!m.index) throw std::invalid_argument(where + ": no feature index");
   for (std::size_t i = 0; i < m.demos.size(); ++i) {
     const Demo& d = m.demos[i];
     const std::string w = where + ", demo " + d.name;
     if (d.bottleneck.height != m.image_height || d.bottleneck.width != m.image_width)
-      throw std::invalid_argument(w + ": bottleneck is " + std::to_string(d.bottleneck.height) + "x" + std::to_string(d.bottleneck.width) +
-                                  " (expected " + std::to_string(m.image_height) + "x" + std::to_string(m.image_width) + ")");
+      throw std::invalid_argument(w + ": bottleneck is " + std::to_string(d.bottleneck.height) +
+                                  "x" + std::to_string(d.bottleneck.width) + " (expected " +
+                                  std::to_string(m.image_height) + "x" +
+                                  std::to_string(m.image_width) + ")");
     const auto& t = d.trajectory;
     if (t.twist.size() != t.gripper.size())
-      throw std::invalid_argument(w + ": trajectory/twist has " + std::to_string(t.twist.size()) + " steps, trajectory/gripper " +
-                                  std::to_string(t.gripper.size()) + " (expected equal)");
-    if (!(t.dt > 0)) throw std::invalid_argument(w + ": trajectory dt = " + std::to_string(t.dt) + " (expected > 0)");
+      throw std::invalid_argument(w + ": trajectory/twist has " + std::to_string(t.twist.size()) +
+                                  " steps, trajectory/gripper " + std::to_string(t.gripper.size()) +
+                                  " (expected equal)");
+    if (!(t.dt > 0))
+      throw std::invalid_argument(w + ": trajectory dt = " + std::to_string(t.dt) +
+                                  " (expected > 0)");
     for (std::size_t s = 0; s < t.twist.size(); ++s) {
-      if (!AllFinite(t.twist[s])) throw std::invalid_argument(w + ": trajectory/twist step " + std::to_string(s) + " is not finite");
+      if (!AllFinite(t.twist[s]))
+        throw std::invalid_argument(w + ": trajectory/twist step " + std::to_string(s) +
+                                    " is not finite");
       if (!(t.gripper[s] >= 0.0 && t.gripper[s] <= 1.0))
-        throw std::invalid_argument(w + ": trajectory/gripper step " + std::to_string(s) + " = " + std::to_string(t.gripper[s]) +
-                                    " (expected in [0, 1])");
+        throw std::invalid_argument(w + ": trajectory/gripper step " + std::to_string(s) + " = " +
+                                    std::to_string(t.gripper[s]) + " (expected in [0, 1])");
     }
   }
 }

@@ -36,7 +36,8 @@ Outcome OutcomeFromName(std::string_view name) {
     if (n == name) return o;
   std::string known;
   for (const auto& [o, n] : kNames) known += (known.empty() ? "" : ", ") + std::string(n);
-  throw std::invalid_argument("unknown outcome '" + std::string(name) + "' (expected one of " + known + ")");
+  throw std::invalid_argument("unknown outcome '" + std::string(name) + "' (expected one of " +
+                              known + ")");
 }
 
 }  // namespace rarbot::runtime

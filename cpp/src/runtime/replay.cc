@@ -6,22 +6,30 @@
 
 namespace rarbot::runtime {
 
-Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limits, EpisodeRecord& record) {
+Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limits,
+              EpisodeRecord& record) {
   using Clock = std::chrono::steady_clock;
   record.replay_steps = 0;
-  if (traj.twist.empty()) return Status::Fail(Outcome::kEmptyTrajectory, "the retrieved demonstration has no trajectory steps");
+  if (traj.twist.empty())
+    return Status::Fail(Outcome::kEmptyTrajectory,
+                        "the retrieved demonstration has no trajectory steps");
   Twist previous;  // the arm is at rest after alignment
   double gripper = std::nan("");
   try {
     for (std::size_t t = 0; t < traj.twist.size(); ++t) {
       // The step suffix is only built on failure (no allocation on the steady-state path).
-      auto at = [t](Status s) { s.detail += " (replay step " + std::to_string(t) + ")"; return s; };
-      if (InterruptRequested()) return at(Status::Fail(Outcome::kInterrupted, "interrupted during replay"));
+      auto at = [t](Status s) {
+        s.detail += " (replay step " + std::to_string(t) + ")";
+        return s;
+      };
+      if (InterruptRequested())
+        return at(Status::Fail(Outcome::kInterrupted, "interrupted during replay"));
       const Twist& twist = traj.twist[t];
       if (Status s = CheckFinite(twist, "demonstration twist"); !s.ok()) return at(s);
       if (Status s = CheckTwist(limits, twist, previous, traj.dt); !s.ok()) return at(s);
       const Pose4 here = robot.ee_pose();
-      if (!AllFinite(here)) return at(Status::Fail(Outcome::kRobotFailure, "robot ee_pose is not finite"));
+      if (!AllFinite(here))
+        return at(Status::Fail(Outcome::kRobotFailure, "robot ee_pose is not finite"));
       const Vec3 next = IntegrateTwist(EndEffectorToSE3(here), twist, traj.dt).translation();
       if (Status s = CheckWorkspace(limits, next, "replay target"); !s.ok()) return at(s);
       const auto t0 = Clock::now();
@@ -37,7 +45,8 @@ Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limi
       previous = twist;
     }
   } catch (const std::exception& e) {
-    return Status::Fail(Outcome::kRobotFailure, std::string("robot threw during replay: ") + e.what());
+    return Status::Fail(Outcome::kRobotFailure,
+                        std::string("robot threw during replay: ") + e.what());
   }
   return Status::Ok();
 }

@@ -12,7 +12,8 @@ namespace {
 void StopQuietly(Robot& robot) {
   try {
     robot.stop();
-  } catch (...) {  // stop() must never throw; a driver that does is not allowed to crash the runtime
+  } catch (
+      ...) {  // stop() must never throw; a driver that does is not allowed to crash the runtime
   }
 }
 
@@ -23,41 +24,52 @@ void ValidateRuntimeConfig(const RuntimeConfig& c) {
   ValidateLimits(c.safety);
 }
 
-void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner, const Memory& memory) {
+void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner,
+                    const Memory& memory) {
   std::string errors;
   auto size = [](int h, int w) { return std::to_string(h) + "x" + std::to_string(w); };
   if (encoder.ImageHeight() != memory.image_height || encoder.ImageWidth() != memory.image_width)
-    errors += "\n  encoder image_size " + size(encoder.ImageHeight(), encoder.ImageWidth()) + " != buffer image size " +
-              size(memory.image_height, memory.image_width);
+    errors += "\n  encoder image_size " + size(encoder.ImageHeight(), encoder.ImageWidth()) +
+              " != buffer image size " + size(memory.image_height, memory.image_width);
   if (aligner.ImageHeight() != memory.image_height || aligner.ImageWidth() != memory.image_width)
-    errors += "\n  alignment model image_size " + size(aligner.ImageHeight(), aligner.ImageWidth()) + " != buffer image size " +
+    errors += "\n  alignment model image_size " +
+              size(aligner.ImageHeight(), aligner.ImageWidth()) + " != buffer image size " +
               size(memory.image_height, memory.image_width);
   if (encoder.EncoderName() != memory.encoder_name)
-    errors += "\n  encoder name '" + encoder.EncoderName() + "' != buffer features encoder '" + memory.encoder_name + "'";
+    errors += "\n  encoder name '" + encoder.EncoderName() + "' != buffer features encoder '" +
+              memory.encoder_name + "'";
   if (encoder.WeightsHash() != memory.weights_hash)
-    errors += "\n  encoder weights_hash '" + encoder.WeightsHash() + "' != buffer features weights_hash '" + memory.weights_hash + "'";
+    errors += "\n  encoder weights_hash '" + encoder.WeightsHash() +
+              "' != buffer features weights_hash '" + memory.weights_hash + "'";
   if (!memory.index || encoder.Dim() != memory.index->Dim())
     errors += "\n  encoder dim " + std::to_string(encoder.Dim()) + " != buffer features dim " +
               std::to_string(memory.index ? memory.index->Dim() : 0);
   if (!errors.empty())
-    throw std::invalid_argument("runtime components disagree (buffer " + memory.source + ", encoder " + encoder.EncoderName() +
-                                ", alignment " + aligner.Name() + "):" + errors);
+    throw std::invalid_argument("runtime components disagree (buffer " + memory.source +
+                                ", encoder " + encoder.EncoderName() + ", alignment " +
+                                aligner.Name() + "):" + errors);
 }
 
-Runtime::Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPredictor> aligner, Memory memory,
-                 RuntimeConfig config)
-    : encoder_(std::move(encoder)), aligner_(std::move(aligner)), memory_(std::move(memory)), config_(config) {
-  if (!encoder_ || !aligner_) throw std::invalid_argument("Runtime: encoder and alignment model are required");
+Runtime::Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPredictor> aligner,
+                 Memory memory, RuntimeConfig config)
+    : encoder_(std::move(encoder)),
+      aligner_(std::move(aligner)),
+      memory_(std::move(memory)),
+      config_(config) {
+  if (!encoder_ || !aligner_)
+    throw std::invalid_argument("Runtime: encoder and alignment model are required");
   ValidateRuntimeConfig(config_);
   ValidateMemory(memory_);
   CheckAgreement(*encoder_, *aligner_, memory_);
-  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_, config_.align, config_.safety);
+  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
+                                      config_.align, config_.safety);
 }
 
 void Runtime::SetSafetyLimits(const SafetyLimits& limits) {
   ValidateLimits(limits);
   config_.safety = limits;
-  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_, config_.align, config_.safety);
+  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
+                                      config_.align, config_.safety);
 }
 
 EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
@@ -88,7 +100,8 @@ EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
     record.aligned = true;
     if (!config_.replay) return finish(Status::Ok());
     const auto t1 = Clock::now();
-    s = Replay(robot, memory_.demos[static_cast<std::size_t>(record.demo)].trajectory, config_.safety, record);
+    s = Replay(robot, memory_.demos[static_cast<std::size_t>(record.demo)].trajectory,
+               config_.safety, record);
     record.replay_s = std::chrono::duration<double>(Clock::now() - t1).count();
     return finish(std::move(s));
   } catch (const std::exception& e) {

@@ -28,18 +28,23 @@ extern "C" void OnSigint(int) { g_interrupt.store(true, std::memory_order_relaxe
 
 void ValidateLimits(const SafetyLimits& l) {
   auto positive = [](double v, const char* field) {
-    if (!(v > 0.0)) throw std::invalid_argument(std::string("SafetyLimits.") + field + " = " + std::to_string(v) + " (expected > 0)");
+    if (!(v > 0.0))
+      throw std::invalid_argument(std::string("SafetyLimits.") + field + " = " + std::to_string(v) +
+                                  " (expected > 0)");
   };
   positive(l.max_linear_speed, "max_linear_speed");
   positive(l.max_angular_speed, "max_angular_speed");
   positive(l.max_linear_accel, "max_linear_accel");
   positive(l.max_angular_accel, "max_angular_accel");
-  if (!(l.watchdog_s >= 0.0)) throw std::invalid_argument("SafetyLimits.watchdog_s = " + std::to_string(l.watchdog_s) + " (expected >= 0; 0 disables)");
+  if (!(l.watchdog_s >= 0.0))
+    throw std::invalid_argument("SafetyLimits.watchdog_s = " + std::to_string(l.watchdog_s) +
+                                " (expected >= 0; 0 disables)");
   for (int i = 0; i < 3; ++i) {
-    if (std::isnan(l.workspace_min[i]) || std::isnan(l.workspace_max[i]) || !(l.workspace_min[i] < l.workspace_max[i])) {
+    if (std::isnan(l.workspace_min[i]) || std::isnan(l.workspace_max[i]) ||
+        !(l.workspace_min[i] < l.workspace_max[i])) {
       throw std::invalid_argument("SafetyLimits.workspace: axis " + std::to_string(i) + " min " +
-                                  std::to_string(l.workspace_min[i]) + " max " + std::to_string(l.workspace_max[i]) +
-                                  " (expected min < max)");
+                                  std::to_string(l.workspace_min[i]) + " max " +
+                                  std::to_string(l.workspace_max[i]) + " (expected min < max)");
     }
   }
 }
@@ -51,21 +56,25 @@ bool AllFinite(const Twist& t) { return t.v.allFinite() && t.w.allFinite(); }
 
 Status CheckFinite(const Pose4& p, const char* what) {
   if (AllFinite(p)) return Status::Ok();
-  return Status::Fail(Outcome::kNonFiniteOutput,
-                      std::string(what) + " is not finite: " + Fmt("(%g, %g, %g, %g)", p.x, p.y, p.z, p.theta));
+  return Status::Fail(
+      Outcome::kNonFiniteOutput,
+      std::string(what) + " is not finite: " + Fmt("(%g, %g, %g, %g)", p.x, p.y, p.z, p.theta));
 }
 
 Status CheckFinite(const Twist& t, const char* what) {
   if (AllFinite(t)) return Status::Ok();
-  return Status::Fail(Outcome::kNonFiniteOutput, std::string(what) + " is not finite: v " +
-                                                     Fmt("(%g, %g, %g)", t.v.x(), t.v.y(), t.v.z()) + " w " +
-                                                     Fmt("(%g, %g, %g)", t.w.x(), t.w.y(), t.w.z()));
+  return Status::Fail(Outcome::kNonFiniteOutput,
+                      std::string(what) + " is not finite: v " +
+                          Fmt("(%g, %g, %g)", t.v.x(), t.v.y(), t.v.z()) + " w " +
+                          Fmt("(%g, %g, %g)", t.w.x(), t.w.y(), t.w.z()));
 }
 
 Status CheckWorkspace(const SafetyLimits& l, const Vec3& p, const char* what) {
-  if ((p.array() >= l.workspace_min.array()).all() && (p.array() <= l.workspace_max.array()).all()) return Status::Ok();
+  if ((p.array() >= l.workspace_min.array()).all() && (p.array() <= l.workspace_max.array()).all())
+    return Status::Ok();
   return Status::Fail(Outcome::kWorkspaceViolation,
-                      std::string(what) + " " + Fmt("(%.4f, %.4f, %.4f)", p.x(), p.y(), p.z()) + " is outside the workspace box " +
+                      std::string(what) + " " + Fmt("(%.4f, %.4f, %.4f)", p.x(), p.y(), p.z()) +
+                          " is outside the workspace box " +
                           Fmt("[%.3f, %.3f] x ", l.workspace_min.x(), l.workspace_max.x()) +
                           Fmt("[%.3f, %.3f] x ", l.workspace_min.y(), l.workspace_max.y()) +
                           Fmt("[%.3f, %.3f]", l.workspace_min.z(), l.workspace_max.z()));
@@ -74,24 +83,33 @@ Status CheckWorkspace(const SafetyLimits& l, const Vec3& p, const char* what) {
 Status CheckTwist(const SafetyLimits& l, const Twist& twist, const Twist& previous, double dt) {
   const double v = twist.v.norm(), w = twist.w.norm();
   if (v > l.max_linear_speed)
-    return Status::Fail(Outcome::kSpeedLimit, Fmt("linear speed %.4f m/s exceeds max_linear_speed %.4f m/s", v, l.max_linear_speed));
+    return Status::Fail(
+        Outcome::kSpeedLimit,
+        Fmt("linear speed %.4f m/s exceeds max_linear_speed %.4f m/s", v, l.max_linear_speed));
   if (w > l.max_angular_speed)
-    return Status::Fail(Outcome::kSpeedLimit, Fmt("angular speed %.4f rad/s exceeds max_angular_speed %.4f rad/s", w, l.max_angular_speed));
+    return Status::Fail(Outcome::kSpeedLimit,
+                        Fmt("angular speed %.4f rad/s exceeds max_angular_speed %.4f rad/s", w,
+                            l.max_angular_speed));
   if (dt > 0) {
     const double a = (twist.v - previous.v).norm() / dt, alpha = (twist.w - previous.w).norm() / dt;
     if (a > l.max_linear_accel)
       return Status::Fail(Outcome::kAccelerationLimit,
-                          Fmt("linear acceleration %.3f m/s^2 exceeds max_linear_accel %.3f m/s^2", a, l.max_linear_accel));
+                          Fmt("linear acceleration %.3f m/s^2 exceeds max_linear_accel %.3f m/s^2",
+                              a, l.max_linear_accel));
     if (alpha > l.max_angular_accel)
-      return Status::Fail(Outcome::kAccelerationLimit,
-                          Fmt("angular acceleration %.3f rad/s^2 exceeds max_angular_accel %.3f rad/s^2", alpha, l.max_angular_accel));
+      return Status::Fail(
+          Outcome::kAccelerationLimit,
+          Fmt("angular acceleration %.3f rad/s^2 exceeds max_angular_accel %.3f rad/s^2", alpha,
+              l.max_angular_accel));
   }
   return Status::Ok();
 }
 
 Status CheckWatchdog(const SafetyLimits& l, double elapsed_s, const char* what) {
   if (l.watchdog_s <= 0.0 || elapsed_s <= l.watchdog_s) return Status::Ok();
-  return Status::Fail(Outcome::kWatchdog, std::string(what) + Fmt(" took %.3f s, over the watchdog period %.3f s", elapsed_s, l.watchdog_s));
+  return Status::Fail(Outcome::kWatchdog,
+                      std::string(what) + Fmt(" took %.3f s, over the watchdog period %.3f s",
+                                              elapsed_s, l.watchdog_s));
 }
 
 Pose4 ClipStep(const Pose4& d, double max_step_m, double max_step_rad) {

@@ -9,14 +9,20 @@ namespace rarbot::runtime {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
-double S(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+double S(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 }  // namespace
 
 void ValidateAlignConfig(const AlignConfig& c) {
   auto check = [](bool ok, const char* field, double v, const char* expected) {
-    if (!ok) throw std::invalid_argument(std::string("AlignConfig.") + field + " = " + std::to_string(v) + " (expected " + expected + ")");
+    if (!ok)
+      throw std::invalid_argument(std::string("AlignConfig.") + field + " = " + std::to_string(v) +
+                                  " (expected " + expected + ")");
   };
   check(c.gain > 0 && c.gain <= 1.0, "gain", c.gain, "in (0, 1]");
   check(c.max_step_m > 0, "max_step_m", c.max_step_m, "> 0");
@@ -27,14 +33,19 @@ void ValidateAlignConfig(const AlignConfig& c) {
   check(c.time_limit_s > 0, "time_limit_s", c.time_limit_s, "> 0");
 }
 
-ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos, AlignmentPredictor& aligner,
-                     AlignConfig config, SafetyLimits limits)
-    : encoder_(encoder), index_(index), demos_(demos), aligner_(aligner), config_(config), limits_(limits) {
+ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
+                     AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits)
+    : encoder_(encoder),
+      index_(index),
+      demos_(demos),
+      aligner_(aligner),
+      config_(config),
+      limits_(limits) {
   ValidateAlignConfig(config_);
   ValidateLimits(limits_);
   if (encoder_.Dim() != index_.Dim())
-    throw std::invalid_argument("ServoLoop: encoder dim " + std::to_string(encoder_.Dim()) + " != feature index dim " +
-                                std::to_string(index_.Dim()));
+    throw std::invalid_argument("ServoLoop: encoder dim " + std::to_string(encoder_.Dim()) +
+                                " != feature index dim " + std::to_string(index_.Dim()));
   feature_.resize(static_cast<std::size_t>(encoder_.Dim()));
   hits_.resize(1);
 }
@@ -46,10 +57,14 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
   int demo = -1;
   float similarity = 0.0f;
   for (int it = 0; it < config_.max_iterations; ++it) {
-    if (InterruptRequested()) return Status::Fail(Outcome::kInterrupted, "interrupted during alignment, iteration " + std::to_string(it));
+    if (InterruptRequested())
+      return Status::Fail(Outcome::kInterrupted,
+                          "interrupted during alignment, iteration " + std::to_string(it));
     if (S(start, Clock::now()) > config_.time_limit_s)
-      return Status::Fail(Outcome::kAlignTimeLimit, "alignment did not converge within time_limit_s = " +
-                                                        std::to_string(config_.time_limit_s) + " s (" + std::to_string(it) + " iterations)");
+      return Status::Fail(Outcome::kAlignTimeLimit,
+                          "alignment did not converge within time_limit_s = " +
+                              std::to_string(config_.time_limit_s) + " s (" + std::to_string(it) +
+                              " iterations)");
     IterationRecord ir;
     ir.iteration = it;
     const auto t0 = Clock::now();
@@ -63,9 +78,11 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
         live.rgb.size() != static_cast<std::size_t>(live.height) * live.width * 3 ||
         live.depth.size() != static_cast<std::size_t>(live.height) * live.width) {
       return Status::Fail(Outcome::kObservationInvalid,
-                          "observation is " + std::to_string(live.height) + "x" + std::to_string(live.width) + " with " +
-                              std::to_string(live.rgb.size()) + " rgb bytes and " + std::to_string(live.depth.size()) +
-                              " depth values (expected " + std::to_string(aligner_.ImageHeight()) + "x" +
+                          "observation is " + std::to_string(live.height) + "x" +
+                              std::to_string(live.width) + " with " +
+                              std::to_string(live.rgb.size()) + " rgb bytes and " +
+                              std::to_string(live.depth.size()) + " depth values (expected " +
+                              std::to_string(aligner_.ImageHeight()) + "x" +
                               std::to_string(aligner_.ImageWidth()) + ", HWC)");
     }
     // Retrieve: every iteration (Algorithm 2) or once.
@@ -79,7 +96,10 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
       }
       t1 = Clock::now();
       for (float f : feature_)
-        if (!std::isfinite(f)) return Status::Fail(Outcome::kNonFiniteOutput, "encoder output is not finite (iteration " + std::to_string(it) + ")");
+        if (!std::isfinite(f))
+          return Status::Fail(
+              Outcome::kNonFiniteOutput,
+              "encoder output is not finite (iteration " + std::to_string(it) + ")");
       int n = 0;
       try {
         n = index_.Search(feature_, 1, hits_);
@@ -88,8 +108,10 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
       }
       t2 = Clock::now();
       if (n < 1 || hits_[0].demo < 0 || hits_[0].demo >= static_cast<int>(demos_.size()))
-        return Status::Fail(Outcome::kModelError, "retrieval returned no valid demonstration (row " + std::to_string(hits_[0].row) +
-                                                      " -> demo " + std::to_string(hits_[0].demo) + ")");
+        return Status::Fail(Outcome::kModelError,
+                            "retrieval returned no valid demonstration (row " +
+                                std::to_string(hits_[0].row) + " -> demo " +
+                                std::to_string(hits_[0].demo) + ")");
       demo = hits_[0].demo;
       similarity = hits_[0].score;
     }
@@ -113,10 +135,12 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
       record.iterations.push_back(ir);
       return s;
     }
-    const bool converged = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < config_.stop_translation_m &&
-                           std::abs(d.theta) < config_.stop_rotation_rad;
-    Pose4 step = ClipStep({config_.gain * d.x, config_.gain * d.y, config_.gain * d.z, config_.gain * d.theta},
-                          config_.max_step_m, config_.max_step_rad);
+    const bool converged =
+        std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < config_.stop_translation_m &&
+        std::abs(d.theta) < config_.stop_rotation_rad;
+    Pose4 step = ClipStep(
+        {config_.gain * d.x, config_.gain * d.y, config_.gain * d.z, config_.gain * d.theta},
+        config_.max_step_m, config_.max_step_rad);
     ir.commanded = step;
     try {
       const Pose4 here = robot.ee_pose();
@@ -124,7 +148,9 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
         record.iterations.push_back(ir);
         return Status::Fail(Outcome::kRobotFailure, s.detail);
       }
-      if (Status s = CheckWorkspace(limits_, ApplyDisplacement(here, step).Translation(), "alignment target"); !s.ok()) {
+      if (Status s = CheckWorkspace(limits_, ApplyDisplacement(here, step).Translation(),
+                                    "alignment target");
+          !s.ok()) {
         record.iterations.push_back(ir);
         return s;
       }
@@ -141,7 +167,8 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
     if (converged) return Status::Ok(Outcome::kAligned);
   }
   return Status::Fail(Outcome::kAlignMaxIterations,
-                      "alignment did not converge within max_iterations = " + std::to_string(config_.max_iterations));
+                      "alignment did not converge within max_iterations = " +
+                          std::to_string(config_.max_iterations));
 }
 
 }  // namespace rarbot::runtime

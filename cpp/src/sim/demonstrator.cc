@@ -77,9 +77,12 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     const SE3 grasp = InWorld(w, gx, gy, gz + kFingerLength, yaw);
     // Counter-clockwise seen from above = rotation about -z_E (z_E points down).
     const double turn = k * (P(w, "unscrew_angle") + 1.5);  // the grip slips ~20%
+    // Two half turns: each segment's rotation stays below pi, where LogSE3 is unambiguous.
+    const SE3 half = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn / 2).finished());
     const SE3 turned = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn).finished());
     const SE3 up = turned * ExpSE3((Vec6() << 0, 0, -0.05, 0, 0, 0).finished());
-    plan = {{above, 0, 1.0}, {grasp, 0, 0.6}, {grasp, 1, 0.6}, {turned, 1, 3.0}, {turned, 0, 0.5}, {up, 0, 0.8}};
+    plan = {{above, 0, 1.0}, {grasp, 0, 0.6}, {grasp, 1, 0.6}, {half, 1, 1.5}, {turned, 1, 1.5},
+            {turned, 0, 0.5}, {up, 0, 0.8}};
   } else {
     throw std::invalid_argument("demonstrator: unknown task '" + task + "' of object '" + w.object().name + "'");
   }

@@ -82,7 +82,9 @@ GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_uni
     if (!impl_->osmesa) ContextError(backend, "OSMesaCreateContextExt failed");
     impl_->buffer.resize(4 * 4 * 4);  // rendering goes to MuJoCo's offscreen framebuffer object
   }
+  // Check that it can be made current now, so that a broken set-up fails here, clearly.
   MakeCurrent();
+  Release();
 }
 
 GlContext::~GlContext() {
@@ -104,15 +106,48 @@ void GlContext::MakeCurrent() {
   }
 }
 
-std::shared_ptr<GlContext> GlContext::ForThisThread(GlBackend backend) {
-  thread_local std::map<GlBackend, std::shared_ptr<GlContext>> contexts;
-  auto& slot = contexts[backend];
-  if (!slot) slot = std::make_shared<GlContext>(backend);
-  return slot;
+void GlContext::Release() {
+  if (backend_ == GlBackend::kEgl) {
+    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  } else {
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  }
+}
+
+GlContext& GlContext::Shared(GlBackend backend) {
+  // MuJoCo loads its OpenGL function table once per process, from the first context it sees:
+  // the entry points of the other back-end would be no-ops. So one back-end per process.
+  static std::mutex mutex;
+  static GlContext* context = nullptr;  // intentionally never freed (see header)
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!context) {
+    context = new GlContext(backend);
+  } else if (context->backend() != backend) {
+    throw std::runtime_error(std::string("cannot render with the ") + GlBackendName(backend) +
+                             " back-end: this process already renders with " + GlBackendName(context->backend()) +
+                             " (MuJoCo's OpenGL function table is process-wide: one back-end per process); "
+                             "choose it before the first render with RARBOT_GL=egl|osmesa");
+  }
+  return *context;
+}
+
+GlContext::Scope::Scope(GlContext& context) : context_(context) {
+  context_.mutex_.lock();
+  try {
+    context_.MakeCurrent();
+  } catch (...) {
+    context_.mutex_.unlock();
+    throw;
+  }
+}
+
+GlContext::Scope::~Scope() {
+  context_.Release();
+  context_.mutex_.unlock();
 }
 
 struct Renderer::Impl {
-  std::shared_ptr<GlContext> gl;
+  GlContext* gl = nullptr;
   mjvScene scene;
   mjvOption option;
   mjvCamera camera;
@@ -126,8 +161,8 @@ struct Renderer::Impl {
 Renderer::Renderer(const World& world) : Renderer(world, DefaultGlBackend()) {}
 
 Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_unique<Impl>()) {
-  impl_->gl = GlContext::ForThisThread(backend);
-  impl_->gl->MakeCurrent();
+  impl_->gl = &GlContext::Shared(backend);
+  GlContext::Scope current(*impl_->gl);
   impl_->model = world.model();
   mjv_defaultScene(&impl_->scene);
   mjv_defaultOption(&impl_->option);
@@ -136,9 +171,12 @@ Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_uniq
   mjv_makeScene(world.model(), &impl_->scene, 2000);
   mjr_makeContext(world.model(), &impl_->context, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
-  if (impl_->context.currentBuffer != mjFB_OFFSCREEN)
+  if (impl_->context.currentBuffer != mjFB_OFFSCREEN) {
+    mjr_freeContext(&impl_->context);
+    mjv_freeScene(&impl_->scene);
     throw std::runtime_error(std::string("sim::Renderer: the offscreen framebuffer is not supported by the ") +
                              GlBackendName(backend) + " context" + OtherBackendHint(backend));
+  }
   impl_->offwidth = impl_->context.offWidth;
   impl_->offheight = impl_->context.offHeight;
   options_.shadows = world.config().shadows;
@@ -146,7 +184,7 @@ Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_uniq
 }
 
 Renderer::~Renderer() {
-  impl_->gl->MakeCurrent();
+  GlContext::Scope current(*impl_->gl);
   mjr_freeContext(&impl_->context);
   mjv_freeScene(&impl_->scene);
 }
@@ -161,8 +199,8 @@ void Renderer::RenderInto(World& world, int camera_id, RgbdImage& out) {
     throw std::invalid_argument("sim::Renderer: image " + std::to_string(h) + "x" + std::to_string(w) +
                                 " must be within the offscreen buffer " + std::to_string(impl_->offheight) +
                                 "x" + std::to_string(impl_->offwidth));
-  impl_->gl->MakeCurrent();
-  // Several Renderers may share this thread's context: bind this one's offscreen buffer.
+  GlContext::Scope current(*impl_->gl);
+  // Renderers share the context: bind this one's offscreen buffer.
   mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
   world.Kinematics();
   impl_->camera.type = mjCAMERA_FIXED;

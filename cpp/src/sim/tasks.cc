@@ -37,7 +37,8 @@ TaskStatus Pour(const World& w) {
     const std::string name = "particle_" + std::to_string(i);
     const Vec3 p = T_OW * w.BodyPose(name).translation();
     const double r_allowed = r_bottom + (r_open - r_bottom) * std::clamp(p.z() / rim, 0.0, 1.0);
-    const bool in = p.z() > 0 && p.z() < rim && p.head<2>().norm() < r_allowed &&
+    // z > -1 cm: a particle pressed into the container's bottom still counts as inside it.
+    const bool in = p.z() > -0.01 && p.z() < rim && p.head<2>().norm() < r_allowed &&
                     w.BodyLinearVelocity(name).norm() < 0.05;  // at rest in the container
     inside += in;
   }

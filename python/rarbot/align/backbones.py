@@ -97,16 +97,22 @@ def map_lukemelas_to_timm(src: dict, dst: dict, source: str) -> dict:
     src_items = list(src.items())
     dst_keys = list(dst.keys())
     if len(src_items) != len(dst_keys):
-        raise ValueError(f"{source}: {len(src_items)} tensors, expected {len(dst_keys)} for tf_efficientnet_lite0")
+        raise ValueError(
+            f"{source}: {len(src_items)} tensors, expected {len(dst_keys)} for tf_efficientnet_lite0"
+        )
     out = {}
     for (sk, sv), dk in zip(src_items, dst_keys, strict=True):
         if tuple(sv.shape) != tuple(dst[dk].shape):
-            raise ValueError(f"{source}: tensor {sk} has shape {tuple(sv.shape)}, expected {tuple(dst[dk].shape)} for {dk}")
+            raise ValueError(
+                f"{source}: tensor {sk} has shape {tuple(sv.shape)}, expected {tuple(dst[dk].shape)} for {dk}"
+            )
         out[dk] = sv
     return out
 
 
-def build_backbone(name: str, weights: str | None, seed: int, skip_weights: bool = False) -> Backbone:
+def build_backbone(
+    name: str, weights: str | None, seed: int, skip_weights: bool = False
+) -> Backbone:
     """skip_weights: build the architecture only (a checkpoint restores the weights)."""
     torch.manual_seed(seed)  # random (unweighted) backbones are reproducible from the seed
     if name in ("resnet50-frozen", "resnet18-frozen"):
@@ -126,17 +132,36 @@ def build_backbone(name: str, weights: str | None, seed: int, skip_weights: bool
             missing = [k for k in missing if not k.startswith("fc.")]
             if missing or unexpected:
                 raise ValueError(
-                    f"{path}: not a torchvision {arch} state dict (missing {missing[:5]}, unexpected {list(unexpected)[:5]})")
+                    f"{path}: not a torchvision {arch} state dict (missing {missing[:5]}, unexpected {list(unexpected)[:5]})"
+                )
         else:
             _warn_random(name)
-        trunk = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4)
+        trunk = nn.Sequential(
+            net.conv1,
+            net.bn1,
+            net.relu,
+            net.maxpool,
+            net.layer1,
+            net.layer2,
+            net.layer3,
+            net.layer4,
+        )
         channels = 2048 if arch == "resnet50" else 512
-        return Backbone(trunk, channels, IMAGENET_MEAN, IMAGENET_STD, path,
-                        file_hash(path) if path else f"random-seed{seed}", path is None)
+        return Backbone(
+            trunk,
+            channels,
+            IMAGENET_MEAN,
+            IMAGENET_STD,
+            path,
+            file_hash(path) if path else f"random-seed{seed}",
+            path is None,
+        )
     if name == "efficientnet-lite0-frozen":
         import timm
 
-        model = timm.create_model("tf_efficientnet_lite0", pretrained=False, scriptable=True, exportable=True)
+        model = timm.create_model(
+            "tf_efficientnet_lite0", pretrained=False, scriptable=True, exportable=True
+        )
         path = None if skip_weights else (weights or efficientnet_lite0_weights())
         if skip_weights:
             pass
@@ -148,6 +173,13 @@ def build_backbone(name: str, weights: str | None, seed: int, skip_weights: bool
         else:
             _warn_random(name)
         cfg = model.pretrained_cfg
-        return Backbone(EfficientNetTrunk(model), model.num_features, tuple(cfg["mean"]), tuple(cfg["std"]),
-                        str(path) if path else None, file_hash(path) if path else f"random-seed{seed}", path is None)
+        return Backbone(
+            EfficientNetTrunk(model),
+            model.num_features,
+            tuple(cfg["mean"]),
+            tuple(cfg["std"]),
+            str(path) if path else None,
+            file_hash(path) if path else f"random-seed{seed}",
+            path is None,
+        )
     raise ValueError(f"unknown frozen backbone {name!r}")

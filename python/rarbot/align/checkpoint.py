@@ -14,10 +14,21 @@ CHECKPOINT_FORMAT = "rarbot.align.checkpoint"
 CHECKPOINT_NAME = "checkpoint.pt"
 
 
-def save_checkpoint(path: Path, net: torch.nn.Module, cfg: AlignConfig, info: dict, label_stats: dict,
-                    metrics: dict) -> None:
-    torch.save({"format": CHECKPOINT_FORMAT, "config": cfg.to_dict(), "config_hash": cfg.hash(),
-                "state_dict": net.state_dict(), "info": info, "label_stats": label_stats, "metrics": metrics}, path)
+def save_checkpoint(
+    path: Path, net: torch.nn.Module, cfg: AlignConfig, info: dict, label_stats: dict, metrics: dict
+) -> None:
+    torch.save(
+        {
+            "format": CHECKPOINT_FORMAT,
+            "config": cfg.to_dict(),
+            "config_hash": cfg.hash(),
+            "state_dict": net.state_dict(),
+            "info": info,
+            "label_stats": label_stats,
+            "metrics": metrics,
+        },
+        path,
+    )
 
 
 def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, AlignConfig, dict]:

@@ -38,10 +38,27 @@ def main(args: argparse.Namespace) -> int:
     from rarbot.align.train import train_alignment
 
     cfg = config_from_args(args)
-    res = train_alignment(args.buffer, cfg, args.out, progress=not args.quiet, export=not args.no_export)
+    res = train_alignment(
+        args.buffer, cfg, args.out, progress=not args.quiet, export=not args.no_export
+    )
     m = res.metrics
-    print(json.dumps({k: m[k] for k in ("name", "backbone", "weights_random", "epochs_run", "train_seconds",
-                                         "val_pose", "val_object")}, indent=2))
+    print(
+        json.dumps(
+            {
+                k: m[k]
+                for k in (
+                    "name",
+                    "backbone",
+                    "weights_random",
+                    "epochs_run",
+                    "train_seconds",
+                    "val_pose",
+                    "val_object",
+                )
+            },
+            indent=2,
+        )
+    )
     if res.manifest:
         print(f"exported {res.manifest}")
     return 0

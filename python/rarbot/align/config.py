@@ -19,11 +19,15 @@ class ModelConfig:
     # torchvision-format state dict for a frozen torchvision backbone; None -> rarbot's weights
     # registry (rarbot weights fetch imagenet_rn50) if present, else random features (warned).
     weights: str | None = None
-    feature_pool: int = 2  # frozen backbones: adaptive average pool of the last map to PxP (keeps layout)
+    feature_pool: int = (
+        2  # frozen backbones: adaptive average pool of the last map to PxP (keeps layout)
+    )
     depth_size: int = 16  # depth downsampled to depth_size x depth_size
     hidden: list[int] = field(default_factory=lambda: [512, 256])
     dropout: float = 0.1
-    compact_channels: list[int] = field(default_factory=lambda: [32, 64, 96, 128, 128])  # compact-cnn
+    compact_channels: list[int] = field(
+        default_factory=lambda: [32, 64, 96, 128, 128]
+    )  # compact-cnn
 
 
 @dataclass
@@ -37,7 +41,9 @@ class AugmentConfig:
 @dataclass
 class DataConfig:
     train_splits: list[str] = field(default_factory=lambda: ["train"])
-    heldout_object_splits: list[str] = field(default_factory=lambda: ["intra"])  # validation by object
+    heldout_object_splits: list[str] = field(
+        default_factory=lambda: ["intra"]
+    )  # validation by object
     heldout_object_fraction: float = 0.0  # else: this fraction of training objects held out
     heldout_pose_fraction: float = 0.1  # fraction of each training demo's observations held out
     max_obs_per_demo: int | None = None
@@ -67,7 +73,9 @@ class AlignConfig:
 
     def validate(self) -> None:
         if self.model.backbone not in BACKBONES:
-            raise ValueError(f"model.backbone: expected one of {BACKBONES}, got {self.model.backbone!r}")
+            raise ValueError(
+                f"model.backbone: expected one of {BACKBONES}, got {self.model.backbone!r}"
+            )
         if self.image_size < 32:
             raise ValueError(f"image_size: expected >= 32, got {self.image_size}")
         if self.train.num_threads < 1:
@@ -86,7 +94,12 @@ class AlignConfig:
     @staticmethod
     def from_dict(d: dict) -> AlignConfig:
         d = dict(d or {})
-        sections = {"model": ModelConfig, "data": DataConfig, "train": TrainConfig, "augment": AugmentConfig}
+        sections = {
+            "model": ModelConfig,
+            "data": DataConfig,
+            "train": TrainConfig,
+            "augment": AugmentConfig,
+        }
         kwargs = {}
         for key, value in d.items():
             if key in sections:
@@ -94,7 +107,9 @@ class AlignConfig:
                 names = {f.name for f in dataclasses.fields(cls)}
                 unknown = set(value or {}) - names
                 if unknown:
-                    raise ValueError(f"{key}: unknown keys {sorted(unknown)}; expected some of {sorted(names)}")
+                    raise ValueError(
+                        f"{key}: unknown keys {sorted(unknown)}; expected some of {sorted(names)}"
+                    )
                 kwargs[key] = cls(**(value or {}))
             elif key in ("name", "image_size"):
                 kwargs[key] = value

@@ -44,41 +44,88 @@ class AlignDemo:
     sha256: str = ""  # the demo file's sha256 (feature cache key); "" for in-memory demos
 
 
-def from_demonstration(name: str, demo, image_size: int, max_obs: int | None = None, sha256: str = "",
-                       source: str = "<memory>") -> AlignDemo:
+def from_demonstration(
+    name: str,
+    demo,
+    image_size: int,
+    max_obs: int | None = None,
+    sha256: str = "",
+    source: str = "<memory>",
+) -> AlignDemo:
     """Checks a rarbot.buffer.Demonstration for alignment use and keeps what training needs."""
     where = f"{source}: demonstration {name!r}"
-    if getattr(demo, "bottleneck_rgb", None) is None or getattr(demo, "bottleneck_depth", None) is None \
-            or np.asarray(demo.bottleneck_rgb).size == 0:
-        raise AlignDataError(f"{where}: field '{C.BOTTLENECK_RGB}': missing bottleneck observation o_b "
-                             "(the alignment goal); expected an (H, W, 3) uint8 image")
+    if (
+        getattr(demo, "bottleneck_rgb", None) is None
+        or getattr(demo, "bottleneck_depth", None) is None
+        or np.asarray(demo.bottleneck_rgb).size == 0
+    ):
+        raise AlignDataError(
+            f"{where}: field '{C.BOTTLENECK_RGB}': missing bottleneck observation o_b "
+            "(the alignment goal); expected an (H, W, 3) uint8 image"
+        )
     rgb_b = np.asarray(demo.bottleneck_rgb)
     depth_b = np.asarray(demo.bottleneck_depth)
     size = (image_size, image_size)
     if rgb_b.shape != (*size, 3) or rgb_b.dtype != np.uint8:
-        raise AlignDataError(f"{where}: field '{C.BOTTLENECK_RGB}': expected uint8 {(*size, 3)}, got {rgb_b.dtype} {rgb_b.shape}")
+        raise AlignDataError(
+            f"{where}: field '{C.BOTTLENECK_RGB}': expected uint8 {(*size, 3)}, got {rgb_b.dtype} {rgb_b.shape}"
+        )
     if depth_b.shape != size or depth_b.dtype != np.float32:
-        raise AlignDataError(f"{where}: field '{C.BOTTLENECK_DEPTH}': expected float32 {size}, got {depth_b.dtype} {depth_b.shape}")
-    obs_rgb, obs_depth, labels = np.asarray(demo.obs_rgb), np.asarray(demo.obs_depth), np.asarray(demo.obs_label)
+        raise AlignDataError(
+            f"{where}: field '{C.BOTTLENECK_DEPTH}': expected float32 {size}, got {depth_b.dtype} {depth_b.shape}"
+        )
+    obs_rgb, obs_depth, labels = (
+        np.asarray(demo.obs_rgb),
+        np.asarray(demo.obs_depth),
+        np.asarray(demo.obs_label),
+    )
     n = labels.shape[0] if labels.ndim == 2 else 0
     if n < 1:
-        raise AlignDataError(f"{where}: field '{C.OBS_LABEL}': expected (I, 4) with I >= 1 observations, got {labels.shape}")
+        raise AlignDataError(
+            f"{where}: field '{C.OBS_LABEL}': expected (I, 4) with I >= 1 observations, got {labels.shape}"
+        )
     if obs_rgb.shape != (n, *size, 3) or obs_rgb.dtype != np.uint8:
-        raise AlignDataError(f"{where}: field '{C.OBS_RGB}': expected uint8 {(n, *size, 3)}, got {obs_rgb.dtype} {obs_rgb.shape}")
+        raise AlignDataError(
+            f"{where}: field '{C.OBS_RGB}': expected uint8 {(n, *size, 3)}, got {obs_rgb.dtype} {obs_rgb.shape}"
+        )
     if obs_depth.shape != (n, *size) or obs_depth.dtype != np.float32:
-        raise AlignDataError(f"{where}: field '{C.OBS_DEPTH}': expected float32 {(n, *size)}, got {obs_depth.dtype} {obs_depth.shape}")
-    for fld, arr in ((C.OBS_DEPTH, obs_depth), (C.OBS_LABEL, labels), (C.BOTTLENECK_DEPTH, depth_b)):
+        raise AlignDataError(
+            f"{where}: field '{C.OBS_DEPTH}': expected float32 {(n, *size)}, got {obs_depth.dtype} {obs_depth.shape}"
+        )
+    for fld, arr in (
+        (C.OBS_DEPTH, obs_depth),
+        (C.OBS_LABEL, labels),
+        (C.BOTTLENECK_DEPTH, depth_b),
+    ):
         if not np.isfinite(arr).all():
-            raise AlignDataError(f"{where}: field '{fld}': contains NaN or Inf; expected finite values")
+            raise AlignDataError(
+                f"{where}: field '{fld}': contains NaN or Inf; expected finite values"
+            )
     if max_obs is not None and n > max_obs:
         obs_rgb, obs_depth, labels = obs_rgb[:max_obs], obs_depth[:max_obs], labels[:max_obs]
     labels = labels.astype(np.float64).copy()
     labels[:, 3] = wrap_angle(labels[:, 3])
-    return AlignDemo(name, demo.object_id, demo.object_class, demo.split, rgb_b, depth_b, obs_rgb, obs_depth, labels, sha256)
+    return AlignDemo(
+        name,
+        demo.object_id,
+        demo.object_class,
+        demo.split,
+        rgb_b,
+        depth_b,
+        obs_rgb,
+        obs_depth,
+        labels,
+        sha256,
+    )
 
 
-def load_buffer_demos(buffer_path: str | Path, splits: list[str], image_size: int,
-                      max_obs: int | None = None, progress: bool = True) -> list[AlignDemo]:
+def load_buffer_demos(
+    buffer_path: str | Path,
+    splits: list[str],
+    image_size: int,
+    max_obs: int | None = None,
+    progress: bool = True,
+) -> list[AlignDemo]:
     """Every demonstration of the buffer whose split is in `splits`."""
     from tqdm import tqdm
 
@@ -87,12 +134,22 @@ def load_buffer_demos(buffer_path: str | Path, splits: list[str], image_size: in
     buf = MemoryBuffer.open(buffer_path)
     entries = [e for e in buf.entries if e.split in splits]
     if not entries:
-        raise AlignDataError(f"{buffer_path}: field 'split': no demonstrations with split in {splits} "
-                             f"(the buffer holds {len(buf)} demonstrations); expected at least one")
+        raise AlignDataError(
+            f"{buffer_path}: field 'split': no demonstrations with split in {splits} "
+            f"(the buffer holds {len(buf)} demonstrations); expected at least one"
+        )
     demos = []
     for e in tqdm(entries, desc="load demos", disable=not progress, leave=False):
-        demos.append(from_demonstration(e.name, buf.load(e.name), image_size, max_obs, e.sha256,
-                                        source=str(Path(buffer_path) / e.file)))
+        demos.append(
+            from_demonstration(
+                e.name,
+                buf.load(e.name),
+                image_size,
+                max_obs,
+                e.sha256,
+                source=str(Path(buffer_path) / e.file),
+            )
+        )
     return demos
 
 
@@ -109,15 +166,29 @@ class PairIndex:
         return {k: int(len(v)) for k, v in self.splits.items()}
 
 
-def make_splits(demos: list[AlignDemo], train_splits: list[str], heldout_object_splits: list[str],
-                heldout_object_fraction: float, heldout_pose_fraction: float, seed: int) -> PairIndex:
+def make_splits(
+    demos: list[AlignDemo],
+    train_splits: list[str],
+    heldout_object_splits: list[str],
+    heldout_object_fraction: float,
+    heldout_pose_fraction: float,
+    seed: int,
+) -> PairIndex:
     if not demos:
-        raise AlignDataError("no demonstrations: the buffer is empty; expected at least one demonstration")
+        raise AlignDataError(
+            "no demonstrations: the buffer is empty; expected at least one demonstration"
+        )
     rng = np.random.default_rng(seed)
     train_demo = [i for i, d in enumerate(demos) if d.split in train_splits]
-    object_demo = [i for i, d in enumerate(demos) if d.split in heldout_object_splits and d.split not in train_splits]
+    object_demo = [
+        i
+        for i, d in enumerate(demos)
+        if d.split in heldout_object_splits and d.split not in train_splits
+    ]
     if not train_demo:
-        raise AlignDataError(f"no demonstrations with split in {train_splits}; expected at least one to train on")
+        raise AlignDataError(
+            f"no demonstrations with split in {train_splits}; expected at least one to train on"
+        )
     if not object_demo and heldout_object_fraction > 0:
         objects = sorted({demos[i].object_id for i in train_demo})
         k = int(round(heldout_object_fraction * len(objects)))
@@ -138,7 +209,13 @@ def make_splits(demos: list[AlignDemo], train_splits: list[str], heldout_object_
     def arr(rows):
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
 
-    return PairIndex({SPLIT_TRAIN: arr(train_rows), SPLIT_VAL_POSE: arr(pose_rows), SPLIT_VAL_OBJECT: arr(object_rows)})
+    return PairIndex(
+        {
+            SPLIT_TRAIN: arr(train_rows),
+            SPLIT_VAL_POSE: arr(pose_rows),
+            SPLIT_VAL_OBJECT: arr(object_rows),
+        }
+    )
 
 
 def gather_labels(demos: list[AlignDemo], rows: np.ndarray) -> np.ndarray:
@@ -171,6 +248,12 @@ def error_summary(pred: np.ndarray, true: np.ndarray) -> dict:
     if len(true) == 0:
         return {"n": 0}
     t, r = errors_physical(pred, true)
-    return {"n": int(len(true)), "trans_mm_median": float(np.median(t)), "trans_mm_p95": float(np.percentile(t, 95)),
-            "rot_deg_median": float(np.median(r)), "rot_deg_p95": float(np.percentile(r, 95)),
-            "trans_mm_mean": float(t.mean()), "rot_deg_mean": float(r.mean())}
+    return {
+        "n": int(len(true)),
+        "trans_mm_median": float(np.median(t)),
+        "trans_mm_p95": float(np.percentile(t, 95)),
+        "rot_deg_median": float(np.median(r)),
+        "rot_deg_p95": float(np.percentile(r, 95)),
+        "trans_mm_mean": float(t.mean()),
+        "rot_deg_mean": float(r.mean()),
+    }

@@ -34,7 +34,14 @@ def displacement_in_ee(p: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
     c, s = np.cos(p[3]), np.sin(p[3])
-    return np.array([p[0] + c * d[0] - s * d[1], p[1] + s * d[0] + c * d[1], p[2] + d[2], wrap_angle(p[3] + d[3])])
+    return np.array(
+        [
+            p[0] + c * d[0] - s * d[1],
+            p[1] + s * d[0] + c * d[1],
+            p[2] + d[2],
+            wrap_angle(p[3] + d[3]),
+        ]
+    )
 
 
 @dataclass
@@ -53,16 +60,26 @@ def torchscript_predictor(module) -> Predictor:
 
     def predict(rgb, depth, goal_rgb, goal_depth):
         with torch.no_grad():
-            out = module(torch.from_numpy(rgb[None]), torch.from_numpy(depth[None]),
-                         torch.from_numpy(goal_rgb[None]), torch.from_numpy(goal_depth[None]))
+            out = module(
+                torch.from_numpy(rgb[None]),
+                torch.from_numpy(depth[None]),
+                torch.from_numpy(goal_rgb[None]),
+                torch.from_numpy(goal_depth[None]),
+            )
         return out[0].double().numpy()
 
     return predict
 
 
-def align_closed_loop(predict: Predictor, env: AlignEnv, goal_rgb: np.ndarray, goal_depth: np.ndarray,
-                      bottleneck: np.ndarray, max_iterations: int = 10,
-                      stop_m: float = C.ALIGN_STOP_TRANSLATION_M) -> TrialResult:
+def align_closed_loop(
+    predict: Predictor,
+    env: AlignEnv,
+    goal_rgb: np.ndarray,
+    goal_depth: np.ndarray,
+    bottleneck: np.ndarray,
+    max_iterations: int = 10,
+    stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
+) -> TrialResult:
     it = 0
     while it < max_iterations:
         rgb, depth = env.observe()
@@ -83,10 +100,16 @@ def summarise(results: list[TrialResult]) -> dict:
     t = np.array([r.trans_mm for r in results])
     r = np.array([r.rot_deg for r in results])
     n = np.array([r.iterations for r in results])
-    return {"trials": len(results), "success_rate": float(np.mean([x.success for x in results])),
-            "trans_mm_median": float(np.median(t)), "trans_mm_p95": float(np.percentile(t, 95)),
-            "rot_deg_median": float(np.median(r)), "rot_deg_p95": float(np.percentile(r, 95)),
-            "iterations_mean": float(n.mean()), "iterations_max": int(n.max())}
+    return {
+        "trials": len(results),
+        "success_rate": float(np.mean([x.success for x in results])),
+        "trans_mm_median": float(np.median(t)),
+        "trans_mm_p95": float(np.percentile(t, 95)),
+        "rot_deg_median": float(np.median(r)),
+        "rot_deg_p95": float(np.percentile(r, 95)),
+        "iterations_mean": float(n.mean()),
+        "iterations_max": int(n.max()),
+    }
 
 
 class SyntheticAlignEnv:

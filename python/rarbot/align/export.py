@@ -57,8 +57,15 @@ def manifest_dict(name: str, sha256: str, cfg: AlignConfig, info: dict, metrics:
             {"name": "rgb_goal", "dtype": "uint8", "shape": ["B", s, s, 3]},
             {"name": "depth_goal", "dtype": "float32", "shape": ["B", s, s]},
         ],
-        "outputs": [{"name": "displacement", "dtype": "float32", "shape": ["B", 4],
-                     "units": ["m", "m", "m", "rad"], "frame": "yaw frame of the live end-effector pose"}],
+        "outputs": [
+            {
+                "name": "displacement",
+                "dtype": "float32",
+                "shape": ["B", 4],
+                "units": ["m", "m", "m", "rad"],
+                "frame": "yaw frame of the live end-effector pose",
+            }
+        ],
         "backbone": info.get("backbone", cfg.model.backbone),
         "weights_random": bool(info.get("weights_random", False)),
         "weights_hash": info.get("weights_hash"),
@@ -67,8 +74,14 @@ def manifest_dict(name: str, sha256: str, cfg: AlignConfig, info: dict, metrics:
     }
 
 
-def export_network(net: torch.nn.Module, cfg: AlignConfig, info: dict, out_dir: str | Path, name: str | None = None,
-                   metrics: dict | None = None) -> Path:
+def export_network(
+    net: torch.nn.Module,
+    cfg: AlignConfig,
+    info: dict,
+    out_dir: str | Path,
+    name: str | None = None,
+    metrics: dict | None = None,
+) -> Path:
     """Writes <out>/model.ts and <out>/manifest.json; returns the manifest path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -80,7 +93,9 @@ def export_network(net: torch.nn.Module, cfg: AlignConfig, info: dict, out_dir: 
         scripted = ts(*inputs)
     err = float((eager - scripted).abs().max())
     if not err <= PARITY_TOL:
-        raise RuntimeError(f"TorchScript parity failed: max |eager - scripted| = {err:.3g} > {PARITY_TOL}")
+        raise RuntimeError(
+            f"TorchScript parity failed: max |eager - scripted| = {err:.3g} > {PARITY_TOL}"
+        )
     artifact = out / C.MODEL_ARTIFACT_NAME
     tmp = artifact.with_suffix(".ts.tmp")
     ts.save(str(tmp))
@@ -110,7 +125,9 @@ def export_checkpoint(checkpoint: str | Path, out_dir: str | Path, name: str | N
     from rarbot.align.checkpoint import load_checkpoint
 
     net, cfg, bundle = load_checkpoint(checkpoint)
-    return export_network(net, cfg, bundle.get("info", {}), out_dir, name, bundle.get("metrics", {}))
+    return export_network(
+        net, cfg, bundle.get("info", {}), out_dir, name, bundle.get("metrics", {})
+    )
 
 
 def load_exported(model_dir: str | Path) -> tuple[torch.jit.ScriptModule, dict]:
@@ -125,13 +142,17 @@ def load_exported(model_dir: str | Path) -> tuple[torch.jit.ScriptModule, dict]:
         if key not in man:
             raise ValueError(f"{mpath}: field '{key}': missing")
     if man["kind"] != C.MODEL_KIND_ALIGNMENT:
-        raise ValueError(f"{mpath}: field 'kind': expected {C.MODEL_KIND_ALIGNMENT!r}, got {man['kind']!r}")
+        raise ValueError(
+            f"{mpath}: field 'kind': expected {C.MODEL_KIND_ALIGNMENT!r}, got {man['kind']!r}"
+        )
     artifact = d / man["artifact"]
     if not artifact.is_file():
         raise FileNotFoundError(f"{mpath}: field 'artifact': {artifact} does not exist")
     digest = sha256_file(artifact)
     if digest != man["sha256"]:
-        raise ValueError(f"{mpath}: field 'sha256': expected {man['sha256']} (manifest), {artifact} hashes to {digest}")
+        raise ValueError(
+            f"{mpath}: field 'sha256': expected {man['sha256']} (manifest), {artifact} hashes to {digest}"
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         return torch.jit.load(str(artifact)), man

@@ -6,7 +6,9 @@ import argparse
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoint", required=True, help="checkpoint.pt or the directory holding it")
+    parser.add_argument(
+        "--checkpoint", required=True, help="checkpoint.pt or the directory holding it"
+    )
     parser.add_argument("--out", required=True, help="output model directory, e.g. models/<name>")
     parser.add_argument("--name", help="model name in the manifest (default: the config's name)")
 

@@ -16,21 +16,35 @@ from tqdm import tqdm
 from rarbot.align.dataset import AlignDemo
 
 
-def cache_key(backbone: str, weights_hash: str, feature_pool: int, depth_size: int, image_size: int) -> str:
+def cache_key(
+    backbone: str, weights_hash: str, feature_pool: int, depth_size: int, image_size: int
+) -> str:
     return f"{backbone}@{weights_hash}_p{feature_pool}_d{depth_size}_s{image_size}"
 
 
 @torch.no_grad()
-def encode_images(encoder: torch.nn.Module, rgb: np.ndarray, depth: np.ndarray, batch: int) -> np.ndarray:
+def encode_images(
+    encoder: torch.nn.Module, rgb: np.ndarray, depth: np.ndarray, batch: int
+) -> np.ndarray:
     out = []
     for s in range(0, len(rgb), batch):
-        out.append(encoder(torch.from_numpy(np.ascontiguousarray(rgb[s:s + batch])),
-                           torch.from_numpy(np.ascontiguousarray(depth[s:s + batch]))).numpy())
+        out.append(
+            encoder(
+                torch.from_numpy(np.ascontiguousarray(rgb[s : s + batch])),
+                torch.from_numpy(np.ascontiguousarray(depth[s : s + batch])),
+            ).numpy()
+        )
     return np.concatenate(out, 0).astype(np.float32)
 
 
-def demo_features(encoder: torch.nn.Module, demos: list[AlignDemo], cache_dir: Path | None, key: str,
-                  batch: int = 64, progress: bool = True) -> list[tuple[np.ndarray, np.ndarray]]:
+def demo_features(
+    encoder: torch.nn.Module,
+    demos: list[AlignDemo],
+    cache_dir: Path | None,
+    key: str,
+    batch: int = 64,
+    progress: bool = True,
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """[(goal feature [F], observation features [I, F])] per demo, from the cache when present."""
     encoder.eval()
     result = []

@@ -56,8 +56,12 @@ def _alignment_case(out: Path, prefix: str, net, cfg, info, summary: dict) -> No
         ts = torch.jit.load(str(out / prefix / C.MODEL_ARTIFACT_NAME))(*inputs)
     names = ("rgb_live", "depth_live", "rgb_goal", "depth_goal")
     _write(out, prefix, dict(zip(names, inputs, strict=True)) | {"eager": eager, "ts": ts})
-    summary[prefix] = {"batch": 3, "image_size": cfg.image_size, "eager_vs_ts": float((eager - ts).abs().max()),
-                       "output_abs_max": float(eager.abs().max())}
+    summary[prefix] = {
+        "batch": 3,
+        "image_size": cfg.image_size,
+        "eager_vs_ts": float((eager - ts).abs().max()),
+        "output_abs_max": float(eager.abs().max()),
+    }
 
 
 def main(argv: list[str]) -> int:
@@ -71,8 +75,13 @@ def main(argv: list[str]) -> int:
     summary: dict = {}
 
     # 1) untrained compact network with non-trivial de-normalisation
-    cfg = AlignConfig.from_dict({"name": "fixture", "image_size": SIZE,
-                                 "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]}})
+    cfg = AlignConfig.from_dict(
+        {
+            "name": "fixture",
+            "image_size": SIZE,
+            "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+        }
+    )
     net, info = build_network(cfg)
     net.label_mean.copy_(torch.tensor([0.01, -0.02, 0.03, 0.1]))
     net.label_std.copy_(torch.tensor([0.02, 0.03, 0.04, 0.3]))
@@ -84,11 +93,20 @@ def main(argv: list[str]) -> int:
     from rarbot.align.train import train_alignment
 
     with tempfile.TemporaryDirectory() as tmp:
-        write_synthetic_buffer(Path(tmp) / "buf", num_train=2, num_intra=1, num_observations=8, size=SIZE)
-        tcfg = AlignConfig.from_dict({"name": "fixture-trained", "image_size": SIZE,
-                                      "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
-                                      "train": {"epochs": 2, "batch_size": 8}})
-        res = train_alignment(Path(tmp) / "buf", tcfg, out / "trained_run", progress=False, export=True)
+        write_synthetic_buffer(
+            Path(tmp) / "buf", num_train=2, num_intra=1, num_observations=8, size=SIZE
+        )
+        tcfg = AlignConfig.from_dict(
+            {
+                "name": "fixture-trained",
+                "image_size": SIZE,
+                "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+                "train": {"epochs": 2, "batch_size": 8},
+            }
+        )
+        res = train_alignment(
+            Path(tmp) / "buf", tcfg, out / "trained_run", progress=False, export=True
+        )
     from rarbot.align.checkpoint import load_checkpoint
 
     tnet, tcfg2, bundle = load_checkpoint(out / "trained_run")
@@ -101,13 +119,21 @@ def main(argv: list[str]) -> int:
     ts = script_network(enc)
     (out / "encoder").mkdir(exist_ok=True)
     ts.save(str(out / "encoder" / C.MODEL_ARTIFACT_NAME))
-    man = {"format": "rarbot.model", "kind": C.MODEL_KIND_ENCODER, "name": "fixture-encoder",
-           "artifact": C.MODEL_ARTIFACT_NAME, "sha256": sha256_file(out / "encoder" / C.MODEL_ARTIFACT_NAME),
-           "config_hash": "fixture", "image_size": [SIZE, SIZE],
-           "inputs": [{"name": "rgb", "dtype": "uint8", "shape": ["B", SIZE, SIZE, 3]},
-                      {"name": "depth", "dtype": "float32", "shape": ["B", SIZE, SIZE]}],
-           "outputs": [{"name": "embedding", "dtype": "float32", "shape": ["B", 16]}],
-           "encoder": {"name": "tiny", "weights_hash": "0123456789ab", "dim": 16}}
+    man = {
+        "format": "rarbot.model",
+        "kind": C.MODEL_KIND_ENCODER,
+        "name": "fixture-encoder",
+        "artifact": C.MODEL_ARTIFACT_NAME,
+        "sha256": sha256_file(out / "encoder" / C.MODEL_ARTIFACT_NAME),
+        "config_hash": "fixture",
+        "image_size": [SIZE, SIZE],
+        "inputs": [
+            {"name": "rgb", "dtype": "uint8", "shape": ["B", SIZE, SIZE, 3]},
+            {"name": "depth", "dtype": "float32", "shape": ["B", SIZE, SIZE]},
+        ],
+        "outputs": [{"name": "embedding", "dtype": "float32", "shape": ["B", 16]}],
+        "encoder": {"name": "tiny", "weights_hash": "0123456789ab", "dim": 16},
+    }
     (out / "encoder" / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man, indent=2))
     rgb, depth, _, _ = example_inputs(SIZE, batch=1, seed=3)
     with torch.no_grad():

@@ -35,7 +35,9 @@ def _check_inputs(rgb: torch.Tensor, depth: torch.Tensor, h: int, w: int, what: 
     if rgb.dim() != 4 or rgb.size(1) != h or rgb.size(2) != w or rgb.size(3) != 3:
         raise RuntimeError("rgb_" + what + ": expected shape [B," + str(h) + "," + str(w) + ",3]")
     if depth.dim() != 3 or depth.size(0) != rgb.size(0) or depth.size(1) != h or depth.size(2) != w:
-        raise RuntimeError("depth_" + what + ": expected shape [B," + str(h) + "," + str(w) + "] with B of rgb")
+        raise RuntimeError(
+            "depth_" + what + ": expected shape [B," + str(h) + "," + str(w) + "] with B of rgb"
+        )
     if not bool(torch.isfinite(depth).all()):
         raise RuntimeError("depth_" + what + ": contains NaN or Inf")
 
@@ -102,12 +104,22 @@ class FrozenAlignmentNetwork(nn.Module):
         self.register_buffer("label_mean", torch.zeros(4))
         self.register_buffer("label_std", torch.ones(4))
 
-    def forward_normalised(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-                           depth_goal: torch.Tensor) -> torch.Tensor:
+    def forward_normalised(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
         return self.head(self.encoder(rgb_live, depth_live), self.encoder(rgb_goal, depth_goal))
 
-    def forward(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-                depth_goal: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
@@ -123,7 +135,11 @@ class CompactAlignmentNetwork(nn.Module):
         layers: list[nn.Module] = []
         c = 8
         for ch in channels:
-            layers += [nn.Conv2d(c, ch, 3, stride=2, padding=1), nn.BatchNorm2d(ch), nn.ReLU(inplace=True)]
+            layers += [
+                nn.Conv2d(c, ch, 3, stride=2, padding=1),
+                nn.BatchNorm2d(ch),
+                nn.ReLU(inplace=True),
+            ]
             c = ch
         self.conv = nn.Sequential(*layers)
         side = image_size
@@ -140,19 +156,34 @@ class CompactAlignmentNetwork(nn.Module):
         d = ((depth - self.depth_mean) / self.depth_std).unsqueeze(1)
         return torch.cat([r, d], dim=1)
 
-    def stack(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-              depth_goal: torch.Tensor) -> torch.Tensor:
+    def stack(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
         return torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
 
     def forward_stacked(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.conv(x).flatten(1))
 
-    def forward_normalised(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-                           depth_goal: torch.Tensor) -> torch.Tensor:
+    def forward_normalised(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
         return self.forward_stacked(self.stack(rgb_live, depth_live, rgb_goal, depth_goal))
 
-    def forward(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-                depth_goal: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
@@ -167,12 +198,23 @@ def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
     seed = cfg.train.seed if seed is None else seed
     if m.backbone == "compact-cnn":
         torch.manual_seed(seed)
-        net = CompactAlignmentNetwork(cfg.image_size, list(m.compact_channels), list(m.hidden), m.dropout)
-        return net, {"backbone": m.backbone, "weights_path": None, "weights_hash": "trained", "weights_random": False}
+        net = CompactAlignmentNetwork(
+            cfg.image_size, list(m.compact_channels), list(m.hidden), m.dropout
+        )
+        return net, {
+            "backbone": m.backbone,
+            "weights_path": None,
+            "weights_hash": "trained",
+            "weights_random": False,
+        }
     bb = build_backbone(m.backbone, m.weights, seed, skip_weights=skip_weights)
     enc = FrozenImageEncoder(bb, m.feature_pool, m.depth_size, cfg.image_size)
     torch.manual_seed(seed + 1)
     head = AlignHead(enc.dim, list(m.hidden), m.dropout)
     net = FrozenAlignmentNetwork(enc, head)
-    return net, {"backbone": m.backbone, "weights_path": bb.weights_path, "weights_hash": bb.weights_hash,
-                 "weights_random": bb.weights_random}
+    return net, {
+        "backbone": m.backbone,
+        "weights_path": bb.weights_path,
+        "weights_hash": bb.weights_hash,
+        "weights_random": bb.weights_random,
+    }

@@ -28,27 +28,57 @@ def render(d: np.ndarray, size: int, seed: int) -> tuple[np.ndarray, np.ndarray]
     return np.clip(rgb, 0, 255).astype(np.uint8), depth.astype(np.float32)
 
 
-def synthetic_demonstration(index: int, num_observations: int = 32, size: int = 32, split: str = "train",
-                            object_id: str | None = None, object_class: str = "mug", seed: int = 0):
+def synthetic_demonstration(
+    index: int,
+    num_observations: int = 32,
+    size: int = 32,
+    split: str = "train",
+    object_id: str | None = None,
+    object_class: str = "mug",
+    seed: int = 0,
+):
     """A valid rarbot.buffer.Demonstration with learnable alignment labels."""
     from rarbot.buffer import Demonstration
 
     rng = np.random.default_rng(seed * 1000 + index)
-    labels = np.column_stack([rng.uniform(-0.04, 0.04, num_observations), rng.uniform(-0.04, 0.04, num_observations),
-                              rng.uniform(-0.05, 0.05, num_observations), rng.uniform(-0.5, 0.5, num_observations)])
+    labels = np.column_stack(
+        [
+            rng.uniform(-0.04, 0.04, num_observations),
+            rng.uniform(-0.04, 0.04, num_observations),
+            rng.uniform(-0.05, 0.05, num_observations),
+            rng.uniform(-0.5, 0.5, num_observations),
+        ]
+    )
     obs = [render(labels[i], size, seed * 7919 + index * 131 + i) for i in range(num_observations)]
     goal = render(np.zeros(4), size, seed * 7919 + index * 131 + 10_000)
     b = np.array([0.5, 0.0, 0.1, 0.0])
     return Demonstration(
-        object_id=object_id or f"{object_class}_{index:03d}", object_class=object_class, task="grasp", split=split,
-        bottleneck_pose=b, bottleneck_rgb=goal[0], bottleneck_depth=goal[1],
-        obs_rgb=np.stack([o[0] for o in obs]), obs_depth=np.stack([o[1] for o in obs]),
-        obs_pose=b[None] - labels, obs_label=labels,
-        traj_twist=np.zeros((3, 6)), traj_gripper=np.zeros(3), dt=0.05, attributes={"synthetic": True})
+        object_id=object_id or f"{object_class}_{index:03d}",
+        object_class=object_class,
+        task="grasp",
+        split=split,
+        bottleneck_pose=b,
+        bottleneck_rgb=goal[0],
+        bottleneck_depth=goal[1],
+        obs_rgb=np.stack([o[0] for o in obs]),
+        obs_depth=np.stack([o[1] for o in obs]),
+        obs_pose=b[None] - labels,
+        obs_label=labels,
+        traj_twist=np.zeros((3, 6)),
+        traj_gripper=np.zeros(3),
+        dt=0.05,
+        attributes={"synthetic": True},
+    )
 
 
-def write_synthetic_buffer(path, num_train: int = 3, num_intra: int = 1, num_observations: int = 32,
-                           size: int = 32, seed: int = 0):
+def write_synthetic_buffer(
+    path,
+    num_train: int = 3,
+    num_intra: int = 1,
+    num_observations: int = 32,
+    size: int = 32,
+    seed: int = 0,
+):
     from rarbot.buffer import MemoryBuffer
 
     buf = MemoryBuffer.create(path)

@@ -64,7 +64,9 @@ def _augment(rgb: torch.Tensor, depth: torch.Tensor, cfg, gen: torch.Generator):
     x = (x * gain + bias).clamp(0, 255)
     depth = depth + a.depth_noise_m * torch.randn(depth.shape, generator=gen)
     if a.max_shift_px > 0:
-        dx, dy = (int(v) for v in torch.randint(-a.max_shift_px, a.max_shift_px + 1, (2,), generator=gen))
+        dx, dy = (
+            int(v) for v in torch.randint(-a.max_shift_px, a.max_shift_px + 1, (2,), generator=gen)
+        )
         x = torch.roll(x, (dy, dx), dims=(1, 2))
         depth = torch.roll(depth, (dy, dx), dims=(1, 2))
     return x.round().to(torch.uint8), depth
@@ -82,7 +84,12 @@ def _plot_curve(history: list[dict], path: Path, title: str) -> None:
     ax[0].plot(ep, [h["val_pose_loss"] for h in history], label="val (held-out poses)")
     if any(h.get("val_object_loss") is not None for h in history):
         ax[0].plot(ep, [h.get("val_object_loss") for h in history], label="val (held-out objects)")
-    ax[0].set_yscale("log"), ax[0].set_xlabel("epoch"), ax[0].set_ylabel("MSE (normalised)"), ax[0].legend()
+    (
+        ax[0].set_yscale("log"),
+        ax[0].set_xlabel("epoch"),
+        ax[0].set_ylabel("MSE (normalised)"),
+        ax[0].legend(),
+    )
     ax[1].plot(ep, [h["val_pose_trans_mm"] for h in history], label="translation median (mm)")
     ax[1].plot(ep, [h["val_pose_rot_deg"] for h in history], label="rotation median (deg)")
     ax[1].set_xlabel("epoch"), ax[1].set_title("held-out poses"), ax[1].legend()
@@ -92,8 +99,13 @@ def _plot_curve(history: list[dict], path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, out_dir: str | Path,
-                    progress: bool = True, export: bool = True) -> TrainResult:
+def train_alignment(
+    buffer: str | Path | list[D.AlignDemo],
+    cfg: AlignConfig,
+    out_dir: str | Path,
+    progress: bool = True,
+    export: bool = True,
+) -> TrainResult:
     cfg.validate()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -102,35 +114,58 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
     t0 = time.time()
     all_splits = list(dict.fromkeys(cfg.data.train_splits + cfg.data.heldout_object_splits))
     if isinstance(buffer, (str, Path)):
-        demos = D.load_buffer_demos(buffer, all_splits, cfg.image_size, cfg.data.max_obs_per_demo, progress)
+        demos = D.load_buffer_demos(
+            buffer, all_splits, cfg.image_size, cfg.data.max_obs_per_demo, progress
+        )
     else:
         demos = list(buffer)
-    idx = D.make_splits(demos, cfg.data.train_splits, cfg.data.heldout_object_splits,
-                        cfg.data.heldout_object_fraction, cfg.data.heldout_pose_fraction, cfg.train.seed)
+    idx = D.make_splits(
+        demos,
+        cfg.data.train_splits,
+        cfg.data.heldout_object_splits,
+        cfg.data.heldout_object_fraction,
+        cfg.data.heldout_pose_fraction,
+        cfg.train.seed,
+    )
     if len(idx[D.SPLIT_TRAIN]) == 0:
         raise D.AlignDataError("no training pairs after the split; expected at least one")
     stats = D.LabelStats.fit(D.gather_labels(demos, idx[D.SPLIT_TRAIN]))
     net, info = build_network(cfg)
     if info["weights_random"]:
-        warnings.warn(f"training {cfg.name!r} on RANDOM frozen features ({cfg.model.backbone} without weights)",
-                      UserWarning, stacklevel=2)
+        warnings.warn(
+            f"training {cfg.name!r} on RANDOM frozen features ({cfg.model.backbone} without weights)",
+            UserWarning,
+            stacklevel=2,
+        )
     net.label_mean.copy_(torch.tensor(stats.mean, dtype=torch.float32))
     net.label_std.copy_(torch.tensor(stats.std, dtype=torch.float32))
     frozen = cfg.model.backbone != "compact-cnn"
-    y = {k: torch.tensor((D.gather_labels(demos, v) - stats.mean) / stats.std, dtype=torch.float32)
-         for k, v in idx.splits.items()}
+    y = {
+        k: torch.tensor((D.gather_labels(demos, v) - stats.mean) / stats.std, dtype=torch.float32)
+        for k, v in idx.splits.items()
+    }
 
     if frozen:
-        key = cache_key(cfg.model.backbone, info["weights_hash"], cfg.model.feature_pool, cfg.model.depth_size, cfg.image_size)
+        key = cache_key(
+            cfg.model.backbone,
+            info["weights_hash"],
+            cfg.model.feature_pool,
+            cfg.model.depth_size,
+            cfg.image_size,
+        )
         cache_dir = out / "features_cache" if cfg.train.cache_features else None
-        feats = demo_features(net.encoder, demos, cache_dir, key, cfg.train.feature_batch_size, progress)
+        feats = demo_features(
+            net.encoder, demos, cache_dir, key, cfg.train.feature_batch_size, progress
+        )
         data = {k: _frozen_arrays(feats, v) if len(v) else None for k, v in idx.splits.items()}
         live, _ = data[D.SPLIT_TRAIN]
         mean, std = input_stats(live, net.encoder.dim - cfg.model.depth_size**2)
         net.head.set_input_stats(torch.cat([mean, mean]), torch.cat([std, std]))
         model = net.head
     else:
-        train_depth = np.concatenate([demos[i].obs_depth[j][None] for i, j in idx[D.SPLIT_TRAIN][:2000]])
+        train_depth = np.concatenate(
+            [demos[i].obs_depth[j][None] for i, j in idx[D.SPLIT_TRAIN][:2000]]
+        )
         net.depth_mean.fill_(float(train_depth.mean()))
         net.depth_std.fill_(float(max(train_depth.std(), 1e-3)))
         model = net
@@ -153,7 +188,9 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
     def predict(split: str) -> np.ndarray:
         model.eval()
         n = len(idx[split])
-        outs = [forward(batch_inputs(split, np.arange(s, min(n, s + 256)))) for s in range(0, n, 256)]
+        outs = [
+            forward(batch_inputs(split, np.arange(s, min(n, s + 256)))) for s in range(0, n, 256)
+        ]
         return torch.cat(outs).numpy() if outs else np.zeros((0, 4), np.float32)
 
     def loss_of(split: str) -> float | None:
@@ -180,7 +217,7 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
         perm = torch.randperm(n_train, generator=gen).numpy()
         total = 0.0
         for s in range(0, n_train, cfg.train.batch_size):
-            sel = perm[s:s + cfg.train.batch_size]
+            sel = perm[s : s + cfg.train.batch_size]
             if len(sel) < 2 and n_train >= 2:
                 continue  # BatchNorm needs two samples
             inputs = batch_inputs(D.SPLIT_TRAIN, sel)
@@ -195,10 +232,21 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
         sched.step()
         vl = loss_of(val_split)
         ph = physical(val_split)
-        history.append({"epoch": epoch + 1, "train_loss": total / n_train, "val_pose_loss": vl,
-                        "val_object_loss": loss_of(D.SPLIT_VAL_OBJECT),
-                        "val_pose_trans_mm": ph.get("trans_mm_median"), "val_pose_rot_deg": ph.get("rot_deg_median")})
-        bar.set_postfix(train=f"{total / n_train:.4f}", val=f"{vl:.4f}", mm=f"{ph.get('trans_mm_median', 0):.1f}")
+        history.append(
+            {
+                "epoch": epoch + 1,
+                "train_loss": total / n_train,
+                "val_pose_loss": vl,
+                "val_object_loss": loss_of(D.SPLIT_VAL_OBJECT),
+                "val_pose_trans_mm": ph.get("trans_mm_median"),
+                "val_pose_rot_deg": ph.get("rot_deg_median"),
+            }
+        )
+        bar.set_postfix(
+            train=f"{total / n_train:.4f}",
+            val=f"{vl:.4f}",
+            mm=f"{ph.get('trans_mm_median', 0):.1f}",
+        )
         if vl < best - 1e-6:
             best, best_state, bad = vl, copy.deepcopy(model.state_dict()), 0
         else:
@@ -210,20 +258,42 @@ def train_alignment(buffer: str | Path | list[D.AlignDemo], cfg: AlignConfig, ou
         model.load_state_dict(best_state)
     net.eval()
     metrics = {
-        "name": cfg.name, "backbone": cfg.model.backbone, "weights_random": bool(info["weights_random"]),
-        "weights_hash": info["weights_hash"], "config_hash": cfg.hash(), "epochs_run": len(history),
-        "best_val_loss": best, "train_seconds": round(time.time() - t0, 2), "pairs": idx.sizes(),
+        "name": cfg.name,
+        "backbone": cfg.model.backbone,
+        "weights_random": bool(info["weights_random"]),
+        "weights_hash": info["weights_hash"],
+        "config_hash": cfg.hash(),
+        "epochs_run": len(history),
+        "best_val_loss": best,
+        "train_seconds": round(time.time() - t0, 2),
+        "pairs": idx.sizes(),
         "label_stats": stats.to_dict(),
-        "train": physical(D.SPLIT_TRAIN), "val_pose": physical(D.SPLIT_VAL_POSE), "val_object": physical(D.SPLIT_VAL_OBJECT),
+        "train": physical(D.SPLIT_TRAIN),
+        "val_pose": physical(D.SPLIT_VAL_POSE),
+        "val_object": physical(D.SPLIT_VAL_OBJECT),
         "history": history,
     }
     save_checkpoint(out / CHECKPOINT_NAME, net, cfg, info, stats.to_dict(), metrics)
     (out / METRICS_NAME).write_text(json.dumps(metrics, indent=2) + "\n")
-    _plot_curve(history, out / CURVE_NAME, f"{cfg.name} ({cfg.model.backbone}{', RANDOM weights' if info['weights_random'] else ''})")
+    _plot_curve(
+        history,
+        out / CURVE_NAME,
+        f"{cfg.name} ({cfg.model.backbone}{', RANDOM weights' if info['weights_random'] else ''})",
+    )
     manifest = None
     if export:
         from rarbot.align.export import export_network
 
-        summary = {k: metrics[k] for k in ("train", "val_pose", "val_object", "epochs_run", "train_seconds", "weights_random")}
+        summary = {
+            k: metrics[k]
+            for k in (
+                "train",
+                "val_pose",
+                "val_object",
+                "epochs_run",
+                "train_seconds",
+                "weights_random",
+            )
+        }
         manifest = export_network(net, cfg, info, out, cfg.name, summary)
     return TrainResult(out, metrics, manifest)

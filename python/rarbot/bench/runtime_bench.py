@@ -38,19 +38,39 @@ class Aligner(torch.nn.Module):
         self.net = torchvision.models.resnet18(num_classes=4)
         self.net.conv1 = torch.nn.Conv2d(8, 64, 7, 2, 3, bias=False)
 
-    def forward(self, rgb_live: torch.Tensor, depth_live: torch.Tensor, rgb_goal: torch.Tensor,
-                depth_goal: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([rgb_live.permute(0, 3, 1, 2).float() / 255.0, depth_live.unsqueeze(1),
-                       rgb_goal.permute(0, 3, 1, 2).float() / 255.0, depth_goal.unsqueeze(1)], dim=1)
+    def forward(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
+        x = torch.cat(
+            [
+                rgb_live.permute(0, 3, 1, 2).float() / 255.0,
+                depth_live.unsqueeze(1),
+                rgb_goal.permute(0, 3, 1, 2).float() / 255.0,
+                depth_goal.unsqueeze(1),
+            ],
+            dim=1,
+        )
         return self.net(x) * 0.01
 
 
 def _export(module: torch.nn.Module, out: Path, kind: str, inputs, outputs, encoder=None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     torch.jit.script(module.eval()).save(str(out / "model.ts"))
-    m = {"format": "rarbot.model", "kind": kind, "name": out.name, "artifact": "model.ts",
-         "sha256": hashlib.sha256((out / "model.ts").read_bytes()).hexdigest(), "config_hash": "bench",
-         "image_size": [SIZE, SIZE], "inputs": inputs, "outputs": outputs}
+    m = {
+        "format": "rarbot.model",
+        "kind": kind,
+        "name": out.name,
+        "artifact": "model.ts",
+        "sha256": hashlib.sha256((out / "model.ts").read_bytes()).hexdigest(),
+        "config_hash": "bench",
+        "image_size": [SIZE, SIZE],
+        "inputs": inputs,
+        "outputs": outputs,
+    }
     if encoder:
         m["encoder"] = encoder
     (out / "manifest.json").write_text(json.dumps(m))
@@ -61,11 +81,26 @@ def export_models(root: Path) -> tuple[Encoder, Aligner]:
     enc, ali = Encoder().eval(), Aligner().eval()
     s = lambda n, d, shape: {"name": n, "dtype": d, "shape": shape}  # noqa: E731
     rgb, dep = ["B", SIZE, SIZE, 3], ["B", SIZE, SIZE]
-    _export(enc, root / "encoder", "encoder", [s("rgb", "uint8", rgb), s("depth", "float32", dep)],
-            [s("features", "float32", ["B", DIM])], {"name": "bench_rn18", "weights_hash": "0" * 16, "dim": DIM})
-    _export(ali, root / "align", "alignment",
-            [s("rgb_live", "uint8", rgb), s("depth_live", "float32", dep), s("rgb_goal", "uint8", rgb),
-             s("depth_goal", "float32", dep)], [s("displacement", "float32", ["B", 4])])
+    _export(
+        enc,
+        root / "encoder",
+        "encoder",
+        [s("rgb", "uint8", rgb), s("depth", "float32", dep)],
+        [s("features", "float32", ["B", DIM])],
+        {"name": "bench_rn18", "weights_hash": "0" * 16, "dim": DIM},
+    )
+    _export(
+        ali,
+        root / "align",
+        "alignment",
+        [
+            s("rgb_live", "uint8", rgb),
+            s("depth_live", "float32", dep),
+            s("rgb_goal", "uint8", rgb),
+            s("depth_goal", "float32", dep),
+        ],
+        [s("displacement", "float32", ["B", 4])],
+    )
     return enc, ali
 
 
@@ -89,8 +124,13 @@ def python_step_ms(enc: Encoder, ali: Aligner, steps: int) -> dict[str, float]:
     depth = (0.3 + 0.001 * rng.integers(0, 100, (SIZE, SIZE))).astype(np.float32)
     robot = PyRobot(rgb, depth)
     feats = torch.nn.functional.normalize(torch.randn(ROWS, DIM), dim=1)
-    goals = [(torch.from_numpy(rng.integers(0, 256, (1, SIZE, SIZE, 3), dtype=np.uint8)),
-              torch.from_numpy(np.full((1, SIZE, SIZE), 0.3, np.float32))) for _ in range(10)]
+    goals = [
+        (
+            torch.from_numpy(rng.integers(0, 256, (1, SIZE, SIZE, 3), dtype=np.uint8)),
+            torch.from_numpy(np.full((1, SIZE, SIZE), 0.3, np.float32)),
+        )
+        for _ in range(10)
+    ]
     times: dict[str, list[float]] = {"encode": [], "retrieve": [], "align": [], "command": []}
     for i in range(steps + 3):
         t0 = time.perf_counter()
@@ -105,19 +145,38 @@ def python_step_ms(enc: Encoder, ali: Aligner, steps: int) -> dict[str, float]:
         robot.move_by(disp)
         t4 = time.perf_counter()
         if i >= 3:
-            for k, a, b in (("encode", t0, t1), ("retrieve", t1, t2), ("align", t2, t3), ("command", t3, t4)):
+            for k, a, b in (
+                ("encode", t0, t1),
+                ("retrieve", t1, t2),
+                ("align", t2, t3),
+                ("command", t3, t4),
+            ):
                 times[k].append(1e3 * (b - a))
     return {k: statistics.median(v) for k, v in times.items()}
 
 
 def cpp_step_ms(binary: Path, models: Path) -> dict[str, float]:
-    out = subprocess.run([str(binary), "--models", str(models), "--benchmark_filter=BM_ServoStep",
-                          "--benchmark_format=json", "--benchmark_min_time=2x"],
-                         check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [
+            str(binary),
+            "--models",
+            str(models),
+            "--benchmark_filter=BM_ServoStep",
+            "--benchmark_format=json",
+            "--benchmark_min_time=2x",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     b = json.loads(out)["benchmarks"][0]
     return {k: b[f"{k}_ms"] for k in ("encode", "retrieve", "align", "command")} | {
-        "allocs_step": b["allocs_step"], "allocs_runtime": b["allocs_runtime"],
-        "allocs_encode": b["allocs_encode"], "allocs_align": b["allocs_align"], "allocs_robot": b["allocs_robot"]}
+        "allocs_step": b["allocs_step"],
+        "allocs_runtime": b["allocs_runtime"],
+        "allocs_encode": b["allocs_encode"],
+        "allocs_align": b["allocs_align"],
+        "allocs_robot": b["allocs_robot"],
+    }
 
 
 def find_binary(build_dirs: list[Path]) -> Path | None:
@@ -149,11 +208,16 @@ def main(argv: list[str] | None = None) -> int:
     tp, tc = sum(py.values()), sum(cpp[k] for k in rows) if cpp else float("nan")
     print(f"{'step':10s} {tp:16.3f} {tc:15.3f} {tp / tc:8.2f}x")
     if cpp:
-        print("C++ heap allocations per step: " + ", ".join(f"{k}={cpp[k]:.0f}" for k in cpp if k.startswith("allocs")))
+        print(
+            "C++ heap allocations per step: "
+            + ", ".join(f"{k}={cpp[k]:.0f}" for k in cpp if k.startswith("allocs"))
+        )
     else:
         print("rarbot_runtime_bench not built: C++ column missing (make build)")
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "runtime_bench.json").write_text(json.dumps({"phases": rows, "cpp": cpp, "python": py}, indent=2))
+    (args.out / "runtime_bench.json").write_text(
+        json.dumps({"phases": rows, "cpp": cpp, "python": py}, indent=2)
+    )
     return 0
 
 

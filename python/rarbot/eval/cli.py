@@ -13,21 +13,35 @@ from rarbot.eval.report import per_group, plot_success, write_tables
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", default=C.EVAL_METHOD_RAR, choices=[C.EVAL_METHOD_RAR])
     parser.add_argument("--split", default=C.SPLIT_ALL, choices=[C.SPLIT_ALL, *C.SPLITS])
-    parser.add_argument("--objects", nargs="*", default=[], help="explicit object names (override --split)")
+    parser.add_argument(
+        "--objects", nargs="*", default=[], help="explicit object names (override --split)"
+    )
     parser.add_argument("--buffer", type=Path, required=True)
     parser.add_argument("--align-model", type=Path, required=True)
     parser.add_argument("--encoder-model", type=Path, required=True)
-    parser.add_argument("--episodes", type=int, default=C.EVAL_EPISODES_PER_OBJECT, help="episodes per object")
+    parser.add_argument(
+        "--episodes", type=int, default=C.EVAL_EPISODES_PER_OBJECT, help="episodes per object"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--catalog-seed", type=int, default=0)
-    parser.add_argument("--retrieve-once", action="store_true", help="retrieve once instead of every iteration")
+    parser.add_argument(
+        "--retrieve-once", action="store_true", help="retrieve once instead of every iteration"
+    )
     parser.add_argument("--out", type=Path, default=Path("out/eval"))
 
 
 def main(args: argparse.Namespace) -> int:
-    cfg = EvalConfig(buffer=args.buffer, align_model=args.align_model, encoder_model=args.encoder_model,
-                     method=args.method, split=args.split, objects=list(args.objects), episodes=args.episodes,
-                     seed=args.seed, catalog_seed=args.catalog_seed)
+    cfg = EvalConfig(
+        buffer=args.buffer,
+        align_model=args.align_model,
+        encoder_model=args.encoder_model,
+        method=args.method,
+        split=args.split,
+        objects=list(args.objects),
+        episodes=args.episodes,
+        seed=args.seed,
+        catalog_seed=args.catalog_seed,
+    )
     cfg.runtime.align.retrieve_every_iteration = not args.retrieve_once
     rows = run_protocol(cfg, records_path=args.out / "episodes.jsonl")
     paths = write_tables(rows, args.out)

@@ -27,9 +27,13 @@ class EvalConfig:
 
     def validate(self) -> None:
         if self.method != C.EVAL_METHOD_RAR:
-            raise ValueError(f"EvalConfig.method: expected {C.EVAL_METHOD_RAR!r}, got {self.method!r}")
+            raise ValueError(
+                f"EvalConfig.method: expected {C.EVAL_METHOD_RAR!r}, got {self.method!r}"
+            )
         if self.split != C.SPLIT_ALL and self.split not in C.SPLITS:
-            raise ValueError(f"EvalConfig.split: expected one of {(C.SPLIT_ALL, *C.SPLITS)}, got {self.split!r}")
+            raise ValueError(
+                f"EvalConfig.split: expected one of {(C.SPLIT_ALL, *C.SPLITS)}, got {self.split!r}"
+            )
         if self.episodes < 1:
             raise ValueError(f"EvalConfig.episodes: expected >= 1, got {self.episodes}")
 
@@ -52,7 +56,9 @@ def _task_success(world, spec, record: dict) -> tuple[bool, str]:
     return bool(record["success"]), "runtime"
 
 
-def run_protocol(config: EvalConfig, records_path: Path | None = None, progress: bool = True) -> list[dict]:
+def run_protocol(
+    config: EvalConfig, records_path: Path | None = None, progress: bool = True
+) -> list[dict]:
     """Runs every episode; returns one row per episode (also written as JSON lines if asked)."""
     from tqdm import tqdm
 
@@ -80,15 +86,29 @@ def run_protocol(config: EvalConfig, records_path: Path | None = None, progress:
                 record = runtime.run_episode(robot, index)
                 success, source = _task_success(world, spec, record)
                 record["object"], record["seed"] = spec.name, seed
-                record["extra"].update({"split": spec.split, "task": spec.task, "task_success": success})
+                record["extra"].update(
+                    {"split": spec.split, "task": spec.task, "task_success": success}
+                )
                 if records:
                     records.write(json.dumps(record) + "\n")
                     records.flush()
-                rows.append({"episode": index, "object": spec.name, "class": spec.object_class, "split": spec.split,
-                             "task": spec.task, "seed": seed, "success": success, "success_source": source,
-                             "outcome": record["outcome"], "reason": record["reason"],
-                             "retrieved": record["retrieved"]["object"], "similarity": record["retrieved"]["similarity"],
-                             "iterations": len(record["iterations"])})
+                rows.append(
+                    {
+                        "episode": index,
+                        "object": spec.name,
+                        "class": spec.object_class,
+                        "split": spec.split,
+                        "task": spec.task,
+                        "seed": seed,
+                        "success": success,
+                        "success_source": source,
+                        "outcome": record["outcome"],
+                        "reason": record["reason"],
+                        "retrieved": record["retrieved"]["object"],
+                        "similarity": record["retrieved"]["similarity"],
+                        "iterations": len(record["iterations"]),
+                    }
+                )
                 bar.set_postfix_str(f"{spec.name} {'ok' if success else record['outcome']}")
                 bar.update(1)
                 index += 1

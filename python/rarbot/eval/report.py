@@ -13,8 +13,16 @@ def per_object(rows: list[dict]) -> list[dict]:
     """Success rate per object, ordered train, intra, inter, then by name."""
     acc: dict[str, dict] = {}
     for r in rows:
-        a = acc.setdefault(r["object"], {"object": r["object"], "split": r["split"], "task": r["task"],
-                                         "episodes": 0, "successes": 0})
+        a = acc.setdefault(
+            r["object"],
+            {
+                "object": r["object"],
+                "split": r["split"],
+                "task": r["task"],
+                "episodes": 0,
+                "successes": 0,
+            },
+        )
         a["episodes"] += 1
         a["successes"] += int(bool(r["success"]))
     order = {s: i for i, s in enumerate(C.SPLITS)}
@@ -34,8 +42,11 @@ def per_group(rows: list[dict], key: str) -> dict[str, float]:
 
 def write_tables(rows: list[dict], out_dir: Path) -> dict[str, Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {"episodes_csv": out_dir / "episodes.csv", "objects_csv": out_dir / "objects.csv",
-             "markdown": out_dir / "results.md"}
+    paths = {
+        "episodes_csv": out_dir / "episodes.csv",
+        "objects_csv": out_dir / "objects.csv",
+        "markdown": out_dir / "results.md",
+    }
     if rows:
         with open(paths["episodes_csv"], "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -43,7 +54,9 @@ def write_tables(rows: list[dict], out_dir: Path) -> dict[str, Path]:
             w.writerows(rows)
     objs = per_object(rows)
     with open(paths["objects_csv"], "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["object", "split", "task", "episodes", "successes", "success_rate"])
+        w = csv.DictWriter(
+            f, fieldnames=["object", "split", "task", "episodes", "successes", "success_rate"]
+        )
         w.writeheader()
         w.writerows(objs)
     lines = ["| split | mean success |", "| --- | --- |"]
@@ -52,9 +65,15 @@ def write_tables(rows: list[dict], out_dir: Path) -> dict[str, Path]:
     lines += ["", "| task | mean success |", "| --- | --- |"]
     for task, mean in sorted(per_group(rows, "task").items()):
         lines.append(f"| {task} | {100 * mean:.1f}% |")
-    lines += ["", "| object | split | task | episodes | success |", "| --- | --- | --- | --- | --- |"]
+    lines += [
+        "",
+        "| object | split | task | episodes | success |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for a in objs:
-        lines.append(f"| {a['object']} | {a['split']} | {a['task']} | {a['episodes']} | {100 * a['success_rate']:.0f}% |")
+        lines.append(
+            f"| {a['object']} | {a['split']} | {a['task']} | {a['episodes']} | {100 * a['success_rate']:.0f}% |"
+        )
     paths["markdown"].write_text("\n".join(lines) + "\n")
     return paths
 
@@ -76,10 +95,22 @@ def plot_success(rows: list[dict], path: Path, title: str = "RAR success per obj
         if not group:
             continue
         xs = [x + i for i in range(len(group))]
-        ax.bar(xs, [100 * a["success_rate"] for a in group], color=colours[split], width=0.8,
-               label=C.SPLIT_LABELS[split])
+        ax.bar(
+            xs,
+            [100 * a["success_rate"] for a in group],
+            color=colours[split],
+            width=0.8,
+            label=C.SPLIT_LABELS[split],
+        )
         mean = 100 * sum(a["success_rate"] for a in group) / len(group)
-        ax.hlines(mean, xs[0] - 0.4, xs[-1] + 0.4, colors=colours[split], linestyles="dashed", linewidth=1.5)
+        ax.hlines(
+            mean,
+            xs[0] - 0.4,
+            xs[-1] + 0.4,
+            colors=colours[split],
+            linestyles="dashed",
+            linewidth=1.5,
+        )
         ticks += xs
         labels += [a["object"] for a in group]
         x = xs[-1] + 2.0

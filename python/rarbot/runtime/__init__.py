@@ -12,13 +12,25 @@ from rarbot.runtime.config import AlignSettings, RuntimeSettings, SafetySettings
 __all__ = ["AlignSettings", "RuntimeSettings", "SafetySettings", "load_runtime"]
 
 
-def load_runtime(buffer: str | Path, align_model: str | Path, encoder_model: str | Path,
-                 settings: RuntimeSettings | None = None):
+def load_runtime(
+    buffer: str | Path,
+    align_model: str | Path,
+    encoder_model: str | Path,
+    settings: RuntimeSettings | None = None,
+):
     """Loads a rarbot._core.Runtime; raises ValueError/RuntimeError naming the file and field."""
     from rarbot import _core
 
-    for what, path in (("buffer", buffer), ("align_model", align_model), ("encoder_model", encoder_model)):
+    for what, path in (
+        ("buffer", buffer),
+        ("align_model", align_model),
+        ("encoder_model", encoder_model),
+    ):
         if not Path(path).is_dir():
             raise FileNotFoundError(f"load_runtime: {what} {path} is not a directory")
-    return _core.Runtime.load(Path(buffer), Path(align_model), Path(encoder_model),
-                              (settings or RuntimeSettings()).to_core())
+    return _core.Runtime.load(
+        Path(buffer),
+        Path(align_model),
+        Path(encoder_model),
+        (settings or RuntimeSettings()).to_core(),
+    )

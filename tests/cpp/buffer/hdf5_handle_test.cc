@@ -20,6 +20,7 @@ TEST(Hdf5Handle, AttributesRoundTrip) {
     WriteStringAttribute(f, f.handle, "s", "héllo");
     WriteInt64Attribute(f, f.handle, "i", -42);
     WriteDoubleAttribute(f, f.handle, "d", 0.125);
+    WriteStringAttribute(f, f.handle, "bad_utf8", "caf\xc3(");  // a damaged two-byte sequence
     f.handle.Close(f.path, "file");
   }
   File f = OpenFileReadOnly(path);
@@ -36,6 +37,12 @@ TEST(Hdf5Handle, AttributesRoundTrip) {
     EXPECT_EQ(e.field(), "@s");
     EXPECT_EQ(e.expected(), "an integer attribute");
     EXPECT_EQ(e.file(), path.string());
+  }
+  try {
+    ReadStringAttribute(f, f.handle, "", "bad_utf8");
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.expected(), "UTF-8 text");
   }
   try {
     ReadStringAttribute(f, f.handle, "trajectory", "missing");

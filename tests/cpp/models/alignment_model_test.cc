@@ -63,7 +63,8 @@ TEST(AlignmentModel, TrainedExportedModelLoadsAndAgrees) {
 }
 
 TEST(AlignmentModel, RejectsBadInput) {
-  auto model = AlignmentModel::Load(testing::ModelFixtures() / "alignment", {.intra_op_threads = 1});
+  auto model =
+      AlignmentModel::Load(testing::ModelFixtures() / "alignment", {.intra_op_threads = 1});
   const RgbdImage good = FixtureImage("alignment", "live", 0);
   EXPECT_NO_THROW(model.Predict(good, good));
   auto expect_error = [&](const RgbdImage& live, const std::string& what) {
@@ -105,9 +106,12 @@ TEST(AlignmentModel, RejectsArtefactThatDoesNotMatchManifest) {
     EXPECT_THAT(e.what(), HasSubstr("'sha256'"));
   }
   // without the hash check the damaged file still fails, as TorchScript or not at all
-  fs::copy(testing::ModelFixtures() / "encoder" / "model.ts", tmp.path() / "model.ts", fs::copy_options::overwrite_existing);
+  fs::copy(testing::ModelFixtures() / "encoder" / "model.ts", tmp.path() / "model.ts",
+           fs::copy_options::overwrite_existing);
   auto m = AlignmentModel::Load(tmp.path(), {.verify_sha256 = false});
-  EXPECT_THROW(m.Predict(FixtureImage("alignment", "live", 0), FixtureImage("alignment", "goal", 0)), ModelError);
+  EXPECT_THROW(
+      m.Predict(FixtureImage("alignment", "live", 0), FixtureImage("alignment", "goal", 0)),
+      ModelError);
 }
 
 TEST(AlignmentModel, RejectsEncoderManifest) {

@@ -11,21 +11,22 @@
 namespace rarbot {
 namespace {
 
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 
 json ValidManifest() {
-  return json{{"format", "rarbot.model"},
-              {"kind", "alignment"},
-              {"name", "m"},
-              {"artifact", "model.ts"},
-              {"sha256", std::string(64, 'a')},
-              {"config_hash", "abc"},
-              {"image_size", {128, 128}},
-              {"inputs", {{{"name", "rgb_live"}, {"dtype", "uint8"}, {"shape", {"B", 128, 128, 3}}}}},
-              {"outputs", {{{"name", "d"}, {"dtype", "float32"}, {"shape", {-1, 4}}}}},
-              {"backbone", "compact-cnn"},
-              {"weights_random", true}};
+  return json{
+      {"format", "rarbot.model"},
+      {"kind", "alignment"},
+      {"name", "m"},
+      {"artifact", "model.ts"},
+      {"sha256", std::string(64, 'a')},
+      {"config_hash", "abc"},
+      {"image_size", {128, 128}},
+      {"inputs", {{{"name", "rgb_live"}, {"dtype", "uint8"}, {"shape", {"B", 128, 128, 3}}}}},
+      {"outputs", {{{"name", "d"}, {"dtype", "float32"}, {"shape", {-1, 4}}}}},
+      {"backbone", "compact-cnn"},
+      {"weights_random", true}};
 }
 
 std::string ErrorOf(const json& j) {
@@ -49,7 +50,8 @@ TEST(ModelManifest, ParsesValid) {
 }
 
 TEST(ModelManifest, ErrorsNameFileAndField) {
-  for (const char* field : {"format", "kind", "name", "artifact", "sha256", "config_hash", "image_size", "inputs", "outputs"}) {
+  for (const char* field : {"format", "kind", "name", "artifact", "sha256", "config_hash",
+                            "image_size", "inputs", "outputs"}) {
     json j = ValidManifest();
     j.erase(field);
     const std::string err = ErrorOf(j);
@@ -102,7 +104,8 @@ TEST(ModelManifest, LoadFromDirectoryAndVerifySha256) {
   testing::TempDir dir;
   { std::ofstream(dir.path() / "model.ts") << "abc"; }
   json j = ValidManifest();
-  j["sha256"] = "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";  // sha256("abc")
+  j["sha256"] =
+      "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";  // sha256("abc")
   { std::ofstream(dir.path() / "manifest.json") << j.dump(); }
   auto m = ModelManifest::Load(dir.path());
   EXPECT_EQ(Sha256File(dir.path() / "model.ts"), j["sha256"].get<std::string>());
@@ -131,7 +134,8 @@ TEST(ModelManifest, MissingDirectory) {
 TEST(Sha256File, KnownVectors) {
   testing::TempDir dir;
   { std::ofstream(dir.path() / "empty"); }
-  EXPECT_EQ(Sha256File(dir.path() / "empty"), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256File(dir.path() / "empty"),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_THROW(Sha256File(dir.path() / "missing"), ModelError);
 }
 

@@ -21,20 +21,23 @@ inline std::filesystem::path ModelFixtures() {
     namespace fs = std::filesystem;
     const fs::path src = SourceDir();
     std::uint64_t key = 1469598103934665603ULL;
-    for (const char* f : {"fixtures.py", "model.py", "export.py", "train.py", "dataset.py", "config.py", "backbones.py",
-                          "checkpoint.py", "synthetic.py"}) {
+    for (const char* f : {"fixtures.py", "model.py", "export.py", "train.py", "dataset.py",
+                          "config.py", "backbones.py", "checkpoint.py", "synthetic.py"}) {
       std::error_code ec;
       const auto t = fs::last_write_time(src / "python/rarbot/align" / f, ec);
       const auto n = ec ? 0 : static_cast<std::uint64_t>(t.time_since_epoch().count());
       key = (key ^ n) * 1099511628211ULL;
     }
-    const fs::path out = fs::temp_directory_path() / ("rarbot-models-fixtures-" + std::to_string(key % 1000000007ULL));
-    const std::string cmd = "flock '" + out.string() + ".lock' sh -c \"test -f '" + (out / "fixtures.json").string() +
-                            "' || PYTHONPATH='" + (src / "python").string() + "' '" + PythonExecutable() +
-                            "' -m rarbot.align.fixtures '" + out.string() + "' >'" + out.string() + ".log' 2>&1\"";
+    const fs::path out = fs::temp_directory_path() /
+                         ("rarbot-models-fixtures-" + std::to_string(key % 1000000007ULL));
+    const std::string cmd =
+        "flock '" + out.string() + ".lock' sh -c \"test -f '" + (out / "fixtures.json").string() +
+        "' || PYTHONPATH='" + (src / "python").string() + "' '" + PythonExecutable() +
+        "' -m rarbot.align.fixtures '" + out.string() + "' >'" + out.string() + ".log' 2>&1\"";
     const int rc = RunCommand(cmd);
     if (rc != 0 || !fs::exists(out / "fixtures.json"))
-      ADD_FAILURE() << "fixture generation failed (rc " << rc << "): " << cmd << "\nsee " << out.string() << ".log";
+      ADD_FAILURE() << "fixture generation failed (rc " << rc << "): " << cmd << "\nsee "
+                    << out.string() << ".log";
     return out;
   }();
   return dir;

@@ -1,8 +1,8 @@
 #include "rarbot/runtime/episode_record.h"
 
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "test_support.h"
 
@@ -49,7 +49,8 @@ TEST(EpisodeRecord, SchemaHasTheDocumentedFields) {
   ASSERT_EQ(j["iterations"].size(), 2u);
   const auto& it = j["iterations"][0];
   EXPECT_EQ(it["predicted"].size(), 4u);
-  for (const char* key : {"encode", "retrieve", "align", "command"}) EXPECT_TRUE(it["timings_ms"].contains(key)) << key;
+  for (const char* key : {"encode", "retrieve", "align", "command"})
+    EXPECT_TRUE(it["timings_ms"].contains(key)) << key;
   EXPECT_EQ(j["outcome"], "watchdog");
   EXPECT_EQ(j["success"], false);
   EXPECT_EQ(j["reason"], "replay step took 1.2 s");

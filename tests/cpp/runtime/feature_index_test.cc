@@ -1,10 +1,10 @@
 #include "rarbot/runtime/feature_index.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <numeric>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace rarbot::runtime {
 namespace {
@@ -33,7 +33,8 @@ std::vector<int> BruteForceTopK(const RowMajorMatrixXf& raw, const std::vector<f
   }
   std::vector<int> order(score.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[size_t(a)] > score[size_t(b)]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return score[size_t(a)] > score[size_t(b)]; });
   order.resize(static_cast<std::size_t>(k));
   return order;
 }
@@ -89,14 +90,16 @@ TEST(ExactCosineIndex, KLargerThanSizeReturnsAllRows) {
 }
 
 TEST(ExactCosineIndex, RejectsBadInput) {
-  EXPECT_THROW(ExactCosineIndex(RandomFeatures(3, 4, 2), {0, 1}), std::invalid_argument);  // row_demo size
+  EXPECT_THROW(ExactCosineIndex(RandomFeatures(3, 4, 2), {0, 1}),
+               std::invalid_argument);  // row_demo size
   RowMajorMatrixXf zero = RandomFeatures(3, 4, 2);
   zero.row(1).setZero();
   EXPECT_THROW(ExactCosineIndex(zero, {0, 1, 2}), std::invalid_argument);
   ExactCosineIndex index(RandomFeatures(3, 4, 2), {0, 1, 2});
   std::vector<SearchHit> hits(1);
-  EXPECT_THROW(index.Search(std::vector<float>{1, 0, 0}, 1, hits), std::invalid_argument);      // dim
-  EXPECT_THROW(index.Search(std::vector<float>{0, 0, 0, 0}, 1, hits), std::invalid_argument);   // zero query
+  EXPECT_THROW(index.Search(std::vector<float>{1, 0, 0}, 1, hits), std::invalid_argument);  // dim
+  EXPECT_THROW(index.Search(std::vector<float>{0, 0, 0, 0}, 1, hits),
+               std::invalid_argument);  // zero query
 }
 
 }  // namespace

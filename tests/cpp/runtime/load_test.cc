@@ -1,9 +1,9 @@
 // The runtime on the real components: TorchScript models loaded by LibTorch (written by the
 // venv's python, tests/cpp/runtime/make_test_models.py) and a real HDF5 memory buffer.
+#include <gtest/gtest.h>
+
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/runtime.h"
-
-#include <gtest/gtest.h>
 
 #if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
 #include "rarbot/buffer.h"
@@ -19,10 +19,11 @@ class RuntimeLoad : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new rarbot::testing::TempDir();
-    const std::string cmd = rarbot::testing::PythonExecutable() + " " +
-                            (rarbot::testing::SourceDir() / "tests/cpp/runtime/make_test_models.py").string() + " " +
-                            dir_->path().string() + " " + std::to_string(testing::kSize) + " " + std::to_string(kObjects) +
-                            " 2>/dev/null";
+    const std::string cmd =
+        rarbot::testing::PythonExecutable() + " " +
+        (rarbot::testing::SourceDir() / "tests/cpp/runtime/make_test_models.py").string() + " " +
+        dir_->path().string() + " " + std::to_string(testing::kSize) + " " +
+        std::to_string(kObjects) + " 2>/dev/null";
     ASSERT_EQ(rarbot::testing::RunCommand(cmd), 0) << cmd;
     // A real buffer: the test memory's demos, 2 observations each, features from the encoder.
     const Memory src = testing::MakeMemory(kObjects, 6);
@@ -39,7 +40,8 @@ class RuntimeLoad : public ::testing::Test {
       demo.bottleneck = d.bottleneck;
       std::vector<float> obs_features;
       for (int i = 0; i < 2; ++i) {
-        const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y, d.bottleneck_pose.z + 0.05, 0.1 * i};
+        const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y,
+                      d.bottleneck_pose.z + 0.05, 0.1 * i};
         const RgbdImage view = testing::EncodeView(p, testing::DecodeObject(d.bottleneck));
         demo.obs_rgb.insert(demo.obs_rgb.end(), view.rgb.begin(), view.rgb.end());
         demo.obs_depth.insert(demo.obs_depth.end(), view.depth.begin(), view.depth.end());
@@ -63,7 +65,9 @@ class RuntimeLoad : public ::testing::Test {
     delete dir_;
     dir_ = nullptr;
   }
-  static RuntimePaths Paths() { return {dir_->path() / "buffer", dir_->path() / "align", dir_->path() / "encoder"}; }
+  static RuntimePaths Paths() {
+    return {dir_->path() / "buffer", dir_->path() / "align", dir_->path() / "encoder"};
+  }
   static rarbot::testing::TempDir* dir_;
 };
 rarbot::testing::TempDir* RuntimeLoad::dir_ = nullptr;
@@ -91,7 +95,10 @@ TEST_F(RuntimeLoad, EndToEndOnTheKinematicRobot) {
     ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
     EXPECT_EQ(r.demo_object, "object_" + std::to_string(object));
     EXPECT_EQ(r.replay_steps, 6);
-    EXPECT_LT((robot.pose.Translation() - rt->memory().demos[size_t(r.demo)].bottleneck_pose.Translation()).norm(), 0.05);
+    EXPECT_LT((robot.pose.Translation() -
+               rt->memory().demos[size_t(r.demo)].bottleneck_pose.Translation())
+                  .norm(),
+              0.05);
   }
 }
 

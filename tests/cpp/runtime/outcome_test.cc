@@ -1,9 +1,9 @@
 #include "rarbot/runtime/outcome.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace rarbot::runtime {
 namespace {

@@ -20,7 +20,8 @@ TEST(Replay, StreamsEveryTwistAndGripperChangesOnly) {
   EXPECT_EQ(record.replay_steps, 6);
   ASSERT_EQ(robot.twists.size(), 6u);
   EXPECT_EQ(robot.twists[3].v, m.demos[0].trajectory.twist[3].v);
-  EXPECT_EQ(robot.gripper_commands, (std::vector<double>{0.0, 1.0}));  // 0 0 0 1 1 1 -> two commands
+  EXPECT_EQ(robot.gripper_commands,
+            (std::vector<double>{0.0, 1.0}));  // 0 0 0 1 1 1 -> two commands
   // The gripper points down: +z in the end-effector frame is world -z.
   EXPECT_LT(robot.pose.z, start.z);
 }

@@ -12,9 +12,11 @@ using testing::KinematicRobot;
 using testing::MakeMemory;
 using testing::OneHotEncoder;
 
-std::unique_ptr<Runtime> Make(RuntimeConfig config = {}, std::shared_ptr<AnalyticAligner> aligner = nullptr) {
+std::unique_ptr<Runtime> Make(RuntimeConfig config = {},
+                              std::shared_ptr<AnalyticAligner> aligner = nullptr) {
   if (!aligner) aligner = std::make_shared<AnalyticAligner>();
-  return std::make_unique<Runtime>(std::make_shared<OneHotEncoder>(3), aligner, MakeMemory(3, 8), config);
+  return std::make_unique<Runtime>(std::make_shared<OneHotEncoder>(3), aligner, MakeMemory(3, 8),
+                                   config);
 }
 
 TEST(Runtime, RetrieveAlignReplay) {
@@ -75,11 +77,13 @@ TEST(Runtime, DisagreementsAreAllNamed) {
     int ImageHeight() const override { return 128; }
   };
   try {
-    Runtime rt(std::make_shared<OtherEncoder>(), std::make_shared<AnalyticAligner>(), MakeMemory(3), {});
+    Runtime rt(std::make_shared<OtherEncoder>(), std::make_shared<AnalyticAligner>(), MakeMemory(3),
+               {});
     FAIL();
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("encoder image_size 128x8 != buffer image size 8x8"), std::string::npos) << what;
+    EXPECT_NE(what.find("encoder image_size 128x8 != buffer image size 8x8"), std::string::npos)
+        << what;
     EXPECT_NE(what.find("encoder name 'clip'"), std::string::npos) << what;
     EXPECT_NE(what.find("weights_hash 'ffff'"), std::string::npos) << what;
   }

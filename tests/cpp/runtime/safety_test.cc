@@ -1,9 +1,9 @@
 #include "rarbot/runtime/safety.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <csignal>
-
-#include <gtest/gtest.h>
 
 namespace rarbot::runtime {
 namespace {
@@ -38,7 +38,7 @@ TEST(Safety, SpeedAndAcceleration) {
   slow.v = Vec3(0.04, 0, 0);
   fast.v = Vec3(0.2, 0, 0);
   spin.w = Vec3(0, 0, 2.0);
-  EXPECT_TRUE(CheckTwist(l, slow, rest, 0.05).ok());             // 0.8 m/s^2
+  EXPECT_TRUE(CheckTwist(l, slow, rest, 0.05).ok());  // 0.8 m/s^2
   EXPECT_EQ(CheckTwist(l, fast, rest, 0.05).outcome, Outcome::kSpeedLimit);
   EXPECT_EQ(CheckTwist(l, spin, rest, 0.05).outcome, Outcome::kSpeedLimit);
   Twist jump;

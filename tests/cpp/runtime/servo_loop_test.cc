@@ -20,7 +20,9 @@ struct Fixture {
   EpisodeRecord record;
 };
 
-double Distance(const Pose4& a, const Pose4& b) { return (a.Translation() - b.Translation()).norm(); }
+double Distance(const Pose4& a, const Pose4& b) {
+  return (a.Translation() - b.Translation()).norm();
+}
 
 TEST(ServoLoop, ConvergesToTheRetrievedBottleneck) {
   Fixture f;
@@ -135,9 +137,11 @@ TEST(ServoLoop, RejectsBadConfig) {
   Fixture f;
   AlignConfig c;
   c.gain = 0;
-  EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}), std::invalid_argument);
+  EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}),
+               std::invalid_argument);
   OneHotEncoder wrong_dim(4);
-  EXPECT_THROW(ServoLoop(wrong_dim, *f.memory.index, f.memory.demos, f.aligner, {}, {}), std::invalid_argument);
+  EXPECT_THROW(ServoLoop(wrong_dim, *f.memory.index, f.memory.demos, f.aligner, {}, {}),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -29,9 +29,12 @@ inline RgbdImage EncodeView(const Pose4& pose, int object) {
   return img;
 }
 inline Pose4 DecodePose(const RgbdImage& img) {
-  return {img.depth[0] - kOffset, img.depth[1] - kOffset, img.depth[2] - kOffset, img.depth[3] - kOffset};
+  return {img.depth[0] - kOffset, img.depth[1] - kOffset, img.depth[2] - kOffset,
+          img.depth[3] - kOffset};
 }
-inline int DecodeObject(const RgbdImage& img) { return static_cast<int>(std::lround(img.depth[4])) - 1; }
+inline int DecodeObject(const RgbdImage& img) {
+  return static_cast<int>(std::lround(img.depth[4])) - 1;
+}
 
 // The "camera" sees the object and the relative pose: the view encodes the pose of the
 // end-effector relative to the object's placement (object frame = world shifted by offset).
@@ -59,7 +62,8 @@ class KinematicRobot : public Robot {
     return MoveResult::Ok();
   }
   MoveResult apply_twist(const Twist& twist, double dt) override {
-    if (twist_sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(twist_sleep_s));
+    if (twist_sleep_s > 0)
+      std::this_thread::sleep_for(std::chrono::duration<double>(twist_sleep_s));
     twists.push_back(twist);
     pose = EndEffectorFromSE3(IntegrateTwist(EndEffectorToSE3(pose), twist, dt));
     return MoveResult::Ok();
@@ -71,7 +75,7 @@ class KinematicRobot : public Robot {
 // f(o_live, o_b) computed analytically from the poses encoded in the two views.
 class AnalyticAligner : public AlignmentPredictor {
  public:
-  double scale = 1.0;        // a mis-calibrated network: predicts scale * d
+  double scale = 1.0;  // a mis-calibrated network: predicts scale * d
   bool emit_nan = false;
   Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) override {
     if (emit_nan) return {std::nan(""), 0, 0, 0};

@@ -7,9 +7,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <set>
+#include <thread>
 
 #include "sim_test_objects.h"
+#include "test_support.h"
 
 namespace rarbot::sim {
 namespace {
@@ -101,19 +105,41 @@ TEST(Renderer, SameSeedGivesSameFirstObservationBytes) {
   EXPECT_NE(ra.RenderWrist(a).rgb, ia.rgb);
 }
 
-TEST(Renderer, EglAndOsmesaAgree) {
+// Renders one wrist frame with DefaultGlBackend() into $RARBOT_RENDER_DUMP (rgb bytes then
+// float depths). Skipped unless that variable is set: EglAndOsmesaAgree runs it in child
+// processes, because MuJoCo's GL function table is process-wide (one back-end per process).
+TEST(Renderer, DumpFrameForBackendComparison) {
+  const char* dump = std::getenv("RARBOT_RENDER_DUMP");
+  if (!dump) GTEST_SKIP() << "helper of EglAndOsmesaAgree";
   World world(testing::TestBox());
   world.Reset(5);
-  RgbdImage egl, osmesa;
-  {
-    Renderer r(world, GlBackend::kEgl);
-    egl = r.RenderWrist(world);
-  }
-  {
-    Renderer r(world, GlBackend::kOsmesa);
-    osmesa = r.RenderWrist(world);
-  }
-  ASSERT_EQ(egl.rgb.size(), osmesa.rgb.size());
+  Renderer r(world);
+  const RgbdImage im = r.RenderWrist(world);
+  std::ofstream out(dump, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
+  out.write(reinterpret_cast<const char*>(im.depth.data()), static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
+  ASSERT_TRUE(out.good());
+}
+
+RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path& file) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string cmd = "RARBOT_GL=" + backend + " RARBOT_RENDER_DUMP=" + file.string() + " '" + self +
+                          "' --gtest_filter=Renderer.DumpFrameForBackendComparison > /dev/null 2>&1";
+  EXPECT_EQ(rarbot::testing::RunCommand(cmd), 0) << cmd;
+  RgbdImage im(128, 128);
+  std::ifstream in(file, std::ios::binary);
+  in.read(reinterpret_cast<char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
+  in.read(reinterpret_cast<char*>(im.depth.data()), static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
+  EXPECT_TRUE(in.good()) << "no frame from the " << backend << " child";
+  return im;
+}
+
+TEST(Renderer, EglAndOsmesaAgree) {
+  rarbot::testing::TempDir dir;
+  const RgbdImage egl = FrameFromChild("egl", dir.path() / "egl.bin");
+  const RgbdImage osmesa = FrameFromChild("osmesa", dir.path() / "osmesa.bin");
+  std::set<int> values(osmesa.rgb.begin(), osmesa.rgb.end());
+  EXPECT_GT(values.size(), 20u) << "the OSMesa frame is blank";
   int differing = 0, max_diff = 0;
   for (size_t i = 0; i < egl.rgb.size(); ++i) {
     const int d = std::abs(int(egl.rgb[i]) - int(osmesa.rgb[i]));
@@ -124,6 +150,18 @@ TEST(Renderer, EglAndOsmesaAgree) {
   float depth_diff = 0;
   for (size_t i = 0; i < egl.depth.size(); ++i) depth_diff = std::max(depth_diff, std::abs(egl.depth[i] - osmesa.depth[i]));
   EXPECT_LT(depth_diff, 1e-3f);
+}
+
+TEST(Renderer, SecondBackEndInOneProcessFailsClearly) {
+  World world(testing::TestBox());
+  Renderer first(world, GlBackend::kEgl);
+  try {
+    Renderer second(world, GlBackend::kOsmesa);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("one back-end per process"));
+    EXPECT_THAT(e.what(), HasSubstr("RARBOT_GL"));
+  }
 }
 
 TEST(Renderer, ThirdPersonAndCustomSizes) {
@@ -139,6 +177,25 @@ TEST(Renderer, ThirdPersonAndCustomSizes) {
   EXPECT_THROW(renderer.Render(world, "nope", 64, 64), std::out_of_range);
   World other(testing::EmptyScene());
   EXPECT_THROW(renderer.RenderWrist(other), std::logic_error);
+}
+
+}  // namespace
+}  // namespace rarbot::sim
+
+namespace rarbot::sim {
+namespace {
+
+// A control loop in a worker thread renders with a Renderer made on the main thread.
+TEST(Renderer, UsableFromAnotherThread) {
+  World world(testing::TestBox());
+  world.Reset(2);
+  Renderer renderer(world, GlBackend::kEgl);
+  const RgbdImage here = renderer.RenderWrist(world);
+  RgbdImage there;
+  std::thread worker([&] { there = renderer.RenderWrist(world); });
+  worker.join();
+  EXPECT_EQ(here.rgb, there.rgb);
+  EXPECT_EQ(here.depth, there.depth);
 }
 
 }  // namespace

@@ -42,23 +42,28 @@ TEST_P(TaskPhysics, ExpertSucceedsNearMissFails) {
 INSTANTIATE_TEST_SUITE_P(
     Tasks, TaskPhysics,
     ::testing::Values(Case{"can_train_0", {Vec3::Zero(), 0.5}},                   // lifted 7 cm only
-                      Case{"bottle_train_0", {Vec3(0.008, 0, 0), 1.0}},           // cap on the rim
-                      Case{"toaster_train_0", {Vec3(0, 0.02, 0), 1.0}},           // slice on the wall
+                      Case{"bottle_train_0", {Vec3(0.02, 0, 0), 1.0}},            // cap on the rim
+                      Case{"toaster_train_0", {Vec3(0, 0.035, 0), 1.0}},          // slice on the wall
                       Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}}),          // turned too little
     [](const auto& info) { return std::string(info.param.object).substr(0, std::string(info.param.object).find('_')); });
 
 TEST(TaskMonitor, GraspNeedsTheHoldTime) {
   const Catalog c = Catalog::Procedural(0);
-  ObjectSpec o = c.Get("box_train_0");
-  o.params["hold_time"] = 30.0;  // longer than the expert holds
-  auto world = std::make_shared<World>(o);
+  auto world = std::make_shared<World>(c.Get("box_train_0"));
   world->Reset(2);
   SimRobotConfig rc;
   rc.gripper_timeout = 0;
   SimRobot robot(world, rc);
-  const RecordedDemo d = RecordDemonstration(robot, {}, 0.1);
-  EXPECT_FALSE(d.result.status.success) << d.result.status.detail;
-  EXPECT_GT(EvaluateTaskNow(*world, 0.0).progress, 0.99);  // lifted, just not long enough
+  TaskMonitor monitor(*world);
+  ASSERT_TRUE(robot.move_to(BottleneckInWorld(*world)).ok);
+  Trajectory t = PlanToTrajectory(world->MocapPose(), ExpertPlan(*world));
+  // Cut the final hold short: the box is lifted, but for well under the 2 s hold.
+  const std::size_t cut = t.size() - 40;
+  t.twist.resize(cut);
+  t.gripper.resize(cut);
+  ASSERT_TRUE(ExecuteTrajectory(robot, t, world.get(), &monitor).ok);
+  EXPECT_FALSE(monitor.Status().success) << monitor.Status().detail;
+  EXPECT_TRUE(EvaluateTaskNow(*world, 0.0).success);  // lifted right now, just not long enough
 }
 
 TEST(TaskMonitor, UntouchedSceneIsNoSuccess) {

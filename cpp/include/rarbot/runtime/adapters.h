@@ -19,7 +19,8 @@ class MemoryBuffer;
 namespace rarbot::runtime {
 
 // The alignment TorchScript (models/<name>/), loaded by rarbot::AlignmentModel.
-std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir, int intra_op_threads = 0);
+std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem::path& dir,
+                                                           int intra_op_threads = 0);
 // The encoder TorchScript (models/<name>/), loaded by rarbot::EncoderModel.
 std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int intra_op_threads = 0);
 

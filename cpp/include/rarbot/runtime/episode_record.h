@@ -5,10 +5,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rarbot/geometry.h"
 #include "rarbot/runtime/outcome.h"
@@ -20,24 +19,24 @@ inline constexpr const char* kEpisodeRecordFormat = "rarbot.episode";
 
 struct IterationRecord {
   int iteration = 0;
-  int demo = -1;           // retrieved demonstration (index into the memory)
+  int demo = -1;  // retrieved demonstration (index into the memory)
   float similarity = 0.0f;
-  Pose4 predicted;         // d^E from the alignment network
-  Pose4 commanded;         // after gain and per-step clipping
+  Pose4 predicted;  // d^E from the alignment network
+  Pose4 commanded;  // after gain and per-step clipping
   double encode_ms = 0, retrieve_ms = 0, align_ms = 0, command_ms = 0;
 };
 
 struct EpisodeRecord {
   int episode = 0;
-  std::string object;          // what the caller ran on (sim object name), may be empty
+  std::string object;  // what the caller ran on (sim object name), may be empty
   std::uint64_t seed = 0;
-  int demo = -1;               // demonstration finally replayed (or last retrieved)
+  int demo = -1;  // demonstration finally replayed (or last retrieved)
   std::string demo_name;
   std::string demo_object;
   float similarity = 0.0f;
   std::vector<IterationRecord> iterations;
   bool aligned = false;
-  int replay_steps = 0;        // twists actually sent
+  int replay_steps = 0;  // twists actually sent
   double align_s = 0.0;
   double replay_s = 0.0;
   Outcome outcome = Outcome::kSuccess;

@@ -2,13 +2,12 @@
 // (o_j = argmax_i g(o_live, o_i)) with g the cosine similarity of encoder features.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace rarbot::runtime {
 
@@ -53,7 +52,9 @@ class ExactCosineIndex final : public FeatureIndex {
   const RowMajorMatrixXf& features() const { return features_; }
   const std::vector<int>& row_demo() const { return row_demo_; }
   // Bytes one Search reads from the feature matrix (for bandwidth-bound comparisons).
-  std::size_t BytesScanned() const { return static_cast<std::size_t>(features_.size()) * sizeof(float); }
+  std::size_t BytesScanned() const {
+    return static_cast<std::size_t>(features_.size()) * sizeof(float);
+  }
 
  private:
   RowMajorMatrixXf features_;

@@ -14,9 +14,9 @@
 namespace rarbot::runtime {
 
 struct DemoTrajectory {
-  double dt = 0.0;               // seconds per step
-  std::vector<Twist> twist;      // end-effector frame, one per step
-  std::vector<double> gripper;   // command in [0, 1], one per step
+  double dt = 0.0;              // seconds per step
+  std::vector<Twist> twist;     // end-effector frame, one per step
+  std::vector<double> gripper;  // command in [0, 1], one per step
 };
 
 struct Demo {

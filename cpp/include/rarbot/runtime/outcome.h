@@ -8,20 +8,20 @@
 namespace rarbot::runtime {
 
 enum class Outcome {
-  kSuccess = 0,          // aligned and replayed (task success is judged separately, e.g. in sim)
-  kAligned,              // alignment phase converged (intermediate)
-  kAlignMaxIterations,   // alignment did not converge within max_iterations
-  kAlignTimeLimit,       // alignment did not converge within time_limit_s
-  kNonFiniteOutput,      // a network produced NaN or Inf
-  kWorkspaceViolation,   // a commanded pose would leave the workspace box
-  kSpeedLimit,           // a commanded twist exceeds the linear or angular speed limit
-  kAccelerationLimit,    // a commanded twist changes faster than the acceleration limit
-  kWatchdog,             // a control step overran the watchdog period
-  kInterrupted,          // SIGINT (or RequestInterrupt) during the episode
-  kRobotFailure,         // the robot refused or failed a motion command
-  kObservationInvalid,   // the camera gave an image of the wrong size or with invalid values
-  kModelError,           // a network or the index threw
-  kEmptyTrajectory,      // the retrieved demonstration has no trajectory to replay
+  kSuccess = 0,         // aligned and replayed (task success is judged separately, e.g. in sim)
+  kAligned,             // alignment phase converged (intermediate)
+  kAlignMaxIterations,  // alignment did not converge within max_iterations
+  kAlignTimeLimit,      // alignment did not converge within time_limit_s
+  kNonFiniteOutput,     // a network produced NaN or Inf
+  kWorkspaceViolation,  // a commanded pose would leave the workspace box
+  kSpeedLimit,          // a commanded twist exceeds the linear or angular speed limit
+  kAccelerationLimit,   // a commanded twist changes faster than the acceleration limit
+  kWatchdog,            // a control step overran the watchdog period
+  kInterrupted,         // SIGINT (or RequestInterrupt) during the episode
+  kRobotFailure,        // the robot refused or failed a motion command
+  kObservationInvalid,  // the camera gave an image of the wrong size or with invalid values
+  kModelError,          // a network or the index threw
+  kEmptyTrajectory,     // the retrieved demonstration has no trajectory to replay
 };
 
 std::string_view OutcomeName(Outcome outcome);

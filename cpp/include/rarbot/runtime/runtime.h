@@ -18,9 +18,9 @@ namespace rarbot::runtime {
 struct RuntimeConfig {
   AlignConfig align;
   SafetyLimits safety;
-  bool replay = true;            // false: stop after alignment (for alignment-only evaluation)
-  bool handle_sigint = true;     // install the SIGINT handler for the duration of an episode
-  int intra_op_threads = 0;      // LibTorch intra-op threads for the loaded models (0: default)
+  bool replay = true;         // false: stop after alignment (for alignment-only evaluation)
+  bool handle_sigint = true;  // install the SIGINT handler for the duration of an episode
+  int intra_op_threads = 0;   // LibTorch intra-op threads for the loaded models (0: default)
 };
 
 // Throws std::invalid_argument naming the field.
@@ -36,12 +36,13 @@ struct RuntimePaths {
 // Checks the components agree: image sizes of encoder, aligner and buffer; the encoder name,
 // weights hash and dimension of the buffer's features vs the encoder. Throws
 // std::invalid_argument with every mismatch named (component, field, both values).
-void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner, const Memory& memory);
+void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner,
+                    const Memory& memory);
 
 class Runtime {
  public:
-  Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPredictor> aligner, Memory memory,
-          RuntimeConfig config);
+  Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPredictor> aligner,
+          Memory memory, RuntimeConfig config);
 
   // Loads the TorchScript exports and the memory buffer (features for the encoder's name and
   // weights hash; error if absent). Available when the models and buffer components are built.

@@ -2,12 +2,16 @@
 // server. RGB uint8 HWC with row 0 at the top, metric depth float32 in metres along the
 // optical axis (z = near / (1 - d (1 - near / far)) from the depth buffer value d).
 //
-// Threading: an OpenGL context is current on one thread at a time. GlContext::ForThisThread
-// returns the calling thread's context (created on first use, kept for the thread's life);
-// create and use a Renderer on one thread only. Different threads get different contexts.
+// One back-end per process (the first Renderer's): MuJoCo's GL function table is global.
+// Threading: an OpenGL context is current on at most one thread at a time. There is one
+// process-wide context (GlContext::Shared, created on first use, kept for the process's
+// life); every Renderer call takes that context's lock, makes it current, works and releases
+// it again. So Renderers (and SimRobots) may be created on one thread and used from another
+// (e.g. a control loop in a worker thread); calls on the same back-end are serialised.
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "rarbot/image.h"
@@ -28,16 +32,33 @@ GlBackend DefaultGlBackend();
 // std::runtime_error naming the back-end, the failing call and how to pick the other one.
 class GlContext {
  public:
-  static std::shared_ptr<GlContext> ForThisThread(GlBackend backend);
+  // The process-wide context (never destroyed: Mesa's exit handlers and static destruction
+  // order make tearing it down at exit unsafe). One back-end per process: MuJoCo loads its GL
+  // function table once, so asking for the other back-end later throws std::runtime_error.
+  static GlContext& Shared(GlBackend backend);
   explicit GlContext(GlBackend backend);
   ~GlContext();
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
-  void MakeCurrent();
   GlBackend backend() const { return backend_; }
 
+  // Holds the context's lock with the context current on the calling thread; releases both.
+  class Scope {
+   public:
+    explicit Scope(GlContext& context);
+    ~Scope();
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+   private:
+    GlContext& context_;
+  };
+
  private:
+  void MakeCurrent();
+  void Release();
   GlBackend backend_;
+  std::mutex mutex_;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

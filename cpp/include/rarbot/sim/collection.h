@@ -1,0 +1,75 @@
+// Self-supervised data collection (paper Algorithm 1) in simulation: from the bottleneck b^W
+// the wrist camera visits I random poses p_i, each observation is labelled with
+// d^E_i = DisplacementInEndEffector(p_i, b^W), the robot returns to b^W, the scripted expert
+// demonstrates the task, and everything becomes one rarbot::Demonstration for the buffer.
+//
+// Speed: the visited poses are reached by setting the gripper pose directly and updating the
+// kinematics only (no physics step, no slow blocking motion): the labels are exact by
+// construction, the object cannot be disturbed, and the held object (and pour particles) are
+// carried rigidly with the gripper so it appears in every image. The full physics state is
+// restored afterwards and the object pose is checked against its pose before collection
+// (drift above max_object_drift fails with a clear error).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rarbot/buffer.h"
+#include "rarbot/sim/catalog.h"
+#include "rarbot/sim/demonstrator.h"
+#include "rarbot/sim/renderer.h"
+#include "rarbot/sim/world.h"
+
+namespace rarbot::sim {
+
+// Distribution of the visited poses: a mixture of a Gaussian around b^W (denser near the
+// bottleneck) and a uniform box covering every start pose of the test protocol (the table
+// area, up to start_height above the table, any yaw).
+struct PoseSampler {
+  double near_fraction = 0.5;     // share of poses drawn around b^W
+  double near_sigma_xy = 0.04;    // m
+  double near_sigma_z = 0.04;     // m
+  double near_sigma_theta = 0.35; // rad
+  double far_yaw_range = 3.14159; // rad, uniform in [-range, range] around b^W's yaw
+  double min_height_above_bottleneck = -0.05;  // m: lowest E origin relative to b^W
+  double max_height = 0.70;       // m above the table (the protocol's start height)
+  double table_margin = 0.0;      // m inside the table edge
+};
+
+struct CollectionConfig {
+  int observations = 1000;         // I
+  std::uint64_t seed = 0;          // object placement and visited poses
+  PoseSampler sampler;
+  double max_object_drift = 0.002; // m
+  double demo_settle = 0.5;        // s of physics after the demonstration
+};
+
+// Draws I poses for bottleneck b (deterministic from seed), inside the world's workspace.
+std::vector<Pose4> SamplePoses(const World& world, const Pose4& bottleneck, int count, std::uint64_t seed,
+                               const PoseSampler& sampler = {});
+
+// Progress callback: (observations done, observations total).
+using CollectionProgress = std::function<void(int, int)>;
+
+struct CollectionResult {
+  Demonstration demo;    // ready for MemoryBuffer::Append
+  TaskStatus status;     // outcome of the demonstration
+  double collect_seconds = 0;  // wall time of the observation loop
+};
+
+// Runs Algorithm 1 for one object (throws std::runtime_error on drift, a failed motion or a
+// failed demonstration, naming the object).
+CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,
+                               const CollectionProgress& progress = {});
+
+// Collects every object and appends one demonstration each to the buffer at `buffer_dir`
+// (created when missing). Returns the demo names written.
+std::vector<std::string> CollectToBuffer(const std::vector<ObjectSpec>& objects,
+                                         const std::filesystem::path& buffer_dir,
+                                         const CollectionConfig& config,
+                                         const std::function<void(const std::string&, int, int)>& progress = {});
+
+}  // namespace rarbot::sim

@@ -1,0 +1,109 @@
+"""rarbot eval: the protocol on the simulator through the C++ runtime (tiny: one object, one
+episode, plumbing only) and the result tables / Fig. 6-style chart from known rows."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from rarbot import _core
+from rarbot.buffer import Demonstration, MemoryBuffer
+from rarbot.eval.protocol import EvalConfig, run_protocol
+from rarbot.eval.report import per_group, per_object, plot_success, write_tables
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def rows_fixture() -> list[dict]:
+    rows = []
+    for obj, split, task, succ in (
+        ("a", "train", "grasp", [1, 1, 0, 1]),
+        ("b", "train", "pour", [0, 0, 0, 1]),
+        ("c", "intra", "grasp", [1, 0, 0, 0]),
+        ("d", "inter", "unscrew", [1, 1, 1, 1]),
+    ):
+        rows += [{"object": obj, "split": split, "task": task, "success": bool(s)} for s in succ]
+    return rows
+
+
+def test_tables_and_chart(tmp_path):
+    rows = rows_fixture()
+    objs = per_object(rows)
+    assert [o["object"] for o in objs] == ["a", "b", "c", "d"]
+    assert [o["success_rate"] for o in objs] == [0.75, 0.25, 0.25, 1.0]
+    assert per_group(rows, "split") == {"train": 0.5, "intra": 0.25, "inter": 1.0}
+    paths = write_tables(rows, tmp_path)
+    with open(paths["objects_csv"]) as f:
+        assert len(list(csv.DictReader(f))) == 4
+    assert "| intra-class | 25.0% |" in paths["markdown"].read_text()
+    png = plot_success(rows, tmp_path / "chart.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="split"):
+        EvalConfig(Path("b"), Path("a"), Path("e"), split="val").validate()
+    with pytest.raises(ValueError, match="episodes"):
+        EvalConfig(Path("b"), Path("a"), Path("e"), episodes=0).validate()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not hasattr(_core, "Runtime") or not hasattr(_core, "World"), reason="needs runtime + sim"
+)
+def test_protocol_one_sim_episode(tmp_path):
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "tests/cpp/runtime/make_test_models.py"),
+            str(tmp_path),
+            "128",
+            "3",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    encoder = torch.jit.load(str(tmp_path / "encoder" / "model.ts"))
+    buffer = MemoryBuffer.create(tmp_path / "buffer")
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 255, (2, 128, 128, 3), dtype=np.uint8)
+    depth = np.full((2, 128, 128), 0.5, np.float32)
+    b = np.array([0.0, 0.0, 0.3, 0.0])
+    name = buffer.append(
+        Demonstration(
+            object_id="x",
+            object_class="mug",
+            task="grasp",
+            split="train",
+            bottleneck_pose=b,
+            bottleneck_rgb=rgb[0],
+            bottleneck_depth=depth[0],
+            obs_rgb=rgb,
+            obs_depth=depth,
+            obs_pose=np.stack([b, b]),
+            obs_label=np.zeros((2, 4)),
+            traj_twist=np.zeros((3, 6)),
+            traj_gripper=np.zeros(3),
+            dt=0.05,
+        )
+    )
+    with torch.no_grad():
+        f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
+    buffer.write_features("onehot", "0123456789abcdef0123", {name: (f, f[0])})
+    obj = _core.Catalog.procedural(0).split("train")[0].name
+    cfg = EvalConfig(
+        tmp_path / "buffer", tmp_path / "align", tmp_path / "encoder", objects=[obj], episodes=1
+    )
+    cfg.runtime.align.max_iterations = 3
+    rows = run_protocol(cfg, records_path=tmp_path / "episodes.jsonl", progress=False)
+    assert len(rows) == 1 and rows[0]["object"] == obj and rows[0]["split"] == "train"
+    assert (
+        rows[0]["outcome"] != "success" and rows[0]["reason"]
+    )  # untrained models: a named failure
+    assert (tmp_path / "episodes.jsonl").read_text().count("\n") == 1
