@@ -3,6 +3,8 @@
 // h5py implementations in one process. rarbot::BufferError becomes the matching
 // rarbot.buffer.errors class (ShapeError/InvalidValueError are ValueErrors, BufferIOError an
 // OSError), carrying path, field, expected and got.
+#include "rarbot/buffer.h"
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -11,7 +13,6 @@
 #include <memory>
 
 #include "bindings.h"
-#include "rarbot/buffer.h"
 #include "rarbot/buffer_schema.h"
 
 namespace py = pybind11;
@@ -24,19 +25,26 @@ constexpr const char* kSource = "<python>";
 
 const char* ErrorClassName(Kind kind) {
   switch (kind) {
-    case Kind::kInvalid: return "InvalidValueError";
-    case Kind::kShape: return "ShapeError";
-    case Kind::kCorrupt: return "CorruptFileError";
-    case Kind::kSchemaVersion: return "SchemaVersionError";
-    case Kind::kIo: return "BufferIOError";
-    case Kind::kNotFound: return "BufferNotFoundError";
+    case Kind::kInvalid:
+      return "InvalidValueError";
+    case Kind::kShape:
+      return "ShapeError";
+    case Kind::kCorrupt:
+      return "CorruptFileError";
+    case Kind::kSchemaVersion:
+      return "SchemaVersionError";
+    case Kind::kIo:
+      return "BufferIOError";
+    case Kind::kNotFound:
+      return "BufferNotFoundError";
   }
   return "BufferError";
 }
 
 // Messages may quote damaged bytes: decode with replacement so the error itself cannot fail.
 py::str Text(const std::string& s) {
-  return py::reinterpret_steal<py::str>(PyUnicode_DecodeUTF8(s.data(), static_cast<Py_ssize_t>(s.size()), "replace"));
+  return py::reinterpret_steal<py::str>(
+      PyUnicode_DecodeUTF8(s.data(), static_cast<Py_ssize_t>(s.size()), "replace"));
 }
 
 void TranslateBufferError(const BufferError& e) {
@@ -59,7 +67,8 @@ py::array_t<T> ToArray(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
 
 std::string ShapeText(const std::vector<py::ssize_t>& shape) {
   std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + (shape[i] < 0 ? std::string("*") : std::to_string(shape[i]));
+  for (size_t i = 0; i < shape.size(); ++i)
+    s += (i ? ", " : "") + (shape[i] < 0 ? std::string("*") : std::to_string(shape[i]));
   return s + (shape.size() == 1 ? ",)" : ")");
 }
 
@@ -68,14 +77,19 @@ template <typename T>
 std::vector<T> FromArray(py::handle obj, const std::string& field, std::vector<py::ssize_t> shape,
                          std::vector<py::ssize_t>* dims = nullptr) {
   const char want_kind = std::is_floating_point_v<T> ? 'f' : 'u';
-  const std::string dtype_name = std::is_same_v<T, float> ? "float32" : std::is_same_v<T, double> ? "float64" : "uint8";
+  const std::string dtype_name = std::is_same_v<T, float>    ? "float32"
+                                 : std::is_same_v<T, double> ? "float64"
+                                                             : "uint8";
   if (!py::isinstance<py::array>(obj))
-    throw BufferError(Kind::kShape, kSource, field, "a numpy array of " + dtype_name, py::str(py::type::of(obj)).cast<std::string>());
+    throw BufferError(Kind::kShape, kSource, field, "a numpy array of " + dtype_name,
+                      py::str(py::type::of(obj)).cast<std::string>());
   auto a = py::reinterpret_borrow<py::array>(obj);
   if (a.dtype().kind() != want_kind || a.dtype().itemsize() != static_cast<py::ssize_t>(sizeof(T)))
-    throw BufferError(Kind::kShape, kSource, field, "dtype " + dtype_name, py::str(a.dtype()).cast<std::string>());
+    throw BufferError(Kind::kShape, kSource, field, "dtype " + dtype_name,
+                      py::str(a.dtype()).cast<std::string>());
   bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
-  for (size_t i = 0; ok && i < shape.size(); ++i) ok = shape[i] < 0 || a.shape(static_cast<py::ssize_t>(i)) == shape[i];
+  for (size_t i = 0; ok && i < shape.size(); ++i)
+    ok = shape[i] < 0 || a.shape(static_cast<py::ssize_t>(i)) == shape[i];
   if (!ok) {
     std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
     throw BufferError(Kind::kShape, kSource, field, "shape " + ShapeText(shape), ShapeText(got));
@@ -87,7 +101,8 @@ std::vector<T> FromArray(py::handle obj, const std::string& field, std::vector<p
 
 std::vector<Pose4> PosesFrom(const std::vector<double>& rows) {
   std::vector<Pose4> out(rows.size() / 4);
-  for (size_t i = 0; i < out.size(); ++i) out[i] = {rows[4 * i], rows[4 * i + 1], rows[4 * i + 2], rows[4 * i + 3]};
+  for (size_t i = 0; i < out.size(); ++i)
+    out[i] = {rows[4 * i], rows[4 * i + 1], rows[4 * i + 2], rows[4 * i + 3]};
   return out;
 }
 
@@ -103,28 +118,36 @@ Demonstration DemoFromPython(py::handle obj) {
   Demonstration d;
   auto text = [&](const char* name) {
     py::object v = obj.attr(name);
-    if (!py::isinstance<py::str>(v)) throw BufferError(Kind::kInvalid, kSource, name, "a str", py::repr(v).cast<std::string>());
+    if (!py::isinstance<py::str>(v))
+      throw BufferError(Kind::kInvalid, kSource, name, "a str", py::repr(v).cast<std::string>());
     return v.cast<std::string>();
   };
   d.object_id = text("object_id");
   d.object_class = text("object_class");
   d.task = text("task");
   d.split = text("split");
-  const auto bpose = FromArray<double>(obj.attr("bottleneck_pose"), std::string(schema::kBottleneckPose), {4});
+  const auto bpose =
+      FromArray<double>(obj.attr("bottleneck_pose"), std::string(schema::kBottleneckPose), {4});
   d.bottleneck_pose = {bpose[0], bpose[1], bpose[2], bpose[3]};
   std::vector<py::ssize_t> dims;
-  d.bottleneck.rgb = FromArray<std::uint8_t>(obj.attr("bottleneck_rgb"), std::string(schema::kBottleneckRgb), {-1, -1, 3}, &dims);
+  d.bottleneck.rgb = FromArray<std::uint8_t>(
+      obj.attr("bottleneck_rgb"), std::string(schema::kBottleneckRgb), {-1, -1, 3}, &dims);
   const py::ssize_t h = dims[0], w = dims[1];
   d.bottleneck.height = static_cast<int>(h);
   d.bottleneck.width = static_cast<int>(w);
-  d.bottleneck.depth = FromArray<float>(obj.attr("bottleneck_depth"), std::string(schema::kBottleneckDepth), {h, w});
-  const auto pose_rows = FromArray<double>(obj.attr("obs_pose"), std::string(schema::kObsPose), {-1, 4}, &dims);
+  d.bottleneck.depth =
+      FromArray<float>(obj.attr("bottleneck_depth"), std::string(schema::kBottleneckDepth), {h, w});
+  const auto pose_rows =
+      FromArray<double>(obj.attr("obs_pose"), std::string(schema::kObsPose), {-1, 4}, &dims);
   const py::ssize_t n = dims[0];
   d.obs_pose = PosesFrom(pose_rows);
-  d.obs_label = PosesFrom(FromArray<double>(obj.attr("obs_label"), std::string(schema::kObsLabel), {n, 4}));
-  d.obs_rgb = FromArray<std::uint8_t>(obj.attr("obs_rgb"), std::string(schema::kObsRgb), {n, h, w, 3});
+  d.obs_label =
+      PosesFrom(FromArray<double>(obj.attr("obs_label"), std::string(schema::kObsLabel), {n, 4}));
+  d.obs_rgb =
+      FromArray<std::uint8_t>(obj.attr("obs_rgb"), std::string(schema::kObsRgb), {n, h, w, 3});
   d.obs_depth = FromArray<float>(obj.attr("obs_depth"), std::string(schema::kObsDepth), {n, h, w});
-  const auto twist_rows = FromArray<double>(obj.attr("traj_twist"), std::string(schema::kTrajTwist), {-1, 6}, &dims);
+  const auto twist_rows =
+      FromArray<double>(obj.attr("traj_twist"), std::string(schema::kTrajTwist), {-1, 6}, &dims);
   const py::ssize_t t = dims[0];
   d.traj_twist.resize(static_cast<size_t>(t));
   for (size_t k = 0; k < d.traj_twist.size(); ++k) {
@@ -132,29 +155,37 @@ Demonstration DemoFromPython(py::handle obj) {
     d.traj_twist[k].v = Vec3(r[0], r[1], r[2]);
     d.traj_twist[k].w = Vec3(r[3], r[4], r[5]);
   }
-  d.traj_gripper = FromArray<double>(obj.attr("traj_gripper"), std::string(schema::kTrajGripper), {t});
+  d.traj_gripper =
+      FromArray<double>(obj.attr("traj_gripper"), std::string(schema::kTrajGripper), {t});
   d.dt = obj.attr("dt").cast<double>();
-  d.attributes_json = py::module_::import("json").attr("dumps")(obj.attr("attributes"), py::arg("sort_keys") = true).cast<std::string>();
+  d.attributes_json = py::module_::import("json")
+                          .attr("dumps")(obj.attr("attributes"), py::arg("sort_keys") = true)
+                          .cast<std::string>();
   return d;
 }
 
 py::object DemoToPython(Demonstration&& d) {
   py::object cls = py::module_::import("rarbot.buffer.demonstration").attr("Demonstration");
-  const py::ssize_t h = d.height(), w = d.width(), n = static_cast<py::ssize_t>(d.num_observations());
+  const py::ssize_t h = d.height(), w = d.width(),
+                    n = static_cast<py::ssize_t>(d.num_observations());
   const py::ssize_t t = static_cast<py::ssize_t>(d.num_steps());
   std::vector<double> twist_rows;
   twist_rows.reserve(d.traj_twist.size() * 6);
-  for (const Twist& tw : d.traj_twist) twist_rows.insert(twist_rows.end(), {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
+  for (const Twist& tw : d.traj_twist)
+    twist_rows.insert(twist_rows.end(),
+                      {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
   const Pose4& b = d.bottleneck_pose;
-  return cls(py::arg("object_id") = d.object_id, py::arg("object_class") = d.object_class, py::arg("task") = d.task,
-             py::arg("split") = d.split,
+  return cls(py::arg("object_id") = d.object_id, py::arg("object_class") = d.object_class,
+             py::arg("task") = d.task, py::arg("split") = d.split,
              py::arg("bottleneck_pose") = ToArray(std::vector<double>{b.x, b.y, b.z, b.theta}, {4}),
              py::arg("bottleneck_rgb") = ToArray(std::move(d.bottleneck.rgb), {h, w, 3}),
              py::arg("bottleneck_depth") = ToArray(std::move(d.bottleneck.depth), {h, w}),
              py::arg("obs_rgb") = ToArray(std::move(d.obs_rgb), {n, h, w, 3}),
-             py::arg("obs_depth") = ToArray(std::move(d.obs_depth), {n, h, w}), py::arg("obs_pose") = PosesTo(d.obs_pose),
-             py::arg("obs_label") = PosesTo(d.obs_label), py::arg("traj_twist") = ToArray(std::move(twist_rows), {t, 6}),
-             py::arg("traj_gripper") = ToArray(std::move(d.traj_gripper), {t}), py::arg("dt") = d.dt,
+             py::arg("obs_depth") = ToArray(std::move(d.obs_depth), {n, h, w}),
+             py::arg("obs_pose") = PosesTo(d.obs_pose), py::arg("obs_label") = PosesTo(d.obs_label),
+             py::arg("traj_twist") = ToArray(std::move(twist_rows), {t, 6}),
+             py::arg("traj_gripper") = ToArray(std::move(d.traj_gripper), {t}),
+             py::arg("dt") = d.dt,
              py::arg("attributes") = py::module_::import("json").attr("loads")(d.attributes_json));
 }
 
@@ -184,10 +215,12 @@ void BindBuffer(py::module_& m) {
     }
   });
 
-  py::class_<MemoryBuffer>(m, "MemoryBuffer",
-                           "The C++ memory buffer (rarbot::MemoryBuffer); same files as rarbot.buffer.MemoryBuffer.")
+  py::class_<MemoryBuffer>(
+      m, "MemoryBuffer",
+      "The C++ memory buffer (rarbot::MemoryBuffer); same files as rarbot.buffer.MemoryBuffer.")
       .def_static(
-          "create", [](const std::filesystem::path& p) { return MemoryBuffer::Create(p); }, py::arg("path"),
+          "create", [](const std::filesystem::path& p) { return MemoryBuffer::Create(p); },
+          py::arg("path"),
           "Creates an empty buffer directory (an empty dir or empty buffer is fine).")
       .def_static(
           "open",
@@ -203,7 +236,8 @@ void BindBuffer(py::module_& m) {
             py::gil_scoped_release release;
             return b.Append(d, WriteOptions{gzip_level, checksum});
           },
-          py::arg("demo"), py::arg("gzip_level") = 0, py::arg("checksum") = true, "Appends a rarbot.buffer.Demonstration; returns its name.")
+          py::arg("demo"), py::arg("gzip_level") = 0, py::arg("checksum") = true,
+          "Appends a rarbot.buffer.Demonstration; returns its name.")
       .def("names", &MemoryBuffer::Names)
       .def_property_readonly("entries",
                              [](const MemoryBuffer& b) {
@@ -214,7 +248,8 @@ void BindBuffer(py::module_& m) {
       .def_property_readonly("invalid",
                              [](const MemoryBuffer& b) {
                                py::list out;
-                               for (const InvalidDemo& d : b.Invalid()) out.append(py::make_tuple(d.file, d.reason));
+                               for (const InvalidDemo& d : b.Invalid())
+                                 out.append(py::make_tuple(d.file, d.reason));
                                return out;
                              })
       .def_property_readonly("ignored", &MemoryBuffer::Ignored)
@@ -233,12 +268,15 @@ void BindBuffer(py::module_& m) {
           py::arg("name"), py::arg("observations") = true)
       .def(
           "write_features",
-          [](MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash, const py::dict& feats) {
+          [](MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash,
+             const py::dict& feats) {
             FeatureSet set;
             for (auto item : feats) {
               const std::string name = py::cast<std::string>(item.first);
               auto pair = py::reinterpret_borrow<py::tuple>(item.second);
-              if (pair.size() != 2) throw BufferError(Kind::kShape, kSource, name, "a pair (obs, bottleneck)", "another length");
+              if (pair.size() != 2)
+                throw BufferError(Kind::kShape, kSource, name, "a pair (obs, bottleneck)",
+                                  "another length");
               std::vector<py::ssize_t> dims;
               auto bott = FromArray<float>(pair[1], name + "/bottleneck", {-1}, &dims);
               auto obs = FromArray<float>(pair[0], name + "/obs", {-1, dims[0]});
@@ -258,22 +296,25 @@ void BindBuffer(py::module_& m) {
             for (size_t k = 0; k < set.num_demos(); ++k) {
               size_t end = row;
               while (end < set.rows() && set.row_demo[end] == static_cast<std::int32_t>(k)) ++end;
-              std::vector<float> obs(set.obs.begin() + static_cast<long>(row * d), set.obs.begin() + static_cast<long>(end * d));
+              std::vector<float> obs(set.obs.begin() + static_cast<long>(row * d),
+                                     set.obs.begin() + static_cast<long>(end * d));
               std::vector<float> bott(set.bottleneck.begin() + static_cast<long>(k * d),
                                       set.bottleneck.begin() + static_cast<long>((k + 1) * d));
-              out[py::str(set.demo_names[k])] =
-                  py::make_tuple(ToArray(std::move(obs), {static_cast<py::ssize_t>(end - row), set.dim}),
-                                 ToArray(std::move(bott), {set.dim}));
+              out[py::str(set.demo_names[k])] = py::make_tuple(
+                  ToArray(std::move(obs), {static_cast<py::ssize_t>(end - row), set.dim}),
+                  ToArray(std::move(bott), {set.dim}));
               row = end;
             }
             return out;
           },
-          py::arg("encoder"), py::arg("weights_hash"), "dict demo name -> (obs f32[I, D], bottleneck f32[D]).")
+          py::arg("encoder"), py::arg("weights_hash"),
+          "dict demo name -> (obs f32[I, D], bottleneck f32[D]).")
       .def(
           "read_feature_matrix",
           [](const MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash) {
             FeatureSet set = b.ReadFeatures(encoder, weights_hash);
-            const auto rows = static_cast<py::ssize_t>(set.rows()), demos = static_cast<py::ssize_t>(set.num_demos());
+            const auto rows = static_cast<py::ssize_t>(set.rows()),
+                       demos = static_cast<py::ssize_t>(set.num_demos());
             py::dict out;
             out["demo_names"] = set.demo_names;
             out["obs"] = ToArray(std::move(set.obs), {rows, set.dim});
@@ -283,10 +324,12 @@ void BindBuffer(py::module_& m) {
             return out;
           },
           py::arg("encoder"), py::arg("weights_hash"),
-          "The runtime's layout: demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], bottleneck f32[N, D].")
+          "The runtime's layout: demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], "
+          "bottleneck f32[N, D].")
       .def("feature_keys", &MemoryBuffer::FeatureKeys)
       .def("__repr__", [](const MemoryBuffer& b) {
-        return "<rarbot._core.MemoryBuffer " + b.path().string() + " with " + std::to_string(b.size()) + " demonstrations>";
+        return "<rarbot._core.MemoryBuffer " + b.path().string() + " with " +
+               std::to_string(b.size()) + " demonstrations>";
       });
 }
 

@@ -2,6 +2,9 @@
 // exact feature index (numpy in/out) and Runtime, whose episodes run with the GIL released (a
 // Python robot driver re-acquires it inside its overrides through the Robot trampoline).
 #include "rarbot/runtime/runtime.h"
+#if defined(RARBOT_HAS_sim)
+#include "rarbot/runtime/sim_episode.h"
+#endif
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -158,6 +161,25 @@ void BindRuntime(py::module_& m) {
           py::arg("robot"), py::arg("episode") = 0,
           "Runs one episode (GIL released) and returns its record as a dict (the JSON-lines "
           "schema).")
+#if defined(RARBOT_HAS_sim)
+      .def(
+          "run_sim_episode",
+          [](Runtime& rt, sim::SimRobot& robot, int episode, double settle_s,
+             double workspace_margin) {
+            EpisodeRecord record;
+            {
+              py::gil_scoped_release release;
+              RunSimEpisode(rt, robot, episode, record, {settle_s, workspace_margin});
+            }
+            return JsonToPython(ToJson(record));
+          },
+          py::arg("robot"), py::arg("episode") = 0, py::arg("settle_s") = 2.5,
+          py::arg("workspace_margin") = 0.05,
+          "One episode on a SimRobot whose world was just reset: the workspace box from the world, "
+          "the "
+          "catalog's task predicate monitored (record['extra']['task_success'], task_progress, "
+          "task_detail).")
+#endif
       .def("set_safety_limits", &Runtime::SetSafetyLimits, py::arg("limits"))
       .def_property_readonly("num_demos",
                              [](const Runtime& rt) { return rt.memory().demos.size(); })

@@ -17,6 +17,7 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
+#include "sim_catalog_bindings.h"  // BindSimContent (helper "catalog")
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/renderer.h"
 #include "rarbot/sim/sim_robot.h"
@@ -140,6 +141,7 @@ ObjectSpec SpecArg(const py::object& object, std::uint64_t catalog_seed) {
 
 void BindSim(py::module_& m) {
   BindSimCatalog(m);
+  BindSimContent(m);  // tasks, demonstrator, collection, contact-sheet views (sim_catalog_bindings.h)
 
   py::enum_<GlBackend>(m, "GlBackend", "Headless OpenGL back-end.")
       .value("EGL", GlBackend::kEgl)

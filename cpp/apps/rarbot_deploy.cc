@@ -17,6 +17,7 @@
 #include "rarbot/runtime/episode_record.h"
 #include "rarbot/runtime/runtime.h"
 #include "rarbot/runtime/safety.h"
+#include "rarbot/runtime/sim_episode.h"
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/renderer.h"
 #include "rarbot/sim/sim_robot.h"
@@ -28,33 +29,6 @@ namespace {
 
 using namespace rarbot;
 using namespace rarbot::runtime;
-
-// Forwards to the simulated robot; after every motion command it updates the task monitor (the
-// catalog's physical success predicate) and appends a video frame.
-class MonitoredRobot final : public Robot {
- public:
-  MonitoredRobot(sim::SimRobot& robot, sim::TaskMonitor& monitor, sim::VideoRecorder* video)
-      : robot_(robot), monitor_(monitor), video_(video) {}
-  RgbdImage observe() override { return robot_.observe(); }
-  Pose4 ee_pose() override { return robot_.ee_pose(); }
-  MoveResult move_to(const Pose4& target) override { return Filmed(robot_.move_to(target)); }
-  MoveResult move_by(const Pose4& d) override { return Filmed(robot_.move_by(d)); }
-  MoveResult apply_twist(const Twist& t, double dt) override {
-    return Filmed(robot_.apply_twist(t, dt));
-  }
-  void set_gripper(double c) override { robot_.set_gripper(c); }
-  void stop() override { robot_.stop(); }
-
- private:
-  MoveResult Filmed(MoveResult r) {
-    monitor_.Update(robot_.world());
-    if (video_) video_->Capture(robot_.world(), robot_.renderer());
-    return r;
-  }
-  sim::SimRobot& robot_;
-  sim::TaskMonitor& monitor_;
-  sim::VideoRecorder* video_;
-};
 
 std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog,
                                            const std::string& selection) {
@@ -83,18 +57,6 @@ std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog,
   }
   if (out.empty()) throw std::invalid_argument("--objects '" + selection + "' selects no object");
   return out;
-}
-
-// After the episode the arm holds still for `seconds` of physics (the grasp predicate needs the
-// object held for its hold time), the monitor updated every control period.
-void Settle(sim::World& world, sim::TaskMonitor& monitor, double seconds, sim::VideoRecorder* video,
-            sim::Renderer& renderer) {
-  const int per_update = std::max(1, static_cast<int>(0.05 / world.dt()));
-  for (double t = 0; t < seconds; t += per_update * world.dt()) {
-    world.Step(per_update);
-    monitor.Update(world);
-    if (video) video->Capture(world, renderer);
-  }
 }
 
 struct Tally {
@@ -182,34 +144,23 @@ int main(int argc, char** argv) {
       for (int e = 0; e < episodes && !InterruptRequested(); ++e, ++index) {
         const std::uint64_t episode_seed = seed + 1000003ULL * static_cast<std::uint64_t>(index);
         world->Reset(episode_seed);
-        SafetyLimits limits = config.safety;  // this scene's workspace box
-        const auto box = world->Workspace(workspace_margin);
-        limits.workspace_min = box.min();
-        limits.workspace_max = box.max();
-        runtime->SetSafetyLimits(limits);
         std::unique_ptr<sim::VideoRecorder> video;
         if (!video_dir.empty())
           video = std::make_unique<sim::VideoRecorder>(
               std::filesystem::path(video_dir) / (spec.name + "_" + std::to_string(e) + ".mp4"));
-        sim::TaskMonitor monitor(*world);
-        MonitoredRobot robot(sim_robot, monitor, video.get());
         const auto t0 = std::chrono::steady_clock::now();
-        EpisodeRecord record = runtime->RunEpisode(robot, index);
-        if (record.outcome == Outcome::kSuccess)
-          Settle(*world, monitor, settle_s, video.get(), *renderer);
-        monitor.Update(*world);
+        EpisodeRecord record;
+        SimEpisodeOptions sim_options;
+        sim_options.settle_s = settle_s;
+        sim_options.workspace_margin = workspace_margin;
+        const sim::TaskStatus task =
+            RunSimEpisode(*runtime, sim_robot, index, record, sim_options, video.get());
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (video) video->Close();
         record.object = spec.name;
         record.seed = episode_seed;
-        const sim::TaskStatus task = monitor.Status();
         const bool success = task.success;  // the catalog's physical predicate decides
-        record.extra["task_success"] = task.success;
-        record.extra["task_progress"] = task.progress;
-        record.extra["task_detail"] = task.detail;
-        record.extra["split"] = spec.split;
-        record.extra["task"] = spec.task;
         by_split[spec.split].Add(success);
         by_task[spec.task].Add(success);
         by_object[spec.name].Add(success);

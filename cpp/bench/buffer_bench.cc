@@ -33,8 +33,10 @@ Demonstration MakeDemo() {
   d.obs_rgb.resize(kObs * px * 3);
   d.obs_depth.resize(kObs * px);
   // Smooth images (like camera frames), so the gzip variant sees realistic redundancy.
-  for (size_t i = 0; i < d.obs_rgb.size(); ++i) d.obs_rgb[i] = static_cast<std::uint8_t>((i / 3 % kSize) + gen() % 8);
-  for (size_t i = 0; i < d.obs_depth.size(); ++i) d.obs_depth[i] = 0.3f + 0.001f * static_cast<float>(i % kSize);
+  for (size_t i = 0; i < d.obs_rgb.size(); ++i)
+    d.obs_rgb[i] = static_cast<std::uint8_t>((i / 3 % kSize) + gen() % 8);
+  for (size_t i = 0; i < d.obs_depth.size(); ++i)
+    d.obs_depth[i] = 0.3f + 0.001f * static_cast<float>(i % kSize);
   d.bottleneck.rgb.assign(d.obs_rgb.begin(), d.obs_rgb.begin() + static_cast<long>(px * 3));
   d.bottleneck.depth.assign(d.obs_depth.begin(), d.obs_depth.begin() + static_cast<long>(px));
   d.obs_pose.assign(kObs, Pose4{0.1, 0.2, 0.3, 0.4});
@@ -136,10 +138,13 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void Finalize() override {
     ConsoleReporter::Finalize();
     const double ref = mbps_.count(kReference) ? mbps_[kReference] : 0.0;
-    std::printf("\nbuffer throughput, %dx%d RGB-D, %d observations per demo (payload MB/s; reference %s = %.0f MB/s)\n",
-                kSize, kSize, kObs, kReference, ref);
+    std::printf(
+        "\nbuffer throughput, %dx%d RGB-D, %d observations per demo (payload MB/s; reference %s = "
+        "%.0f MB/s)\n",
+        kSize, kSize, kObs, kReference, ref);
     for (const auto& [name, mbps] : mbps_)
-      std::printf("  %-28s %9.1f MB/s   %6.3f x reference\n", name.c_str(), mbps, ref > 0 ? mbps / ref : 0.0);
+      std::printf("  %-28s %9.1f MB/s   %6.3f x reference\n", name.c_str(), mbps,
+                  ref > 0 ? mbps / ref : 0.0);
   }
 
  private:

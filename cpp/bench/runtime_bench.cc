@@ -127,7 +127,8 @@ class BenchRobot final : public Robot {
   Pose4 pose{0.4, 0.0, 0.3, 0.0};
   RgbdImage observe() override { return view; }  // a copy, as a camera driver returns one
   Pose4 ee_pose() override { return pose; }
-  MoveResult move_to(const Pose4&) override { return MoveResult::Ok(); }  // stays: a steady state
+  // Stays where it is: a steady state that never converges (unless the network predicts < gamma).
+  MoveResult move_to(const Pose4&) override { return MoveResult::Ok(); }
   MoveResult apply_twist(const Twist&, double) override { return MoveResult::Ok(); }
   void set_gripper(double) override {}
   void stop() override {}
@@ -226,6 +227,10 @@ class CountingRobot final : public Robot {
   PhaseAllocs& c_;
 };
 
+// Steps per Run(): the per-step figures are per servo iteration; the one allocation a Run makes
+// at its end (the outcome message) is amortised over these.
+constexpr int kStepsPerRun = 20;
+
 void BM_ServoStep(benchmark::State& state) {
   const bool torch = !g_models_dir.empty();
   std::shared_ptr<Encoder> encoder;
@@ -248,7 +253,8 @@ void BM_ServoStep(benchmark::State& state) {
   CountingEncoder cenc(*encoder, phase);
   CountingAligner calign(*aligner, phase);
   AlignConfig config;
-  config.max_iterations = 1;  // one Run() = one servo step
+  config.max_iterations =
+      kStepsPerRun;  // the bench robot never converges: every Run() is kStepsPerRun steps
   ServoLoop loop(cenc, index, demos, calign, config, {});
   BenchRobot bench_robot;
   CountingRobot robot(bench_robot, phase);
@@ -256,13 +262,15 @@ void BM_ServoStep(benchmark::State& state) {
   for (int w = 0; w < 3; ++w) loop.Run(robot, record);  // warm-up (LibTorch profiling runs)
   phase = {};
   double enc = 0, ret = 0, ali = 0, cmd = 0;
+  long long steps = 0;
   const long long news0 = g_news.load();
   for (auto _ : state) {
     loop.Run(robot, record);
-    const IterationRecord& it = record.iterations[0];
-    enc += it.encode_ms, ret += it.retrieve_ms, ali += it.align_ms, cmd += it.command_ms;
+    for (const IterationRecord& it : record.iterations)
+      enc += it.encode_ms, ret += it.retrieve_ms, ali += it.align_ms, cmd += it.command_ms;
+    steps += static_cast<long long>(record.iterations.size());
   }
-  const double n = double(state.iterations());
+  const double n = double(steps);  // servo steps (a Run may converge before kStepsPerRun)
   const double total_allocs = double(g_news.load() - news0) / n;
   state.counters["encode_ms"] = enc / n;
   state.counters["retrieve_ms"] = ret / n;
@@ -274,6 +282,7 @@ void BM_ServoStep(benchmark::State& state) {
   state.counters["allocs_robot"] = double(phase.robot) / n;  // observe() returns an image by value
   state.counters["allocs_runtime"] =
       total_allocs - double(phase.encode + phase.align + phase.robot) / n;
+  state.counters["step_ms"] = (enc + ret + ali + cmd) / n;
   state.SetLabel(torch ? "torchscript" : "analytic");
 }
 BENCHMARK(BM_ServoStep)->Arg(1000)->Unit(benchmark::kMillisecond);

@@ -11,6 +11,7 @@ import sys
 VERBS: dict[str, str] = {
     "train-align": "rarbot.align.cli",
     "export-align": "rarbot.align.export_cli",
+    "eval-align": "rarbot.align.evaluate_cli",
     "weights": "rarbot.weights.cli",
     "extract-features": "rarbot.retrieval.cli.extract_features",
     "eval-retrieval": "rarbot.retrieval.cli.eval_retrieval",
@@ -18,6 +19,7 @@ VERBS: dict[str, str] = {
     "train-encoder": "rarbot.retrieval.cli.train_encoder",
     "demo": "rarbot.demo",
     "sim": "rarbot.sim.cli",
+    "collect": "rarbot.sim.collect",
     "eval": "rarbot.eval.cli",
 }
 

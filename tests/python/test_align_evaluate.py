@@ -41,3 +41,23 @@ def test_closed_loop_converges_with_a_noisy_oracle_and_fails_with_a_bad_one():
     assert not bad.success and bad.iterations == 1 and bad.trans_mm == pytest.approx(30.0)
     with pytest.raises(ValueError, match="non-finite"):
         align_closed_loop(lambda *a: np.full(4, np.nan), env, goal[0], goal[1], b)
+
+
+@pytest.mark.slow
+def test_sim_adapter_converges_with_an_oracle():
+    """SimAlignEnv drives the real SimRobot: an oracle predictor (80% of the true d^E) reaches
+    b^W within 5 mm / 2 degrees from the 70 cm start."""
+    from rarbot import _core
+
+    if _core is None or not hasattr(_core, "World"):
+        pytest.skip("rarbot._core built without the simulator")
+    from rarbot.align.evaluate import SimAlignEnv
+    from rarbot.sim.world import bottleneck_world_pose, make_robot
+
+    robot = make_robot("mug_train_0", 1000)
+    b = np.asarray(bottleneck_world_pose(robot.world).to_numpy())
+    env = SimAlignEnv(robot)
+    rgb, depth = env.observe()
+    assert np.linalg.norm(displacement_in_ee(env.pose(), b)[:3]) > 0.2
+    res = align_closed_loop(lambda *a: 0.8 * displacement_in_ee(env.pose(), b), env, rgb, depth, b)
+    assert res.success and res.iterations >= 2 and not env.failures

@@ -10,8 +10,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from buffer_helpers import flip_bytes, make_buffer
 
+from buffer_helpers import flip_bytes, make_buffer
 from rarbot import constants as C
 from rarbot.buffer import (
     BufferError,
@@ -38,7 +38,9 @@ def test_round_trip_bit_exact(tmp_path):
     assert [e.num_observations for e in o.entries] == [3, 4, 5, 4]
     assert o.entries[0].image_size == (16, 16)
     for i, name in zip([0, 1, 2, 9], names, strict=True):
-        assert_demos_equal(random_demonstration(i, num_observations=3 + i if i < 9 else 4), o.load(name))
+        assert_demos_equal(
+            random_demonstration(i, num_observations=3 + i if i < 9 else 4), o.load(name)
+        )
     lazy = o.load("demo_00002", observations=False)
     assert lazy.obs_rgb.shape == (0, 16, 16, 3) and lazy.num_observations == 0
     assert_demos_equal(random_demonstration(2, num_observations=5), lazy, observations=False)
@@ -77,12 +79,28 @@ def test_file_layout_follows_the_schema(tmp_path):
     [
         (lambda d: d.obs_label.__setitem__((1, 2), np.nan), InvalidValueError, C.OBS_LABEL),
         (lambda d: setattr(d, "obs_rgb", d.obs_rgb[:-1]), ShapeError, C.OBS_RGB),
-        (lambda d: setattr(d, "obs_depth", d.obs_depth.astype(np.float64)), ShapeError, C.OBS_DEPTH),
-        (lambda d: setattr(d, "bottleneck_rgb", d.bottleneck_rgb.astype(np.float32)), ShapeError, C.BOTTLENECK_RGB),
-        (lambda d: setattr(d, "traj_gripper", d.traj_gripper + 2), InvalidValueError, C.TRAJ_GRIPPER),
+        (
+            lambda d: setattr(d, "obs_depth", d.obs_depth.astype(np.float64)),
+            ShapeError,
+            C.OBS_DEPTH,
+        ),
+        (
+            lambda d: setattr(d, "bottleneck_rgb", d.bottleneck_rgb.astype(np.float32)),
+            ShapeError,
+            C.BOTTLENECK_RGB,
+        ),
+        (
+            lambda d: setattr(d, "traj_gripper", d.traj_gripper + 2),
+            InvalidValueError,
+            C.TRAJ_GRIPPER,
+        ),
         (lambda d: setattr(d, "split", "test"), InvalidValueError, "split"),
         (lambda d: setattr(d, "dt", -1.0), InvalidValueError, "trajectory@dt"),
-        (lambda d: setattr(d, "attributes", {"x": object()}), InvalidValueError, C.ATTR_ATTRIBUTES_JSON),
+        (
+            lambda d: setattr(d, "attributes", {"x": object()}),
+            InvalidValueError,
+            C.ATTR_ATTRIBUTES_JSON,
+        ),
         (lambda d: setattr(d, "obs_pose", np.zeros((0, 4))), ShapeError, C.OBS_POSE),
     ],
 )
@@ -165,7 +183,9 @@ def test_manifest_disagreeing_with_file(tmp_path):
     doc = json.loads((tmp_path / C.MANIFEST_NAME).read_text())
     doc[C.MANIFEST_DEMOS][0][C.ENTRY_NUM_OBSERVATIONS] = 99
     (tmp_path / C.MANIFEST_NAME).write_text(json.dumps(doc))
-    with pytest.raises(CorruptFileError, match="num_observations: expected 99 \\(manifest\\), got 4"):
+    with pytest.raises(
+        CorruptFileError, match="num_observations: expected 99 \\(manifest\\), got 4"
+    ):
         MemoryBuffer.open(tmp_path)
     (tmp_path / C.MANIFEST_NAME).write_text("{ half")
     with pytest.raises(CorruptFileError, match="valid JSON"):
@@ -212,10 +232,15 @@ def test_features(tmp_path):
     b = make_buffer(tmp_path, n=3)
     h = "0123456789abcdef0123"
     rng = np.random.default_rng(0)
-    f = {n: (rng.normal(size=(4, 8)).astype(np.float32), rng.normal(size=8).astype(np.float32)) for n in b.names()}
+    f = {
+        n: (rng.normal(size=(4, 8)).astype(np.float32), rng.normal(size=8).astype(np.float32))
+        for n in b.names()
+    }
     assert b.write_features("dino", h, {"demo_00002": f["demo_00002"]}) == "dino@0123456789ab"
     b.write_features("dino", h, {"demo_00000": f["demo_00000"]})  # merged into the same file
-    b.write_features("clip", "ffffffffffffffff", {n: (v[0][:, :4].copy(), v[1][:4].copy()) for n, v in f.items()})
+    b.write_features(
+        "clip", "ffffffffffffffff", {n: (v[0][:, :4].copy(), v[1][:4].copy()) for n, v in f.items()}
+    )
     assert b.feature_keys() == ["clip@ffffffffffff", "dino@0123456789ab"]
     got = MemoryBuffer.open(tmp_path).read_features("dino", h)
     assert sorted(got) == ["demo_00000", "demo_00002"]
@@ -226,12 +251,20 @@ def test_features(tmp_path):
         b.read_features("siglip", h)
     assert "clip@ffffffffffff" in str(info.value) and "siglip@0123456789ab" in str(info.value)
     with pytest.raises(ShapeError):  # demo_00001 has 4 observations
-        b.write_features("dino", h, {"demo_00001": (np.zeros((3, 8), np.float32), np.zeros(8, np.float32))})
+        b.write_features(
+            "dino", h, {"demo_00001": (np.zeros((3, 8), np.float32), np.zeros(8, np.float32))}
+        )
     with pytest.raises(InvalidValueError):
-        b.write_features("dino", h, {"demo_00009": (np.zeros((4, 8), np.float32), np.zeros(8, np.float32))})
+        b.write_features(
+            "dino", h, {"demo_00009": (np.zeros((4, 8), np.float32), np.zeros(8, np.float32))}
+        )
     with pytest.raises(InvalidValueError):  # a different dim for the same encoder
-        b.write_features("dino", h, {"demo_00001": (np.zeros((4, 3), np.float32), np.zeros(3, np.float32))})
-    with pytest.raises(InvalidValueError, match="weights_hash"):  # same 12-char prefix, other weights
+        b.write_features(
+            "dino", h, {"demo_00001": (np.zeros((4, 3), np.float32), np.zeros(3, np.float32))}
+        )
+    with pytest.raises(
+        InvalidValueError, match="weights_hash"
+    ):  # same 12-char prefix, other weights
         b.read_features("dino", "0123456789abXXXX")
     with pytest.raises(InvalidValueError, match="encoder"):
         b.write_features("../x", h, {})
@@ -262,7 +295,10 @@ def test_errors_are_picklable():
     import pickle
 
     e = pickle.loads(pickle.dumps(ShapeError("f.h5", "observations/rgb", "uint8", "float32")))
-    assert isinstance(e, ValueError) and str(e) == "f.h5: observations/rgb: expected uint8, got float32"
+    assert (
+        isinstance(e, ValueError)
+        and str(e) == "f.h5: observations/rgb: expected uint8, got float32"
+    )
     assert issubclass(CorruptFileError, BufferError)
 
 

@@ -7,13 +7,15 @@ import shutil
 from pathlib import Path
 
 import pytest
-from buffer_helpers import core_buffer_class, make_buffer
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from buffer_helpers import core_buffer_class, make_buffer
 from rarbot.buffer import BufferError, MemoryBuffer, read_demo_file
 
-SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(
+    max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +26,9 @@ def pristine(tmp_path_factory) -> Path:
 
 
 damage = st.tuples(
-    st.lists(st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=0, max_size=12),
+    st.lists(
+        st.tuples(st.floats(0, 1, exclude_max=True), st.integers(1, 255)), min_size=0, max_size=12
+    ),
     st.one_of(st.none(), st.floats(0, 1, exclude_max=True)),
 ).filter(lambda d: d[0] or d[1] is not None)
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from buffer_helpers import core_buffer_class, flip_bytes, make_buffer
 
+from buffer_helpers import core_buffer_class, flip_bytes, make_buffer
 from rarbot import constants as C
 from rarbot.buffer import (
     BufferError,
@@ -41,8 +41,15 @@ def test_python_written_read_by_cpp(tmp_path, CoreBuffer):
 
 def test_cpp_written_read_by_python(tmp_path, CoreBuffer):
     core = CoreBuffer.create(tmp_path)
-    demos = [random_demonstration(i, height=12, width=20, num_observations=3, num_steps=9) for i in range(3)]
-    assert [core.append(d, gzip_level=2 * i, checksum=i != 1) for i, d in enumerate(demos)] == ["demo_00000", "demo_00001", "demo_00002"]
+    demos = [
+        random_demonstration(i, height=12, width=20, num_observations=3, num_steps=9)
+        for i in range(3)
+    ]
+    assert [core.append(d, gzip_level=2 * i, checksum=i != 1) for i, d in enumerate(demos)] == [
+        "demo_00000",
+        "demo_00001",
+        "demo_00002",
+    ]
     b = MemoryBuffer.open(tmp_path, verify=True)
     assert b.names() == core.names()
     for d, name in zip(demos, b.names(), strict=True):
@@ -57,7 +64,13 @@ def test_cpp_written_read_by_python(tmp_path, CoreBuffer):
 def test_features_both_ways(tmp_path, CoreBuffer):
     make_buffer(tmp_path, n=3, num_observations=4)
     rng = np.random.default_rng(1)
-    feats = {f"demo_0000{i}": (rng.normal(size=(4, 6)).astype(np.float32), rng.normal(size=6).astype(np.float32)) for i in range(3)}
+    feats = {
+        f"demo_0000{i}": (
+            rng.normal(size=(4, 6)).astype(np.float32),
+            rng.normal(size=6).astype(np.float32),
+        )
+        for i in range(3)
+    }
     h = "abcdefabcdef0123"
     MemoryBuffer.open(tmp_path).write_features("dino", h, {"demo_00000": feats["demo_00000"]})
     core = CoreBuffer.open(tmp_path)
@@ -75,7 +88,11 @@ def test_features_both_ways(tmp_path, CoreBuffer):
     np.testing.assert_array_equal(m["row_demo"], [0, 0, 0, 0, 1, 1, 1, 1])
     np.testing.assert_array_equal(m["row_obs"], [0, 1, 2, 3, 0, 1, 2, 3])
     np.testing.assert_array_equal(m["bottleneck"][1], feats["demo_00002"][1])
-    assert core.feature_keys() == MemoryBuffer.open(tmp_path).feature_keys() == ["clip@abcdefabcdef", "dino@abcdefabcdef"]
+    assert (
+        core.feature_keys()
+        == MemoryBuffer.open(tmp_path).feature_keys()
+        == ["clip@abcdefabcdef", "dino@abcdefabcdef"]
+    )
     with pytest.raises(BufferNotFoundError, match="clip@abcdefabcdef, dino@abcdefabcdef"):
         core.read_features("siglip", h)
 
@@ -120,7 +137,9 @@ def test_cpp_rejects_unknown_schema_and_truncation(tmp_path, CoreBuffer):
         f.attrs[C.ATTR_SCHEMA_VERSION] = np.int64(3)
     p = tmp_path / "demo_00001.h5"
     p.write_bytes(p.read_bytes()[:1000])
-    with pytest.raises(SchemaVersionError, match="demo_00000.h5: @schema_version: expected 1, got 3"):
+    with pytest.raises(
+        SchemaVersionError, match="demo_00000.h5: @schema_version: expected 1, got 3"
+    ):
         CoreBuffer.open(tmp_path)
     core = CoreBuffer.open(tmp_path, skip_invalid=True)
     assert len(core) == 0 and [f for f, _ in core.invalid] == ["demo_00000.h5", "demo_00001.h5"]

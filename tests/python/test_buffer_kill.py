@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
+
 from buffer_appender import demo
 from buffer_helpers import core_buffer_class
-
 from rarbot import constants as C
 from rarbot.buffer import MemoryBuffer
 from rarbot.buffer.synthetic import assert_demos_equal
@@ -45,7 +45,9 @@ def test_kill_mid_append(tmp_path, kind):
     for trial in range(6):
         child = subprocess.Popen(
             [sys.executable, str(APPENDER), str(tmp_path), str(1000 * trial), kind],
-            stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            stdout=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
         )
         assert child.stdout.readline().strip() == "ready"
         time.sleep(rng.uniform(0.0, 0.4))

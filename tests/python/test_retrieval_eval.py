@@ -136,3 +136,26 @@ def test_extract_features_cli_unknown_encoder(buffers):
 
     with pytest.raises(UnknownEncoderError, match="available: .*dino_vits16"):
         cli_main(["extract-features", "--buffer", str(root / "memory"), "--encoder", "nope"])
+
+
+def test_bar_chart_with_perfect_and_zero_accuracy(tmp_path):
+    from rarbot.retrieval.evaluate import Accuracy, plot_accuracy
+
+    accs = []
+    for name, k in (("perfect", 7), ("none", 0)):
+        lo, hi = wilson_interval(k, 7)
+        accs.append(Accuracy(name, "intra", 7, k, k / 7, lo, hi, 2, k / 7, k / 7))
+    plot_accuracy(tmp_path / "a.png", accs)
+    assert (tmp_path / "a.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cached_and_uncached_evaluation_agree(buffers):
+    _, memory, queries = buffers
+    enc = build_encoder("colour_shape")
+    cached = evaluate_encoder(enc, memory, queries, progress=False)
+    assert any(k.startswith("colour_shape@") for k in queries.feature_keys())
+    fresh = evaluate_encoder(enc, memory, queries, progress=False, cache=False)
+    assert [(r.query_demo, r.retrieved_demo, r.retrieved_obs) for r in cached] == [
+        (r.query_demo, r.retrieved_demo, r.retrieved_obs) for r in fresh
+    ]
+    assert [r.score for r in cached] == pytest.approx([r.score for r in fresh], abs=1e-6)

@@ -111,9 +111,10 @@ def artefacts(tmp_path_factory) -> Path:
         )
         name = buffer.append(demo)
         with torch.no_grad():
-            f = lambda r, d: encoder(torch.from_numpy(r)[None], torch.from_numpy(d)[None])[
-                0
-            ].numpy()  # noqa: E731
+
+            def f(r, d):
+                return encoder(torch.from_numpy(r)[None], torch.from_numpy(d)[None])[0].numpy()
+
             feats[name] = (np.stack([f(*o) for o in obs]), f(rgb_b, depth_b))
     buffer.write_features("onehot", "0123456789abcdef0123", feats)
     return root

@@ -93,12 +93,51 @@ def test_bad_mjcf_and_bad_backend_are_clear():
         core.Renderer(world, "glx")
 
 
-def test_osmesa_and_egl_agree():
-    world = make_world(box_spec(), seed=4)
-    rgb_e, depth_e = core.Renderer(world, "egl").render_wrist(world)
-    rgb_o, depth_o = core.Renderer(world, "osmesa").render_wrist(world)
-    assert (np.abs(rgb_e.astype(int) - rgb_o.astype(int)) > 2).mean() < 0.01
-    assert np.abs(depth_e - depth_o).max() < 1e-3
+_DUMP_FRAME = """
+import sys, numpy as np
+from rarbot import _core
+spec = _core.ObjectSpec(); spec.name = "py_box"
+spec.mjcf_body = '<geom type="box" size="0.025 0.025 0.04" pos="0 0 0.04" mass="0.15" rgba="0.8 0.2 0.2 1"/>'
+world = _core.World(spec); world.reset(4)
+try:
+    rgb, depth = _core.Renderer(world).render_wrist(world)
+except RuntimeError as exc:
+    print(exc, file=sys.stderr); sys.exit(3)
+np.savez(sys.argv[1], rgb=rgb, depth=depth)
+"""
+
+
+def _frame_in_child(backend: str, path):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, RARBOT_GL=backend)
+    proc = subprocess.run([sys.executable, "-c", _DUMP_FRAME, str(path)], env=env, capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0:
+        return None, proc.stderr
+    data = np.load(str(path) + ".npz" if not str(path).endswith(".npz") else path)
+    return (data["rgb"], data["depth"]), ""
+
+
+def test_osmesa_and_egl_agree(tmp_path):
+    # One OpenGL back-end per process (MuJoCo's GL function table is global): render in children.
+    egl, err = _frame_in_child("egl", tmp_path / "egl.npz")
+    assert egl is not None, err
+    osmesa, err = _frame_in_child("osmesa", tmp_path / "osmesa.npz")
+    if osmesa is None:
+        if "libglvnd" in err:
+            pytest.skip(f"OSMesa unavailable with MuJoCo 2.2.2 here: {err.strip()}")
+        pytest.fail(err)
+    assert (np.abs(egl[0].astype(int) - osmesa[0].astype(int)) > 2).mean() < 0.01
+    assert np.abs(egl[1] - osmesa[1]).max() < 1e-3
+
+
+def test_second_backend_in_one_process_is_a_clear_error():
+    world = core.World(box_spec())
+    core.Renderer(world, "egl")
+    with pytest.raises(RuntimeError, match="one back-end per process"):
+        core.Renderer(world, "osmesa")
 
 
 def test_third_person_render_and_video(tmp_path):

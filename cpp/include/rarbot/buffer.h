@@ -97,13 +97,14 @@ struct DemoEntry {
 };
 
 struct OpenOptions {
-  bool skip_invalid = false;     // open the valid demos, report the others in Invalid()
-  bool verify_checksums = false; // also hash every listed file against the manifest sha256
+  bool skip_invalid = false;      // open the valid demos, report the others in Invalid()
+  bool verify_checksums = false;  // also hash every listed file against the manifest sha256
 };
 
 struct WriteOptions {
   int gzip_level = 0;  // 0: no compression (fast); 1-9: gzip (+shuffle) on the images
-  bool checksum = true;  // Fletcher-32 per chunk: flipped bytes fail on read (costs ~half the read speed)
+  bool checksum =
+      true;  // Fletcher-32 per chunk: flipped bytes fail on read (costs ~half the read speed)
 };
 
 struct InvalidDemo {

@@ -71,6 +71,7 @@ inline constexpr std::string_view kBufferLockName = ".lock";
 inline constexpr std::string_view kBufferTmpPrefix = ".tmp-";
 
 inline constexpr std::string_view kSplits[] = {"train", "intra", "inter"};
-inline constexpr std::string_view kTasks[] = {"grasp", "pour", "close_bottle", "insert_bread", "unscrew"};
+inline constexpr std::string_view kTasks[] = {"grasp", "pour", "close_bottle", "insert_bread",
+                                              "unscrew"};
 
 }  // namespace rarbot::schema

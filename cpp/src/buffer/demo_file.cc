@@ -23,7 +23,8 @@ std::vector<double> PosesToRows(const std::vector<Pose4>& poses) {
 
 std::vector<Pose4> RowsToPoses(const std::vector<double>& rows) {
   std::vector<Pose4> poses(rows.size() / 4);
-  for (size_t i = 0; i < poses.size(); ++i) poses[i] = {rows[4 * i], rows[4 * i + 1], rows[4 * i + 2], rows[4 * i + 3]};
+  for (size_t i = 0; i < poses.size(); ++i)
+    poses[i] = {rows[4 * i], rows[4 * i + 1], rows[4 * i + 2], rows[4 * i + 3]};
   return poses;
 }
 
@@ -34,14 +35,18 @@ std::string Dims(const std::vector<hsize_t>& d) {
 }
 
 // Dims of `name` after checking dtype and that they match `want` (-1 = any length).
-std::vector<hsize_t> Expect(const h5::File& f, std::string_view name, Dtype type, const std::vector<long long>& want) {
+std::vector<hsize_t> Expect(const h5::File& f, std::string_view name, Dtype type,
+                            const std::vector<long long>& want) {
   std::vector<hsize_t> got = h5::DatasetDims(f, K(name), type);
   bool ok = got.size() == want.size();
-  for (size_t i = 0; ok && i < want.size(); ++i) ok = want[i] < 0 || static_cast<long long>(got[i]) == want[i];
+  for (size_t i = 0; ok && i < want.size(); ++i)
+    ok = want[i] < 0 || static_cast<long long>(got[i]) == want[i];
   if (!ok) {
     std::string w = "(";
-    for (size_t i = 0; i < want.size(); ++i) w += (i ? ", " : "") + (want[i] < 0 ? std::string("*") : std::to_string(want[i]));
-    throw BufferError(Kind::kShape, f.path, K(name), "shape " + w + (want.size() == 1 ? ",)" : ")"), Dims(got));
+    for (size_t i = 0; i < want.size(); ++i)
+      w += (i ? ", " : "") + (want[i] < 0 ? std::string("*") : std::to_string(want[i]));
+    throw BufferError(Kind::kShape, f.path, K(name), "shape " + w + (want.size() == 1 ? ",)" : ")"),
+                      Dims(got));
   }
   return got;
 }
@@ -50,7 +55,8 @@ Header ReadHeaderFrom(const h5::File& f) {
   const hid_t root = f.handle;
   const std::string fmt = h5::ReadStringAttribute(f, root, "", K(schema::kAttrFormat));
   if (fmt != schema::kDemoFormat)
-    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kAttrFormat), "\"" + K(schema::kDemoFormat) + "\"", "\"" + fmt + "\"");
+    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kAttrFormat),
+                      "\"" + K(schema::kDemoFormat) + "\"", "\"" + fmt + "\"");
   const std::int64_t version = h5::ReadInt64Attribute(f, root, "", K(schema::kAttrSchemaVersion));
   if (version != schema::kBufferSchemaVersion)
     throw BufferError(Kind::kSchemaVersion, f.path, "@" + K(schema::kAttrSchemaVersion),
@@ -59,8 +65,8 @@ Header ReadHeaderFrom(const h5::File& f) {
   const std::int64_t h = h5::ReadInt64Attribute(f, root, "", K(schema::kAttrImageHeight));
   const std::int64_t w = h5::ReadInt64Attribute(f, root, "", K(schema::kAttrImageWidth));
   if (h < 1 || w < 1 || h > (1 << 16) || w > (1 << 16))
-    throw BufferError(Kind::kShape, f.path, "@" + K(schema::kAttrImageHeight), "an image size in 1..65536",
-                      std::to_string(h) + "x" + std::to_string(w));
+    throw BufferError(Kind::kShape, f.path, "@" + K(schema::kAttrImageHeight),
+                      "an image size in 1..65536", std::to_string(h) + "x" + std::to_string(w));
   hd.image_height = static_cast<int>(h);
   hd.image_width = static_cast<int>(w);
   Expect(f, schema::kBottleneckPose, Dtype::kF64, {4});
@@ -70,14 +76,17 @@ Header ReadHeaderFrom(const h5::File& f) {
   Expect(f, schema::kObsLabel, Dtype::kF64, {n, 4});
   Expect(f, schema::kObsRgb, Dtype::kU8, {n, h, w, 3});
   Expect(f, schema::kObsDepth, Dtype::kF32, {n, h, w});
-  const long long t = static_cast<long long>(Expect(f, schema::kTrajTwist, Dtype::kF64, {-1, 6})[0]);
+  const long long t =
+      static_cast<long long>(Expect(f, schema::kTrajTwist, Dtype::kF64, {-1, 6})[0]);
   Expect(f, schema::kTrajGripper, Dtype::kF64, {t});
   // Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
   std::error_code ec;
   const double file_bytes = static_cast<double>(fs::file_size(f.path, ec));
-  const double data_bytes = static_cast<double>(n) * static_cast<double>(h * w) * 7.0 + static_cast<double>(t) * 56.0;
+  const double data_bytes =
+      static_cast<double>(n) * static_cast<double>(h * w) * 7.0 + static_cast<double>(t) * 56.0;
   if (ec || data_bytes > 1000.0 * file_bytes + static_cast<double>(1 << 20))
-    throw BufferError(Kind::kCorrupt, f.path, K(schema::kObsPose), "dataset sizes consistent with the file size",
+    throw BufferError(Kind::kCorrupt, f.path, K(schema::kObsPose),
+                      "dataset sizes consistent with the file size",
                       std::to_string(n) + " observations and " + std::to_string(t) + " steps in " +
                           std::to_string(static_cast<long long>(file_bytes)) + " bytes");
   hd.num_observations = n;
@@ -119,22 +128,32 @@ void Write(const fs::path& path, const Demonstration& demo, const WriteOptions& 
   h5::CreateGroup(f, K(schema::kBottleneck));
   const auto bpose = demo.bottleneck_pose.ToVector();
   h5::WriteDataset(f, K(schema::kBottleneckPose), Dtype::kF64, {4}, bpose.data(), opts({4}, false));
-  h5::WriteDataset(f, K(schema::kBottleneckRgb), Dtype::kU8, {h, w, 3}, demo.bottleneck.rgb.data(), opts({h, w, 3}, true));
-  h5::WriteDataset(f, K(schema::kBottleneckDepth), Dtype::kF32, {h, w}, demo.bottleneck.depth.data(), opts({h, w}, true));
+  h5::WriteDataset(f, K(schema::kBottleneckRgb), Dtype::kU8, {h, w, 3}, demo.bottleneck.rgb.data(),
+                   opts({h, w, 3}, true));
+  h5::WriteDataset(f, K(schema::kBottleneckDepth), Dtype::kF32, {h, w},
+                   demo.bottleneck.depth.data(), opts({h, w}, true));
 
   h5::CreateGroup(f, K(schema::kObs));
-  h5::WriteDataset(f, K(schema::kObsRgb), Dtype::kU8, {n, h, w, 3}, demo.obs_rgb.data(), opts({1, h, w, 3}, true));
-  h5::WriteDataset(f, K(schema::kObsDepth), Dtype::kF32, {n, h, w}, demo.obs_depth.data(), opts({1, h, w}, true));
+  h5::WriteDataset(f, K(schema::kObsRgb), Dtype::kU8, {n, h, w, 3}, demo.obs_rgb.data(),
+                   opts({1, h, w, 3}, true));
+  h5::WriteDataset(f, K(schema::kObsDepth), Dtype::kF32, {n, h, w}, demo.obs_depth.data(),
+                   opts({1, h, w}, true));
   const auto pose_rows = PosesToRows(demo.obs_pose), label_rows = PosesToRows(demo.obs_label);
-  h5::WriteDataset(f, K(schema::kObsPose), Dtype::kF64, {n, 4}, pose_rows.data(), opts({n, 4}, false));
-  h5::WriteDataset(f, K(schema::kObsLabel), Dtype::kF64, {n, 4}, label_rows.data(), opts({n, 4}, false));
+  h5::WriteDataset(f, K(schema::kObsPose), Dtype::kF64, {n, 4}, pose_rows.data(),
+                   opts({n, 4}, false));
+  h5::WriteDataset(f, K(schema::kObsLabel), Dtype::kF64, {n, 4}, label_rows.data(),
+                   opts({n, 4}, false));
 
   h5::Handle traj = h5::CreateGroup(f, K(schema::kTraj));
   std::vector<double> twist_rows;
   twist_rows.reserve(t * 6);
-  for (const Twist& tw : demo.traj_twist) twist_rows.insert(twist_rows.end(), {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
-  h5::WriteDataset(f, K(schema::kTrajTwist), Dtype::kF64, {t, 6}, twist_rows.data(), opts({t, 6}, false));
-  h5::WriteDataset(f, K(schema::kTrajGripper), Dtype::kF64, {t}, demo.traj_gripper.data(), opts({t}, false));
+  for (const Twist& tw : demo.traj_twist)
+    twist_rows.insert(twist_rows.end(),
+                      {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
+  h5::WriteDataset(f, K(schema::kTrajTwist), Dtype::kF64, {t, 6}, twist_rows.data(),
+                   opts({t, 6}, false));
+  h5::WriteDataset(f, K(schema::kTrajGripper), Dtype::kF64, {t}, demo.traj_gripper.data(),
+                   opts({t}, false));
   h5::WriteDoubleAttribute(f, traj, K(schema::kAttrTrajDt), demo.dt);
   traj.Reset();
   h5::CheckStatus(H5Fflush(f.handle, H5F_SCOPE_GLOBAL), f.path, "file", "flushed data", Kind::kIo);

@@ -17,8 +17,10 @@ struct Header {
 };
 
 // Writes a validated demonstration to a new file `path` (fails if it exists). Every dataset is
-// chunked (one chunk per image), by default with a Fletcher-32 checksum; gzip_level > 0 compresses images.
-void Write(const std::filesystem::path& path, const Demonstration& demo, const WriteOptions& options = {});
+// chunked (one chunk per image), by default with a Fletcher-32 checksum; gzip_level > 0 compresses
+// images.
+void Write(const std::filesystem::path& path, const Demonstration& demo,
+           const WriteOptions& options = {});
 
 // Checks format, schema version, required attributes, dtypes and shapes.
 Header ReadHeader(const std::filesystem::path& path);

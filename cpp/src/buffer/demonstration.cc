@@ -1,9 +1,8 @@
 // BufferError and Demonstration::Validate: the checks every demonstration passes before it is
 // written and after it is read (the same checks as rarbot.buffer.Demonstration.validate).
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "rarbot/buffer.h"
@@ -13,7 +12,8 @@ namespace rarbot {
 
 using Kind = BufferError::Kind;
 
-BufferError::BufferError(Kind kind, std::string file, std::string field, std::string expected, std::string got)
+BufferError::BufferError(Kind kind, std::string file, std::string field, std::string expected,
+                         std::string got)
     : std::runtime_error(file + ": " + field + ": expected " + expected + ", got " + got),
       kind_(kind),
       file_(std::move(file)),
@@ -24,10 +24,11 @@ BufferError::BufferError(Kind kind, std::string file, std::string field, std::st
 namespace {
 std::string Str(std::string_view s) { return std::string(s); }
 
-void CheckSize(const std::string& src, std::string_view field, size_t got, size_t want, const std::string& shape) {
+void CheckSize(const std::string& src, std::string_view field, size_t got, size_t want,
+               const std::string& shape) {
   if (got != want)
-    throw BufferError(Kind::kShape, src, Str(field), shape + " = " + std::to_string(want) + " elements",
-                      std::to_string(got));
+    throw BufferError(Kind::kShape, src, Str(field),
+                      shape + " = " + std::to_string(want) + " elements", std::to_string(got));
 }
 
 template <typename T>
@@ -46,18 +47,22 @@ void CheckPoses(const std::string& src, std::string_view field, const std::vecto
     const Pose4& p = poses[i];
     for (double v : {p.x, p.y, p.z, p.theta}) {
       if (!std::isfinite(v))
-        throw BufferError(Kind::kInvalid, src, Str(field), "finite values", std::to_string(v) + " in row " + std::to_string(i));
+        throw BufferError(Kind::kInvalid, src, Str(field), "finite values",
+                          std::to_string(v) + " in row " + std::to_string(i));
     }
   }
 }
 }  // namespace
 
 void Demonstration::Validate(const std::string& src, bool observations) const {
-  for (auto [name, value] : {std::pair{"object_id", &object_id}, {"object_class", &object_class}, {"task", &task}}) {
+  for (auto [name, value] :
+       {std::pair{"object_id", &object_id}, {"object_class", &object_class}, {"task", &task}}) {
     if (value->empty()) throw BufferError(Kind::kInvalid, src, name, "a non-empty string", "\"\"");
   }
-  if (std::find(std::begin(schema::kSplits), std::end(schema::kSplits), split) == std::end(schema::kSplits))
-    throw BufferError(Kind::kInvalid, src, "split", "one of train, intra, inter", "\"" + split + "\"");
+  if (std::find(std::begin(schema::kSplits), std::end(schema::kSplits), split) ==
+      std::end(schema::kSplits))
+    throw BufferError(Kind::kInvalid, src, "split", "one of train, intra, inter",
+                      "\"" + split + "\"");
   CheckPoses(src, schema::kBottleneckPose, {bottleneck_pose});
   const int h = bottleneck.height, w = bottleneck.width;
   if (h < 1 || w < 1)
@@ -73,7 +78,8 @@ void Demonstration::Validate(const std::string& src, bool observations) const {
   if (observations && n < 1)
     throw BufferError(Kind::kShape, src, Str(schema::kObsPose), "I >= 1 observations", "0");
   if (!observations && (n != 0 || !obs_rgb.empty() || !obs_depth.empty() || !obs_label.empty()))
-    throw BufferError(Kind::kShape, src, Str(schema::kObs), "no observations (loaded without them)", std::to_string(n));
+    throw BufferError(Kind::kShape, src, Str(schema::kObs), "no observations (loaded without them)",
+                      std::to_string(n));
   const std::string i = "I=" + std::to_string(n);
   CheckSize(src, schema::kObsLabel, obs_label.size(), n, i);
   CheckSize(src, schema::kObsRgb, obs_rgb.size(), n * pixels * 3, i + "x" + hw + "x3");
@@ -83,23 +89,27 @@ void Demonstration::Validate(const std::string& src, bool observations) const {
   CheckPoses(src, schema::kObsLabel, obs_label);
 
   const size_t t = traj_twist.size();
-  if (t < 1) throw BufferError(Kind::kShape, src, Str(schema::kTrajTwist), "T >= 1 replay steps", "0");
+  if (t < 1)
+    throw BufferError(Kind::kShape, src, Str(schema::kTrajTwist), "T >= 1 replay steps", "0");
   CheckSize(src, schema::kTrajGripper, traj_gripper.size(), t, "T=" + std::to_string(t));
   for (size_t k = 0; k < t; ++k) {
     const Twist& tw = traj_twist[k];
     if (!tw.v.allFinite() || !tw.w.allFinite())
-      throw BufferError(Kind::kInvalid, src, Str(schema::kTrajTwist), "finite values", "non-finite in row " + std::to_string(k));
+      throw BufferError(Kind::kInvalid, src, Str(schema::kTrajTwist), "finite values",
+                        "non-finite in row " + std::to_string(k));
     const double g = traj_gripper[k];
     if (!std::isfinite(g) || g < 0.0 || g > 1.0)
       throw BufferError(Kind::kInvalid, src, Str(schema::kTrajGripper), "values in [0, 1]",
                         std::to_string(g) + " in row " + std::to_string(k));
   }
   if (!std::isfinite(dt) || dt <= 0.0)
-    throw BufferError(Kind::kInvalid, src, Str(schema::kTraj) + "@" + Str(schema::kAttrTrajDt), "a finite dt > 0 seconds",
-                      std::to_string(dt));
-  nlohmann::json attrs = nlohmann::json::parse(attributes_json, nullptr, /*allow_exceptions=*/false);
+    throw BufferError(Kind::kInvalid, src, Str(schema::kTraj) + "@" + Str(schema::kAttrTrajDt),
+                      "a finite dt > 0 seconds", std::to_string(dt));
+  nlohmann::json attrs =
+      nlohmann::json::parse(attributes_json, nullptr, /*allow_exceptions=*/false);
   if (!attrs.is_object())
-    throw BufferError(Kind::kInvalid, src, Str(schema::kAttrAttributesJson), "a JSON object", attributes_json.substr(0, 80));
+    throw BufferError(Kind::kInvalid, src, Str(schema::kAttrAttributesJson), "a JSON object",
+                      attributes_json.substr(0, 80));
 }
 
 }  // namespace rarbot

@@ -20,8 +20,8 @@ void FeatureSet::Add(const std::string& demo, const std::vector<float>& demo_obs
     throw BufferError(Kind::kShape, "<features>", demo + "/" + std::string(schema::kFeatBottleneck),
                       std::to_string(d) + " values (D)", std::to_string(demo_bottleneck.size()));
   if (demo_obs.size() % d != 0)
-    throw BufferError(Kind::kShape, "<features>", demo + "/" + std::string(schema::kFeatObs), "I x " + std::to_string(d) + " values",
-                      std::to_string(demo_obs.size()));
+    throw BufferError(Kind::kShape, "<features>", demo + "/" + std::string(schema::kFeatObs),
+                      "I x " + std::to_string(d) + " values", std::to_string(demo_obs.size()));
   if (std::find(demo_names.begin(), demo_names.end(), demo) != demo_names.end())
     throw BufferError(Kind::kInvalid, "<features>", demo, "each demo once", "a second time");
   const auto index = static_cast<std::int32_t>(demo_names.size());
@@ -36,7 +36,8 @@ void FeatureSet::Add(const std::string& demo, const std::vector<float>& demo_obs
 
 std::string FeatureKey(const std::string& encoder, const std::string& weights_hash) {
   features::CheckKey(encoder, weights_hash);
-  return encoder + std::string(schema::kFeatKeySeparator) + weights_hash.substr(0, schema::kFeatHashPrefixLen);
+  return encoder + std::string(schema::kFeatKeySeparator) +
+         weights_hash.substr(0, schema::kFeatHashPrefixLen);
 }
 
 namespace features {
@@ -47,12 +48,15 @@ std::string K(std::string_view s) { return std::string(s); }
 
 void CheckKey(const std::string& encoder, const std::string& weights_hash) {
   static const std::regex enc("^[A-Za-z0-9][A-Za-z0-9._+-]*$");
-  static const std::regex hash("^[0-9A-Za-z]{" + std::to_string(schema::kFeatHashPrefixLen) + ",}$");
+  static const std::regex hash("^[0-9A-Za-z]{" + std::to_string(schema::kFeatHashPrefixLen) +
+                               ",}$");
   if (!std::regex_match(encoder, enc))
-    throw BufferError(Kind::kInvalid, "<features>", "encoder", "a name of letters, digits, '._+-'", "\"" + encoder + "\"");
+    throw BufferError(Kind::kInvalid, "<features>", "encoder", "a name of letters, digits, '._+-'",
+                      "\"" + encoder + "\"");
   if (!std::regex_match(weights_hash, hash))
     throw BufferError(Kind::kInvalid, "<features>", "weights_hash",
-                      "at least " + std::to_string(schema::kFeatHashPrefixLen) + " letters/digits", "\"" + weights_hash + "\"");
+                      "at least " + std::to_string(schema::kFeatHashPrefixLen) + " letters/digits",
+                      "\"" + weights_hash + "\"");
 }
 
 fs::path PathFor(const fs::path& dir, const std::string& encoder, const std::string& weights_hash) {
@@ -66,7 +70,8 @@ std::vector<std::string> ListKeys(const fs::path& dir) {
   if (!fs::is_directory(fdir, ec)) return keys;
   for (const auto& e : fs::directory_iterator(fdir, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.starts_with(schema::kBufferTmpPrefix) || !name.ends_with(schema::kDemoSuffix)) continue;
+    if (name.starts_with(schema::kBufferTmpPrefix) || !name.ends_with(schema::kDemoSuffix))
+      continue;
     keys.push_back(e.path().stem().string());
   }
   std::sort(keys.begin(), keys.end());
@@ -80,7 +85,8 @@ File Read(const fs::path& path) {
   File out;
   const std::string fmt = h5::ReadStringAttribute(f, root, "", K(schema::kAttrFormat));
   if (fmt != schema::kFeatFormat)
-    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kAttrFormat), "\"" + K(schema::kFeatFormat) + "\"", "\"" + fmt + "\"");
+    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kAttrFormat),
+                      "\"" + K(schema::kFeatFormat) + "\"", "\"" + fmt + "\"");
   const auto version = h5::ReadInt64Attribute(f, root, "", K(schema::kAttrSchemaVersion));
   if (version != schema::kBufferSchemaVersion)
     throw BufferError(Kind::kSchemaVersion, f.path, "@" + K(schema::kAttrSchemaVersion),
@@ -89,15 +95,20 @@ File Read(const fs::path& path) {
   out.weights_hash = h5::ReadStringAttribute(f, root, "", K(schema::kFeatAttrWeightsHash));
   const auto dim = h5::ReadInt64Attribute(f, root, "", K(schema::kFeatAttrDim));
   if (dim < 1 || dim > (1 << 20))
-    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kFeatAttrDim), "a dimension in 1..2^20", std::to_string(dim));
+    throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kFeatAttrDim),
+                      "a dimension in 1..2^20", std::to_string(dim));
   out.dim = static_cast<int>(dim);
   for (const std::string& name : h5::ListGroup(f, "/")) {
-    const std::string obs_name = name + "/" + K(schema::kFeatObs), bott_name = name + "/" + K(schema::kFeatBottleneck);
+    const std::string obs_name = name + "/" + K(schema::kFeatObs),
+                      bott_name = name + "/" + K(schema::kFeatBottleneck);
     const auto od = h5::DatasetDims(f, obs_name, h5::Dtype::kF32);
     const auto bd = h5::DatasetDims(f, bott_name, h5::Dtype::kF32);
-    if (od.size() != 2 || od[1] != static_cast<hsize_t>(dim) || bd.size() != 1 || bd[0] != static_cast<hsize_t>(dim))
-      throw BufferError(Kind::kShape, f.path, name, "obs (I, " + std::to_string(dim) + ") and bottleneck (" + std::to_string(dim) + ",)",
-                        "other shapes");
+    if (od.size() != 2 || od[1] != static_cast<hsize_t>(dim) || bd.size() != 1 ||
+        bd[0] != static_cast<hsize_t>(dim))
+      throw BufferError(
+          Kind::kShape, f.path, name,
+          "obs (I, " + std::to_string(dim) + ") and bottleneck (" + std::to_string(dim) + ",)",
+          "other shapes");
     DemoFeatures df;
     df.obs.resize(od[0] * od[1]);
     df.bottleneck.resize(bd[0]);
@@ -111,7 +122,9 @@ File Read(const fs::path& path) {
 void Write(const fs::path& path, const File& file) {
   std::error_code ec;
   fs::create_directories(path.parent_path(), ec);
-  if (ec) throw BufferError(Kind::kIo, path.parent_path().string(), "features", "a directory that can be created", ec.message());
+  if (ec)
+    throw BufferError(Kind::kIo, path.parent_path().string(), "features",
+                      "a directory that can be created", ec.message());
   const fs::path tmp = fileops::TempPathFor(path);
   fileops::TempFileGuard guard(tmp);
   {
@@ -126,10 +139,13 @@ void Write(const fs::path& path, const File& file) {
     const hsize_t d = static_cast<hsize_t>(file.dim);
     for (const auto& [name, df] : file.demos) {
       h5::CreateGroup(f, name);
-      h5::WriteDataset(f, name + "/" + K(schema::kFeatObs), h5::Dtype::kF32, {df.obs.size() / d, d}, df.obs.data());
-      h5::WriteDataset(f, name + "/" + K(schema::kFeatBottleneck), h5::Dtype::kF32, {d}, df.bottleneck.data());
+      h5::WriteDataset(f, name + "/" + K(schema::kFeatObs), h5::Dtype::kF32, {df.obs.size() / d, d},
+                       df.obs.data());
+      h5::WriteDataset(f, name + "/" + K(schema::kFeatBottleneck), h5::Dtype::kF32, {d},
+                       df.bottleneck.data());
     }
-    h5::CheckStatus(H5Fflush(f.handle, H5F_SCOPE_GLOBAL), f.path, "file", "flushed data", Kind::kIo);
+    h5::CheckStatus(H5Fflush(f.handle, H5F_SCOPE_GLOBAL), f.path, "file", "flushed data",
+                    Kind::kIo);
     f.handle.Close(f.path, "file");
   }
   fileops::CommitReplace(tmp, path);

@@ -12,7 +12,7 @@
 namespace rarbot::features {
 
 struct DemoFeatures {
-  std::vector<float> obs;  // I x D
+  std::vector<float> obs;         // I x D
   std::vector<float> bottleneck;  // D
 };
 

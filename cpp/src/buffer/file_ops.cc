@@ -21,13 +21,15 @@ using Kind = BufferError::Kind;
 namespace fs = std::filesystem;
 
 namespace {
-[[noreturn]] void ThrowErrno(const fs::path& path, const std::string& op, const std::string& expected) {
+[[noreturn]] void ThrowErrno(const fs::path& path, const std::string& op,
+                             const std::string& expected) {
   throw BufferError(Kind::kIo, path.string(), op, expected, std::strerror(errno));
 }
 
 class Fd {
  public:
-  Fd(const fs::path& path, int flags, mode_t mode = 0644) : fd_(::open(path.c_str(), flags | O_CLOEXEC, mode)) {}
+  Fd(const fs::path& path, int flags, mode_t mode = 0644)
+      : fd_(::open(path.c_str(), flags | O_CLOEXEC, mode)) {}
   ~Fd() {
     if (fd_ >= 0) ::close(fd_);
   }
@@ -52,14 +54,14 @@ fs::path TempPathFor(const fs::path& final) {
   static thread_local std::mt19937_64 gen(std::random_device{}());
   char suffix[16];
   std::snprintf(suffix, sizeof(suffix), "%08x", static_cast<unsigned>(gen()));
-  return final.parent_path() /
-         (std::string(schema::kBufferTmpPrefix) + std::to_string(::getpid()) + "-" + suffix + "-" +
-          final.filename().string());
+  return final.parent_path() / (std::string(schema::kBufferTmpPrefix) + std::to_string(::getpid()) +
+                                "-" + suffix + "-" + final.filename().string());
 }
 
 void CommitReplace(const fs::path& tmp, const fs::path& final) {
   FsyncPath(tmp);
-  if (::rename(tmp.c_str(), final.c_str()) != 0) ThrowErrno(final, "rename", "an atomic replace of " + tmp.string());
+  if (::rename(tmp.c_str(), final.c_str()) != 0)
+    ThrowErrno(final, "rename", "an atomic replace of " + tmp.string());
   FsyncPath(final.parent_path().empty() ? fs::path(".") : final.parent_path());
 }
 

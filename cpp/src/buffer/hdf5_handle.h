@@ -66,13 +66,17 @@ Handle CreateGroup(const File& f, const std::string& name);
 Handle OpenObject(const File& f, const std::string& name);  // group or dataset, kCorrupt if missing
 
 bool HasAttribute(const File& f, hid_t obj, const std::string& name);
-void WriteStringAttribute(const File& f, hid_t obj, const std::string& name, const std::string& value);
+void WriteStringAttribute(const File& f, hid_t obj, const std::string& name,
+                          const std::string& value);
 void WriteInt64Attribute(const File& f, hid_t obj, const std::string& name, std::int64_t value);
 void WriteDoubleAttribute(const File& f, hid_t obj, const std::string& name, double value);
 // `where` prefixes the field in errors ("" for the root, "trajectory" for a group).
-std::string ReadStringAttribute(const File& f, hid_t obj, const std::string& where, const std::string& name);
-std::int64_t ReadInt64Attribute(const File& f, hid_t obj, const std::string& where, const std::string& name);
-double ReadDoubleAttribute(const File& f, hid_t obj, const std::string& where, const std::string& name);
+std::string ReadStringAttribute(const File& f, hid_t obj, const std::string& where,
+                                const std::string& name);
+std::int64_t ReadInt64Attribute(const File& f, hid_t obj, const std::string& where,
+                                const std::string& name);
+double ReadDoubleAttribute(const File& f, hid_t obj, const std::string& where,
+                           const std::string& name);
 
 // Element types the buffer stores, as (HDF5 class, size, native memory type).
 enum class Dtype { kU8, kF32, kF64 };
@@ -83,8 +87,9 @@ struct DatasetOptions {
   int gzip_level = 0;          // 0: off; >0 adds shuffle + deflate
   bool fletcher32 = false;     // per-chunk checksum (needs chunk)
 };
-void WriteDataset(const File& f, const std::string& name, Dtype type, const std::vector<hsize_t>& dims,
-                  const void* data, const DatasetOptions& options = {});
+void WriteDataset(const File& f, const std::string& name, Dtype type,
+                  const std::vector<hsize_t>& dims, const void* data,
+                  const DatasetOptions& options = {});
 
 // The dims of a dataset after checking its element type (kShape error if it differs).
 std::vector<hsize_t> DatasetDims(const File& f, const std::string& name, Dtype type);

@@ -1,8 +1,7 @@
 #include "manifest.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 
@@ -18,9 +17,12 @@ namespace fs = std::filesystem;
 namespace {
 std::string K(std::string_view s) { return std::string(s); }
 
-std::string TypeName(const json& j) { return j.is_null() ? "missing" : std::string(j.type_name()) + " " + j.dump().substr(0, 60); }
+std::string TypeName(const json& j) {
+  return j.is_null() ? "missing" : std::string(j.type_name()) + " " + j.dump().substr(0, 60);
+}
 
-std::string GetString(const std::string& file, const json& e, const std::string& where, std::string_view key) {
+std::string GetString(const std::string& file, const json& e, const std::string& where,
+                      std::string_view key) {
   auto it = e.find(K(key));
   if (it == e.end() || !it->is_string() || it->get<std::string>().empty())
     throw BufferError(Kind::kCorrupt, file, where + "." + K(key), "a non-empty string",
@@ -28,7 +30,8 @@ std::string GetString(const std::string& file, const json& e, const std::string&
   return it->get<std::string>();
 }
 
-std::int64_t GetInt(const std::string& file, const json& e, const std::string& where, std::string_view key) {
+std::int64_t GetInt(const std::string& file, const json& e, const std::string& where,
+                    std::string_view key) {
   auto it = e.find(K(key));
   if (it == e.end() || !it->is_number_integer() || it->get<std::int64_t>() < 0)
     throw BufferError(Kind::kCorrupt, file, where + "." + K(key), "a non-negative integer",
@@ -46,7 +49,8 @@ std::optional<long> DemoIndex(const std::string& name) {
 
 std::string DemoName(long index) {
   char buf[32];
-  std::snprintf(buf, sizeof(buf), "%s%0*ld", schema::kDemoNamePrefix.data(), schema::kDemoNameDigits, index);
+  std::snprintf(buf, sizeof(buf), "%s%0*ld", schema::kDemoNamePrefix.data(),
+                schema::kDemoNameDigits, index);
   return buf;
 }
 
@@ -55,18 +59,24 @@ std::vector<DemoEntry> Read(const fs::path& dir) {
   const std::string file = path.string();
   std::error_code ec;
   if (!fs::exists(path, ec))
-    throw BufferError(Kind::kNotFound, file, "file", "a buffer manifest (create the buffer first)", "missing");
+    throw BufferError(Kind::kNotFound, file, "file", "a buffer manifest (create the buffer first)",
+                      "missing");
   json doc = json::parse(fileops::ReadFile(path), nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) throw BufferError(Kind::kCorrupt, file, "file", "valid JSON", "unparsable text");
-  if (!doc.is_object()) throw BufferError(Kind::kCorrupt, file, "file", "a JSON object", TypeName(doc));
+  if (doc.is_discarded())
+    throw BufferError(Kind::kCorrupt, file, "file", "valid JSON", "unparsable text");
+  if (!doc.is_object())
+    throw BufferError(Kind::kCorrupt, file, "file", "a JSON object", TypeName(doc));
   auto fmt = doc.find(K(schema::kManifestFormat));
   if (fmt == doc.end() || !fmt->is_string() || fmt->get<std::string>() != schema::kBufferFormat)
-    throw BufferError(Kind::kCorrupt, file, K(schema::kManifestFormat), "\"" + K(schema::kBufferFormat) + "\"",
+    throw BufferError(Kind::kCorrupt, file, K(schema::kManifestFormat),
+                      "\"" + K(schema::kBufferFormat) + "\"",
                       fmt == doc.end() ? "missing" : TypeName(*fmt));
   auto ver = doc.find(K(schema::kManifestSchemaVersion));
-  if (ver == doc.end() || !ver->is_number_integer() || ver->get<std::int64_t>() != schema::kBufferSchemaVersion)
+  if (ver == doc.end() || !ver->is_number_integer() ||
+      ver->get<std::int64_t>() != schema::kBufferSchemaVersion)
     throw BufferError(Kind::kSchemaVersion, file, K(schema::kManifestSchemaVersion),
-                      std::to_string(schema::kBufferSchemaVersion), ver == doc.end() ? "missing" : TypeName(*ver));
+                      std::to_string(schema::kBufferSchemaVersion),
+                      ver == doc.end() ? "missing" : TypeName(*ver));
   auto demos = doc.find(K(schema::kManifestDemos));
   if (demos == doc.end() || !demos->is_array())
     throw BufferError(Kind::kCorrupt, file, K(schema::kManifestDemos), "a JSON list",
@@ -77,7 +87,8 @@ std::vector<DemoEntry> Read(const fs::path& dir) {
   for (size_t i = 0; i < demos->size(); ++i) {
     const json& e = (*demos)[i];
     const std::string where = K(schema::kManifestDemos) + "[" + std::to_string(i) + "]";
-    if (!e.is_object()) throw BufferError(Kind::kCorrupt, file, where, "a JSON object", TypeName(e));
+    if (!e.is_object())
+      throw BufferError(Kind::kCorrupt, file, where, "a JSON object", TypeName(e));
     DemoEntry d;
     d.name = GetString(file, e, where, schema::kEntryName);
     d.file = GetString(file, e, where, schema::kEntryFile);
@@ -90,13 +101,17 @@ std::vector<DemoEntry> Read(const fs::path& dir) {
     d.image_height = static_cast<int>(GetInt(file, e, where, schema::kEntryImageHeight));
     d.image_width = static_cast<int>(GetInt(file, e, where, schema::kEntryImageWidth));
     if (!DemoIndex(d.name))
-      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryName), "demo_<5+ digits>", d.name);
+      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryName),
+                        "demo_<5+ digits>", d.name);
     if (d.file != d.name + K(schema::kDemoSuffix))
-      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryFile), d.name + K(schema::kDemoSuffix), d.file);
+      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryFile),
+                        d.name + K(schema::kDemoSuffix), d.file);
     if (!std::regex_match(d.sha256, hex64))
-      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntrySha256), "64 lowercase hex digits", d.sha256);
+      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntrySha256),
+                        "64 lowercase hex digits", d.sha256);
     if (!seen.insert(d.name).second)
-      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryName), "unique names", d.name + " twice");
+      throw BufferError(Kind::kCorrupt, file, where + "." + K(schema::kEntryName), "unique names",
+                        d.name + " twice");
     entries.push_back(std::move(d));
   }
   return entries;

@@ -22,19 +22,22 @@ std::string K(std::string_view s) { return std::string(s); }
 // Checks what the manifest says against the file's header.
 void CheckEntry(const fs::path& file, const DemoEntry& e, const demofile::Header& hd) {
   auto same = [&](std::string_view field, const std::string& want, const std::string& got) {
-    if (want != got) throw BufferError(Kind::kCorrupt, file.string(), K(field), want + " (manifest)", got);
+    if (want != got)
+      throw BufferError(Kind::kCorrupt, file.string(), K(field), want + " (manifest)", got);
   };
   same(schema::kEntryObjectId, e.object_id, hd.object_id);
   same(schema::kEntryObjectClass, e.object_class, hd.object_class);
   same(schema::kEntryTask, e.task, hd.task);
   same(schema::kEntrySplit, e.split, hd.split);
-  same(schema::kEntryNumObservations, std::to_string(e.num_observations), std::to_string(hd.num_observations));
+  same(schema::kEntryNumObservations, std::to_string(e.num_observations),
+       std::to_string(hd.num_observations));
   same(schema::kEntryImageHeight, std::to_string(e.image_height), std::to_string(hd.image_height));
   same(schema::kEntryImageWidth, std::to_string(e.image_width), std::to_string(hd.image_width));
 }
 
 bool IsOwnName(const std::string& name) {
-  return name == schema::kManifestName || name == schema::kBufferLockName || name == schema::kFeaturesDir;
+  return name == schema::kManifestName || name == schema::kBufferLockName ||
+         name == schema::kFeaturesDir;
 }
 }  // namespace
 
@@ -44,7 +47,8 @@ MemoryBuffer MemoryBuffer::Create(const fs::path& dir) {
     throw BufferError(Kind::kIo, dir.string(), "path", "a directory or nothing", "a file");
   if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec)) {
     if (!fs::exists(dir / schema::kManifestName, ec))
-      throw BufferError(Kind::kIo, dir.string(), "path", "an empty directory or a buffer", "a non-buffer, non-empty directory");
+      throw BufferError(Kind::kIo, dir.string(), "path", "an empty directory or a buffer",
+                        "a non-buffer, non-empty directory");
     MemoryBuffer existing = Open(dir);
     if (existing.size() != 0)
       throw BufferError(Kind::kIo, dir.string(), "path", "an empty buffer",
@@ -52,7 +56,9 @@ MemoryBuffer MemoryBuffer::Create(const fs::path& dir) {
     return existing;
   }
   fs::create_directories(dir, ec);
-  if (ec) throw BufferError(Kind::kIo, dir.string(), "path", "a directory that can be created", ec.message());
+  if (ec)
+    throw BufferError(Kind::kIo, dir.string(), "path", "a directory that can be created",
+                      ec.message());
   {
     fileops::FileLock lock(dir / schema::kBufferLockName);
     if (!fs::exists(dir / schema::kManifestName, ec)) manifest::Write(dir, {});
@@ -63,7 +69,8 @@ MemoryBuffer MemoryBuffer::Create(const fs::path& dir) {
 MemoryBuffer MemoryBuffer::Open(const fs::path& dir, OpenOptions options) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
-    throw BufferError(Kind::kNotFound, dir.string(), "path", "a buffer directory", fs::exists(dir, ec) ? "not a directory" : "missing");
+    throw BufferError(Kind::kNotFound, dir.string(), "path", "a buffer directory",
+                      fs::exists(dir, ec) ? "not a directory" : "missing");
   MemoryBuffer buffer(dir);
   buffer.Reload(options);
   return buffer;
@@ -80,7 +87,9 @@ void MemoryBuffer::Reload(const OpenOptions& options) {
       CheckEntry(file, e, demofile::ReadHeader(file));
       if (options.verify_checksums) {
         const std::string digest = fileops::Sha256File(file);
-        if (digest != e.sha256) throw BufferError(Kind::kCorrupt, file.string(), K(schema::kEntrySha256), e.sha256 + " (manifest)", digest);
+        if (digest != e.sha256)
+          throw BufferError(Kind::kCorrupt, file.string(), K(schema::kEntrySha256),
+                            e.sha256 + " (manifest)", digest);
       }
       entries_.push_back(e);
     } catch (const BufferError& err) {
@@ -101,7 +110,8 @@ void MemoryBuffer::Reload(const OpenOptions& options) {
 std::string MemoryBuffer::Append(const Demonstration& demo, const WriteOptions& options) {
   demo.Validate("<memory>");
   if (options.gzip_level < 0 || options.gzip_level > 9)
-    throw BufferError(Kind::kInvalid, "<memory>", "gzip_level", "0 (off) to 9", std::to_string(options.gzip_level));
+    throw BufferError(Kind::kInvalid, "<memory>", "gzip_level", "0 (off) to 9",
+                      std::to_string(options.gzip_level));
   fileops::FileLock lock(dir_ / schema::kBufferLockName);
   std::vector<DemoEntry> listed = manifest::Read(dir_);  // other processes may have appended
   long next = 0;
@@ -152,40 +162,52 @@ const DemoEntry& MemoryBuffer::Entry(const std::string& name) const {
   for (const DemoEntry& e : entries_)
     if (e.name == name) return e;
   throw BufferError(Kind::kNotFound, (dir_ / schema::kManifestName).string(), "name",
-                    "one of the " + std::to_string(entries_.size()) + " demonstrations", "\"" + name + "\"");
+                    "one of the " + std::to_string(entries_.size()) + " demonstrations",
+                    "\"" + name + "\"");
 }
 
 Demonstration MemoryBuffer::Load(const std::string& name, bool observations) const {
   return demofile::Read(dir_ / Entry(name).file, observations);
 }
 
-void MemoryBuffer::WriteFeatures(const std::string& encoder, const std::string& weights_hash, const FeatureSet& fs_in) {
+void MemoryBuffer::WriteFeatures(const std::string& encoder, const std::string& weights_hash,
+                                 const FeatureSet& fs_in) {
   const std::string key = FeatureKey(encoder, weights_hash);
   const std::string src = "<features " + key + ">";
   const size_t d = static_cast<size_t>(fs_in.dim);
-  if (fs_in.dim < 1) throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(fs_in.dim));
+  if (fs_in.dim < 1)
+    throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(fs_in.dim));
   if (fs_in.obs.size() != fs_in.rows() * d || fs_in.row_obs.size() != fs_in.rows() ||
       fs_in.bottleneck.size() != fs_in.num_demos() * d)
-    throw BufferError(Kind::kShape, src, "obs/bottleneck", "rows x D and demos x D values", "inconsistent sizes");
+    throw BufferError(Kind::kShape, src, "obs/bottleneck", "rows x D and demos x D values",
+                      "inconsistent sizes");
   for (float v : fs_in.obs)
-    if (!std::isfinite(v)) throw BufferError(Kind::kInvalid, src, K(schema::kFeatObs), "finite values", "NaN or inf");
+    if (!std::isfinite(v))
+      throw BufferError(Kind::kInvalid, src, K(schema::kFeatObs), "finite values", "NaN or inf");
   for (float v : fs_in.bottleneck)
-    if (!std::isfinite(v)) throw BufferError(Kind::kInvalid, src, K(schema::kFeatBottleneck), "finite values", "NaN or inf");
+    if (!std::isfinite(v))
+      throw BufferError(Kind::kInvalid, src, K(schema::kFeatBottleneck), "finite values",
+                        "NaN or inf");
   std::map<std::string, features::DemoFeatures> incoming;
-  for (size_t k = 0; k < fs_in.num_demos(); ++k) incoming[fs_in.demo_names[k]].bottleneck.assign(
-      fs_in.bottleneck.begin() + static_cast<long>(k * d), fs_in.bottleneck.begin() + static_cast<long>((k + 1) * d));
+  for (size_t k = 0; k < fs_in.num_demos(); ++k)
+    incoming[fs_in.demo_names[k]].bottleneck.assign(
+        fs_in.bottleneck.begin() + static_cast<long>(k * d),
+        fs_in.bottleneck.begin() + static_cast<long>((k + 1) * d));
   for (size_t r = 0; r < fs_in.rows(); ++r) {
     const auto k = fs_in.row_demo[r];
     if (k < 0 || static_cast<size_t>(k) >= fs_in.num_demos())
-      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names", std::to_string(k));
+      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names",
+                        std::to_string(k));
     auto& obs = incoming[fs_in.demo_names[static_cast<size_t>(k)]].obs;
-    obs.insert(obs.end(), fs_in.obs.begin() + static_cast<long>(r * d), fs_in.obs.begin() + static_cast<long>((r + 1) * d));
+    obs.insert(obs.end(), fs_in.obs.begin() + static_cast<long>(r * d),
+               fs_in.obs.begin() + static_cast<long>((r + 1) * d));
   }
   for (const auto& [name, df] : incoming) {
     const DemoEntry& e = Entry(name);
     if (df.obs.size() != static_cast<size_t>(e.num_observations) * d)
       throw BufferError(Kind::kShape, src, name + "/" + K(schema::kFeatObs),
-                        std::to_string(e.num_observations) + " rows (one per observation)", std::to_string(df.obs.size() / d));
+                        std::to_string(e.num_observations) + " rows (one per observation)",
+                        std::to_string(df.obs.size() / d));
   }
   const fs::path path = features::PathFor(dir_, encoder, weights_hash);
   fileops::FileLock lock(dir_ / schema::kBufferLockName);
@@ -194,26 +216,31 @@ void MemoryBuffer::WriteFeatures(const std::string& encoder, const std::string& 
   if (fs::exists(path, ec)) {
     file = features::Read(path);
     if (file.weights_hash != weights_hash)
-      throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash), weights_hash, file.weights_hash);
+      throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
+                        weights_hash, file.weights_hash);
     if (file.dim != fs_in.dim)
-      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim), std::to_string(file.dim), std::to_string(fs_in.dim));
+      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim),
+                        std::to_string(file.dim), std::to_string(fs_in.dim));
   }
   for (auto& [name, df] : incoming) file.demos[name] = std::move(df);
   features::Write(path, file);
 }
 
-FeatureSet MemoryBuffer::ReadFeatures(const std::string& encoder, const std::string& weights_hash) const {
+FeatureSet MemoryBuffer::ReadFeatures(const std::string& encoder,
+                                      const std::string& weights_hash) const {
   const fs::path path = features::PathFor(dir_, encoder, weights_hash);
   std::error_code ec;
   if (!fs::exists(path, ec)) {
     std::string keys;
     for (const std::string& k : FeatureKeys()) keys += (keys.empty() ? "" : ", ") + k;
-    throw BufferError(Kind::kNotFound, path.string(), "features", "one of the feature keys [" + keys + "]",
+    throw BufferError(Kind::kNotFound, path.string(), "features",
+                      "one of the feature keys [" + keys + "]",
                       "\"" + FeatureKey(encoder, weights_hash) + "\"");
   }
   features::File file = features::Read(path);
   if (file.weights_hash != weights_hash)
-    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash), weights_hash, file.weights_hash);
+    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
+                      weights_hash, file.weights_hash);
   FeatureSet out;
   out.encoder = file.encoder;
   out.weights_hash = file.weights_hash;

@@ -74,7 +74,9 @@ void Runtime::SetSafetyLimits(const SafetyLimits& limits) {
 
 EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
   using Clock = std::chrono::steady_clock;
-  const bool installed = config_.handle_sigint && InstallSigintHandler();
+  // Installed for this episode only if nobody (e.g. rarbot-deploy, for its whole run) did already.
+  const bool installed =
+      config_.handle_sigint && !SigintHandlerInstalled() && InstallSigintHandler();
   EpisodeRecord record;
   record.episode = episode;
   auto finish = [&](Status s) {

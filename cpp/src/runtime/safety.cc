@@ -138,6 +138,8 @@ bool InstallSigintHandler() {
   return true;
 }
 
+bool SigintHandlerInstalled() { return g_installed.load(); }
+
 void RestoreSigintHandler() {
   if (!g_installed.exchange(false)) return;
   sigaction(SIGINT, &g_previous, nullptr);

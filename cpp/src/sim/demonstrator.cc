@@ -48,15 +48,22 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     // Cup above the container, tilted about the finger-closing axis (x_E) so the particles
     // leave its rim over the container centre.
     const double rim = P(w, "rim_z");
-    const SE3 over = InWorld(w, gx, gy, rim + 0.11, 0);
+    // The upright cup's bottom hangs 8.5 cm below E: approach with it 1.5 cm above the rim.
+    const SE3 over = InWorld(w, gx, gy, rim + 0.10, 0);
     const double tilt = k * 2.2;  // ~126 degrees
     SE3 tilted = over * ExpSE3((Vec6() << 0, 0, 0, tilt, 0, 0).finished());
-    // Shift so that the cup's opening (1.5 cm along the cup axis from E, +z_E) is over the centre.
-    const Vec3 opening = tilted * Vec3(0, 0, 0.015 + 0.01);
+    // Shift so that the cup's opening (2.5 cm along the cup axis from E, +z_E) is over the centre.
+    const Vec3 opening = tilted * Vec3(0, 0, 0.025);
     tilted.translation() += Vec3(over.translation().x() - opening.x(), over.translation().y() - opening.y(), 0);
     SE3 over_shifted = over;
     over_shifted.translation() = tilted.translation();
-    plan = {{over, 1, 1.5}, {over_shifted, 1, 0.5}, {tilted, 1, 2.0}, {tilted, 1, 1.5}, {over_shifted, 1, 1.5}};
+    // Leave upwards while still tilted, then turn the empty cup back upright.
+    SE3 away = tilted;
+    away.translation().z() += 0.12;
+    SE3 upright = over_shifted;
+    upright.translation().z() += 0.12;
+    plan = {{over, 1, 1.5}, {over_shifted, 1, 0.5}, {tilted, 1, 3.0}, {tilted, 1, 1.0}, {away, 1, 1.0},
+            {upright, 1, 1.0}};
   } else if (task == "close_bottle") {
     // Cap lower edge at the seated height, pressed 2 mm, released, gripper backs off.
     const double seated = P(w, "neck_top_z") - P(w, "cap_inner_depth");

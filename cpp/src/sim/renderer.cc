@@ -6,6 +6,8 @@
 #include <GL/osmesa.h>
 #include <mujoco/mujoco.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
@@ -146,6 +148,33 @@ GlContext::Scope::~Scope() {
   context_.mutex_.unlock();
 }
 
+namespace {
+
+// MuJoCo's default error handler exits the process ("Press Enter to exit"); rendering errors
+// must reach the caller (Python users) as exceptions instead.
+[[noreturn]] void ThrowMujocoError(const char* message) { throw std::runtime_error(std::string("MuJoCo: ") + message); }
+void InstallMujocoErrorHandler() {
+  static const bool installed = [] {
+    if (!mju_user_error) mju_user_error = ThrowMujocoError;
+    return true;
+  }();
+  (void)installed;
+}
+
+// The libglvnd libraries whose unversioned names MuJoCo 2.2.2 dlopens before libOSMesa.so.
+std::string GlvndLibrariesPresent() {
+  std::string found;
+  for (const char* name : {"libGLX.so", "libGL.so", "libEGL.so"}) {
+    if (void* handle = dlopen(name, RTLD_LAZY | RTLD_LOCAL)) {
+      dlclose(handle);
+      found += (found.empty() ? "" : ", ") + std::string(name);
+    }
+  }
+  return found;
+}
+
+}  // namespace
+
 struct Renderer::Impl {
   GlContext* gl = nullptr;
   mjvScene scene;
@@ -168,8 +197,23 @@ Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_uniq
   mjv_defaultOption(&impl_->option);
   mjv_defaultCamera(&impl_->camera);
   mjr_defaultContext(&impl_->context);
+  InstallMujocoErrorHandler();
   mjv_makeScene(world.model(), &impl_->scene, 2000);
-  mjr_makeContext(world.model(), &impl_->context, mjFONTSCALE_100);
+  try {
+    mjr_makeContext(world.model(), &impl_->context, mjFONTSCALE_100);
+  } catch (const std::runtime_error& e) {
+    mjv_freeScene(&impl_->scene);
+    std::string why = e.what();
+    if (backend == GlBackend::kOsmesa) {
+      const std::string glvnd = GlvndLibrariesPresent();
+      if (!glvnd.empty())
+        why += " (MuJoCo 2.2.2 takes its OpenGL entry points from the first of libGLX.so, libGL.so, libEGL.so, "
+               "libOSMesa.so that exists; here " + glvnd +
+               " (libglvnd) exist, and their entry points never reach an OSMesa context)";
+    }
+    throw std::runtime_error(std::string("sim::Renderer: cannot set up MuJoCo rendering with the ") +
+                             GlBackendName(backend) + " back-end: " + why + OtherBackendHint(backend));
+  }
   mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
   if (impl_->context.currentBuffer != mjFB_OFFSCREEN) {
     mjr_freeContext(&impl_->context);

@@ -32,13 +32,18 @@ TaskStatus Pour(const World& w) {
   const double rim = Param(w, "rim_z"), r_open = Param(w, "opening_radius"), frac = Param(w, "pour_fraction");
   const double r_bottom = w.object().params.count("inner_radius_bottom") ? Param(w, "inner_radius_bottom") : r_open;
   const SE3 T_OW = w.ObjectPose().inverse();
+  const SE3 T_HW = w.BodyPose(kHeldBody).inverse();
+  const double cup_h = w.object().params.count("cup_height") ? Param(w, "cup_height") : 0.0;
+  const double cup_r = w.object().params.count("cup_inner_radius") ? Param(w, "cup_inner_radius") : 0.0;
   int inside = 0;
   for (int i = 0; i < n; ++i) {
     const std::string name = "particle_" + std::to_string(i);
     const Vec3 p = T_OW * w.BodyPose(name).translation();
     const double r_allowed = r_bottom + (r_open - r_bottom) * std::clamp(p.z() / rim, 0.0, 1.0);
     // z > -1 cm: a particle pressed into the container's bottom still counts as inside it.
-    const bool in = p.z() > -0.01 && p.z() < rim && p.head<2>().norm() < r_allowed &&
+    const Vec3 in_cup = T_HW * w.BodyPose(name).translation();
+    const bool still_in_cup = in_cup.z() > -0.01 && in_cup.z() < cup_h && in_cup.head<2>().norm() < cup_r + 0.002;
+    const bool in = !still_in_cup && p.z() > -0.01 && p.z() < rim && p.head<2>().norm() < r_allowed &&
                     w.BodyLinearVelocity(name).norm() < 0.05;  // at rest in the container
     inside += in;
   }

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import yaml
 
+from rarbot import constants as C
+
 BACKBONES = ("resnet50-frozen", "resnet18-frozen", "efficientnet-lite0-frozen", "compact-cnn")
 
 
@@ -65,7 +67,7 @@ class TrainConfig:
 @dataclass
 class AlignConfig:
     name: str = "align"
-    image_size: int = 128
+    image_size: int = C.IMAGE_SIZE
     model: ModelConfig = field(default_factory=ModelConfig)
     data: DataConfig = field(default_factory=DataConfig)
     train: TrainConfig = field(default_factory=TrainConfig)

@@ -134,3 +134,76 @@ class SyntheticAlignEnv:
 
     def move_to(self, pose):
         self.p = np.asarray(pose, float)
+
+
+class SimAlignEnv:
+    """A rarbot._core.SimRobot as an alignment environment (moves through the controller)."""
+
+    def __init__(self, robot):
+        from rarbot import _core
+
+        self._core = _core
+        self.robot = robot
+        self.failures: list[str] = []
+
+    def observe(self):
+        return self.robot.observe_arrays()
+
+    def pose(self) -> np.ndarray:
+        return np.asarray(self.robot.ee_pose().to_numpy(), dtype=np.float64)
+
+    def move_to(self, pose: np.ndarray) -> None:
+        r = self.robot.move_to(self._core.Pose4.from_numpy(np.asarray(pose, dtype=np.float64)))
+        if not r.ok:
+            self.failures.append(r.reason)
+
+
+def evaluate_in_sim(
+    model_dir: str,
+    buffer: str,
+    splits: tuple[str, ...] = ("train", "intra"),
+    trials: int = 10,
+    seed: int = 1000,
+    max_iterations: int = 10,
+    progress: bool = True,
+) -> dict:
+    """Algorithm 2 with the demonstration's own bottleneck observation o_b: for each demonstration
+    of the buffer in `splits`, `trials` fresh object placements (seeds unseen in collection), the
+    arm starting at the world's start pose (70 cm above the table)."""
+    from tqdm import tqdm
+
+    from rarbot.align.export import load_exported
+    from rarbot.buffer import MemoryBuffer
+    from rarbot.sim.world import bottleneck_world_pose, make_robot
+
+    module, manifest = load_exported(model_dir)
+    predict = torchscript_predictor(module)
+    buf = MemoryBuffer.open(buffer)
+    per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}
+    entries = [e for e in buf.entries if e.split in splits]
+    if not entries:
+        raise ValueError(f"{buffer}: no demonstrations with split in {splits}")
+    bar = tqdm(total=len(entries) * trials, desc="align in sim", disable=not progress)
+    for e in entries:
+        demo = buf.load(e.name, observations=False)
+        for k in range(trials):
+            robot = make_robot(e.object_id, seed + k)
+            b = np.asarray(bottleneck_world_pose(robot.world).to_numpy(), dtype=np.float64)
+            env = SimAlignEnv(robot)
+            per_split[e.split].append(
+                align_closed_loop(
+                    predict, env, demo.bottleneck_rgb, demo.bottleneck_depth, b, max_iterations
+                )
+            )
+            bar.update(1)
+    bar.close()
+    out = {
+        "model": manifest.get("name"),
+        "backbone": manifest.get("backbone"),
+        "weights_random": manifest.get("weights_random"),
+        "trials_per_demo": trials,
+    }
+    for s, res in per_split.items():
+        if res:
+            out[s] = summarise(res)
+    return out

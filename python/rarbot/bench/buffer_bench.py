@@ -23,14 +23,29 @@ from rarbot.buffer import Demonstration, MemoryBuffer
 def _demo(n: int, size: int) -> Demonstration:
     rng = np.random.default_rng(0)
     ramp = np.arange(size, dtype=np.uint8)[None, None, :, None]
-    rgb = (np.broadcast_to(ramp, (n, size, size, 3)) + rng.integers(0, 8, (n, size, size, 3), dtype=np.uint8)).astype(np.uint8)
-    depth = (0.3 + 0.001 * np.arange(size, dtype=np.float32))[None, None, :].repeat(size, 1).repeat(n, 0)
+    rgb = (
+        np.broadcast_to(ramp, (n, size, size, 3))
+        + rng.integers(0, 8, (n, size, size, 3), dtype=np.uint8)
+    ).astype(np.uint8)
+    depth = (
+        (0.3 + 0.001 * np.arange(size, dtype=np.float32))[None, None, :]
+        .repeat(size, 1)
+        .repeat(n, 0)
+    )
     return Demonstration(
-        object_id="bench", object_class="mug", task="grasp", split="train",
-        bottleneck_pose=np.zeros(4), bottleneck_rgb=rgb[0].copy(), bottleneck_depth=depth[0].copy(),
-        obs_rgb=rgb, obs_depth=np.ascontiguousarray(depth, dtype=np.float32),
-        obs_pose=np.zeros((n, 4)), obs_label=np.zeros((n, 4)),
-        traj_twist=np.zeros((100, 6)), traj_gripper=np.full(100, 0.5),
+        object_id="bench",
+        object_class="mug",
+        task="grasp",
+        split="train",
+        bottleneck_pose=np.zeros(4),
+        bottleneck_rgb=rgb[0].copy(),
+        bottleneck_depth=depth[0].copy(),
+        obs_rgb=rgb,
+        obs_depth=np.ascontiguousarray(depth, dtype=np.float32),
+        obs_pose=np.zeros((n, 4)),
+        obs_label=np.zeros((n, 4)),
+        traj_twist=np.zeros((100, 6)),
+        traj_gripper=np.full(100, 0.5),
     )
 
 
@@ -53,12 +68,16 @@ def _raw_read(path: Path) -> None:
 
 def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
     demo = _demo(observations, size)
-    payload = demo.obs_rgb.nbytes + demo.obs_depth.nbytes + demo.obs_pose.nbytes + demo.obs_label.nbytes
+    payload = (
+        demo.obs_rgb.nbytes + demo.obs_depth.nbytes + demo.obs_pose.nbytes + demo.obs_label.nbytes
+    )
     root = Path(tempfile.mkdtemp(prefix="rarbot-buffer-bench-"))
     rows: dict[str, float] = {}  # name -> seconds per demonstration
     try:
         py = MemoryBuffer.create(root / "py")
-        rows["h5py append (durable: fsync+sha256+manifest)"] = _best(lambda: py.append(demo), repeats)
+        rows["h5py append (durable: fsync+sha256+manifest)"] = _best(
+            lambda: py.append(demo), repeats
+        )
         name = py.names()[0]
         plain = py.append(demo, checksum=False)
         gz = py.append(demo, gzip_level=1)
@@ -67,7 +86,9 @@ def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
         rows["h5py load"] = _best(lambda: py.load(name), repeats)
         rows["h5py load, no checksum"] = _best(lambda: py.load(plain), repeats)
         rows["h5py load, gzip 1"] = _best(lambda: py.load(gz), repeats)
-        rows["h5py iter_observations(batch=16)"] = _best(lambda: list(py.iter_observations(name, 16)), repeats)
+        rows["h5py iter_observations(batch=16)"] = _best(
+            lambda: list(py.iter_observations(name, 16)), repeats
+        )
         try:
             from rarbot import _core
 
@@ -85,19 +106,30 @@ def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
     finally:
         shutil.rmtree(root, ignore_errors=True)
     ref = rows["raw sequential read (reference)"]
-    print(f"buffer: {observations} observations of {size}x{size} RGB-D per demonstration, "
-          f"payload {payload / 1e6:.1f} MB, file {file_mb:.1f} MB; best of {repeats} wall-clock runs")
+    print(
+        f"buffer: {observations} observations of {size}x{size} RGB-D per demonstration, "
+        f"payload {payload / 1e6:.1f} MB, file {file_mb:.1f} MB; best of {repeats} wall-clock runs"
+    )
     print(f"  {'operation':48s} {'ms':>8s} {'obs/s':>9s} {'MB/s':>8s} {'x raw read':>10s}")
     result = {"observations": observations, "size": size, "payload_bytes": payload, "rows": {}}
     for label, sec in rows.items():
         mbps = payload / sec / 1e6
-        print(f"  {label:48s} {sec * 1e3:8.2f} {observations / sec:9.0f} {mbps:8.0f} {ref / sec:10.3f}")
-        result["rows"][label] = {"seconds": sec, "obs_per_s": observations / sec, "mb_per_s": mbps, "ratio_to_raw_read": ref / sec}
+        print(
+            f"  {label:48s} {sec * 1e3:8.2f} {observations / sec:9.0f} {mbps:8.0f} {ref / sec:10.3f}"
+        )
+        result["rows"][label] = {
+            "seconds": sec,
+            "obs_per_s": observations / sec,
+            "mb_per_s": mbps,
+            "ratio_to_raw_read": ref / sec,
+        }
     return result
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(prog="python -m rarbot.bench.buffer_bench", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m rarbot.bench.buffer_bench", description=__doc__
+    )
     parser.add_argument("--observations", type=int, default=64)
     parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=5)

@@ -163,7 +163,7 @@ def cpp_step_ms(binary: Path, models: Path) -> dict[str, float]:
             str(models),
             "--benchmark_filter=BM_ServoStep",
             "--benchmark_format=json",
-            "--benchmark_min_time=2x",
+            "--benchmark_min_time=1x",
         ],
         check=True,
         capture_output=True,

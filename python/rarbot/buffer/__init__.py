@@ -5,7 +5,12 @@ features/<encoder>@<hash12>.h5. The C++ rarbot::MemoryBuffer (rarbot._core.Memor
 reads and writes the same files. Key strings live in rarbot.constants.
 """
 
-from rarbot.buffer.demo_file import ObservationBatch, read_demo_file, read_demo_header, write_demo_file
+from rarbot.buffer.demo_file import (
+    ObservationBatch,
+    read_demo_file,
+    read_demo_header,
+    write_demo_file,
+)
 from rarbot.buffer.demonstration import Demonstration
 from rarbot.buffer.errors import (
     BufferError,

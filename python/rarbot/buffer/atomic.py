@@ -45,7 +45,9 @@ def atomic_path(final: Path) -> Iterator[Path]:
         fsync_path(final.parent)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise BufferIOError(final, "write", "a durable atomic replace", f"{type(exc).__name__}: {exc}") from exc
+        raise BufferIOError(
+            final, "write", "a durable atomic replace", f"{type(exc).__name__}: {exc}"
+        ) from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -22,7 +22,18 @@ from rarbot.buffer.errors import BufferError, CorruptFileError, SchemaVersionErr
 
 LIBVER = ("earliest", "v110")  # readable by libhdf5 1.10 (Debian), whatever h5py bundles
 # What a malformed file can make h5py/numpy raise; all become CorruptFileError.
-_PARSE_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError, AttributeError, UnicodeDecodeError, OverflowError, MemoryError)
+_PARSE_ERRORS = (
+    OSError,
+    KeyError,
+    ValueError,
+    TypeError,
+    RuntimeError,
+    IndexError,
+    AttributeError,
+    UnicodeDecodeError,
+    OverflowError,
+    MemoryError,
+)
 
 
 @dataclass(frozen=True)
@@ -39,13 +50,19 @@ class DemoHeader:
     num_steps: int
 
 
-def write_demo_file(path: Path, demo: Demonstration, gzip_level: int = 0, checksum: bool = True) -> None:
+def write_demo_file(
+    path: Path, demo: Demonstration, gzip_level: int = 0, checksum: bool = True
+) -> None:
     """Writes `demo` (validated by the caller) to a new file at `path`.
 
     checksum: a Fletcher-32 per chunk, so flipped bytes fail on read (about half the read speed).
     """
     h, w = demo.image_size
-    img = {"compression": "gzip", "compression_opts": gzip_level, "shuffle": True} if gzip_level else {}
+    img = (
+        {"compression": "gzip", "compression_opts": gzip_level, "shuffle": True}
+        if gzip_level
+        else {}
+    )
     with h5py.File(path, "w-", libver=LIBVER) as f:
         f.attrs[C.ATTR_FORMAT] = C.DEMO_FORMAT
         f.attrs[C.ATTR_SCHEMA_VERSION] = np.int64(C.BUFFER_SCHEMA_VERSION)
@@ -92,13 +109,17 @@ def _attr(f: h5py.File, path: Path, key: str, kind: type):
     return int(value)
 
 
-def _dataset(f: h5py.File, path: Path, key: str, kind: str, itemsize: int, shape: tuple) -> h5py.Dataset:
+def _dataset(
+    f: h5py.File, path: Path, key: str, kind: str, itemsize: int, shape: tuple
+) -> h5py.Dataset:
     if key not in f or not isinstance(f[key], h5py.Dataset):
         raise CorruptFileError(path, key, "a dataset", "missing")
     ds = f[key]
     if ds.dtype.kind != kind or ds.dtype.itemsize != itemsize:
         raise ShapeError(path, key, f"dtype {np.dtype(f'{kind}{itemsize}').name}", ds.dtype)
-    if len(ds.shape) != len(shape) or any(s is not None and s != g for s, g in zip(shape, ds.shape, strict=False)):
+    if len(ds.shape) != len(shape) or any(
+        s is not None and s != g for s, g in zip(shape, ds.shape, strict=False)
+    ):
         want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
         raise ShapeError(path, key, f"shape {want}", ds.shape)
     return ds
@@ -110,7 +131,9 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
         raise CorruptFileError(path, f"@{C.ATTR_FORMAT}", repr(C.DEMO_FORMAT), repr(fmt))
     version = _attr(f, path, C.ATTR_SCHEMA_VERSION, int)
     if version != C.BUFFER_SCHEMA_VERSION:
-        raise SchemaVersionError(path, f"@{C.ATTR_SCHEMA_VERSION}", str(C.BUFFER_SCHEMA_VERSION), version)
+        raise SchemaVersionError(
+            path, f"@{C.ATTR_SCHEMA_VERSION}", str(C.BUFFER_SCHEMA_VERSION), version
+        )
     h = _attr(f, path, C.ATTR_IMAGE_HEIGHT, int)
     w = _attr(f, path, C.ATTR_IMAGE_WIDTH, int)
     if h < 1 or w < 1:
@@ -127,7 +150,12 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
     # Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
     file_bytes = os.path.getsize(path)
     if n * h * w * 7 + t * 56 > 1000 * file_bytes + (1 << 20):
-        raise CorruptFileError(path, C.OBS_POSE, "dataset sizes consistent with the file size", f"{n} observations and {t} steps in {file_bytes} bytes")
+        raise CorruptFileError(
+            path,
+            C.OBS_POSE,
+            "dataset sizes consistent with the file size",
+            f"{n} observations and {t} steps in {file_bytes} bytes",
+        )
     return DemoHeader(
         object_id=_attr(f, path, C.ATTR_OBJECT_ID, str),
         object_class=_attr(f, path, C.ATTR_OBJECT_CLASS, str),
@@ -146,7 +174,9 @@ def _open(path: Path) -> h5py.File:
     except FileNotFoundError as exc:
         raise CorruptFileError(path, "file", "an existing HDF5 file", "missing") from exc
     except _PARSE_ERRORS as exc:
-        raise CorruptFileError(path, "file", "a readable HDF5 file", f"{type(exc).__name__}: {exc}") from exc
+        raise CorruptFileError(
+            path, "file", "a readable HDF5 file", f"{type(exc).__name__}: {exc}"
+        ) from exc
 
 
 class _Reading:
@@ -169,7 +199,9 @@ def read_demo_header(path: Path) -> DemoHeader:
         except BufferError:
             raise
         except _PARSE_ERRORS as exc:
-            raise CorruptFileError(path, "header", "a readable demonstration header", f"{type(exc).__name__}: {exc}") from exc
+            raise CorruptFileError(
+                path, "header", "a readable demonstration header", f"{type(exc).__name__}: {exc}"
+            ) from exc
 
 
 def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
@@ -197,10 +229,18 @@ def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
                 bottleneck_pose=r.read(f, C.BOTTLENECK_POSE).astype(np.float64, copy=False),
                 bottleneck_rgb=r.read(f, C.BOTTLENECK_RGB),
                 bottleneck_depth=r.read(f, C.BOTTLENECK_DEPTH).astype(np.float32, copy=False),
-                obs_rgb=r.read(f, C.OBS_RGB, sel) if observations else np.zeros((0, h, w, 3), np.uint8),
-                obs_depth=r.read(f, C.OBS_DEPTH, sel).astype(np.float32, copy=False) if observations else np.zeros((0, h, w), np.float32),
-                obs_pose=r.read(f, C.OBS_POSE, sel).astype(np.float64, copy=False) if observations else np.zeros((0, 4)),
-                obs_label=r.read(f, C.OBS_LABEL, sel).astype(np.float64, copy=False) if observations else np.zeros((0, 4)),
+                obs_rgb=r.read(f, C.OBS_RGB, sel)
+                if observations
+                else np.zeros((0, h, w, 3), np.uint8),
+                obs_depth=r.read(f, C.OBS_DEPTH, sel).astype(np.float32, copy=False)
+                if observations
+                else np.zeros((0, h, w), np.float32),
+                obs_pose=r.read(f, C.OBS_POSE, sel).astype(np.float64, copy=False)
+                if observations
+                else np.zeros((0, 4)),
+                obs_label=r.read(f, C.OBS_LABEL, sel).astype(np.float64, copy=False)
+                if observations
+                else np.zeros((0, 4)),
                 traj_twist=r.read(f, C.TRAJ_TWIST).astype(np.float64, copy=False),
                 traj_gripper=r.read(f, C.TRAJ_GRIPPER).astype(np.float64, copy=False),
                 dt=dt,
@@ -209,7 +249,9 @@ def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
         except BufferError:
             raise
         except _PARSE_ERRORS as exc:
-            raise CorruptFileError(path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}") from exc
+            raise CorruptFileError(
+                path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}"
+            ) from exc
     return demo.validate(str(path), observations=observations)
 
 
@@ -233,14 +275,28 @@ def iter_observation_batches(path: Path, batch: int = 256) -> Iterator[Observati
             for start in range(0, n, batch):
                 sl = slice(start, min(n, start + batch))
                 out = ObservationBatch(
-                    start, r.read(f, C.OBS_RGB, sl), r.read(f, C.OBS_DEPTH, sl).astype(np.float32, copy=False),
-                    r.read(f, C.OBS_POSE, sl).astype(np.float64, copy=False), r.read(f, C.OBS_LABEL, sl).astype(np.float64, copy=False),
+                    start,
+                    r.read(f, C.OBS_RGB, sl),
+                    r.read(f, C.OBS_DEPTH, sl).astype(np.float32, copy=False),
+                    r.read(f, C.OBS_POSE, sl).astype(np.float64, copy=False),
+                    r.read(f, C.OBS_LABEL, sl).astype(np.float64, copy=False),
                 )
-                for key, a in ((C.OBS_DEPTH, out.depth), (C.OBS_POSE, out.pose), (C.OBS_LABEL, out.label)):
+                for key, a in (
+                    (C.OBS_DEPTH, out.depth),
+                    (C.OBS_POSE, out.pose),
+                    (C.OBS_LABEL, out.label),
+                ):
                     if not np.isfinite(a).all():
-                        raise CorruptFileError(path, key, "finite values", f"non-finite in observations {start}..{sl.stop - 1}")
+                        raise CorruptFileError(
+                            path,
+                            key,
+                            "finite values",
+                            f"non-finite in observations {start}..{sl.stop - 1}",
+                        )
                 yield out
         except BufferError:
             raise
         except _PARSE_ERRORS as exc:
-            raise CorruptFileError(path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}") from exc
+            raise CorruptFileError(
+                path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}"
+            ) from exc

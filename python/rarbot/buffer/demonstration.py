@@ -20,7 +20,9 @@ def _check_array(source: str, name: str, a: Any, dtype: np.dtype, shape: tuple) 
         raise ShapeError(source, name, f"a numpy array of {np.dtype(dtype).name}", type(a).__name__)
     if a.dtype != dtype:
         raise ShapeError(source, name, f"dtype {np.dtype(dtype).name}", a.dtype.name)
-    if a.ndim != len(shape) or any(s is not None and s != g for s, g in zip(shape, a.shape, strict=False)):
+    if a.ndim != len(shape) or any(
+        s is not None and s != g for s, g in zip(shape, a.shape, strict=False)
+    ):
         want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
         raise ShapeError(source, name, f"shape {want}", a.shape)
     return a
@@ -29,7 +31,9 @@ def _check_array(source: str, name: str, a: Any, dtype: np.dtype, shape: tuple) 
 def _check_finite(source: str, name: str, a: np.ndarray) -> None:
     if a.size and not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
-        raise InvalidValueError(source, name, "finite values", f"{a[tuple(bad)]} at index {tuple(int(i) for i in bad)}")
+        raise InvalidValueError(
+            source, name, "finite values", f"{a[tuple(bad)]} at index {tuple(int(i) for i in bad)}"
+        )
 
 
 @dataclass
@@ -90,30 +94,59 @@ class Demonstration:
             raise ShapeError(source, C.BOTTLENECK_RGB, "an image of at least 1x1", rgb.shape)
         depth = _check_array(source, C.BOTTLENECK_DEPTH, self.bottleneck_depth, np.float32, (h, w))
         _check_finite(source, C.BOTTLENECK_DEPTH, depth)
-        n = self.obs_pose.shape[0] if isinstance(self.obs_pose, np.ndarray) and self.obs_pose.ndim else None
+        n = (
+            self.obs_pose.shape[0]
+            if isinstance(self.obs_pose, np.ndarray) and self.obs_pose.ndim
+            else None
+        )
         if observations and (n is None or n < 1):
-            raise ShapeError(source, C.OBS_POSE, "shape (I, 4) with I >= 1", getattr(self.obs_pose, "shape", None))
+            raise ShapeError(
+                source,
+                C.OBS_POSE,
+                "shape (I, 4) with I >= 1",
+                getattr(self.obs_pose, "shape", None),
+            )
         if not observations:
             n = 0
         _check_array(source, C.OBS_RGB, self.obs_rgb, np.uint8, (n, h, w, 3))
-        _check_finite(source, C.OBS_DEPTH, _check_array(source, C.OBS_DEPTH, self.obs_depth, np.float32, (n, h, w)))
-        _check_finite(source, C.OBS_POSE, _check_array(source, C.OBS_POSE, self.obs_pose, np.float64, (n, 4)))
-        _check_finite(source, C.OBS_LABEL, _check_array(source, C.OBS_LABEL, self.obs_label, np.float64, (n, 4)))
+        _check_finite(
+            source,
+            C.OBS_DEPTH,
+            _check_array(source, C.OBS_DEPTH, self.obs_depth, np.float32, (n, h, w)),
+        )
+        _check_finite(
+            source, C.OBS_POSE, _check_array(source, C.OBS_POSE, self.obs_pose, np.float64, (n, 4))
+        )
+        _check_finite(
+            source,
+            C.OBS_LABEL,
+            _check_array(source, C.OBS_LABEL, self.obs_label, np.float64, (n, 4)),
+        )
         twist = _check_array(source, C.TRAJ_TWIST, self.traj_twist, np.float64, (None, 6))
         if twist.shape[0] < 1:
             raise ShapeError(source, C.TRAJ_TWIST, "shape (T, 6) with T >= 1", twist.shape)
         _check_finite(source, C.TRAJ_TWIST, twist)
-        grip = _check_array(source, C.TRAJ_GRIPPER, self.traj_gripper, np.float64, (twist.shape[0],))
+        grip = _check_array(
+            source, C.TRAJ_GRIPPER, self.traj_gripper, np.float64, (twist.shape[0],)
+        )
         _check_finite(source, C.TRAJ_GRIPPER, grip)
         if grip.size and (grip.min() < 0.0 or grip.max() > 1.0):
-            raise InvalidValueError(source, C.TRAJ_GRIPPER, "values in [0, 1]", f"range [{grip.min()}, {grip.max()}]")
+            raise InvalidValueError(
+                source, C.TRAJ_GRIPPER, "values in [0, 1]", f"range [{grip.min()}, {grip.max()}]"
+            )
         dt = self.dt
         if not isinstance(dt, (float, int, np.floating)) or not np.isfinite(dt) or dt <= 0:
-            raise InvalidValueError(source, f"{C.TRAJ}@{C.ATTR_TRAJ_DT}", "a finite dt > 0 seconds", repr(dt))
+            raise InvalidValueError(
+                source, f"{C.TRAJ}@{C.ATTR_TRAJ_DT}", "a finite dt > 0 seconds", repr(dt)
+            )
         if not isinstance(self.attributes, dict):
-            raise InvalidValueError(source, C.ATTR_ATTRIBUTES_JSON, "a dict", type(self.attributes).__name__)
+            raise InvalidValueError(
+                source, C.ATTR_ATTRIBUTES_JSON, "a dict", type(self.attributes).__name__
+            )
         try:
             json.dumps(self.attributes)
         except (TypeError, ValueError) as exc:
-            raise InvalidValueError(source, C.ATTR_ATTRIBUTES_JSON, "JSON-serialisable attributes", exc) from exc
+            raise InvalidValueError(
+                source, C.ATTR_ATTRIBUTES_JSON, "JSON-serialisable attributes", exc
+            ) from exc
         return self

@@ -16,19 +16,32 @@ import numpy as np
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_path
 from rarbot.buffer.demo_file import _PARSE_ERRORS, LIBVER
-from rarbot.buffer.errors import BufferError, CorruptFileError, InvalidValueError, SchemaVersionError, ShapeError
+from rarbot.buffer.errors import (
+    BufferError,
+    CorruptFileError,
+    InvalidValueError,
+    SchemaVersionError,
+    ShapeError,
+)
 
 ENCODER_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*$")
-HASH_RE = re.compile(r"^[0-9A-Za-z]{%d,}$" % C.FEAT_HASH_PREFIX_LEN)
+HASH_RE = re.compile(rf"^[0-9A-Za-z]{{{C.FEAT_HASH_PREFIX_LEN},}}$")
 
 Features = dict[str, tuple[np.ndarray, np.ndarray]]  # demo name -> (obs [I, D], bottleneck [D])
 
 
 def feature_key(encoder: str, weights_hash: str) -> str:
     if not isinstance(encoder, str) or not ENCODER_RE.match(encoder):
-        raise InvalidValueError("<features>", "encoder", "a name of letters, digits, '._+-'", repr(encoder))
+        raise InvalidValueError(
+            "<features>", "encoder", "a name of letters, digits, '._+-'", repr(encoder)
+        )
     if not isinstance(weights_hash, str) or not HASH_RE.match(weights_hash):
-        raise InvalidValueError("<features>", "weights_hash", f"at least {C.FEAT_HASH_PREFIX_LEN} letters/digits", repr(weights_hash))
+        raise InvalidValueError(
+            "<features>",
+            "weights_hash",
+            f"at least {C.FEAT_HASH_PREFIX_LEN} letters/digits",
+            repr(weights_hash),
+        )
     return f"{encoder}{C.FEAT_KEY_SEPARATOR}{weights_hash[: C.FEAT_HASH_PREFIX_LEN]}"
 
 
@@ -40,7 +53,9 @@ def list_feature_keys(directory: Path) -> list[str]:
     d = directory / C.FEATURES_DIR
     if not d.is_dir():
         return []
-    return sorted(p.stem for p in d.glob("*" + C.DEMO_SUFFIX) if not p.name.startswith(C.BUFFER_TMP_PREFIX))
+    return sorted(
+        p.stem for p in d.glob("*" + C.DEMO_SUFFIX) if not p.name.startswith(C.BUFFER_TMP_PREFIX)
+    )
 
 
 def check_features(source: str, feats: Features, num_obs: dict[str, int]) -> int:
@@ -48,18 +63,35 @@ def check_features(source: str, feats: Features, num_obs: dict[str, int]) -> int
     dim = None
     for name, pair in feats.items():
         if name not in num_obs:
-            raise InvalidValueError(source, name, "the name of a demonstration in the buffer", repr(name))
+            raise InvalidValueError(
+                source, name, "the name of a demonstration in the buffer", repr(name)
+            )
         if not isinstance(pair, tuple | list) or len(pair) != 2:
-            raise ShapeError(source, name, "a pair (obs [I, D], bottleneck [D])", type(pair).__name__)
+            raise ShapeError(
+                source, name, "a pair (obs [I, D], bottleneck [D])", type(pair).__name__
+            )
         obs, bott = pair
-        for field, a, nd in ((f"{name}/{C.FEAT_OBS}", obs, 2), (f"{name}/{C.FEAT_BOTTLENECK}", bott, 1)):
+        for field, a, nd in (
+            (f"{name}/{C.FEAT_OBS}", obs, 2),
+            (f"{name}/{C.FEAT_BOTTLENECK}", bott, 1),
+        ):
             if not isinstance(a, np.ndarray) or a.dtype != np.float32 or a.ndim != nd:
-                raise ShapeError(source, field, f"a float32 array with {nd} dimensions", getattr(a, "dtype", type(a).__name__))
+                raise ShapeError(
+                    source,
+                    field,
+                    f"a float32 array with {nd} dimensions",
+                    getattr(a, "dtype", type(a).__name__),
+                )
             if not np.isfinite(a).all():
                 raise InvalidValueError(source, field, "finite values", "NaN or inf")
         dim = bott.shape[0] if dim is None else dim
         if obs.shape != (num_obs[name], dim) or bott.shape != (dim,):
-            raise ShapeError(source, name, f"obs ({num_obs[name]}, {dim}) and bottleneck ({dim},)", (obs.shape, bott.shape))
+            raise ShapeError(
+                source,
+                name,
+                f"obs ({num_obs[name]}, {dim}) and bottleneck ({dim},)",
+                (obs.shape, bott.shape),
+            )
     if dim is not None and dim < 1:
         raise ShapeError(source, "dim", "D >= 1", dim)
     return dim or 0
@@ -71,18 +103,40 @@ def read_feature_file(path: Path, weights_hash: str | None = None) -> tuple[dict
     try:
         with h5py.File(path, "r") as f:
             attrs = {}
-            for key in (C.ATTR_FORMAT, C.ATTR_SCHEMA_VERSION, C.FEAT_ATTR_ENCODER, C.FEAT_ATTR_WEIGHTS_HASH, C.FEAT_ATTR_DIM):
+            for key in (
+                C.ATTR_FORMAT,
+                C.ATTR_SCHEMA_VERSION,
+                C.FEAT_ATTR_ENCODER,
+                C.FEAT_ATTR_WEIGHTS_HASH,
+                C.FEAT_ATTR_DIM,
+            ):
                 field = f"@{key}"
                 if key not in f.attrs:
                     raise CorruptFileError(path, field, "a root attribute", "missing")
                 v = f.attrs[key]
-                attrs[key] = v.decode() if isinstance(v, bytes | np.bytes_) else (int(v) if isinstance(v, np.integer) else v)
+                attrs[key] = (
+                    v.decode()
+                    if isinstance(v, bytes | np.bytes_)
+                    else (int(v) if isinstance(v, np.integer) else v)
+                )
             if attrs[C.ATTR_FORMAT] != C.FEAT_FORMAT:
-                raise CorruptFileError(path, f"@{C.ATTR_FORMAT}", repr(C.FEAT_FORMAT), repr(attrs[C.ATTR_FORMAT]))
+                raise CorruptFileError(
+                    path, f"@{C.ATTR_FORMAT}", repr(C.FEAT_FORMAT), repr(attrs[C.ATTR_FORMAT])
+                )
             if attrs[C.ATTR_SCHEMA_VERSION] != C.BUFFER_SCHEMA_VERSION:
-                raise SchemaVersionError(path, f"@{C.ATTR_SCHEMA_VERSION}", str(C.BUFFER_SCHEMA_VERSION), attrs[C.ATTR_SCHEMA_VERSION])
+                raise SchemaVersionError(
+                    path,
+                    f"@{C.ATTR_SCHEMA_VERSION}",
+                    str(C.BUFFER_SCHEMA_VERSION),
+                    attrs[C.ATTR_SCHEMA_VERSION],
+                )
             if weights_hash is not None and attrs[C.FEAT_ATTR_WEIGHTS_HASH] != weights_hash:
-                raise InvalidValueError(path, f"@{C.FEAT_ATTR_WEIGHTS_HASH}", repr(weights_hash), repr(attrs[C.FEAT_ATTR_WEIGHTS_HASH]))
+                raise InvalidValueError(
+                    path,
+                    f"@{C.FEAT_ATTR_WEIGHTS_HASH}",
+                    repr(weights_hash),
+                    repr(attrs[C.FEAT_ATTR_WEIGHTS_HASH]),
+                )
             dim = attrs[C.FEAT_ATTR_DIM]
             feats: Features = {}
             for name in f:
@@ -91,16 +145,25 @@ def read_feature_file(path: Path, weights_hash: str | None = None) -> tuple[dict
                 field = f"{name}/{C.FEAT_BOTTLENECK}"
                 bott = np.ascontiguousarray(f[name][C.FEAT_BOTTLENECK][()], dtype=np.float32)
                 if obs.ndim != 2 or obs.shape[1] != dim or bott.shape != (dim,):
-                    raise ShapeError(path, name, f"obs (I, {dim}) and bottleneck ({dim},)", (obs.shape, bott.shape))
+                    raise ShapeError(
+                        path,
+                        name,
+                        f"obs (I, {dim}) and bottleneck ({dim},)",
+                        (obs.shape, bott.shape),
+                    )
                 feats[name] = (obs, bott)
     except BufferError:
         raise
     except _PARSE_ERRORS as exc:
-        raise CorruptFileError(path, field, "a readable feature file", f"{type(exc).__name__}: {exc}") from exc
+        raise CorruptFileError(
+            path, field, "a readable feature file", f"{type(exc).__name__}: {exc}"
+        ) from exc
     return attrs, feats
 
 
-def write_feature_file(path: Path, encoder: str, weights_hash: str, dim: int, feats: Features) -> None:
+def write_feature_file(
+    path: Path, encoder: str, weights_hash: str, dim: int, feats: Features
+) -> None:
     """Writes the whole feature file atomically (the caller holds the buffer lock)."""
     path.parent.mkdir(exist_ok=True)
     with atomic_path(path) as tmp:

@@ -9,7 +9,12 @@ from pathlib import Path
 
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_write_bytes
-from rarbot.buffer.errors import BufferIOError, BufferNotFoundError, ManifestError, SchemaVersionError
+from rarbot.buffer.errors import (
+    BufferIOError,
+    BufferNotFoundError,
+    ManifestError,
+    SchemaVersionError,
+)
 
 DEMO_NAME_RE = re.compile(r"^demo_(\d{5,})$")
 
@@ -48,7 +53,15 @@ class DemoEntry:
         }
 
 
-_STR_FIELDS = (C.ENTRY_NAME, C.ENTRY_FILE, C.ENTRY_OBJECT_ID, C.ENTRY_OBJECT_CLASS, C.ENTRY_TASK, C.ENTRY_SPLIT, C.ENTRY_SHA256)
+_STR_FIELDS = (
+    C.ENTRY_NAME,
+    C.ENTRY_FILE,
+    C.ENTRY_OBJECT_ID,
+    C.ENTRY_OBJECT_CLASS,
+    C.ENTRY_TASK,
+    C.ENTRY_SPLIT,
+    C.ENTRY_SHA256,
+)
 _INT_FIELDS = (C.ENTRY_NUM_OBSERVATIONS, C.ENTRY_IMAGE_HEIGHT, C.ENTRY_IMAGE_WIDTH)
 assert set(_STR_FIELDS + _INT_FIELDS) == set(asdict(DemoEntry("", "", "", "", "", "", 0, 0, 0, "")))
 
@@ -77,9 +90,13 @@ def _entry(path: Path, i: int, raw: object) -> DemoEntry:
     if demo_index(e.name) is None:
         raise ManifestError(path, f"{where}.{C.ENTRY_NAME}", "demo_<5+ digits>", repr(e.name))
     if e.file != e.name + C.DEMO_SUFFIX:
-        raise ManifestError(path, f"{where}.{C.ENTRY_FILE}", repr(e.name + C.DEMO_SUFFIX), repr(e.file))
+        raise ManifestError(
+            path, f"{where}.{C.ENTRY_FILE}", repr(e.name + C.DEMO_SUFFIX), repr(e.file)
+        )
     if not re.fullmatch(r"[0-9a-f]{64}", e.sha256):
-        raise ManifestError(path, f"{where}.{C.ENTRY_SHA256}", "64 lowercase hex digits", repr(e.sha256))
+        raise ManifestError(
+            path, f"{where}.{C.ENTRY_SHA256}", "64 lowercase hex digits", repr(e.sha256)
+        )
     return e
 
 
@@ -88,7 +105,9 @@ def read_manifest(directory: Path) -> list[DemoEntry]:
     try:
         text = path.read_bytes()
     except FileNotFoundError as exc:
-        raise BufferNotFoundError(path, "file", "a buffer manifest (create the buffer first)", "missing") from exc
+        raise BufferNotFoundError(
+            path, "file", "a buffer manifest (create the buffer first)", "missing"
+        ) from exc
     except OSError as exc:
         raise BufferIOError(path, "file", "a readable manifest", exc) from exc
     try:
@@ -98,10 +117,14 @@ def read_manifest(directory: Path) -> list[DemoEntry]:
     if not isinstance(doc, dict):
         raise ManifestError(path, "file", "a JSON object", type(doc).__name__)
     if doc.get(C.MANIFEST_FORMAT) != C.BUFFER_FORMAT:
-        raise ManifestError(path, C.MANIFEST_FORMAT, repr(C.BUFFER_FORMAT), repr(doc.get(C.MANIFEST_FORMAT)))
+        raise ManifestError(
+            path, C.MANIFEST_FORMAT, repr(C.BUFFER_FORMAT), repr(doc.get(C.MANIFEST_FORMAT))
+        )
     version = doc.get(C.MANIFEST_SCHEMA_VERSION)
     if version != C.BUFFER_SCHEMA_VERSION:
-        raise SchemaVersionError(path, C.MANIFEST_SCHEMA_VERSION, str(C.BUFFER_SCHEMA_VERSION), repr(version))
+        raise SchemaVersionError(
+            path, C.MANIFEST_SCHEMA_VERSION, str(C.BUFFER_SCHEMA_VERSION), repr(version)
+        )
     demos = doc.get(C.MANIFEST_DEMOS)
     if not isinstance(demos, list):
         raise ManifestError(path, C.MANIFEST_DEMOS, "a JSON list", type(demos).__name__)
@@ -109,7 +132,9 @@ def read_manifest(directory: Path) -> list[DemoEntry]:
     seen: set[str] = set()
     for i, e in enumerate(entries):
         if e.name in seen:
-            raise ManifestError(path, f"{C.MANIFEST_DEMOS}[{i}].{C.ENTRY_NAME}", "unique names", f"{e.name} twice")
+            raise ManifestError(
+                path, f"{C.MANIFEST_DEMOS}[{i}].{C.ENTRY_NAME}", "unique names", f"{e.name} twice"
+            )
         seen.add(e.name)
     return entries
 
@@ -121,5 +146,3 @@ def write_manifest(directory: Path, entries: list[DemoEntry]) -> None:
         C.MANIFEST_DEMOS: [e.to_json() for e in entries],
     }
     atomic_write_bytes(directory / C.MANIFEST_NAME, (json.dumps(doc, indent=1) + "\n").encode())
-
-

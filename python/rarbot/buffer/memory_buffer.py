@@ -8,10 +8,32 @@ from pathlib import Path
 
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_path, buffer_lock, sha256_file
-from rarbot.buffer.demo_file import ObservationBatch, iter_observation_batches, read_demo_file, read_demo_header, write_demo_file
+from rarbot.buffer.demo_file import (
+    ObservationBatch,
+    iter_observation_batches,
+    read_demo_file,
+    read_demo_header,
+    write_demo_file,
+)
 from rarbot.buffer.demonstration import MEMORY, Demonstration
-from rarbot.buffer.errors import BufferError, BufferExistsError, BufferIOError, BufferNotFoundError, CorruptFileError, InvalidValueError, ManifestError
-from rarbot.buffer.features import Features, check_features, feature_key, feature_path, list_feature_keys, read_feature_file, write_feature_file
+from rarbot.buffer.errors import (
+    BufferError,
+    BufferExistsError,
+    BufferIOError,
+    BufferNotFoundError,
+    CorruptFileError,
+    InvalidValueError,
+    ManifestError,
+)
+from rarbot.buffer.features import (
+    Features,
+    check_features,
+    feature_key,
+    feature_path,
+    list_feature_keys,
+    read_feature_file,
+    write_feature_file,
+)
 from rarbot.buffer.manifest import DemoEntry, demo_index, read_manifest, write_manifest
 
 _OWN_NAMES = {C.MANIFEST_NAME, C.BUFFER_LOCK_NAME, C.FEATURES_DIR}
@@ -24,7 +46,13 @@ class MemoryBuffer:
     processes by an flock on <buffer>/.lock, shared with the C++ MemoryBuffer.
     """
 
-    def __init__(self, path: Path, entries: list[DemoEntry], invalid: list[tuple[str, str]], ignored: list[str]):
+    def __init__(
+        self,
+        path: Path,
+        entries: list[DemoEntry],
+        invalid: list[tuple[str, str]],
+        ignored: list[str],
+    ):
         self.path = Path(path)
         self._entries = entries
         self.invalid = invalid  # (file, reason) of manifest entries skipped by skip_invalid
@@ -43,11 +71,21 @@ class MemoryBuffer:
             raise BufferExistsError(path, "path", "a directory or nothing", "a file")
         if path.is_dir() and any(path.iterdir()):
             if not (path / C.MANIFEST_NAME).exists():
-                raise BufferExistsError(path, "path", "an empty directory or a buffer", f"a non-buffer directory with {sorted(p.name for p in path.iterdir())[:5]}")
+                raise BufferExistsError(
+                    path,
+                    "path",
+                    "an empty directory or a buffer",
+                    f"a non-buffer directory with {sorted(p.name for p in path.iterdir())[:5]}",
+                )
             existing = cls.open(path)
             if len(existing) == 0 or exist_ok:
                 return existing
-            raise BufferExistsError(path, "path", "an empty buffer (or exist_ok=True)", f"a buffer with {len(existing)} demonstrations")
+            raise BufferExistsError(
+                path,
+                "path",
+                "an empty buffer (or exist_ok=True)",
+                f"a buffer with {len(existing)} demonstrations",
+            )
         try:
             path.mkdir(parents=True, exist_ok=True)
             with buffer_lock(path):
@@ -58,14 +96,23 @@ class MemoryBuffer:
         return cls.open(path)
 
     @classmethod
-    def open(cls, path: str | os.PathLike, skip_invalid: bool = False, verify: bool = False) -> MemoryBuffer:
+    def open(
+        cls, path: str | os.PathLike, skip_invalid: bool = False, verify: bool = False
+    ) -> MemoryBuffer:
         """Checks the manifest and every listed file's header (and sha256 when verify)."""
         path = Path(path)
         if not path.is_dir():
-            raise BufferNotFoundError(path, "path", "a buffer directory", "missing" if not path.exists() else "not a directory")
+            raise BufferNotFoundError(
+                path,
+                "path",
+                "a buffer directory",
+                "missing" if not path.exists() else "not a directory",
+            )
         entries, invalid = cls._check_entries(path, read_manifest(path), skip_invalid, verify)
         listed = {e.file for e in read_manifest(path)} if invalid else {e.file for e in entries}
-        ignored = sorted(p.name for p in path.iterdir() if p.name not in _OWN_NAMES and p.name not in listed)
+        ignored = sorted(
+            p.name for p in path.iterdir() if p.name not in _OWN_NAMES and p.name not in listed
+        )
         return cls(path, entries, invalid, ignored)
 
     @staticmethod
@@ -116,7 +163,12 @@ class MemoryBuffer:
         for e in self._entries:
             if e.name == name:
                 return e
-        raise BufferNotFoundError(self.path / C.MANIFEST_NAME, "name", f"one of {len(self)} demonstrations ({', '.join(self.names()[:5])}...)", repr(name))
+        raise BufferNotFoundError(
+            self.path / C.MANIFEST_NAME,
+            "name",
+            f"one of {len(self)} demonstrations ({', '.join(self.names()[:5])}...)",
+            repr(name),
+        )
 
     def load(self, name: str, observations: bool = True) -> Demonstration:
         """Reads one demonstration; observations=False reads only the bottleneck and trajectory."""
@@ -139,7 +191,10 @@ class MemoryBuffer:
         with buffer_lock(self.path):
             entries = read_manifest(self.path)  # other processes may have appended
             used = [demo_index(e.name) for e in entries]
-            used += [demo_index(p.name[: -len(C.DEMO_SUFFIX)]) for p in self.path.glob("demo_*" + C.DEMO_SUFFIX)]
+            used += [
+                demo_index(p.name[: -len(C.DEMO_SUFFIX)])
+                for p in self.path.glob("demo_*" + C.DEMO_SUFFIX)
+            ]
             index = max((i for i in used if i is not None), default=-1) + 1
             name = C.DEMO_NAME_FORMAT.format(index)
             final = self.path / (name + C.DEMO_SUFFIX)
@@ -150,7 +205,18 @@ class MemoryBuffer:
                     raise BufferIOError(tmp, "file", "a writable demonstration file", exc) from exc
                 digest = sha256_file(tmp)
             h, w = demo.image_size
-            entry = DemoEntry(name, final.name, demo.object_id, demo.object_class, demo.task, demo.split, demo.num_observations, h, w, digest)
+            entry = DemoEntry(
+                name,
+                final.name,
+                demo.object_id,
+                demo.object_class,
+                demo.task,
+                demo.split,
+                demo.num_observations,
+                h,
+                w,
+                digest,
+            )
             write_manifest(self.path, [*entries, entry])
         # what other processes appended is taken on trust from the manifest (checked on open)
         invalid_files = {f for f, _ in self.invalid}
@@ -177,7 +243,9 @@ class MemoryBuffer:
                 dim = attrs[C.FEAT_ATTR_DIM]
             merged.update(feats)
             if not merged:
-                raise InvalidValueError(f"<features {key}>", "feats", "at least one demonstration", "none")
+                raise InvalidValueError(
+                    f"<features {key}>", "feats", "at least one demonstration", "none"
+                )
             write_feature_file(path, encoder, weights_hash, dim, merged)
         return key
 
@@ -185,12 +253,15 @@ class MemoryBuffer:
         """Features of the buffer's demos (demos not in the buffer, e.g. skipped ones, are left out)."""
         path = feature_path(self.path, encoder, weights_hash)
         if not path.exists():
-            raise BufferNotFoundError(path, "features", f"one of the feature keys {self.feature_keys()}", repr(feature_key(encoder, weights_hash)))
+            raise BufferNotFoundError(
+                path,
+                "features",
+                f"one of the feature keys {self.feature_keys()}",
+                repr(feature_key(encoder, weights_hash)),
+            )
         _, feats = read_feature_file(path, weights_hash)
         names = set(self.names())
         return {n: v for n, v in feats.items() if n in names}
 
     def __repr__(self) -> str:
         return f"MemoryBuffer({str(self.path)!r}, {len(self)} demonstrations, features={self.feature_keys()})"
-
-

@@ -23,6 +23,7 @@ class EvalConfig:
     seed: int = 0
     catalog_seed: int = 0
     workspace_margin: float = 0.05
+    settle_s: float = 2.5  # physics after a completed episode before the task is judged
     runtime: RuntimeSettings = field(default_factory=RuntimeSettings)
 
     def validate(self) -> None:
@@ -46,16 +47,6 @@ def select_objects(catalog, split: str, names: list[str]):
     return list(catalog.split(split))
 
 
-def _task_success(world, spec, record: dict) -> tuple[bool, str]:
-    """The catalog's task predicate when the simulator exposes one, else the runtime's outcome."""
-    from rarbot import _core
-
-    predicate = getattr(_core, "task_success", None)
-    if predicate is not None:
-        return bool(predicate(world, spec)), "task"
-    return bool(record["success"]), "runtime"
-
-
 def run_protocol(
     config: EvalConfig, records_path: Path | None = None, progress: bool = True
 ) -> list[dict]:
@@ -66,7 +57,6 @@ def run_protocol(
 
     config.validate()
     runtime = load_runtime(config.buffer, config.align_model, config.encoder_model, config.runtime)
-    base_limits = config.runtime.to_core().safety
     catalog = _core.Catalog.procedural(config.catalog_seed)
     specs = select_objects(catalog, config.split, config.objects)
     rows: list[dict] = []
@@ -77,18 +67,16 @@ def run_protocol(
         for spec in specs:
             world = _core.World(spec)
             robot = _core.SimRobot(world)
-            lo, hi = world.workspace(config.workspace_margin)
-            base_limits.workspace_min, base_limits.workspace_max = list(lo), list(hi)
-            runtime.set_safety_limits(base_limits)
-            for e in range(config.episodes):
+            for _ in range(config.episodes):
                 seed = config.seed + 1000003 * index
                 world.reset(seed)
-                record = runtime.run_episode(robot, index)
-                success, source = _task_success(world, spec, record)
-                record["object"], record["seed"] = spec.name, seed
-                record["extra"].update(
-                    {"split": spec.split, "task": spec.task, "task_success": success}
+                # C++: the workspace box from the world, the catalog's physical task predicate
+                # monitored after every command and after a settle period (paper protocol).
+                record = runtime.run_sim_episode(
+                    robot, index, settle_s=config.settle_s, workspace_margin=config.workspace_margin
                 )
+                record["seed"] = seed
+                success = bool(record["extra"]["task_success"])
                 if records:
                     records.write(json.dumps(record) + "\n")
                     records.flush()
@@ -101,7 +89,7 @@ def run_protocol(
                         "task": spec.task,
                         "seed": seed,
                         "success": success,
-                        "success_source": source,
+                        "task_detail": record["extra"]["task_detail"],
                         "outcome": record["outcome"],
                         "reason": record["reason"],
                         "retrieved": record["retrieved"]["object"],

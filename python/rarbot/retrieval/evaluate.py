@@ -10,14 +10,14 @@ from __future__ import annotations
 import csv
 import math
 from collections import Counter, defaultdict
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from rarbot.retrieval.features import compute_features, demo_images, entry_name, extract_features
 from rarbot.retrieval.index import FeatureIndex
-from rarbot.retrieval.registry import Encoder, build_encoder
+from rarbot.retrieval.registry import Encoder, build_encoder, get_spec
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,7 @@ class Accuracy:
     objects: int
     object_accuracy_min: float
     object_accuracy_max: float
+    weights: str = ""  # "random-init", "none" (no weights needed) or the weight file's name
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -86,7 +87,11 @@ def evaluate_encoder(
             compute_features(memory, encoder, batch_size=batch_size, progress=progress),
         )
     mem = _entries(memory)
-    qfeats = compute_features(queries, encoder, batch_size=batch_size, progress=progress)
+    if cache:  # the query buffer keeps its features too, so re-runs (the notebook) are fast
+        extract_features(queries, encoder, batch_size=batch_size, progress=progress)
+        qfeats = queries.read_features(encoder.name, encoder.weights_hash)
+    else:
+        qfeats = compute_features(queries, encoder, batch_size=batch_size, progress=progress)
     results = []
     for qname, entry in _entries(queries).items():
         obs, _ = qfeats[qname]
@@ -185,16 +190,19 @@ def plot_accuracy(path: Path, accs: list[Accuracy], split: str = "intra") -> Non
     fig, ax = plt.subplots(figsize=(1.2 + 1.1 * len(rows), 3.6), dpi=120)
     x = np.arange(len(rows))
     acc = np.array([a.accuracy for a in rows])
-    err = np.array([[a.accuracy - a.ci_low for a in rows], [a.ci_high - a.accuracy for a in rows]])
+    err = np.clip(
+        np.array([[a.accuracy - a.ci_low for a in rows], [a.ci_high - a.accuracy for a in rows]]),
+        0.0,
+        None,
+    )  # the interval holds the estimate; clip float rounding at 0 or 1
     ax.bar(x, acc, yerr=err, capsize=4, color="#4C72B0")
-    ax.set_xticks(x, [a.encoder for a in rows], rotation=30, ha="right")
+    labels = [f"{a.encoder}\n({a.weights})" if a.weights else a.encoder for a in rows]
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
     ax.set_ylim(0, 1)
     ax.set_ylabel("same-class retrieval accuracy")
-    ax.set_title(f"retrieval accuracy ({rows[0].split} queries, Wilson 95% CI)" if rows else "")
+    ax.set_title(f"{rows[0].split} queries, Wilson 95% CI" if rows else "", fontsize=9)
     for xi, a in zip(x, rows, strict=False):
-        ax.text(
-            xi, min(a.ci_high + 0.02, 0.97), f"{a.accuracy:.2f}\nn={a.n}", ha="center", fontsize=7
-        )
+        ax.text(xi, 0.03, f"{a.accuracy:.2f}\nn={a.n}", ha="center", fontsize=7, color="white")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -284,10 +292,14 @@ def run_evaluation(
     accs: list[Accuracy] = []
     results: dict[str, list[QueryResult]] = {}
     for name in encoders:
-        enc = build_encoder(name, weights=weights.get(name), tiny=tiny)
+        w = weights.get(name)
+        enc = build_encoder(name, weights=w, tiny=tiny)
+        label = (
+            Path(str(w)).name if w else ("random-init" if get_spec(name).needs_weights else "none")
+        )
         rs = evaluate_encoder(enc, memory, queries, batch_size=batch_size, progress=progress)
         results[name] = rs
-        accs += accuracy(rs, memory_classes)
+        accs += [replace(a, weights=label) for a in accuracy(rs, memory_classes)]
     write_csv(out_dir / "retrieval_accuracy.csv", accs)
     write_csv(out_dir / "queries.csv", [r for rs in results.values() for r in rs])
     write_confusion_csv(out_dir / "confusion.csv", [r for rs in results.values() for r in rs])

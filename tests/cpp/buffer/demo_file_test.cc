@@ -1,5 +1,4 @@
 #include "../../../cpp/src/buffer/demo_file.h"  // private headers of the buffer component
-#include "../../../cpp/src/buffer/hdf5_handle.h"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +6,7 @@
 #include <fstream>
 #include <random>
 
+#include "../../../cpp/src/buffer/hdf5_handle.h"
 #include "buffer_fixtures.h"
 #include "test_support.h"
 
@@ -51,7 +51,8 @@ TEST(DemoFile, RoundTripIsBitExact) {
     EXPECT_TRUE(lazy.obs_pose.empty());
     testing::ExpectSameDemo(d, lazy, /*observations=*/false);
   }
-  EXPECT_THROW(Write(dir.path() / "d0.h5", testing::RandomDemonstration(1)), BufferError);  // never overwrites
+  EXPECT_THROW(Write(dir.path() / "d0.h5", testing::RandomDemonstration(1)),
+               BufferError);  // never overwrites
 }
 
 TEST(DemoFile, TruncatedFileIsCorrupt) {
@@ -133,7 +134,8 @@ TEST(DemoFile, MismatchedShapes) {
     hsize_t dims[2] = {3, 4};
     std::vector<double> rows(12, 0.0);
     hid_t space = H5Screate_simple(2, dims, nullptr);
-    hid_t ds = H5Dcreate2(raw.id, "observations/label", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t ds = H5Dcreate2(raw.id, "observations/label", H5T_IEEE_F64LE, space, H5P_DEFAULT,
+                          H5P_DEFAULT, H5P_DEFAULT);
     H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data());
     H5Dclose(ds);
     H5Sclose(space);

@@ -25,7 +25,8 @@ TEST(FeatureSet, AddBuildsTheRowLayout) {
 }
 
 TEST(FeatureKey, FormatAndValidation) {
-  EXPECT_EQ(FeatureKey("open_clip-ViT-B-32", "0123456789abcdef0123"), "open_clip-ViT-B-32@0123456789ab");
+  EXPECT_EQ(FeatureKey("open_clip-ViT-B-32", "0123456789abcdef0123"),
+            "open_clip-ViT-B-32@0123456789ab");
   EXPECT_THROW(FeatureKey("../evil", "0123456789abcdef"), BufferError);
   EXPECT_THROW(FeatureKey("dino", "short"), BufferError);
   EXPECT_THROW(FeatureKey("", "0123456789abcdef"), BufferError);

@@ -1,9 +1,9 @@
 #include "../../../cpp/src/buffer/file_ops.h"  // private header of the buffer component
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -19,9 +19,11 @@ namespace fs = std::filesystem;
 TEST(FileOps, Sha256KnownVectors) {
   testing::TempDir dir;
   std::ofstream(dir.path() / "abc") << "abc";
-  EXPECT_EQ(Sha256File(dir.path() / "abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256File(dir.path() / "abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   std::ofstream(dir.path() / "empty").close();
-  EXPECT_EQ(Sha256File(dir.path() / "empty"), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256File(dir.path() / "empty"),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_THROW(Sha256File(dir.path() / "missing"), BufferError);
 }
 

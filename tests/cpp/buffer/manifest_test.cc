@@ -69,13 +69,16 @@ TEST(Manifest, Errors) {
   const std::string entry =
       R"({"name": "demo_00000", "file": "demo_00000.h5", "object_id": "a", "object_class": "b", "task": "grasp",
           "split": "train", "num_observations": 3, "image_height": 16, "image_width": 16, "sha256": "SHA"})";
-  BufferError s = ReadError(R"({"format": "rarbot.buffer", "schema_version": 1, "demos": [)" + entry + "]}");
+  BufferError s =
+      ReadError(R"({"format": "rarbot.buffer", "schema_version": 1, "demos": [)" + entry + "]}");
   EXPECT_EQ(s.field(), "demos[0].sha256");
   EXPECT_NE(std::string(s.what()).find("manifest.json"), std::string::npos);
   std::string no_count = entry;
   no_count.replace(no_count.find("\"num_observations\": 3"), 21, "\"num_observations\": -3");
-  EXPECT_EQ(ReadError(R"({"format": "rarbot.buffer", "schema_version": 1, "demos": [)" + no_count + "]}").field(),
-            "demos[0].num_observations");
+  EXPECT_EQ(
+      ReadError(R"({"format": "rarbot.buffer", "schema_version": 1, "demos": [)" + no_count + "]}")
+          .field(),
+      "demos[0].num_observations");
   testing::TempDir empty;
   try {
     Read(empty.path());

@@ -1,5 +1,3 @@
-#include "rarbot/buffer.h"
-
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -11,6 +9,7 @@
 #include <thread>
 
 #include "buffer_fixtures.h"
+#include "rarbot/buffer.h"
 #include "test_support.h"
 
 namespace rarbot {
@@ -75,7 +74,7 @@ TEST(MemoryBuffer, SkipInvalidAndIgnoredFiles) {
   testing::TempDir dir;
   MemoryBuffer b = MemoryBuffer::Create(dir.path());
   for (unsigned i = 0; i < 3; ++i) b.Append(RandomDemonstration(i));
-  fs::resize_file(dir.path() / "demo_00001.h5", 100);        // corrupt one listed file
+  fs::resize_file(dir.path() / "demo_00001.h5", 100);              // corrupt one listed file
   std::ofstream(dir.path() / ".tmp-1-x-demo_00003.h5") << "half";  // a killed writer's leftover
   try {
     MemoryBuffer::Open(dir.path());
@@ -147,14 +146,17 @@ TEST(MemoryBuffer, FeaturesMergeAndErrors) {
   EXPECT_EQ(r.row_demo, (std::vector<std::int32_t>{0, 0, 1, 1, 1, 1}));
   EXPECT_EQ(r.obs[3 * 2], 20.0f);
   EXPECT_EQ(r.bottleneck, (std::vector<float>{0, 0, 0, 20, 20, 20}));
-  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00001", 2, 0)), BufferError);  // 3 observations
-  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00009", 2, 0)), BufferError);  // unknown demo
+  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00001", 2, 0)),
+               BufferError);  // 3 observations
+  EXPECT_THROW(b.WriteFeatures("dino", hash, feats("demo_00009", 2, 0)),
+               BufferError);  // unknown demo
   try {
     b.ReadFeatures("siglip", hash);
     FAIL();
   } catch (const BufferError& e) {
     EXPECT_EQ(e.kind(), Kind::kNotFound);
-    EXPECT_NE(e.expected().find("clip@fedcba987654, dino@0123456789ab"), std::string::npos) << e.what();
+    EXPECT_NE(e.expected().find("clip@fedcba987654, dino@0123456789ab"), std::string::npos)
+        << e.what();
     EXPECT_NE(e.got().find("siglip@0123456789ab"), std::string::npos);
   }
   // Same 12-character prefix, different full hash: refused, never mixed.
@@ -172,7 +174,8 @@ TEST(MemoryBuffer, ConcurrentAppendersGetDistinctNames) {
     if (pid == 0) {
       try {
         MemoryBuffer b = MemoryBuffer::Open(dir.path());
-        for (int i = 0; i < kEach; ++i) b.Append(RandomDemonstration(static_cast<unsigned>(100 * p + i), 8, 8, 2));
+        for (int i = 0; i < kEach; ++i)
+          b.Append(RandomDemonstration(static_cast<unsigned>(100 * p + i), 8, 8, 2));
       } catch (...) {
         _exit(1);
       }
@@ -199,19 +202,23 @@ TEST(MemoryBuffer, KillMidAppendKeepsEarlierDemos) {
     ASSERT_GE(pid, 0);
     if (pid == 0) {
       MemoryBuffer b = MemoryBuffer::Open(dir.path(), OpenOptions{true, false});
-      for (unsigned i = 0;; ++i) b.Append(RandomDemonstration(1000u * static_cast<unsigned>(trial) + i, 64, 64, 16));
+      for (unsigned i = 0;; ++i)
+        b.Append(RandomDemonstration(1000u * static_cast<unsigned>(trial) + i, 64, 64, 16));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20 + gen() % 200));
     kill(pid, SIGKILL);
     waitpid(pid, nullptr, 0);
-    MemoryBuffer o = MemoryBuffer::Open(dir.path(), OpenOptions{false, true});  // all listed demos intact
+    MemoryBuffer o =
+        MemoryBuffer::Open(dir.path(), OpenOptions{false, true});  // all listed demos intact
     for (const DemoEntry& e : o.Entries()) {  // byte-identical to what was appended
       const unsigned seed = static_cast<unsigned>(std::stoul(e.object_id.substr(4)));
       testing::ExpectSameDemo(RandomDemonstration(seed, 64, 64, 16), o.Load(e.name));
     }
-    for (const std::string& f : o.Ignored()) EXPECT_TRUE(f.starts_with(".tmp-") || f.starts_with("demo_")) << f;
+    for (const std::string& f : o.Ignored())
+      EXPECT_TRUE(f.starts_with(".tmp-") || f.starts_with("demo_")) << f;
   }
-  EXPECT_GT(MemoryBuffer::Open(dir.path()).size(), 0u);  // the kills did not all come before any append
+  EXPECT_GT(MemoryBuffer::Open(dir.path()).size(),
+            0u);  // the kills did not all come before any append
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+
 #include "test_robot.h"
 
 namespace rarbot::runtime {
@@ -87,6 +89,32 @@ TEST(Runtime, DisagreementsAreAllNamed) {
     EXPECT_NE(what.find("encoder name 'clip'"), std::string::npos) << what;
     EXPECT_NE(what.find("weights_hash 'ffff'"), std::string::npos) << what;
   }
+}
+
+}  // namespace
+}  // namespace rarbot::runtime
+
+namespace rarbot::runtime {
+namespace {
+
+// A real SIGINT in the middle of an episode (raised from inside a motion command): the loop
+// sees the flag at its next check, the episode ends "interrupted" and the robot is stopped.
+TEST(Runtime, SigintDuringAnEpisodeStopsTheRobot) {
+  class CtrlC : public testing::KinematicRobot {
+   public:
+    MoveResult move_to(const Pose4& target) override {
+      if (++calls == 2) std::raise(SIGINT);
+      return KinematicRobot::move_to(target);
+    }
+    int calls = 0;
+  } robot;
+  ClearInterrupt();
+  auto rt = Make();
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  EXPECT_EQ(r.outcome, Outcome::kInterrupted) << r.detail;
+  EXPECT_EQ(robot.stops, 1);
+  EXPECT_EQ(robot.calls, 2);
+  ClearInterrupt();
 }
 
 }  // namespace

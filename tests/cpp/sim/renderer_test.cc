@@ -113,8 +113,14 @@ TEST(Renderer, DumpFrameForBackendComparison) {
   if (!dump) GTEST_SKIP() << "helper of EglAndOsmesaAgree";
   World world(testing::TestBox());
   world.Reset(5);
-  Renderer r(world);
-  const RgbdImage im = r.RenderWrist(world);
+  RgbdImage im;
+  try {
+    Renderer r(world);
+    im = r.RenderWrist(world);
+  } catch (const std::runtime_error& e) {
+    std::ofstream(std::string(dump) + ".err") << e.what();
+    throw;
+  }
   std::ofstream out(dump, std::ios::binary);
   out.write(reinterpret_cast<const char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
   out.write(reinterpret_cast<const char*>(im.depth.data()), static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
@@ -125,7 +131,11 @@ RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string cmd = "RARBOT_GL=" + backend + " RARBOT_RENDER_DUMP=" + file.string() + " '" + self +
                           "' --gtest_filter=Renderer.DumpFrameForBackendComparison > /dev/null 2>&1";
-  EXPECT_EQ(rarbot::testing::RunCommand(cmd), 0) << cmd;
+  if (rarbot::testing::RunCommand(cmd) != 0) {
+    std::ifstream err(file.string() + ".err");
+    std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+    throw std::runtime_error(message.empty() ? "child failed: " + cmd : message);
+  }
   RgbdImage im(128, 128);
   std::ifstream in(file, std::ios::binary);
   in.read(reinterpret_cast<char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
@@ -137,7 +147,15 @@ RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path
 TEST(Renderer, EglAndOsmesaAgree) {
   rarbot::testing::TempDir dir;
   const RgbdImage egl = FrameFromChild("egl", dir.path() / "egl.bin");
-  const RgbdImage osmesa = FrameFromChild("osmesa", dir.path() / "osmesa.bin");
+  RgbdImage osmesa;
+  try {
+    osmesa = FrameFromChild("osmesa", dir.path() / "osmesa.bin");
+  } catch (const std::runtime_error& e) {
+    // Only the documented MuJoCo 2.2.2 + libglvnd limitation may skip; anything else fails.
+    const std::string what = e.what();
+    if (what.find("libglvnd") != std::string::npos) GTEST_SKIP() << "OSMesa unavailable here: " << what;
+    FAIL() << what;
+  }
   std::set<int> values(osmesa.rgb.begin(), osmesa.rgb.end());
   EXPECT_GT(values.size(), 20u) << "the OSMesa frame is blank";
   int differing = 0, max_diff = 0;

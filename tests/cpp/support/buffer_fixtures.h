@@ -10,7 +10,8 @@
 
 namespace rarbot::testing {
 
-inline Demonstration RandomDemonstration(unsigned seed, int h = 16, int w = 16, int n = 4, int t = 6) {
+inline Demonstration RandomDemonstration(unsigned seed, int h = 16, int w = 16, int n = 4,
+                                         int t = 6) {
   std::mt19937 gen(seed);
   std::uniform_int_distribution<int> byte(0, 255);
   std::uniform_real_distribution<float> depth(0.1f, 1.0f);
@@ -48,7 +49,8 @@ inline Demonstration RandomDemonstration(unsigned seed, int h = 16, int w = 16, 
 }
 
 // Field-by-field, bit-exact comparison (EXPECTs name the field).
-inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b, bool observations = true) {
+inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b,
+                           bool observations = true) {
   EXPECT_EQ(a.object_id, b.object_id);
   EXPECT_EQ(a.object_class, b.object_class);
   EXPECT_EQ(a.task, b.task);

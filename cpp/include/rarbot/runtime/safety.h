@@ -47,6 +47,8 @@ Pose4 ClipStep(const Pose4& d, double max_step_m, double max_step_rad);
 // ---- interrupt: SIGINT sets a lock-free atomic flag, the loops poll it every step ----
 // Installs the SIGINT handler (idempotent); returns false if sigaction failed.
 bool InstallSigintHandler();
+// Whether the handler is installed (by anyone: an outer caller keeps it across episodes).
+bool SigintHandlerInstalled();
 // Restores the handler that was active before InstallSigintHandler.
 void RestoreSigintHandler();
 bool InterruptRequested();

@@ -1,0 +1,179 @@
+#include "rarbot/sim/collection.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mujoco/mujoco.h>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "mjcf_builder.h"
+#include "rarbot/buffer_schema.h"
+#include "rarbot/sim/sim_robot.h"
+
+namespace rarbot::sim {
+namespace {
+
+double Gaussian(mjcf::Rng& rng) {
+  // Box-Muller on the deterministic generator (std::normal_distribution differs by library).
+  const double u1 = std::max(rng.Uniform(0, 1), 1e-300), u2 = rng.Uniform(0, 1);
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+// The gripper carries the held object and the particles rigidly while poses are visited.
+struct Carried {
+  int qpos = -1;  // free joint address
+  SE3 in_gripper;
+};
+
+void SetFreePose(mjData* d, int qpos, const SE3& T) {
+  const Eigen::Quaterniond q(T.linear());
+  d->qpos[qpos + 0] = T.translation().x();
+  d->qpos[qpos + 1] = T.translation().y();
+  d->qpos[qpos + 2] = T.translation().z();
+  d->qpos[qpos + 3] = q.w();
+  d->qpos[qpos + 4] = q.x();
+  d->qpos[qpos + 5] = q.y();
+  d->qpos[qpos + 6] = q.z();
+}
+
+}  // namespace
+
+std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, std::uint64_t seed,
+                               const PoseSampler& s) {
+  if (count < 0) throw std::invalid_argument("SamplePoses: count must be >= 0");
+  mjcf::Rng rng(mjcf::HashCombine(seed, "collection-poses"));
+  const double hx = world.table_half_x() - s.table_margin, hy = world.table_half_y() - s.table_margin;
+  const double th = world.table_height();
+  const double z_lo = b.z + s.min_height_above_bottleneck, z_hi = th + s.max_height;
+  if (!(z_hi > z_lo))
+    throw std::invalid_argument("SamplePoses: max_height is below the bottleneck height; nothing to sample");
+  std::vector<Pose4> out;
+  out.reserve(count);
+  for (int i = 0; i < count; ++i) {
+    Pose4 p;
+    if (rng.Uniform(0, 1) < s.near_fraction) {
+      p = {b.x + s.near_sigma_xy * Gaussian(rng), b.y + s.near_sigma_xy * Gaussian(rng),
+           b.z + s.near_sigma_z * Gaussian(rng), WrapAngle(b.theta + s.near_sigma_theta * Gaussian(rng))};
+    } else {
+      p = {rng.Uniform(-hx, hx), rng.Uniform(-hy, hy), rng.Uniform(z_lo, z_hi),
+           WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range))};
+    }
+    p.x = std::clamp(p.x, -hx, hx);
+    p.y = std::clamp(p.y, -hy, hy);
+    p.z = std::clamp(p.z, z_lo, z_hi);
+    out.push_back(p);
+  }
+  return out;
+}
+
+CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,
+                               const CollectionProgress& progress) {
+  if (config.observations < 1)
+    throw std::invalid_argument("collection: observations must be >= 1, got " + std::to_string(config.observations));
+  const std::string who = "collection of '" + object.name + "'";
+  auto world = std::make_shared<World>(object);
+  const ObjectPlacement placement = world->Reset(config.seed);
+  auto renderer = std::make_shared<Renderer>(*world);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;  // streamed gripper commands: the recorded demo replays identically
+  SimRobot robot(world, renderer, rc);
+
+  const Pose4 b = BottleneckInWorld(*world);
+  const MoveResult to_b = robot.move_to(b);
+  if (!to_b.ok) throw std::runtime_error(who + ": moving to the bottleneck " + std::to_string(b.x) + ", " +
+                                         std::to_string(b.y) + ", " + std::to_string(b.z) + " failed: " + to_b.reason);
+  CollectionResult result;
+  Demonstration& demo = result.demo;
+  demo.object_id = object.name;
+  demo.object_class = object.object_class;
+  demo.task = object.task;
+  demo.split = object.split;
+  demo.bottleneck_pose = b;
+  demo.bottleneck = renderer->RenderWrist(*world);
+  const SE3 object_before = world->ObjectPose();
+
+  // Save the full physics state; visit the poses kinematically; restore.
+  mjModel* m = world->model();
+  mjData* d = world->data();
+  mjData* saved = mj_makeData(m);
+  mj_copyData(saved, m, d);
+  const SE3 T_WE0 = world->GripperPose();
+  std::vector<Carried> carried;
+  for (int bid = 1; bid < m->nbody; ++bid) {
+    const char* name = mj_id2name(m, mjOBJ_BODY, bid);
+    if (!name) continue;
+    const std::string n(name);
+    if (n != kHeldBody && n.rfind("particle_", 0) != 0) continue;
+    if (m->body_jntnum[bid] != 1 || m->jnt_type[m->body_jntadr[bid]] != mjJNT_FREE) continue;
+    carried.push_back({m->jnt_qposadr[m->body_jntadr[bid]], T_WE0.inverse() * world->BodyPose(n)});
+  }
+
+  const std::vector<Pose4> poses = SamplePoses(*world, b, config.observations, config.seed, config.sampler);
+  const int H = demo.bottleneck.height, W = demo.bottleneck.width;
+  const std::size_t npix = static_cast<std::size_t>(H) * W;
+  demo.obs_rgb.resize(poses.size() * npix * 3);
+  demo.obs_depth.resize(poses.size() * npix);
+  demo.obs_pose = poses;
+  demo.obs_label.resize(poses.size());
+  RgbdImage img(H, W);
+  const int wrist = world->CameraId(kWristCamera);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const SE3 T = EndEffectorToSE3(poses[i]);
+    world->TeleportGripper(T);
+    for (const Carried& c : carried) SetFreePose(d, c.qpos, T * c.in_gripper);
+    renderer->RenderInto(*world, wrist, img);
+    std::copy(img.rgb.begin(), img.rgb.end(), demo.obs_rgb.begin() + i * npix * 3);
+    std::copy(img.depth.begin(), img.depth.end(), demo.obs_depth.begin() + i * npix);
+    demo.obs_label[i] = DisplacementInEndEffector(poses[i], b);
+    if (progress && (i % 50 == 49 || i + 1 == poses.size())) progress(static_cast<int>(i + 1), static_cast<int>(poses.size()));
+  }
+  result.collect_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  mj_copyData(d, m, saved);
+  mj_deleteData(saved);
+  mj_forward(m, d);
+
+  const double drift = (world->ObjectPose().translation() - object_before.translation()).norm();
+  if (drift > config.max_object_drift) {
+    std::ostringstream s;
+    s << who << ": the object moved " << drift << " m during collection (limit " << config.max_object_drift << " m)";
+    throw std::runtime_error(s.str());
+  }
+
+  // Back at b^W: the expert demonstrates; its trajectory is what replay will stream.
+  const RecordedDemo rec = RecordDemonstration(robot, {}, config.demo_settle);
+  if (!rec.result.motion.ok) throw std::runtime_error(who + ": demonstration motion failed: " + rec.result.motion.reason);
+  result.status = rec.result.status;
+  demo.traj_twist = rec.trajectory.twist;
+  demo.traj_gripper = rec.trajectory.gripper;
+  demo.dt = rec.trajectory.dt;
+  nlohmann::json attrs = {
+      {"placement", {placement.x, placement.y, placement.theta}},
+      {"seed", config.seed},
+      {"observations", config.observations},
+      {"pose_reaching", "kinematic (gripper pose set directly, no physics step)"},
+      {"demo_success", rec.result.status.success},
+      {"demo_detail", rec.result.status.detail},
+      {"collect_seconds", result.collect_seconds},
+  };
+  demo.attributes_json = attrs.dump();
+  return result;
+}
+
+std::vector<std::string> CollectToBuffer(const std::vector<ObjectSpec>& objects, const std::filesystem::path& dir,
+                                         const CollectionConfig& config,
+                                         const std::function<void(const std::string&, int, int)>& progress) {
+  MemoryBuffer buffer = std::filesystem::exists(dir / std::string(schema::kManifestName)) ? MemoryBuffer::Open(dir) : MemoryBuffer::Create(dir);
+  std::vector<std::string> names;
+  for (const ObjectSpec& o : objects) {
+    const CollectionResult r = CollectObject(o, config, [&](int done, int total) {
+      if (progress) progress(o.name, done, total);
+    });
+    names.push_back(buffer.Append(r.demo));
+  }
+  return names;
+}
+
+}  // namespace rarbot::sim

@@ -1,0 +1,32 @@
+"""Closed-loop alignment in simulation (Algorithm 2): success within 5 mm / 2 degrees of b^W."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", required=True, help="models/<name> (manifest.json + model.ts)")
+    parser.add_argument("--buffer", required=True, help="memory buffer with the demonstrations")
+    parser.add_argument("--splits", nargs="+", default=["train", "intra"])
+    parser.add_argument(
+        "--trials", type=int, default=10, help="object placements per demonstration"
+    )
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--max-iterations", type=int, default=10)
+    parser.add_argument("--out", help="write the summary JSON here")
+
+
+def main(args: argparse.Namespace) -> int:
+    from rarbot.align.evaluate import evaluate_in_sim
+
+    res = evaluate_in_sim(
+        args.model, args.buffer, tuple(args.splits), args.trials, args.seed, args.max_iterations
+    )
+    text = json.dumps(res, indent=2)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    return 0

@@ -1,0 +1,79 @@
+// Algorithm 1 in simulation: labels are d^E of the visited poses, poses cover the protocol's
+// start region, the object is not disturbed, the demonstration is written to a real buffer and
+// the same seed gives the same first observation bytes.
+#include "rarbot/sim/collection.h"
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace rarbot::sim {
+namespace {
+
+TEST(Collection, SamplerCoversTheStartRegionAndIsDeterministic) {
+  const Catalog c = Catalog::Procedural(0);
+  World w(c.Get("can_train_0"));
+  w.Reset(0);
+  const Pose4 b = BottleneckInWorld(w);
+  const auto a = SamplePoses(w, b, 2000, 5), a2 = SamplePoses(w, b, 2000, 5);
+  ASSERT_EQ(a.size(), 2000u);
+  EXPECT_EQ(a, a2);
+  double max_z = 0, max_x = 0;
+  int near = 0;
+  for (const Pose4& p : a) {
+    max_z = std::max(max_z, p.z - w.table_height());
+    max_x = std::max(max_x, std::abs(p.x));
+    near += (p.Translation() - b.Translation()).norm() < 0.08;
+    EXPECT_GE(p.z, b.z - 0.05 - 1e-12);
+  }
+  EXPECT_GT(max_z, 0.65);                       // reaches the 70 cm start height
+  EXPECT_GT(max_x, 0.8 * w.table_half_x());     // and the table's edge
+  EXPECT_GT(near, 700);                         // denser near the bottleneck
+}
+
+TEST(Collection, CollectsLabelledObservationsAndWritesTheBuffer) {
+  const Catalog c = Catalog::Procedural(0);
+  CollectionConfig cfg;
+  cfg.observations = 6;
+  cfg.seed = 3;
+  cfg.demo_settle = 0.1;
+  const CollectionResult r = CollectObject(c.Get("can_train_0"), cfg);
+  const Demonstration& d = r.demo;
+  ASSERT_EQ(d.num_observations(), 6u);
+  EXPECT_TRUE(r.status.success) << r.status.detail;
+  for (std::size_t i = 0; i < d.num_observations(); ++i) {
+    const Pose4 back = ApplyDisplacement(d.obs_pose[i], d.obs_label[i]);
+    EXPECT_NEAR(back.x, d.bottleneck_pose.x, 1e-9);
+    EXPECT_NEAR(back.z, d.bottleneck_pose.z, 1e-9);
+  }
+  EXPECT_GT(d.num_steps(), 20u);
+  EXPECT_DOUBLE_EQ(d.dt, 0.05);
+  // Different poses give different pictures.
+  const std::size_t n = static_cast<std::size_t>(d.height()) * d.width() * 3;
+  EXPECT_FALSE(std::equal(d.obs_rgb.begin(), d.obs_rgb.begin() + n, d.obs_rgb.begin() + n));
+
+  // Same seed, same first observation bytes.
+  const CollectionResult r2 = CollectObject(c.Get("can_train_0"), cfg);
+  EXPECT_TRUE(std::equal(d.obs_rgb.begin(), d.obs_rgb.begin() + n, r2.demo.obs_rgb.begin()));
+  EXPECT_EQ(d.obs_pose, r2.demo.obs_pose);
+
+  rarbot::testing::TempDir dir;
+  MemoryBuffer buffer = MemoryBuffer::Create(dir.path() / "buf");
+  const std::string name = buffer.Append(d);
+  const Demonstration loaded = MemoryBuffer::Open(dir.path() / "buf").Load(name);
+  EXPECT_EQ(loaded.object_id, "can_train_0");
+  EXPECT_EQ(loaded.obs_rgb, d.obs_rgb);
+  EXPECT_EQ(loaded.num_steps(), d.num_steps());
+}
+
+TEST(Collection, HeldObjectsTravelWithTheGripper) {
+  const Catalog c = Catalog::Procedural(0);
+  CollectionConfig cfg;
+  cfg.observations = 3;
+  cfg.demo_settle = 0.1;
+  const CollectionResult r = CollectObject(c.Get("toaster_train_0"), cfg);
+  EXPECT_TRUE(r.status.success) << r.status.detail;  // the slice was still held after collection
+}
+
+}  // namespace
+}  // namespace rarbot::sim
