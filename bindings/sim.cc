@@ -167,6 +167,7 @@ void BindSim(py::module_& m) {
       .def_readwrite("table_half_y", &WorldConfig::table_half_y)
       .def_readwrite("table_fill", &WorldConfig::table_fill)
       .def_readwrite("wrist_camera", &WorldConfig::wrist_camera)
+      .def_readwrite("wrist_camera_offset", &WorldConfig::wrist_camera_offset, "Wrist camera origin in E (m).")
       .def_readwrite("third_person_camera", &WorldConfig::third_person_camera)
       .def_readwrite("physics_dt", &WorldConfig::physics_dt)
       .def_readwrite("gripper", &WorldConfig::gripper)
@@ -216,6 +217,8 @@ void BindSim(py::module_& m) {
       .def_property_readonly("gripper_command", &World::GripperCommand)
       .def_property_readonly("gripper_opening", &World::GripperOpening)
       .def("start_pose", &World::StartPose)
+      .def("camera_pose", [](const World& w, const std::string& c) { return Matrix(w.CameraPose(c)); },
+           py::arg("camera"), "4x4 pose of a MuJoCo camera frame (x right, y up, looking along -z).")
       .def_property_readonly("has_object", &World::has_object)
       .def_property_readonly("has_held", &World::has_held)
       .def("object_pose", &World::ObjectPose4, "4-DoF pose (x, y, z, yaw) of the object frame.")

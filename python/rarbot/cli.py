@@ -21,6 +21,7 @@ VERBS: dict[str, str] = {
     "sim": "rarbot.sim.cli",
     "collect": "rarbot.sim.collect",
     "eval": "rarbot.eval.cli",
+    "buffer-info": "rarbot.buffer.cli",
 }
 
 

@@ -106,3 +106,21 @@ def test_empty_buffer_and_no_training_demos(tmp_path):
     assert [d.split for d in loaded] == ["train", "intra"] and all(d.sha256 for d in loaded)
     with pytest.raises(D.AlignDataError, match="to train on"):
         D.make_splits([loaded[1]], ["train"], ["intra"], 0.0, 0.1, 0)
+
+
+def test_theta_encoding_has_no_seam_at_pi():
+    import torch
+
+    from rarbot.align.model import decode
+
+    labels = np.array(
+        [[0.01, 0.02, 0.03, np.pi - 1e-3], [0.0, 0.0, 0.0, -np.pi + 1e-3], [0.1, -0.1, 0.2, 0.5]]
+    )
+    st = D.LabelStats.fit(labels)
+    y = st.encode(labels)
+    assert y.shape == (3, 5)
+    # the targets of +-(pi - eps) are neighbours, not 2 pi apart
+    assert np.linalg.norm(y[0, 3:] - y[1, 3:]) < 3e-3
+    np.testing.assert_allclose(st.decode(y), labels, atol=1e-12)
+    t = decode(torch.tensor(y, dtype=torch.float64), torch.tensor(st.mean), torch.tensor(st.std))
+    np.testing.assert_allclose(t.numpy(), labels, atol=1e-9)

@@ -278,6 +278,7 @@ def _append_many(path: str, seed: int, n: int) -> None:
         b.append(random_demonstration(seed * 100 + i, height=8, width=8, num_observations=2))
 
 
+@pytest.mark.slow  # three fresh interpreters importing rarbot
 def test_concurrent_appenders(tmp_path):
     MemoryBuffer.create(tmp_path)
     ctx = mp.get_context("spawn")
@@ -327,3 +328,16 @@ def test_schema_header_mirrors_constants():
     assert checked > 40
     assert re.findall(r'"(\w+)"', header.split("kSplits[]")[1].split(";")[0]) == list(C.SPLITS)
     assert re.findall(r'"(\w+)"', header.split("kTasks[]")[1].split(";")[0]) == list(C.TASKS)
+
+
+def test_buffer_info_cli(tmp_path, capsys):
+    from rarbot.cli import main
+
+    make_buffer(tmp_path, n=2)
+    assert main(["buffer-info", str(tmp_path), "--verify"]) == 0
+    out = capsys.readouterr().out
+    assert "2 demonstrations" in out and "demo_00001" in out and "splits: train=2" in out
+    (tmp_path / "demo_00000.h5").write_bytes(b"junk")
+    assert main(["buffer-info", str(tmp_path)]) == 1
+    assert main(["buffer-info", str(tmp_path), "--skip-invalid"]) == 1
+    assert "INVALID demo_00000.h5" in capsys.readouterr().out

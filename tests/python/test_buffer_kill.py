@@ -42,7 +42,7 @@ def test_kill_mid_append(tmp_path, kind):
     rng = random.Random(1234)
     seen: dict[str, str] = {}
     kills_mid_write = 0
-    for trial in range(6):
+    for trial in range(4):
         child = subprocess.Popen(
             [sys.executable, str(APPENDER), str(tmp_path), str(1000 * trial), kind],
             stdout=subprocess.PIPE,

@@ -99,7 +99,10 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
   const int offh = std::max(c.wrist_camera.height, c.third_person_camera.height);
   const double half_open = g.max_opening / 2;
   const double pad_half_thick = 0.006;
-  const double start_z = th + c.start_height;
+  // Start pose: the wrist camera (offset o in E) over the table centre. With the gripper down
+  // at yaw 0, R_WE = diag(1, -1, -1), so the camera is at E + (o_x, -o_y, -o_z).
+  const Vec3& o = c.wrist_camera_offset;
+  const double start_x = -o.x(), start_y = o.y(), start_z = th + c.start_height + o.z();
   const Vec3 third_pos(0.75, -0.75, th + 0.65);
   const Vec3 third_target(0, 0, th + 0.08);
 
@@ -162,7 +165,7 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
 
   // Mocap target and the free gripper welded to it (same initial pose, so the weld's
   // reference relative pose is the identity).
-  const std::string start_pos = Vec(0, 0, start_z);
+  const std::string start_pos = Vec(start_x, start_y, start_z);
   const std::string down_quat = "0 1 0 0";  // rotation by pi about x: gripper points down
   x << "    <body name=\"gripper_target\" mocap=\"true\" pos=\"" << start_pos << "\" quat=\""
     << down_quat << "\"/>\n"
@@ -173,8 +176,11 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << "\" pos=\"0 0 -0.02\" mass=\"" << Num(g.palm_mass) << "\" material=\"gripper_metal\"/>\n"
     << "      <geom name=\"gripper_mount\" type=\"cylinder\" size=\"0.03 0.04\" pos=\"0 0 -0.08\" mass=\"0.01\""
        " material=\"gripper_metal\" contype=\"0\" conaffinity=\"0\"/>\n"
-    << "      <camera name=\"wrist\" pos=\"0 0 0\" quat=\"0 1 0 0\" fovy=\"" << Num(c.wrist_camera.fovy_deg)
-    << "\"/>\n"
+    << "      <geom name=\"gripper_camera_mount\" type=\"box\" size=\"0.015 " << Num(std::max(0.0, std::abs(o.y()) - 0.025) / 2 + 0.012)
+    << " 0.012\" pos=\"" << Vec(o.x(), o.y() / 2 + (o.y() >= 0 ? 0.006 : -0.006), o.z() - 0.012)
+    << "\" mass=\"0.01\" material=\"gripper_metal\" contype=\"0\" conaffinity=\"0\"/>\n"
+    << "      <camera name=\"wrist\" pos=\"" << Vec(o.x(), o.y(), o.z()) << "\" quat=\"0 1 0 0\" fovy=\""
+    << Num(c.wrist_camera.fovy_deg) << "\"/>\n"
     << "      <site name=\"gripper_tcp\" pos=\"0 0 " << Num(g.finger_length * 0.7)
     << "\" size=\"0.004\" rgba=\"1 0 0 0\"/>\n";
   for (int side = 0; side < 2; ++side) {
@@ -443,7 +449,15 @@ double World::FingerSpeed() const {
   return std::max(std::abs(data_->qvel[model_->jnt_dofadr[left_joint_]]),
                   std::abs(data_->qvel[model_->jnt_dofadr[right_joint_]]));
 }
-Pose4 World::StartPose() const { return {0.0, 0.0, config_.table_height + config_.start_height, 0.0}; }
+Pose4 World::StartPose() const {
+  const Vec3& o = config_.wrist_camera_offset;
+  return {-o.x(), o.y(), config_.table_height + config_.start_height + o.z(), 0.0};
+}
+
+SE3 World::CameraPose(const std::string& camera) const {
+  const int c = CameraId(camera);
+  return FromMjPose(data_->cam_xpos + 3 * c, data_->cam_xmat + 9 * c);
+}
 
 SE3 World::ObjectPose() const {
   if (!has_object_) throw std::logic_error("sim::World: the scene has no object");

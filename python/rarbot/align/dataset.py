@@ -229,9 +229,22 @@ class LabelStats:
 
     @staticmethod
     def fit(labels: np.ndarray) -> LabelStats:
+        """Mean/std of x, y, z; theta is encoded as (sin, cos) and keeps mean 0, std 1."""
         if len(labels) == 0:
             raise AlignDataError("no training pairs: expected at least one labelled observation")
-        return LabelStats(labels.mean(0), np.maximum(labels.std(0), 1e-6))
+        mean, std = labels.mean(0), np.maximum(labels.std(0), 1e-6)
+        mean[3], std[3] = 0.0, 1.0
+        return LabelStats(mean, std)
+
+    def encode(self, labels: np.ndarray) -> np.ndarray:
+        """d^E [N,4] -> training targets [N,5]: normalised x, y, z, then sin, cos of theta."""
+        xyz = (labels[:, :3] - self.mean[:3]) / self.std[:3]
+        return np.column_stack([xyz, np.sin(labels[:, 3]), np.cos(labels[:, 3])])
+
+    def decode(self, y: np.ndarray) -> np.ndarray:
+        """Inverse of encode (numpy twin of rarbot.align.model.decode)."""
+        xyz = y[:, :3] * self.std[:3] + self.mean[:3]
+        return np.column_stack([xyz, np.arctan2(y[:, 3], y[:, 4])])
 
     def to_dict(self) -> dict:
         return {"mean": self.mean.tolist(), "std": self.std.tolist()}

@@ -12,10 +12,10 @@ Preprocessing and label de-normalisation are inside the module.
   brings depth to the range of the features, an MLP -> 4 normalised outputs.
 - CompactAlignmentNetwork: a small CNN trained from scratch on goal + live stacked (8 channels).
 
-theta: labels are wrapped into [-pi, pi) and then normalised like x, y, z. The displacements the
-alignment sees are small angles (starts within a few tens of degrees of the bottleneck), far from
-the +-pi seam, so a single normalised output has no discontinuity in practice and keeps the
-network's output directly in radians after de-normalisation.
+theta: the network predicts (sin theta, cos theta) and the module returns atan2 of them, so there
+is no discontinuity at +-pi (collected starts can be yawed by more than 90 degrees from b^W);
+x, y, z are normalised with training-set mean and std. The heads have NUM_OUTPUTS = 5 raw outputs
+(x, y, z normalised, sin, cos); forward() returns the 4 physical values.
 """
 
 from __future__ import annotations
@@ -40,6 +40,16 @@ def _check_inputs(rgb: torch.Tensor, depth: torch.Tensor, h: int, w: int, what: 
         )
     if not bool(torch.isfinite(depth).all()):
         raise RuntimeError("depth_" + what + ": contains NaN or Inf")
+
+
+NUM_OUTPUTS = 5  # x, y, z (normalised), sin(theta), cos(theta)
+
+
+def decode(y: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+    """Raw head outputs [B,5] -> d^E [B,4] in metres and radians."""
+    xyz = y[:, :3] * std[:3] + mean[:3]
+    theta = torch.atan2(y[:, 3], y[:, 4])
+    return torch.cat([xyz, theta.unsqueeze(1)], dim=1)
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int, dropout: float) -> nn.Sequential:
@@ -78,13 +88,13 @@ class FrozenImageEncoder(nn.Module):
 
 
 class AlignHead(nn.Module):
-    """[features(live) | features(goal)] standardised -> MLP -> normalised d^E."""
+    """[features(live) | features(goal)] standardised -> MLP -> raw outputs (see NUM_OUTPUTS)."""
 
     def __init__(self, feature_dim: int, hidden: list[int], dropout: float):
         super().__init__()
         self.register_buffer("in_mean", torch.zeros(2 * feature_dim))
         self.register_buffer("in_std", torch.ones(2 * feature_dim))
-        self.net = mlp(2 * feature_dim, hidden, 4, dropout)
+        self.net = mlp(2 * feature_dim, hidden, NUM_OUTPUTS, dropout)
 
     def set_input_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
         self.in_mean.copy_(mean)
@@ -123,7 +133,7 @@ class FrozenAlignmentNetwork(nn.Module):
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
-        return y * self.label_std + self.label_mean
+        return decode(y, self.label_mean, self.label_std)
 
 
 class CompactAlignmentNetwork(nn.Module):
@@ -145,7 +155,7 @@ class CompactAlignmentNetwork(nn.Module):
         side = image_size
         for _ in channels:
             side = (side + 1) // 2
-        self.head = mlp(c * side * side, hidden, 4, dropout)
+        self.head = mlp(c * side * side, hidden, NUM_OUTPUTS, dropout)
         self.register_buffer("depth_mean", torch.tensor(0.5))
         self.register_buffer("depth_std", torch.tensor(0.2))
         self.register_buffer("label_mean", torch.zeros(4))
@@ -187,7 +197,7 @@ class CompactAlignmentNetwork(nn.Module):
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
-        return y * self.label_std + self.label_mean
+        return decode(y, self.label_mean, self.label_std)
 
 
 def build_network(cfg, seed: int | None = None, skip_weights: bool = False):

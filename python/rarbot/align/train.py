@@ -1,4 +1,4 @@
-"""Training of the alignment network (paper Sec. III-C-2): MSE on normalised d^E over pairs
+"""Training of the alignment network (paper Sec. III-C-2): MSE on normalised d^E (theta as sin, cos) over pairs
 (o_i, o_b) of the same demonstration; validation on held-out poses and held-out objects in
 physical units; early stopping; checkpoint + TorchScript export + learning curve."""
 
@@ -141,7 +141,7 @@ def train_alignment(
     net.label_std.copy_(torch.tensor(stats.std, dtype=torch.float32))
     frozen = cfg.model.backbone != "compact-cnn"
     y = {
-        k: torch.tensor((D.gather_labels(demos, v) - stats.mean) / stats.std, dtype=torch.float32)
+        k: torch.tensor(stats.encode(D.gather_labels(demos, v)).reshape(-1, 5), dtype=torch.float32)
         for k, v in idx.splits.items()
     }
 
@@ -191,7 +191,7 @@ def train_alignment(
         outs = [
             forward(batch_inputs(split, np.arange(s, min(n, s + 256)))) for s in range(0, n, 256)
         ]
-        return torch.cat(outs).numpy() if outs else np.zeros((0, 4), np.float32)
+        return torch.cat(outs).numpy() if outs else np.zeros((0, 5), np.float32)
 
     def loss_of(split: str) -> float | None:
         if len(idx[split]) == 0:
@@ -199,7 +199,7 @@ def train_alignment(
         return float(F.mse_loss(torch.from_numpy(predict(split)), y[split]))
 
     def physical(split: str) -> dict:
-        pred = predict(split).astype(np.float64) * stats.std + stats.mean
+        pred = stats.decode(predict(split).astype(np.float64))
         return D.error_summary(pred, D.gather_labels(demos, idx[split]))
 
     params = [p for p in model.parameters() if p.requires_grad]

@@ -61,8 +61,9 @@ def run_scripted_episode(
         pose = robot.ee_pose()
         error = ((pose.x - bottleneck.x) ** 2 + (pose.y - bottleneck.y) ** 2 + (pose.z - bottleneck.z) ** 2) ** 0.5
         robot.wait(hold_s)  # the bottleneck view
-        robot.set_gripper(1.0)
-        robot.set_gripper(0.0)
+        if not world.has_held:  # a held object (cup, bread, cap) stays in the gripper
+            robot.set_gripper(1.0)
+            robot.set_gripper(0.0)
         back = robot.move_to(start)
         if not back.ok and not failure:
             failure = back.reason

@@ -91,5 +91,13 @@ TEST(Safety, SigintSetsTheFlag) {
   EXPECT_FALSE(InterruptRequested());
 }
 
+TEST(Safety, OuterHandlerIsKeptAcrossInstalls) {
+  ASSERT_TRUE(InstallSigintHandler());
+  EXPECT_TRUE(SigintHandlerInstalled());
+  EXPECT_TRUE(InstallSigintHandler());  // idempotent
+  RestoreSigintHandler();
+  EXPECT_FALSE(SigintHandlerInstalled());
+}
+
 }  // namespace
 }  // namespace rarbot::runtime

@@ -58,15 +58,16 @@ TEST(Renderer, DepthIsMetricPerPixel) {
   world.Reset(0);
   Renderer renderer(world, GlBackend::kEgl);
   const RgbdImage im = renderer.RenderWrist(world);
-  const SE3 T_WC = world.GripperPose();  // camera = E frame (looking along +z_E)
+  const SE3 T_WC = world.CameraPose(kWristCamera);  // MuJoCo camera frame: x right, y up, looks along -z
+  EXPECT_NEAR(T_WC.translation().z() - world.table_height(), 0.70, 2e-3);
+  EXPECT_NEAR(T_WC.translation().head<2>().norm(), 0.0, 2e-3);  // over the table centre
   const double f = 0.5 * im.height / std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
   int table_pixels = 0, floor_pixels = 0;
   double worst = 0;
   for (int r = 0; r < im.height; ++r) {
     for (int c = 0; c < im.width; ++c) {
-      // Ray through the pixel centre in E: x_E right in the image? E is the camera rotated by pi
-      // about x, so image right = +x_E and image down = +y_E.
-      const Vec3 ray_e((c + 0.5 - im.width / 2.0) / f, (r + 0.5 - im.height / 2.0) / f, 1.0);
+      // Ray through the pixel centre (row 0 at the top), unit length along the optical axis.
+      const Vec3 ray_e((c + 0.5 - im.width / 2.0) / f, -(r + 0.5 - im.height / 2.0) / f, -1.0);
       const Vec3 ray_w = T_WC.linear() * ray_e;
       const Vec3 o = T_WC.translation();
       const double t_table = (world.table_height() - o.z()) / ray_w.z();

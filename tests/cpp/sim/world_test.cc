@@ -36,9 +36,15 @@ TEST(World, StartPoseIs70cmAboveTheTableGripperDown) {
   World world(TestBox());
   world.Reset(1);
   const Pose4 ee = world.EePose();
-  EXPECT_NEAR(ee.x, 0.0, 2e-3);
-  EXPECT_NEAR(ee.y, 0.0, 2e-3);
+  const Pose4 start = world.StartPose();
+  EXPECT_NEAR(ee.x, start.x, 2e-3);
+  EXPECT_NEAR(ee.y, start.y, 2e-3);
   EXPECT_NEAR(ee.z, world.table_height() + 0.70, 2e-3);
+  // The wrist camera is 70 cm above the table centre.
+  const Vec3 cam = world.CameraPose(kWristCamera).translation();
+  EXPECT_NEAR(cam.x(), 0.0, 2e-3);
+  EXPECT_NEAR(cam.y(), 0.0, 2e-3);
+  EXPECT_NEAR(cam.z(), world.table_height() + 0.70, 2e-3);
   EXPECT_NEAR(ee.theta, 0.0, 1e-2);
   const SE3 T = world.GripperPose();
   EXPECT_NEAR(T.linear().col(2).z(), -1.0, 1e-3);  // +z_E points down

@@ -6,9 +6,11 @@
 // the table is centred on the world origin. The gripper body "gripper" IS the end-effector
 // frame E (its +z points down towards the fingertips, T_WE = T_WY * GripperDown()); its origin
 // is at the finger base, the fingertips are `finger_length` further along +z_E. The wrist
-// camera "wrist" sits at the E origin looking along +z_E (MuJoCo cameras look along -z, so
-// the camera is E rotated by pi about x). ee_pose() at episode start is (0, 0,
-// table_height + start_height, 0), from where the wrist camera sees the whole table.
+// camera "wrist" sits at `wrist_camera_offset` in E (beside the palm, off the finger line, so
+// that a held cup or bread slice does not fill its view) looking along +z_E (MuJoCo cameras
+// look along -z, so the camera is E rotated by pi about x). At episode start the camera is
+// start_height above the table centre (ee_pose() = StartPose()), from where it sees the
+// whole table.
 //
 // Physics: a free gripper body welded to a mocap target "gripper_target" (a body that IS a
 // mocap body never lifts anything), elliptic cones, impratio 10, multiccd, noslip 10, finger
@@ -72,6 +74,7 @@ struct WorldConfig {
   double table_fill = 0.9;         // fraction of the half-view the fitted table covers
 
   CameraIntrinsics wrist_camera{128, 128, 42.0};
+  Vec3 wrist_camera_offset{0.0, 0.07, 0.0};  // camera origin in E (m)
   CameraIntrinsics third_person_camera{240, 320, 45.0};
 
   double physics_dt = 0.002;       // s
@@ -134,7 +137,8 @@ class World {
   double GripperCommand() const;
   double GripperOpening() const;           // current distance between the pads (m)
   double FingerSpeed() const;              // max |finger joint velocity| (m/s)
-  Pose4 StartPose() const;                 // ee pose at episode start
+  Pose4 StartPose() const;                 // ee pose at episode start (camera over the table centre)
+  SE3 CameraPose(const std::string& camera) const;  // MuJoCo camera frame (looks along -z)
 
   // Object state.
   bool has_object() const { return has_object_; }
