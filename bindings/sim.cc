@@ -17,12 +17,12 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
-#include "sim_catalog_bindings.h"  // BindSimContent (helper "catalog")
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/renderer.h"
 #include "rarbot/sim/sim_robot.h"
 #include "rarbot/sim/video.h"
 #include "rarbot/sim/world.h"
+#include "sim_catalog_bindings.h"  // BindSimContent (helper "catalog")
 
 namespace py = pybind11;
 
@@ -37,7 +37,8 @@ using sim::World;
 using sim::WorldConfig;
 
 py::array_t<std::uint8_t> Rgb(const RgbdImage& image) {
-  py::array_t<std::uint8_t> out({py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
+  py::array_t<std::uint8_t> out(
+      {py::ssize_t{image.height}, py::ssize_t{image.width}, py::ssize_t{3}});
   std::copy(image.rgb.begin(), image.rgb.end(), out.mutable_data());
   return out;
 }
@@ -83,9 +84,10 @@ ObjectSpec LookUpObject(const std::string& name, std::uint64_t catalog_seed) {
 }
 
 void BindSimCatalog(py::module_& m) {
-  py::class_<ObjectSpec>(m, "ObjectSpec",
-                         "What the simulated world needs to know about one object (MJCF fragments, task, "
-                         "bottleneck pose b^O in the object frame).")
+  py::class_<ObjectSpec>(
+      m, "ObjectSpec",
+      "What the simulated world needs to know about one object (MJCF fragments, task, "
+      "bottleneck pose b^O in the object frame).")
       .def(py::init<>())
       .def_readwrite("name", &ObjectSpec::name)
       .def_readwrite("object_class", &ObjectSpec::object_class)
@@ -100,12 +102,14 @@ void BindSimCatalog(py::module_& m) {
       .def_readwrite("bottleneck_in_object", &ObjectSpec::bottleneck_in_object)
       .def_readwrite("params", &ObjectSpec::params)
       .def("__repr__", [](const ObjectSpec& s) {
-        return "ObjectSpec(name=" + std::string(py::repr(py::str(s.name))) + ", class=" +
-               std::string(py::repr(py::str(s.object_class))) + ", task=" + std::string(py::repr(py::str(s.task))) +
+        return "ObjectSpec(name=" + std::string(py::repr(py::str(s.name))) +
+               ", class=" + std::string(py::repr(py::str(s.object_class))) +
+               ", task=" + std::string(py::repr(py::str(s.task))) +
                ", split=" + std::string(py::repr(py::str(s.split))) + ")";
       });
 
-  py::class_<sim::Catalog>(m, "Catalog", "The object catalog (procedural paper catalog plus user objects).")
+  py::class_<sim::Catalog>(m, "Catalog",
+                           "The object catalog (procedural paper catalog plus user objects).")
       .def(py::init<>())
       .def_static("procedural", &sim::Catalog::Procedural, py::arg("seed") = 0,
                   "The 45-object paper catalog generated from `seed`.")
@@ -114,7 +118,8 @@ void BindSimCatalog(py::module_& m) {
       .def("names", &sim::Catalog::Names)
       .def("__contains__", &sim::Catalog::Contains)
       .def("__len__", [](const sim::Catalog& c) { return c.objects().size(); })
-      .def("get", &sim::Catalog::Get, py::arg("name"), "Raises IndexError (listing close names) when unknown.")
+      .def("get", &sim::Catalog::Get, py::arg("name"),
+           "Raises IndexError (listing close names) when unknown.")
       .def("add", &sim::Catalog::Add, py::arg("spec"));
   m.def("catalog_object", &LookUpObject, py::arg("name"), py::arg("catalog_seed") = 0,
         "The ObjectSpec of a procedural catalog object by name.");
@@ -129,11 +134,13 @@ ObjectSpec SpecArg(const py::object& object, std::uint64_t catalog_seed) {
     empty.name = "empty";
     return empty;
   }
-  if (py::isinstance<py::str>(object)) return LookUpObject(object.cast<std::string>(), catalog_seed);
+  if (py::isinstance<py::str>(object))
+    return LookUpObject(object.cast<std::string>(), catalog_seed);
   try {
     return object.cast<ObjectSpec>();
   } catch (const py::cast_error&) {
-    throw py::value_error("World: object: expected a catalog object name (str), an ObjectSpec or None (empty scene)");
+    throw py::value_error(
+        "World: object: expected a catalog object name (str), an ObjectSpec or None (empty scene)");
   }
 }
 
@@ -141,13 +148,15 @@ ObjectSpec SpecArg(const py::object& object, std::uint64_t catalog_seed) {
 
 void BindSim(py::module_& m) {
   BindSimCatalog(m);
-  BindSimContent(m);  // tasks, demonstrator, collection, contact-sheet views (sim_catalog_bindings.h)
+  BindSimContent(
+      m);  // tasks, demonstrator, collection, contact-sheet views (sim_catalog_bindings.h)
 
   py::enum_<GlBackend>(m, "GlBackend", "Headless OpenGL back-end.")
       .value("EGL", GlBackend::kEgl)
       .value("OSMESA", GlBackend::kOsmesa);
-  m.def("default_gl_backend", [] { return std::string(sim::GlBackendName(sim::DefaultGlBackend())); },
-        "RARBOT_GL when set ('egl' or 'osmesa'), else 'egl'.");
+  m.def(
+      "default_gl_backend", [] { return std::string(sim::GlBackendName(sim::DefaultGlBackend())); },
+      "RARBOT_GL when set ('egl' or 'osmesa'), else 'egl'.");
 
   py::class_<sim::GripperConfig>(m, "GripperConfig")
       .def(py::init<>())
@@ -159,7 +168,8 @@ void BindSim(py::module_& m) {
       .def_readwrite("finger_mass", &sim::GripperConfig::finger_mass)
       .def_readwrite("weld_timeconst", &sim::GripperConfig::weld_timeconst);
 
-  py::class_<WorldConfig>(m, "WorldConfig", "Scene, camera, randomisation and rendering settings of a World.")
+  py::class_<WorldConfig>(m, "WorldConfig",
+                          "Scene, camera, randomisation and rendering settings of a World.")
       .def(py::init<>())
       .def_readwrite("table_height", &WorldConfig::table_height)
       .def_readwrite("start_height", &WorldConfig::start_height)
@@ -167,7 +177,8 @@ void BindSim(py::module_& m) {
       .def_readwrite("table_half_y", &WorldConfig::table_half_y)
       .def_readwrite("table_fill", &WorldConfig::table_fill)
       .def_readwrite("wrist_camera", &WorldConfig::wrist_camera)
-      .def_readwrite("wrist_camera_offset", &WorldConfig::wrist_camera_offset, "Wrist camera origin in E (m).")
+      .def_readwrite("wrist_camera_offset", &WorldConfig::wrist_camera_offset,
+                     "Wrist camera origin in E (m).")
       .def_readwrite("third_person_camera", &WorldConfig::third_person_camera)
       .def_readwrite("physics_dt", &WorldConfig::physics_dt)
       .def_readwrite("gripper", &WorldConfig::gripper)
@@ -179,8 +190,11 @@ void BindSim(py::module_& m) {
       .def_readwrite("offsamples", &WorldConfig::offsamples)
       .def_readwrite("shadow_size", &WorldConfig::shadow_size);
 
-  py::class_<sim::ObjectPlacement>(m, "ObjectPlacement", "Object frame on the table: (x, y) and yaw theta.")
-      .def(py::init([](double x, double y, double theta) { return sim::ObjectPlacement{x, y, theta}; }),
+  py::class_<sim::ObjectPlacement>(m, "ObjectPlacement",
+                                   "Object frame on the table: (x, y) and yaw theta.")
+      .def(py::init([](double x, double y, double theta) {
+             return sim::ObjectPlacement{x, y, theta};
+           }),
            py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("theta") = 0.0)
       .def_readwrite("x", &sim::ObjectPlacement::x)
       .def_readwrite("y", &sim::ObjectPlacement::y)
@@ -190,56 +204,74 @@ void BindSim(py::module_& m) {
                ", theta=" + std::to_string(p.theta) + ")";
       });
 
-  py::class_<World, py::smart_holder>(
-      m, "World",
-      "The MuJoCo tabletop world. object: a catalog name, an ObjectSpec, or None for the empty scene. "
-      "Not thread-safe: one per thread.")
-      .def(py::init([](const py::object& object, const WorldConfig& config, std::uint64_t catalog_seed) {
-             return std::make_shared<World>(SpecArg(object, catalog_seed), config);
-           }),
-           py::arg("object") = py::none(), py::arg("config") = WorldConfig{}, py::arg("catalog_seed") = 0)
-      .def_static("build_mjcf", &World::BuildMjcf, py::arg("object"), py::arg("config") = WorldConfig{})
+  py::class_<World, py::smart_holder>(m, "World",
+                                      "The MuJoCo tabletop world. object: a catalog name, an "
+                                      "ObjectSpec, or None for the empty scene. "
+                                      "Not thread-safe: one per thread.")
+      .def(py::init(
+               [](const py::object& object, const WorldConfig& config, std::uint64_t catalog_seed) {
+                 return std::make_shared<World>(SpecArg(object, catalog_seed), config);
+               }),
+           py::arg("object") = py::none(), py::arg("config") = WorldConfig{},
+           py::arg("catalog_seed") = 0)
+      .def_static("build_mjcf", &World::BuildMjcf, py::arg("object"),
+                  py::arg("config") = WorldConfig{})
       .def("reset", &World::Reset, py::arg("seed"), py::call_guard<py::gil_scoped_release>(),
-           "Reproducible episode start: object at a random placement from `seed`, held object grasped.")
-      .def("reset_to", &World::ResetTo, py::arg("placement"), py::call_guard<py::gil_scoped_release>())
+           "Reproducible episode start: object at a random placement from `seed`, held object "
+           "grasped.")
+      .def("reset_to", &World::ResetTo, py::arg("placement"),
+           py::call_guard<py::gil_scoped_release>())
       .def("step", &World::Step, py::arg("n") = 1, py::call_guard<py::gil_scoped_release>())
       .def("forward", &World::Forward)
       .def_property_readonly("time", &World::time)
       .def_property_readonly("dt", &World::dt)
       .def("ee_pose", &World::EePose)
-      .def("gripper_pose", [](const World& w) { return Matrix(w.GripperPose()); }, "T_WE, 4x4.")
+      .def(
+          "gripper_pose", [](const World& w) { return Matrix(w.GripperPose()); }, "T_WE, 4x4.")
       .def("mocap_pose", [](const World& w) { return Matrix(w.MocapPose()); })
-      .def("set_mocap_pose", [](World& w, const py::object& T) { w.SetMocapPose(FromMatrix(T, "set_mocap_pose: T")); },
-           py::arg("T"))
-      .def("teleport_gripper", [](World& w, const py::object& T) { w.TeleportGripper(FromMatrix(T, "teleport_gripper: T")); },
-           py::arg("T"))
+      .def(
+          "set_mocap_pose",
+          [](World& w, const py::object& T) { w.SetMocapPose(FromMatrix(T, "set_mocap_pose: T")); },
+          py::arg("T"))
+      .def(
+          "teleport_gripper",
+          [](World& w, const py::object& T) {
+            w.TeleportGripper(FromMatrix(T, "teleport_gripper: T"));
+          },
+          py::arg("T"))
       .def("set_gripper_command", &World::SetGripperCommand, py::arg("command"))
       .def_property_readonly("gripper_command", &World::GripperCommand)
       .def_property_readonly("gripper_opening", &World::GripperOpening)
       .def("start_pose", &World::StartPose)
-      .def("camera_pose", [](const World& w, const std::string& c) { return Matrix(w.CameraPose(c)); },
-           py::arg("camera"), "4x4 pose of a MuJoCo camera frame (x right, y up, looking along -z).")
+      .def(
+          "camera_pose",
+          [](const World& w, const std::string& c) { return Matrix(w.CameraPose(c)); },
+          py::arg("camera"), "4x4 pose of a MuJoCo camera frame (x right, y up, looking along -z).")
       .def_property_readonly("has_object", &World::has_object)
       .def_property_readonly("has_held", &World::has_held)
       .def("object_pose", &World::ObjectPose4, "4-DoF pose (x, y, z, yaw) of the object frame.")
       .def("object_pose_matrix", [](const World& w) { return Matrix(w.ObjectPose()); })
       .def_property_readonly("placement", &World::placement)
-      .def("body_pose", [](const World& w, const std::string& n) { return Matrix(w.BodyPose(n)); }, py::arg("name"))
+      .def(
+          "body_pose", [](const World& w, const std::string& n) { return Matrix(w.BodyPose(n)); },
+          py::arg("name"))
       .def("site_position", &World::SitePosition, py::arg("name"))
       .def("joint_position", &World::JointPosition, py::arg("name"))
       .def("joint_velocity", &World::JointVelocity, py::arg("name"))
-      .def("in_contact", &World::InContact, py::arg("a"), py::arg("b") = "", py::arg("subtree") = true)
+      .def("in_contact", &World::InContact, py::arg("a"), py::arg("b") = "",
+           py::arg("subtree") = true)
       .def("contact_force", &World::ContactForce, py::arg("a"), py::arg("b"))
-      .def("workspace",
-           [](const World& w, double margin) {
-             const auto box = w.Workspace(margin);
-             return py::make_tuple(Vec3(box.min()), Vec3(box.max()));
-           },
-           py::arg("margin") = 0.05, "(min xyz, max xyz) of the end-effector workspace box.")
+      .def(
+          "workspace",
+          [](const World& w, double margin) {
+            const auto box = w.Workspace(margin);
+            return py::make_tuple(Vec3(box.min()), Vec3(box.max()));
+          },
+          py::arg("margin") = 0.05, "(min xyz, max xyz) of the end-effector workspace box.")
       .def_property_readonly("table_height", &World::table_height)
-      .def_property_readonly("table_half_extents", [](const World& w) {
-        return py::make_tuple(w.table_half_x(), w.table_half_y());
-      })
+      .def_property_readonly(
+          "table_half_extents",
+          [](const World& w) { return py::make_tuple(w.table_half_x(), w.table_half_y()); })
       .def_property_readonly("config", &World::config)
       .def_property_readonly("object", &World::object)
       .def_property_readonly("mjcf", &World::mjcf);
@@ -252,23 +284,29 @@ void BindSim(py::module_& m) {
              return std::make_shared<Renderer>(world, BackendArg(backend));
            }),
            py::arg("world"), py::arg("backend") = "")
-      .def_property_readonly("backend", [](const Renderer& r) { return std::string(sim::GlBackendName(r.backend())); })
-      .def("render",
-           [](Renderer& r, World& w, const std::string& camera, int height, int width) {
-             RgbdImage im;
-             {
-               py::gil_scoped_release release;
-               im = r.Render(w, camera, height, width);
-             }
-             return RgbDepth(im);
-           },
-           py::arg("world"), py::arg("camera"), py::arg("height"), py::arg("width"),
-           "(rgb uint8 (H, W, 3), depth float32 (H, W) metres) of a named camera.")
-      .def("render_wrist", [](Renderer& r, World& w) { return RgbDepth(r.RenderWrist(w)); }, py::arg("world"))
-      .def("render_third_person", [](Renderer& r, World& w) { return RgbDepth(r.RenderThirdPerson(w)); },
-           py::arg("world"));
+      .def_property_readonly(
+          "backend", [](const Renderer& r) { return std::string(sim::GlBackendName(r.backend())); })
+      .def(
+          "render",
+          [](Renderer& r, World& w, const std::string& camera, int height, int width) {
+            RgbdImage im;
+            {
+              py::gil_scoped_release release;
+              im = r.Render(w, camera, height, width);
+            }
+            return RgbDepth(im);
+          },
+          py::arg("world"), py::arg("camera"), py::arg("height"), py::arg("width"),
+          "(rgb uint8 (H, W, 3), depth float32 (H, W) metres) of a named camera.")
+      .def(
+          "render_wrist", [](Renderer& r, World& w) { return RgbDepth(r.RenderWrist(w)); },
+          py::arg("world"))
+      .def(
+          "render_third_person",
+          [](Renderer& r, World& w) { return RgbDepth(r.RenderThirdPerson(w)); }, py::arg("world"));
 
-  py::class_<sim::SimRobotConfig>(m, "SimRobotConfig", "Speed limits, tolerances and timeouts of SimRobot.")
+  py::class_<sim::SimRobotConfig>(m, "SimRobotConfig",
+                                  "Speed limits, tolerances and timeouts of SimRobot.")
       .def(py::init<>())
       .def_readwrite("max_linear_speed", &sim::SimRobotConfig::max_linear_speed)
       .def_readwrite("max_angular_speed", &sim::SimRobotConfig::max_angular_speed)
@@ -289,39 +327,48 @@ void BindSim(py::module_& m) {
              if (!renderer) renderer = std::make_shared<Renderer>(*world);
              return std::make_shared<SimRobot>(world, renderer, config);
            }),
-           py::arg("world"), py::arg("renderer") = nullptr, py::arg("config") = sim::SimRobotConfig{})
+           py::arg("world"), py::arg("renderer") = nullptr,
+           py::arg("config") = sim::SimRobotConfig{})
       .def_property_readonly("world", &SimRobot::world_ptr)
       .def_property_readonly("renderer", &SimRobot::renderer_ptr)
       .def_property_readonly("config", &SimRobot::config)
       .def_property_readonly("last_motion_time", &SimRobot::last_motion_time)
-      .def("observe_arrays", [](SimRobot& r) { return RgbDepth(r.observe()); },
-           "observe() as (rgb uint8 (H, W, 3), depth float32 (H, W)).")
+      .def(
+          "observe_arrays", [](SimRobot& r) { return RgbDepth(r.observe()); },
+          "observe() as (rgb uint8 (H, W, 3), depth float32 (H, W)).")
       .def("wait", &SimRobot::Wait, py::arg("seconds"), py::call_guard<py::gil_scoped_release>(),
            "Steps physics for `seconds` holding the current targets.")
-      .def("record",
-           [](SimRobot& r, std::shared_ptr<sim::VideoRecorder> video, double fps) {
-             if (!video) {
-               r.SetStepCallback(nullptr, 1);
-               return;
-             }
-             if (!(fps > 0)) throw py::value_error("SimRobot.record: fps: expected > 0, got " + std::to_string(fps));
-             const int period = std::max(1, static_cast<int>(std::lround(1.0 / (fps * r.world().dt()))));
-             World* world = &r.world();
-             Renderer* renderer = &r.renderer();
-             r.SetStepCallback([video, world, renderer] { video->Capture(*world, *renderer); }, period);
-           },
-           py::arg("video"), py::arg("fps") = 30.0,
-           "Captures a video frame every 1/fps s of simulated time during commands (None stops).")
-      .def("move_to_matrix",
-           [](SimRobot& r, const py::object& T) {
-             const SE3 target = FromMatrix(T, "move_to_matrix: T");
-             py::gil_scoped_release release;
-             return r.MoveToSE3(target);
-           },
-           py::arg("T"), "Blocking motion to a full SE(3) end-effector pose (4x4).");
+      .def(
+          "record",
+          [](SimRobot& r, std::shared_ptr<sim::VideoRecorder> video, double fps) {
+            if (!video) {
+              r.SetStepCallback(nullptr, 1);
+              return;
+            }
+            if (!(fps > 0))
+              throw py::value_error("SimRobot.record: fps: expected > 0, got " +
+                                    std::to_string(fps));
+            const int period =
+                std::max(1, static_cast<int>(std::lround(1.0 / (fps * r.world().dt()))));
+            World* world = &r.world();
+            Renderer* renderer = &r.renderer();
+            r.SetStepCallback([video, world, renderer] { video->Capture(*world, *renderer); },
+                              period);
+          },
+          py::arg("video"), py::arg("fps") = 30.0,
+          "Captures a video frame every 1/fps s of simulated time during commands (None stops).")
+      .def(
+          "move_to_matrix",
+          [](SimRobot& r, const py::object& T) {
+            const SE3 target = FromMatrix(T, "move_to_matrix: T");
+            py::gil_scoped_release release;
+            return r.MoveToSE3(target);
+          },
+          py::arg("T"), "Blocking motion to a full SE(3) end-effector pose (4x4).");
 
   py::class_<sim::VideoRecorder, py::smart_holder>(
-      m, "VideoRecorder", "Writes [wrist RGB | wrist depth | third person] frames to .mp4 or a PNG directory.")
+      m, "VideoRecorder",
+      "Writes [wrist RGB | wrist depth | third person] frames to .mp4 or a PNG directory.")
       .def(py::init([](const std::filesystem::path& path, double fps, int panel_height) {
              return std::make_shared<sim::VideoRecorder>(path, sim::VideoConfig{fps, panel_height});
            }),

@@ -26,10 +26,14 @@ ObjectSpec ObjectScene() {
   ObjectSpec s;
   s.name = "bench_can";
   s.mjcf_body =
-      "<geom name=\"object_geom\" type=\"cylinder\" size=\"0.03 0.06\" pos=\"0 0 0.06\" mass=\"0.35\" "
-      "rgba=\"0.2 0.4 0.8 1\"/><geom name=\"object_lid\" type=\"cylinder\" size=\"0.032 0.005\" pos=\"0 0 0.125\" "
+      "<geom name=\"object_geom\" type=\"cylinder\" size=\"0.03 0.06\" pos=\"0 0 0.06\" "
+      "mass=\"0.35\" "
+      "rgba=\"0.2 0.4 0.8 1\"/><geom name=\"object_lid\" type=\"cylinder\" size=\"0.032 0.005\" "
+      "pos=\"0 0 0.125\" "
       "rgba=\"0.8 0.8 0.8 1\"/>";
-  s.held_body = "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\" rgba=\"0.9 0.8 0.2 1\"/>";
+  s.held_body =
+      "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\" rgba=\"0.9 0.8 "
+      "0.2 1\"/>";
   s.held_in_gripper = {0.0, 0.0, -0.03, 0.0};
   return s;
 }
@@ -106,11 +110,13 @@ int main(int argc, char** argv) {
   const double pe = rate("BM_PhysicsStep_Empty"), po = rate("BM_PhysicsStep_Object");
   std::printf("\nsim_bench summary (same process, same GL context)\n");
   if (re > 0 && ro > 0)
-    std::printf("  RGB-D 128x128 frames/s: object %.0f, empty %.0f, ratio object/empty %.2f (goal >= 500)\n", ro,
-                re, ro / re);
+    std::printf(
+        "  RGB-D 128x128 frames/s: object %.0f, empty %.0f, ratio object/empty %.2f (goal >= "
+        "500)\n",
+        ro, re, ro / re);
   if (pe > 0 && po > 0)
-    std::printf("  physics steps/s (dt 0.002): object %.0f, empty %.0f, ratio object/empty %.2f\n", po, pe,
-                po / pe);
+    std::printf("  physics steps/s (dt 0.002): object %.0f, empty %.0f, ratio object/empty %.2f\n",
+                po, pe, po / pe);
   benchmark::Shutdown();
   return 0;
 }

@@ -54,7 +54,10 @@ def test_sim_adapter_converges_with_an_oracle():
     from rarbot.align.evaluate import SimAlignEnv
     from rarbot.sim.world import bottleneck_world_pose, make_robot
 
-    robot = make_robot("mug_train_0", 1000)
+    try:
+        robot = make_robot("mug_train_0", 1000)
+    except (ValueError, RuntimeError, OSError) as exc:  # the simulator's own set-up, not alignment
+        pytest.skip(f"simulator unavailable: {exc}")
     b = np.asarray(bottleneck_world_pose(robot.world).to_numpy())
     env = SimAlignEnv(robot)
     rgb, depth = env.observe()

@@ -21,9 +21,7 @@ def box_spec(name: str = "py_box") -> core.ObjectSpec:
     spec.object_class = "box"
     spec.task = "grasp"
     spec.split = "train"
-    spec.mjcf_body = (
-        '<geom name="object_geom" type="box" size="0.025 0.025 0.04" pos="0 0 0.04" mass="0.15" rgba="0.8 0.2 0.2 1"/>'
-    )
+    spec.mjcf_body = '<geom name="object_geom" type="box" size="0.025 0.025 0.04" pos="0 0 0.04" mass="0.15" rgba="0.8 0.2 0.2 1"/>'
     spec.bottleneck_in_object = core.Pose4(0.0, 0.0, 0.20, 0.0)
     return spec
 
@@ -113,7 +111,13 @@ def _frame_in_child(backend: str, path):
     import sys
 
     env = dict(os.environ, RARBOT_GL=backend)
-    proc = subprocess.run([sys.executable, "-c", _DUMP_FRAME, str(path)], env=env, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", _DUMP_FRAME, str(path)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     if proc.returncode != 0:
         return None, proc.stderr
     data = np.load(str(path) + ".npz" if not str(path).endswith(".npz") else path)

@@ -4,9 +4,8 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
-#include <mujoco/mujoco.h>
-
 #include <dlfcn.h>
+#include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <cctype>
@@ -18,7 +17,9 @@
 
 namespace rarbot::sim {
 
-const char* GlBackendName(GlBackend backend) { return backend == GlBackend::kEgl ? "egl" : "osmesa"; }
+const char* GlBackendName(GlBackend backend) {
+  return backend == GlBackend::kEgl ? "egl" : "osmesa";
+}
 
 GlBackend ParseGlBackend(const std::string& name) {
   std::string n = name;
@@ -45,8 +46,8 @@ std::string OtherBackendHint(GlBackend failed) {
              : "; try the EGL back-end instead: RARBOT_GL=egl (needs libegl-dev libegl-mesa0)";
 }
 [[noreturn]] void ContextError(GlBackend b, const std::string& what) {
-  throw std::runtime_error(std::string("cannot create an OpenGL context with the ") + GlBackendName(b) +
-                           " back-end: " + what + OtherBackendHint(b));
+  throw std::runtime_error(std::string("cannot create an OpenGL context with the ") +
+                           GlBackendName(b) + " back-end: " + what + OtherBackendHint(b));
 }
 }  // namespace
 
@@ -61,17 +62,33 @@ struct GlContext::Impl {
 
 GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_unique<Impl>()) {
   if (backend == GlBackend::kEgl) {
-    auto get_platform_display =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_platform_display) ContextError(backend, "eglGetPlatformDisplayEXT is not available");
-    impl_->display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    impl_->display =
+        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (impl_->display == EGL_NO_DISPLAY) ContextError(backend, "no surfaceless Mesa EGL display");
     EGLint major = 0, minor = 0;
     if (!eglInitialize(impl_->display, &major, &minor))
-      ContextError(backend, "eglInitialize failed (EGL error 0x" + std::to_string(eglGetError()) + ")");
-    const EGLint config_attribs[] = {EGL_RED_SIZE,   8, EGL_GREEN_SIZE,      8, EGL_BLUE_SIZE, 8,
-                                     EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE,      24, EGL_STENCIL_SIZE, 8,
-                                     EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, 0, EGL_NONE};
+      ContextError(backend,
+                   "eglInitialize failed (EGL error 0x" + std::to_string(eglGetError()) + ")");
+    const EGLint config_attribs[] = {EGL_RED_SIZE,
+                                     8,
+                                     EGL_GREEN_SIZE,
+                                     8,
+                                     EGL_BLUE_SIZE,
+                                     8,
+                                     EGL_ALPHA_SIZE,
+                                     8,
+                                     EGL_DEPTH_SIZE,
+                                     24,
+                                     EGL_STENCIL_SIZE,
+                                     8,
+                                     EGL_RENDERABLE_TYPE,
+                                     EGL_OPENGL_BIT,
+                                     EGL_SURFACE_TYPE,
+                                     0,
+                                     EGL_NONE};
     EGLConfig config;
     EGLint n = 0;
     if (!eglChooseConfig(impl_->display, config_attribs, &config, 1, &n) || n < 1)
@@ -125,10 +142,11 @@ GlContext& GlContext::Shared(GlBackend backend) {
   if (!context) {
     context = new GlContext(backend);
   } else if (context->backend() != backend) {
-    throw std::runtime_error(std::string("cannot render with the ") + GlBackendName(backend) +
-                             " back-end: this process already renders with " + GlBackendName(context->backend()) +
-                             " (MuJoCo's OpenGL function table is process-wide: one back-end per process); "
-                             "choose it before the first render with RARBOT_GL=egl|osmesa");
+    throw std::runtime_error(
+        std::string("cannot render with the ") + GlBackendName(backend) +
+        " back-end: this process already renders with " + GlBackendName(context->backend()) +
+        " (MuJoCo's OpenGL function table is process-wide: one back-end per process); "
+        "choose it before the first render with RARBOT_GL=egl|osmesa");
   }
   return *context;
 }
@@ -152,7 +170,9 @@ namespace {
 
 // MuJoCo's default error handler exits the process ("Press Enter to exit"); rendering errors
 // must reach the caller (Python users) as exceptions instead.
-[[noreturn]] void ThrowMujocoError(const char* message) { throw std::runtime_error(std::string("MuJoCo: ") + message); }
+[[noreturn]] void ThrowMujocoError(const char* message) {
+  throw std::runtime_error(std::string("MuJoCo: ") + message);
+}
 void InstallMujocoErrorHandler() {
   static const bool installed = [] {
     if (!mju_user_error) mju_user_error = ThrowMujocoError;
@@ -207,19 +227,23 @@ Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_uniq
     if (backend == GlBackend::kOsmesa) {
       const std::string glvnd = GlvndLibrariesPresent();
       if (!glvnd.empty())
-        why += " (MuJoCo 2.2.2 takes its OpenGL entry points from the first of libGLX.so, libGL.so, libEGL.so, "
-               "libOSMesa.so that exists; here " + glvnd +
-               " (libglvnd) exist, and their entry points never reach an OSMesa context)";
+        why +=
+            " (MuJoCo 2.2.2 takes its OpenGL entry points from the first of libGLX.so, libGL.so, "
+            "libEGL.so, "
+            "libOSMesa.so that exists; here " +
+            glvnd + " (libglvnd) exist, and their entry points never reach an OSMesa context)";
     }
-    throw std::runtime_error(std::string("sim::Renderer: cannot set up MuJoCo rendering with the ") +
-                             GlBackendName(backend) + " back-end: " + why + OtherBackendHint(backend));
+    throw std::runtime_error(
+        std::string("sim::Renderer: cannot set up MuJoCo rendering with the ") +
+        GlBackendName(backend) + " back-end: " + why + OtherBackendHint(backend));
   }
   mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
   if (impl_->context.currentBuffer != mjFB_OFFSCREEN) {
     mjr_freeContext(&impl_->context);
     mjv_freeScene(&impl_->scene);
-    throw std::runtime_error(std::string("sim::Renderer: the offscreen framebuffer is not supported by the ") +
-                             GlBackendName(backend) + " context" + OtherBackendHint(backend));
+    throw std::runtime_error(
+        std::string("sim::Renderer: the offscreen framebuffer is not supported by the ") +
+        GlBackendName(backend) + " context" + OtherBackendHint(backend));
   }
   impl_->offwidth = impl_->context.offWidth;
   impl_->offheight = impl_->context.offHeight;
@@ -240,9 +264,10 @@ void Renderer::RenderInto(World& world, int camera_id, RgbdImage& out) {
     throw std::logic_error("sim::Renderer: built for another World (make one Renderer per World)");
   const int w = out.width, h = out.height;
   if (w <= 0 || h <= 0 || w > impl_->offwidth || h > impl_->offheight)
-    throw std::invalid_argument("sim::Renderer: image " + std::to_string(h) + "x" + std::to_string(w) +
-                                " must be within the offscreen buffer " + std::to_string(impl_->offheight) +
-                                "x" + std::to_string(impl_->offwidth));
+    throw std::invalid_argument("sim::Renderer: image " + std::to_string(h) + "x" +
+                                std::to_string(w) + " must be within the offscreen buffer " +
+                                std::to_string(impl_->offheight) + "x" +
+                                std::to_string(impl_->offwidth));
   GlContext::Scope current(*impl_->gl);
   // Renderers share the context: bind this one's offscreen buffer.
   mjr_setBuffer(mjFB_OFFSCREEN, &impl_->context);
@@ -257,7 +282,8 @@ void Renderer::RenderInto(World& world, int camera_id, RgbdImage& out) {
   const size_t n = static_cast<size_t>(w) * h;
   impl_->rgb.resize(3 * n);
   impl_->depth.resize(n);
-  mjr_readPixels(impl_->rgb.data(), depth_ ? impl_->depth.data() : nullptr, viewport, &impl_->context);
+  mjr_readPixels(impl_->rgb.data(), depth_ ? impl_->depth.data() : nullptr, viewport,
+                 &impl_->context);
   out.rgb.resize(3 * n);
   out.depth.resize(n);
   // GL rows start at the bottom: flip to top-first.

@@ -22,11 +22,13 @@ std::string Mm(double metres) {
 
 }  // namespace
 
-SimRobot::SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer, SimRobotConfig config)
+SimRobot::SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer,
+                   SimRobotConfig config)
     : world_(std::move(world)), renderer_(std::move(renderer)), config_(config) {
   if (!world_) throw std::invalid_argument("sim::SimRobot: world is null");
   if (config_.max_linear_speed <= 0 || config_.max_angular_speed <= 0)
-    throw std::invalid_argument("sim::SimRobot: max_linear_speed and max_angular_speed must be > 0");
+    throw std::invalid_argument(
+        "sim::SimRobot: max_linear_speed and max_angular_speed must be > 0");
 }
 
 SimRobot::SimRobot(std::shared_ptr<World> world, SimRobotConfig config)
@@ -44,7 +46,8 @@ bool SimRobot::InWorkspace(const Vec3& p) const {
 }
 
 void SimRobot::SetStepCallback(std::function<void()> callback, int period_steps) {
-  if (period_steps < 1) throw std::invalid_argument("SimRobot::SetStepCallback: period_steps must be >= 1");
+  if (period_steps < 1)
+    throw std::invalid_argument("SimRobot::SetStepCallback: period_steps must be >= 1");
   step_callback_ = std::move(callback);
   callback_period_ = period_steps;
 }
@@ -62,7 +65,8 @@ void SimRobot::Wait(double seconds) {
 void SimRobot::Hold() { world_->SetMocapPose(world_->GripperPose()); }
 
 MoveResult SimRobot::move_to(const Pose4& target_world) {
-  if (MoveResult valid = ValidatePose4(target_world, "SimRobot::move_to target"); !valid.ok) return valid;
+  if (MoveResult valid = ValidatePose4(target_world, "SimRobot::move_to target"); !valid.ok)
+    return valid;
   return MoveToSE3(EndEffectorToSE3(target_world));
 }
 
@@ -70,13 +74,15 @@ MoveResult SimRobot::MoveToSE3(const SE3& target) {
   const unsigned generation = stop_generation_.load();
   const double t0 = world_->time();
   const Vec3 p = target.translation();
-  if (!target.matrix().allFinite()) return MoveResult::Fail("SimRobot::MoveToSE3: target pose is not finite");
+  if (!target.matrix().allFinite())
+    return MoveResult::Fail("SimRobot::MoveToSE3: target pose is not finite");
   if (!InWorkspace(p)) {
     const auto box = world_->Workspace(config_.workspace_margin);
     std::ostringstream s;
-    s << "target (" << p.x() << ", " << p.y() << ", " << p.z() << ") is outside the workspace box x ["
-      << box.min().x() << ", " << box.max().x() << "], y [" << box.min().y() << ", " << box.max().y()
-      << "], z [" << box.min().z() << ", " << box.max().z() << "] (m)";
+    s << "target (" << p.x() << ", " << p.y() << ", " << p.z()
+      << ") is outside the workspace box x [" << box.min().x() << ", " << box.max().x() << "], y ["
+      << box.min().y() << ", " << box.max().y() << "], z [" << box.min().z() << ", "
+      << box.max().z() << "] (m)";
     last_motion_time_ = 0;
     return MoveResult::Fail(s.str());
   }
@@ -86,7 +92,8 @@ MoveResult SimRobot::MoveToSE3(const SE3& target) {
   const Eigen::Quaterniond q0(start.linear()), q1(target.linear());
   const double distance = (p - start.translation()).norm();
   const double angle = RotationAngle(start.linear(), target.linear());
-  const double duration = std::max(distance / config_.max_linear_speed, angle / config_.max_angular_speed);
+  const double duration =
+      std::max(distance / config_.max_linear_speed, angle / config_.max_angular_speed);
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / world_->dt())));
   for (int i = 1; i <= steps; ++i) {
     if (stop_generation_.load() != generation) {
@@ -136,7 +143,8 @@ MoveResult SimRobot::WaitSettled(const SE3& target, double timeout, unsigned gen
 
 MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
   if (!twist_ee.ToVector().allFinite()) return MoveResult::Fail("apply_twist: twist is not finite");
-  if (!(dt >= 0)) return MoveResult::Fail("apply_twist: dt must be >= 0, got " + std::to_string(dt));
+  if (!(dt >= 0))
+    return MoveResult::Fail("apply_twist: dt must be >= 0, got " + std::to_string(dt));
   const unsigned generation = stop_generation_.load();
   const double t0 = world_->time();
   const int steps = std::max(1, static_cast<int>(std::lround(dt / world_->dt())));
@@ -155,8 +163,8 @@ MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
       last_motion_time_ = world_->time() - t0;
       const Vec3 p = next.translation();
       std::ostringstream s;
-      s << "apply_twist: the end-effector would leave the workspace at (" << p.x() << ", " << p.y() << ", "
-        << p.z() << ") m; motion stopped there";
+      s << "apply_twist: the end-effector would leave the workspace at (" << p.x() << ", " << p.y()
+        << ", " << p.z() << ") m; motion stopped there";
       return MoveResult::Fail(s.str());
     }
     T = next;

@@ -37,8 +37,10 @@ cv::Mat DepthToBgr(const RgbdImage& im) {
 cv::Mat Resized(const cv::Mat& m, int height) {
   if (m.rows == height) return m;
   cv::Mat out;
-  const int width = std::max(1, static_cast<int>(std::lround(m.cols * static_cast<double>(height) / m.rows)));
-  cv::resize(m, out, cv::Size(width, height), 0, 0, m.rows < height ? cv::INTER_NEAREST : cv::INTER_AREA);
+  const int width =
+      std::max(1, static_cast<int>(std::lround(m.cols * static_cast<double>(height) / m.rows)));
+  cv::resize(m, out, cv::Size(width, height), 0, 0,
+             m.rows < height ? cv::INTER_NEAREST : cv::INTER_AREA);
   return out;
 }
 
@@ -81,10 +83,12 @@ void VideoRecorder::AddFrame(const RgbdImage& wrist, const RgbdImage& third_pers
   if (impl_->video) {
     if (!impl_->writer.isOpened()) {
       impl_->size = frame.size();
-      impl_->writer.open(path_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config_.fps, impl_->size);
+      impl_->writer.open(path_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config_.fps,
+                         impl_->size);
       if (!impl_->writer.isOpened())
-        throw std::runtime_error("sim::VideoRecorder: OpenCV cannot open '" + path_.string() +
-                                 "' for writing with the mp4v codec; use a directory path for PNG frames");
+        throw std::runtime_error(
+            "sim::VideoRecorder: OpenCV cannot open '" + path_.string() +
+            "' for writing with the mp4v codec; use a directory path for PNG frames");
     }
     if (frame.size() != impl_->size) cv::resize(frame, frame, impl_->size);
     impl_->writer.write(frame);

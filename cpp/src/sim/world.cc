@@ -123,17 +123,20 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << "    <quality shadowsize=\"" << c.shadow_size << "\" offsamples=\"" << c.offsamples
     << "\"/>\n"
     << "    <map znear=\"0.01\" zfar=\"5\"/>\n"
-    << "    <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.45 0.45 0.45\" specular=\"0.1 0.1 0.1\"/>\n"
+    << "    <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.45 0.45 0.45\" specular=\"0.1 0.1 "
+       "0.1\"/>\n"
     << "  </visual>\n"
     << "  <asset>\n"
     << "    <texture name=\"table_wood\" type=\"2d\" builtin=\"checker\" rgb1=\"0.62 0.47 0.33\""
        " rgb2=\"0.58 0.43 0.30\" mark=\"random\" markrgb=\"0.45 0.33 0.22\" random=\"0.04\""
        " width=\"256\" height=\"256\"/>\n"
-    << "    <material name=\"table_wood\" texture=\"table_wood\" texrepeat=\"6 6\" texuniform=\"true\""
+    << "    <material name=\"table_wood\" texture=\"table_wood\" texrepeat=\"6 6\" "
+       "texuniform=\"true\""
        " specular=\"0.1\" shininess=\"0.2\"/>\n"
     << "    <texture name=\"floor_tiles\" type=\"2d\" builtin=\"checker\" rgb1=\"0.32 0.34 0.37\""
        " rgb2=\"0.26 0.28 0.30\" width=\"256\" height=\"256\"/>\n"
-    << "    <material name=\"floor_tiles\" texture=\"floor_tiles\" texrepeat=\"8 8\" texuniform=\"true\"/>\n"
+    << "    <material name=\"floor_tiles\" texture=\"floor_tiles\" texrepeat=\"8 8\" "
+       "texuniform=\"true\"/>\n"
     << "    <material name=\"gripper_metal\" rgba=\"0.55 0.57 0.6 1\" specular=\"0.4\"/>\n"
     << "    <material name=\"gripper_pad\" rgba=\"0.12 0.12 0.13 1\"/>\n"
     << object.mjcf_assets << "\n"
@@ -143,22 +146,24 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << "  </default>\n"
     << "  <worldbody>\n"
     << "    <light name=\"key\" directional=\"true\" pos=\"0.5 -0.5 3\" dir=\"-0.2 0.2 -1\""
-       " diffuse=\"0.5 0.5 0.5\" specular=\"0.2 0.2 0.2\" castshadow=\"" << (c.shadows ? "true" : "false")
-    << "\"/>\n"
+       " diffuse=\"0.5 0.5 0.5\" specular=\"0.2 0.2 0.2\" castshadow=\""
+    << (c.shadows ? "true" : "false") << "\"/>\n"
     << "    <light name=\"fill\" directional=\"true\" pos=\"-0.5 0.5 3\" dir=\"0.3 -0.3 -1\""
        " diffuse=\"0.2 0.2 0.2\" specular=\"0 0 0\" castshadow=\"false\"/>\n"
     << "    <geom name=\"floor\" type=\"plane\" size=\"3 3 0.1\" pos=\"0 0 " << Num(floor_z)
     << "\" material=\"floor_tiles\"/>\n"
-    << "    <camera name=\"third_person\" pos=\"" << Vec(third_pos.x(), third_pos.y(), third_pos.z())
-    << "\" xyaxes=\"" << LookAtXyAxes(third_pos, third_target) << "\" fovy=\""
-    << Num(c.third_person_camera.fovy_deg) << "\"/>\n"
+    << "    <camera name=\"third_person\" pos=\""
+    << Vec(third_pos.x(), third_pos.y(), third_pos.z()) << "\" xyaxes=\""
+    << LookAtXyAxes(third_pos, third_target) << "\" fovy=\"" << Num(c.third_person_camera.fovy_deg)
+    << "\"/>\n"
     << "    <body name=\"table\" pos=\"0 0 " << Num(th) << "\">\n"
     << "      <geom name=\"table_top\" type=\"box\" size=\"" << Vec(hx, hy, table_thick / 2)
     << "\" pos=\"0 0 " << Num(-table_thick / 2) << "\" material=\"table_wood\"/>\n";
   for (int i = 0; i < 4; ++i) {
     const double sx = (i & 1) ? 1 : -1, sy = (i & 2) ? 1 : -1;
     x << "      <geom name=\"table_leg" << i << "\" type=\"box\" size=\"0.025 0.025 "
-      << Num(leg_h / 2) << "\" pos=\"" << Vec(sx * (hx - 0.04), sy * (hy - 0.04), -table_thick - leg_h / 2)
+      << Num(leg_h / 2) << "\" pos=\""
+      << Vec(sx * (hx - 0.04), sy * (hy - 0.04), -table_thick - leg_h / 2)
       << "\" rgba=\"0.35 0.26 0.18 1\" contype=\"0\" conaffinity=\"0\"/>\n";
   }
   x << "    </body>\n";
@@ -172,15 +177,18 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << "    <body name=\"gripper\" pos=\"" << start_pos << "\" quat=\"" << down_quat << "\">\n"
     << "      <freejoint name=\"gripper_free\"/>\n"
     // Palm above the E origin (negative z_E is up), wrist camera at the origin looking along +z_E.
-    << "      <geom name=\"gripper_palm\" type=\"box\" size=\"" << Vec(half_open + 2 * pad_half_thick + 0.005, 0.025, 0.02)
-    << "\" pos=\"0 0 -0.02\" mass=\"" << Num(g.palm_mass) << "\" material=\"gripper_metal\"/>\n"
-    << "      <geom name=\"gripper_mount\" type=\"cylinder\" size=\"0.03 0.04\" pos=\"0 0 -0.08\" mass=\"0.01\""
+    << "      <geom name=\"gripper_palm\" type=\"box\" size=\""
+    << Vec(half_open + 2 * pad_half_thick + 0.005, 0.025, 0.02) << "\" pos=\"0 0 -0.02\" mass=\""
+    << Num(g.palm_mass) << "\" material=\"gripper_metal\"/>\n"
+    << "      <geom name=\"gripper_mount\" type=\"cylinder\" size=\"0.03 0.04\" pos=\"0 0 -0.08\" "
+       "mass=\"0.01\""
        " material=\"gripper_metal\" contype=\"0\" conaffinity=\"0\"/>\n"
-    << "      <geom name=\"gripper_camera_mount\" type=\"box\" size=\"0.015 " << Num(std::max(0.0, std::abs(o.y()) - 0.025) / 2 + 0.012)
-    << " 0.012\" pos=\"" << Vec(o.x(), o.y() / 2 + (o.y() >= 0 ? 0.006 : -0.006), o.z() - 0.012)
+    << "      <geom name=\"gripper_camera_mount\" type=\"box\" size=\"0.015 "
+    << Num(std::max(0.0, std::abs(o.y()) - 0.025) / 2 + 0.012) << " 0.012\" pos=\""
+    << Vec(o.x(), o.y() / 2 + (o.y() >= 0 ? 0.006 : -0.006), o.z() - 0.012)
     << "\" mass=\"0.01\" material=\"gripper_metal\" contype=\"0\" conaffinity=\"0\"/>\n"
-    << "      <camera name=\"wrist\" pos=\"" << Vec(o.x(), o.y(), o.z()) << "\" quat=\"0 1 0 0\" fovy=\""
-    << Num(c.wrist_camera.fovy_deg) << "\"/>\n"
+    << "      <camera name=\"wrist\" pos=\"" << Vec(o.x(), o.y(), o.z())
+    << "\" quat=\"0 1 0 0\" fovy=\"" << Num(c.wrist_camera.fovy_deg) << "\"/>\n"
     << "      <site name=\"gripper_tcp\" pos=\"0 0 " << Num(g.finger_length * 0.7)
     << "\" size=\"0.004\" rgba=\"1 0 0 0\"/>\n";
   for (int side = 0; side < 2; ++side) {
@@ -191,9 +199,11 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     // (8 mm per step) and tunnel through the 3-5 mm walls of held caps and cups.
     x << "      <body name=\"" << name << "\" pos=\"0 0 0\">\n"
       << "        <joint name=\"" << name << "\" type=\"slide\" axis=\"" << Vec(s, 0, 0)
-      << "\" range=\"0 " << Num(half_open) << "\" limited=\"true\" damping=\"40\" armature=\"0.01\"/>\n"
-      << "        <geom name=\"" << name << "_pad\" type=\"box\" size=\"" << Vec(pad_half_thick, 0.012, g.finger_length / 2)
-      << "\" pos=\"" << Vec(s * pad_half_thick, 0, g.finger_length / 2) << "\" mass=\"" << Num(g.finger_mass)
+      << "\" range=\"0 " << Num(half_open)
+      << "\" limited=\"true\" damping=\"40\" armature=\"0.01\"/>\n"
+      << "        <geom name=\"" << name << "_pad\" type=\"box\" size=\""
+      << Vec(pad_half_thick, 0.012, g.finger_length / 2) << "\" pos=\""
+      << Vec(s * pad_half_thick, 0, g.finger_length / 2) << "\" mass=\"" << Num(g.finger_mass)
       << "\" material=\"gripper_pad\" friction=\"1.2 0.01 0.0002\"/>\n"
       << "      </body>\n";
   }
@@ -224,8 +234,8 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     // Closed command targets past the axis so the fingers keep squeezing thin objects.
     x << "    <position name=\"" << name << "\" joint=\"" << name << "\" kp=\"" << Num(g.finger_kp)
       << "\" ctrllimited=\"true\" ctrlrange=\"" << Num(-0.02) << " " << Num(half_open)
-      << "\" forcelimited=\"true\" forcerange=\"" << Num(-g.finger_force) << " " << Num(g.finger_force)
-      << "\"/>\n";
+      << "\" forcelimited=\"true\" forcerange=\"" << Num(-g.finger_force) << " "
+      << Num(g.finger_force) << "\"/>\n";
   }
   x << "  </actuator>\n</mujoco>\n";
   return x.str();
@@ -235,7 +245,8 @@ World::World(ObjectSpec object, WorldConfig config) : object_(std::move(object))
   if (config_.physics_dt <= 0) throw std::invalid_argument("sim::World: physics_dt must be > 0");
   if (config_.wrist_camera.height <= 0 || config_.wrist_camera.width <= 0)
     throw std::invalid_argument("sim::World: wrist_camera height/width must be > 0");
-  const double fitted = FittedTableHalfExtent(config_.wrist_camera, config_.start_height, config_.table_fill);
+  const double fitted =
+      FittedTableHalfExtent(config_.wrist_camera, config_.start_height, config_.table_fill);
   table_half_x_ = config_.table_half_x > 0 ? config_.table_half_x : fitted;
   table_half_y_ = config_.table_half_y > 0 ? config_.table_half_y : fitted;
   mjcf_ = BuildMjcf(object_, config_);
@@ -271,8 +282,10 @@ World::World(ObjectSpec object, WorldConfig config) : object_(std::move(object))
     const char* name = mj_id2name(model_, mjOBJ_BODY, b);
     if (!name || std::string(name).rfind("particle_", 0) != 0) continue;
     const int j = model_->body_jntadr[b];
-    if (model_->body_jntnum[b] != 1 || model_->jnt_type[j] != mjJNT_FREE || model_->body_parentid[b] != 0)
-      throw std::runtime_error("sim::World: object '" + object_.name + "': ObjectSpec.mjcf_world body '" + name +
+    if (model_->body_jntnum[b] != 1 || model_->jnt_type[j] != mjJNT_FREE ||
+        model_->body_parentid[b] != 0)
+      throw std::runtime_error("sim::World: object '" + object_.name +
+                               "': ObjectSpec.mjcf_world body '" + name +
                                "' must be a top-level body with exactly one <freejoint/>");
     particle_bodies_.push_back(b);
   }
@@ -370,7 +383,8 @@ void World::PlaceParticles(const SE3& T_WH) {
   for (const int b : particle_bodies_) {
     const int j = model_->body_jntadr[b];
     mjtNum* q = data_->qpos + model_->jnt_qposadr[j];
-    const Vec3 local(model_->body_pos[3 * b], model_->body_pos[3 * b + 1], model_->body_pos[3 * b + 2]);
+    const Vec3 local(model_->body_pos[3 * b], model_->body_pos[3 * b + 1],
+                     model_->body_pos[3 * b + 2]);
     const Vec3 w = T_WH * local;
     q[0] = w.x();
     q[1] = w.y();
@@ -443,7 +457,8 @@ void World::SetGripperCommand(double command) {
 }
 double World::GripperCommand() const { return gripper_command_; }
 double World::GripperOpening() const {
-  return data_->qpos[model_->jnt_qposadr[left_joint_]] + data_->qpos[model_->jnt_qposadr[right_joint_]];
+  return data_->qpos[model_->jnt_qposadr[left_joint_]] +
+         data_->qpos[model_->jnt_qposadr[right_joint_]];
 }
 double World::FingerSpeed() const {
   return std::max(std::abs(data_->qvel[model_->jnt_dofadr[left_joint_]]),
@@ -466,13 +481,16 @@ SE3 World::ObjectPose() const {
 Pose4 World::ObjectPose4() const {
   const SE3 T = ObjectPose();
   const Vec3 xa = T.linear().col(0);
-  return {T.translation().x(), T.translation().y(), T.translation().z(), std::atan2(xa.y(), xa.x())};
+  return {T.translation().x(), T.translation().y(), T.translation().z(),
+          std::atan2(xa.y(), xa.x())};
 }
 
 namespace {
 int Lookup(const mjModel* m, mjtObj type, const std::string& name, const char* kind) {
   const int id = mj_name2id(m, type, name.c_str());
-  if (id < 0) throw std::out_of_range(std::string("sim::World: no ") + kind + " named '" + name + "' in the scene");
+  if (id < 0)
+    throw std::out_of_range(std::string("sim::World: no ") + kind + " named '" + name +
+                            "' in the scene");
   return id;
 }
 }  // namespace
@@ -481,7 +499,9 @@ int World::BodyId(const std::string& n) const { return Lookup(model_, mjOBJ_BODY
 int World::GeomId(const std::string& n) const { return Lookup(model_, mjOBJ_GEOM, n, "geom"); }
 int World::SiteId(const std::string& n) const { return Lookup(model_, mjOBJ_SITE, n, "site"); }
 int World::JointId(const std::string& n) const { return Lookup(model_, mjOBJ_JOINT, n, "joint"); }
-int World::CameraId(const std::string& n) const { return Lookup(model_, mjOBJ_CAMERA, n, "camera"); }
+int World::CameraId(const std::string& n) const {
+  return Lookup(model_, mjOBJ_CAMERA, n, "camera");
+}
 
 SE3 World::BodyPose(const std::string& name) const {
   const int b = BodyId(name);
@@ -529,7 +549,8 @@ bool World::InContact(const std::string& a, const std::string& b, bool subtree) 
       if (a1 != a2) return true;
       continue;
     }
-    if ((a1 && InBody(model_, b2, bb, subtree)) || (a2 && InBody(model_, b1, bb, subtree))) return true;
+    if ((a1 && InBody(model_, b2, bb, subtree)) || (a2 && InBody(model_, b1, bb, subtree)))
+      return true;
   }
   return false;
 }
@@ -552,8 +573,9 @@ double World::ContactForce(const std::string& a, const std::string& b) const {
 
 Eigen::AlignedBox3d World::Workspace(double margin) const {
   const double th = config_.table_height;
-  return Eigen::AlignedBox3d(Vec3(-table_half_x_ - margin, -table_half_y_ - margin, th),
-                             Vec3(table_half_x_ + margin, table_half_y_ + margin, th + config_.start_height + 0.1));
+  return Eigen::AlignedBox3d(
+      Vec3(-table_half_x_ - margin, -table_half_y_ - margin, th),
+      Vec3(table_half_x_ + margin, table_half_y_ + margin, th + config_.start_height + 0.1));
 }
 
 }  // namespace rarbot::sim

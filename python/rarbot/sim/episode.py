@@ -59,7 +59,11 @@ def run_scripted_episode(
         reached = bool(result.ok)
         failure = "" if result.ok else result.reason
         pose = robot.ee_pose()
-        error = ((pose.x - bottleneck.x) ** 2 + (pose.y - bottleneck.y) ** 2 + (pose.z - bottleneck.z) ** 2) ** 0.5
+        error = (
+            (pose.x - bottleneck.x) ** 2
+            + (pose.y - bottleneck.y) ** 2
+            + (pose.z - bottleneck.z) ** 2
+        ) ** 0.5
         robot.wait(hold_s)  # the bottleneck view
         if not world.has_held:  # a held object (cup, bread, cap) stays in the gripper
             robot.set_gripper(1.0)

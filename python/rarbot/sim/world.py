@@ -9,7 +9,9 @@ from typing import Union
 
 from rarbot import constants
 
-ObjectLike = Union[str, "object", None]  # catalog name, rarbot._core.ObjectSpec, or None (empty scene)
+ObjectLike = Union[
+    str, "object", None
+]  # catalog name, rarbot._core.ObjectSpec, or None (empty scene)
 
 
 def _core():
@@ -40,7 +42,9 @@ class SimSetup:
 
     def __post_init__(self) -> None:
         if self.backend and self.backend not in constants.SIM_GL_BACKENDS:
-            raise ValueError(f"SimSetup.backend: expected one of {constants.SIM_GL_BACKENDS} or '', got {self.backend!r}")
+            raise ValueError(
+                f"SimSetup.backend: expected one of {constants.SIM_GL_BACKENDS} or '', got {self.backend!r}"
+            )
         if self.image_size <= 0:
             raise ValueError(f"SimSetup.image_size: expected > 0, got {self.image_size}")
 
@@ -70,7 +74,9 @@ def object_spec(obj: ObjectLike, catalog_seed: int = 0):
         if text.endswith(".json") or os.path.sep in text:
             return core.load_user_object(text)
         return core.catalog_object(text, catalog_seed)
-    raise TypeError(f"expected a catalog object name, a spec path or an ObjectSpec, got {type(obj).__name__}")
+    raise TypeError(
+        f"expected a catalog object name, a spec path or an ObjectSpec, got {type(obj).__name__}"
+    )
 
 
 def make_world(obj: ObjectLike = None, seed: int | None = 0, setup: SimSetup | None = None):

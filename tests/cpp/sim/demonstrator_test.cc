@@ -25,8 +25,10 @@ TEST(Demonstrator, TwistsReproduceThePlan) {
 
 TEST(Demonstrator, BottleneckSeesTheObjectFromAbove) {
   const Catalog c = Catalog::Procedural(0);
+  WorldConfig cfg;
+  cfg.settle_time = 0.02;  // geometry only: no need to let the physics settle
   for (const auto& o : c.Split("train")) {
-    World w(o);
+    World w(o, cfg);
     w.Reset(9);
     const Pose4 b = BottleneckInWorld(w);
     const Pose4 obj = w.ObjectPose4();

@@ -58,7 +58,8 @@ TEST(Renderer, DepthIsMetricPerPixel) {
   world.Reset(0);
   Renderer renderer(world, GlBackend::kEgl);
   const RgbdImage im = renderer.RenderWrist(world);
-  const SE3 T_WC = world.CameraPose(kWristCamera);  // MuJoCo camera frame: x right, y up, looks along -z
+  const SE3 T_WC =
+      world.CameraPose(kWristCamera);  // MuJoCo camera frame: x right, y up, looks along -z
   EXPECT_NEAR(T_WC.translation().z() - world.table_height(), 0.70, 2e-3);
   EXPECT_NEAR(T_WC.translation().head<2>().norm(), 0.0, 2e-3);  // over the table centre
   const double f = 0.5 * im.height / std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
@@ -74,10 +75,12 @@ TEST(Renderer, DepthIsMetricPerPixel) {
       const Vec3 hit = o + t_table * ray_w;
       const double margin = 0.01;  // skip the pixels on the table edge (partly table, partly floor)
       double expected;
-      if (std::abs(hit.x()) < world.table_half_x() - margin && std::abs(hit.y()) < world.table_half_y() - margin) {
+      if (std::abs(hit.x()) < world.table_half_x() - margin &&
+          std::abs(hit.y()) < world.table_half_y() - margin) {
         expected = t_table;  // depth along the optical axis (ray_e.z == 1)
         ++table_pixels;
-      } else if (std::abs(hit.x()) > world.table_half_x() + margin || std::abs(hit.y()) > world.table_half_y() + margin) {
+      } else if (std::abs(hit.x()) > world.table_half_x() + margin ||
+                 std::abs(hit.y()) > world.table_half_y() + margin) {
         expected = (world.table_height() - 0.75 - o.z()) / ray_w.z();
         ++floor_pixels;
       } else {
@@ -123,15 +126,18 @@ TEST(Renderer, DumpFrameForBackendComparison) {
     throw;
   }
   std::ofstream out(dump, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
-  out.write(reinterpret_cast<const char*>(im.depth.data()), static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
+  out.write(reinterpret_cast<const char*>(im.rgb.data()),
+            static_cast<std::streamsize>(im.rgb.size()));
+  out.write(reinterpret_cast<const char*>(im.depth.data()),
+            static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
   ASSERT_TRUE(out.good());
 }
 
 RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path& file) {
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
-  const std::string cmd = "RARBOT_GL=" + backend + " RARBOT_RENDER_DUMP=" + file.string() + " '" + self +
-                          "' --gtest_filter=Renderer.DumpFrameForBackendComparison > /dev/null 2>&1";
+  const std::string cmd =
+      "RARBOT_GL=" + backend + " RARBOT_RENDER_DUMP=" + file.string() + " '" + self +
+      "' --gtest_filter=Renderer.DumpFrameForBackendComparison > /dev/null 2>&1";
   if (rarbot::testing::RunCommand(cmd) != 0) {
     std::ifstream err(file.string() + ".err");
     std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
@@ -140,7 +146,8 @@ RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path
   RgbdImage im(128, 128);
   std::ifstream in(file, std::ios::binary);
   in.read(reinterpret_cast<char*>(im.rgb.data()), static_cast<std::streamsize>(im.rgb.size()));
-  in.read(reinterpret_cast<char*>(im.depth.data()), static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
+  in.read(reinterpret_cast<char*>(im.depth.data()),
+          static_cast<std::streamsize>(im.depth.size() * sizeof(float)));
   EXPECT_TRUE(in.good()) << "no frame from the " << backend << " child";
   return im;
 }
@@ -154,7 +161,8 @@ TEST(Renderer, EglAndOsmesaAgree) {
   } catch (const std::runtime_error& e) {
     // Only the documented MuJoCo 2.2.2 + libglvnd limitation may skip; anything else fails.
     const std::string what = e.what();
-    if (what.find("libglvnd") != std::string::npos) GTEST_SKIP() << "OSMesa unavailable here: " << what;
+    if (what.find("libglvnd") != std::string::npos)
+      GTEST_SKIP() << "OSMesa unavailable here: " << what;
     FAIL() << what;
   }
   std::set<int> values(osmesa.rgb.begin(), osmesa.rgb.end());
@@ -165,9 +173,11 @@ TEST(Renderer, EglAndOsmesaAgree) {
     differing += d > 2;
     max_diff = std::max(max_diff, d);
   }
-  EXPECT_LT(differing, static_cast<int>(egl.rgb.size() / 100)) << "max channel difference " << max_diff;
+  EXPECT_LT(differing, static_cast<int>(egl.rgb.size() / 100))
+      << "max channel difference " << max_diff;
   float depth_diff = 0;
-  for (size_t i = 0; i < egl.depth.size(); ++i) depth_diff = std::max(depth_diff, std::abs(egl.depth[i] - osmesa.depth[i]));
+  for (size_t i = 0; i < egl.depth.size(); ++i)
+    depth_diff = std::max(depth_diff, std::abs(egl.depth[i] - osmesa.depth[i]));
   EXPECT_LT(depth_diff, 1e-3f);
 }
 

@@ -15,8 +15,8 @@ inline ObjectSpec TestBox(double height = 0.08) {
   s.task = "grasp";
   s.split = "train";
   const std::string h = std::to_string(height / 2);
-  s.mjcf_body = "<geom name=\"object_geom\" type=\"box\" size=\"0.025 0.025 " + h + "\" pos=\"0 0 " + h +
-                "\" mass=\"0.15\" rgba=\"0.8 0.2 0.2 1\"/>";
+  s.mjcf_body = "<geom name=\"object_geom\" type=\"box\" size=\"0.025 0.025 " + h +
+                "\" pos=\"0 0 " + h + "\" mass=\"0.15\" rgba=\"0.8 0.2 0.2 1\"/>";
   s.bottleneck_in_object = {0.0, 0.0, height + 0.15, 0.0};
   return s;
 }
@@ -29,7 +29,8 @@ inline ObjectSpec TestCan() {
   s.task = "grasp";
   s.split = "train";
   s.mjcf_body =
-      "<geom name=\"object_geom\" type=\"cylinder\" size=\"0.03 0.06\" pos=\"0 0 0.06\" mass=\"0.35\" "
+      "<geom name=\"object_geom\" type=\"cylinder\" size=\"0.03 0.06\" pos=\"0 0 0.06\" "
+      "mass=\"0.35\" "
       "rgba=\"0.2 0.4 0.8 1\"/>";
   return s;
 }

@@ -12,8 +12,8 @@
 namespace rarbot::sim {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::EmptyScene;
+using ::testing::HasSubstr;
 using testing::TestBox;
 
 TEST(World, EmptySceneHasTableGripperAndCameras) {
@@ -116,7 +116,8 @@ TEST(World, HeldObjectIsGraspedPhysicallyAtReset) {
   ObjectSpec spec = TestBox();
   // A 4 cm cube between the fingers, its centre 3 cm below the finger base.
   spec.held_body =
-      "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\" rgba=\"0.9 0.8 0.2 1\"/>";
+      "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\" rgba=\"0.9 0.8 "
+      "0.2 1\"/>";
   spec.held_in_gripper = {0.0, 0.0, -0.03, 0.0};
   World world(spec);
   world.Reset(3);
@@ -134,11 +135,11 @@ TEST(World, HeldObjectIsGraspedPhysicallyAtReset) {
 
 TEST(World, ParticlesStartInTheHeldBodyFrame) {
   ObjectSpec spec = TestBox();
-  spec.held_body =
-      "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\"/>";
+  spec.held_body = "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\"/>";
   spec.held_in_gripper = {0.0, 0.0, -0.03, 0.0};
   spec.mjcf_world =
-      "<body name=\"particle_0\" pos=\"0 0 0.03\"><freejoint/><geom type=\"sphere\" size=\"0.005\" mass=\"0.002\"/></body>";
+      "<body name=\"particle_0\" pos=\"0 0 0.03\"><freejoint/><geom type=\"sphere\" size=\"0.005\" "
+      "mass=\"0.002\"/></body>";
   World world(spec);
   world.Reset(0);
   const Vec3 p = world.BodyPose("particle_0").translation();

@@ -19,13 +19,13 @@
 namespace rarbot::sim {
 
 struct SimRobotConfig {
-  double max_linear_speed = 0.25;      // m/s of the mocap target along the straight line
-  double max_angular_speed = 1.5;      // rad/s about the yaw axis
-  double position_tolerance = 0.003;   // m, reached when the gripper is this close
-  double angle_tolerance = 0.02;       // rad
-  double settle_timeout = 1.5;         // s allowed after the target stops moving
-  double settle_speed = 0.01;          // m/s: gripper slower than this counts as settled
-  double workspace_margin = 0.05;      // m around the table footprint (World::Workspace)
+  double max_linear_speed = 0.25;     // m/s of the mocap target along the straight line
+  double max_angular_speed = 1.5;     // rad/s about the yaw axis
+  double position_tolerance = 0.003;  // m, reached when the gripper is this close
+  double angle_tolerance = 0.02;      // rad
+  double settle_timeout = 1.5;        // s allowed after the target stops moving
+  double settle_speed = 0.01;         // m/s: gripper slower than this counts as settled
+  double workspace_margin = 0.05;     // m around the table footprint (World::Workspace)
   // set_gripper steps physics until the fingers stop (a closing grasp is done when it returns)
   // for at most this long; 0 makes it non-blocking (streamed replay sets the command and the
   // following apply_twist calls step the physics).

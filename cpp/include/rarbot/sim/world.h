@@ -55,29 +55,29 @@ inline constexpr const char* kWristCamera = "wrist";
 inline constexpr const char* kThirdPersonCamera = "third_person";
 
 struct GripperConfig {
-  double finger_length = 0.05;     // finger base (E origin) to fingertip along +z_E (m)
-  double max_opening = 0.085;      // distance between the finger pads when fully open (m)
-  double finger_kp = 300.0;        // position actuator gain (N/m)
-  double finger_force = 20.0;      // actuator force limit (N)
-  double palm_mass = 0.5;          // kg
-  double finger_mass = 0.05;       // kg, each
-  double weld_timeconst = 0.01;    // weld solref time constant (s)
+  double finger_length = 0.05;   // finger base (E origin) to fingertip along +z_E (m)
+  double max_opening = 0.085;    // distance between the finger pads when fully open (m)
+  double finger_kp = 300.0;      // position actuator gain (N/m)
+  double finger_force = 20.0;    // actuator force limit (N)
+  double palm_mass = 0.5;        // kg
+  double finger_mass = 0.05;     // kg, each
+  double weld_timeconst = 0.01;  // weld solref time constant (s)
 };
 
 struct WorldConfig {
-  double table_height = 0.0;       // z of the table top (m)
-  double start_height = 0.70;      // wrist camera / E origin above the table at episode start (m)
+  double table_height = 0.0;   // z of the table top (m)
+  double start_height = 0.70;  // wrist camera / E origin above the table at episode start (m)
   // Table half extents; <= 0 means "fit the wrist camera's view from the start pose" (the
   // whole table visible, a thin floor border around it).
   double table_half_x = 0.0;
   double table_half_y = 0.0;
-  double table_fill = 0.9;         // fraction of the half-view the fitted table covers
+  double table_fill = 0.9;  // fraction of the half-view the fitted table covers
 
   CameraIntrinsics wrist_camera{128, 128, 42.0};
   Vec3 wrist_camera_offset{0.0, 0.07, 0.0};  // camera origin in E (m)
   CameraIntrinsics third_person_camera{240, 320, 45.0};
 
-  double physics_dt = 0.002;       // s
+  double physics_dt = 0.002;  // s
   GripperConfig gripper;
 
   // reset(seed): object base centre uniform in [-range, range] around the table centre in x
@@ -85,12 +85,12 @@ struct WorldConfig {
   double object_x_range = 0.10;
   double object_y_range = 0.10;
   double object_yaw_range = 1.5707963267948966;
-  double settle_time = 0.3;        // physics time after placing the object (s)
+  double settle_time = 0.3;  // physics time after placing the object (s)
 
   // Rendering defaults (renderer.h reads them; the notes measure shadows as the main cost).
   bool shadows = false;
-  int offsamples = 0;              // MSAA samples of the offscreen buffer
-  int shadow_size = 1024;          // shadow map size when shadows are on
+  int offsamples = 0;      // MSAA samples of the offscreen buffer
+  int shadow_size = 1024;  // shadow map size when shadows are on
 };
 
 // A 4-DoF object placement on the table: object frame origin (x, y, table_height), yaw theta.
@@ -135,16 +135,16 @@ class World {
   void TeleportGripper(const SE3& T_WE);
   void SetGripperCommand(double command);  // [0, 1]: 0 open, 1 closed (clamped)
   double GripperCommand() const;
-  double GripperOpening() const;           // current distance between the pads (m)
-  double FingerSpeed() const;              // max |finger joint velocity| (m/s)
-  Pose4 StartPose() const;                 // ee pose at episode start (camera over the table centre)
+  double GripperOpening() const;  // current distance between the pads (m)
+  double FingerSpeed() const;     // max |finger joint velocity| (m/s)
+  Pose4 StartPose() const;        // ee pose at episode start (camera over the table centre)
   SE3 CameraPose(const std::string& camera) const;  // MuJoCo camera frame (looks along -z)
 
   // Object state.
   bool has_object() const { return has_object_; }
   bool has_held() const { return has_held_; }
-  SE3 ObjectPose() const;                  // body "object" in world
-  Pose4 ObjectPose4() const;               // (x, y, z, yaw) of the object frame
+  SE3 ObjectPose() const;     // body "object" in world
+  Pose4 ObjectPose4() const;  // (x, y, z, yaw) of the object frame
   ObjectPlacement placement() const { return placement_; }
 
   // Generic state queries (throw std::out_of_range naming the unknown name).
@@ -157,7 +157,7 @@ class World {
   Vec3 BodyLinearVelocity(const std::string& name) const;  // world frame, of the body origin
   SE3 SitePose(const std::string& name) const;
   Vec3 SitePosition(const std::string& name) const;
-  double JointPosition(const std::string& name) const;      // first qpos of the joint
+  double JointPosition(const std::string& name) const;  // first qpos of the joint
   double JointVelocity(const std::string& name) const;
   // True when any geom of body `a` (or of its descendants when subtree) touches any geom of
   // body `b` (or descendants) in the current contacts. Empty `b` = anything else.
