@@ -1,7 +1,8 @@
 // Memory-buffer throughput for 128x128 RGB-D demonstrations (64 observations, ~7.3 MB per file),
 // beside a reference measured in the same run: a plain sequential read() of the same file's
 // bytes. Reads are from the page cache for both (the file was just written), so the ratio is
-// the cost of HDF5 parsing, checksums and copies over raw bytes, not of the disk.
+// the cost of HDF5 parsing, checksums and copies over raw bytes, not of the disk. Rates are
+// wall-clock (UseRealTime), like the Python bench.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -88,35 +89,35 @@ void BM_RawSequentialRead(benchmark::State& state) {
   }
   SetCounters(state, PayloadBytes(f.demo));
 }
-BENCHMARK(BM_RawSequentialRead)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RawSequentialRead)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Load(benchmark::State& state) {
   Fixture& f = Data();
   for (auto _ : state) benchmark::DoNotOptimize(f.buffer.Load(f.name));
   SetCounters(state, PayloadBytes(f.demo));
 }
-BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LoadGzip(benchmark::State& state) {
   Fixture& f = Data();
   for (auto _ : state) benchmark::DoNotOptimize(f.buffer.Load(f.gzip_name));
   SetCounters(state, PayloadBytes(f.demo));
 }
-BENCHMARK(BM_LoadGzip)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadGzip)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LoadNoChecksum(benchmark::State& state) {
   Fixture& f = Data();
   for (auto _ : state) benchmark::DoNotOptimize(f.buffer.Load(f.plain_name));
   SetCounters(state, PayloadBytes(f.demo));
 }
-BENCHMARK(BM_LoadNoChecksum)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadNoChecksum)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LoadWithoutObservations(benchmark::State& state) {
   Fixture& f = Data();
   for (auto _ : state) benchmark::DoNotOptimize(f.buffer.Load(f.name, false));
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_LoadWithoutObservations)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadWithoutObservations)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Append = write + fsync + sha256 + rename + manifest rewrite: durable, so fsync-bound.
 void BM_Append(benchmark::State& state) {
@@ -124,7 +125,7 @@ void BM_Append(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(f.buffer.Append(f.demo));
   SetCounters(state, PayloadBytes(f.demo));
 }
-BENCHMARK(BM_Append)->Unit(benchmark::kMillisecond)->Iterations(8);
+BENCHMARK(BM_Append)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
 
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
@@ -137,7 +138,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    const double ref = mbps_.count(kReference) ? mbps_[kReference] : 0.0;
+    double ref = 0.0;  // names carry suffixes such as "/real_time"
+    for (const auto& [name, mbps] : mbps_)
+      if (name.starts_with(kReference)) ref = mbps;
     std::printf(
         "\nbuffer throughput, %dx%d RGB-D, %d observations per demo (payload MB/s; reference %s = "
         "%.0f MB/s)\n",

@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--build-dir", type=Path, default=Path("build/cpp"))
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
     parser.add_argument("--only", default=None, help="substring of the benchmarks to run")
-    parser.add_argument("--min-time", default="0.2s", help="Google Benchmark --benchmark_min_time")
+    parser.add_argument("--min-time", default="0.2", help="Google Benchmark --benchmark_min_time (seconds; Debian libbenchmark 1.7 wants a plain number)")
     parser.add_argument("--skip-cpp", action="store_true")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
