@@ -24,7 +24,8 @@ namespace rarbot::bindings {
 namespace sim_content_detail {
 
 inline pybind11::array_t<std::uint8_t> RgbArray(const RgbdImage& image) {
-  pybind11::array_t<std::uint8_t> out({pybind11::ssize_t{image.height}, pybind11::ssize_t{image.width}, pybind11::ssize_t{3}});
+  pybind11::array_t<std::uint8_t> out(
+      {pybind11::ssize_t{image.height}, pybind11::ssize_t{image.width}, pybind11::ssize_t{3}});
   std::copy(image.rgb.begin(), image.rgb.end(), out.mutable_data());
   return out;
 }
@@ -47,7 +48,8 @@ inline pybind11::dict MeasureReplay(const sim::ObjectSpec& spec, int poses, std:
     sim::SimRobot robot(world, rc);
     const sim::RecordedDemo d = sim::RecordDemonstration(robot);
     demo_ok = d.result.status.success && d.result.motion.ok;
-    demo_detail = d.result.status.detail + (d.result.motion.ok ? "" : " | " + d.result.motion.reason);
+    demo_detail =
+        d.result.status.detail + (d.result.motion.ok ? "" : " | " + d.result.motion.reason);
     for (int i = 0; i < poses; ++i) {
       world->Reset(first_seed + static_cast<std::uint64_t>(i));
       const sim::EpisodeResult r = sim::ReplayFromBottleneck(robot, d.trajectory);
@@ -84,22 +86,25 @@ inline pybind11::tuple ObjectViews(const sim::ObjectSpec& spec, std::uint64_t se
 inline void BindSimContent(pybind11::module_& m) {
   namespace py = pybind11;
   m.def("sim_training_classes", &sim::TrainingClasses, "Object classes demonstrated in training.");
-  m.def("sim_unseen_classes", &sim::UnseenClasses, "Object classes only seen at test time (inter split).");
-  m.def("sim_bottleneck_in_world",
-        [](const sim::World& w) { return sim::BottleneckInWorld(w); }, py::arg("world"),
-        "b^W for the world's current object pose.");
+  m.def("sim_unseen_classes", &sim::UnseenClasses,
+        "Object classes only seen at test time (inter split).");
   m.def(
-      "sim_measure_replay", &sim_content_detail::MeasureReplay, py::arg("spec"), py::arg("poses") = 10,
-      py::arg("demo_seed") = 0, py::arg("first_seed") = 1000,
-      "Records the scripted demonstration, replays it open-loop from b^W for `poses` new object poses; "
-      "returns {demo_success, demo_detail, success: [bool], detail: [str]}.");
+      "sim_bottleneck_in_world", [](const sim::World& w) { return sim::BottleneckInWorld(w); },
+      py::arg("world"), "b^W for the world's current object pose.");
+  m.def("sim_measure_replay", &sim_content_detail::MeasureReplay, py::arg("spec"),
+        py::arg("poses") = 10, py::arg("demo_seed") = 0, py::arg("first_seed") = 1000,
+        "Records the scripted demonstration, replays it open-loop from b^W for `poses` new object "
+        "poses; "
+        "returns {demo_success, demo_detail, success: [bool], detail: [str]}.");
   m.def("sim_object_views", &sim_content_detail::ObjectViews, py::arg("spec"), py::arg("seed") = 0,
-        "(wrist RGB at the bottleneck, third-person RGB) uint8 arrays for the catalog contact sheet.");
+        "(wrist RGB at the bottleneck, third-person RGB) uint8 arrays for the catalog contact "
+        "sheet.");
   m.def(
       "sim_collect_object_to_buffer",
-      [](const sim::ObjectSpec& spec, const std::filesystem::path& buffer_dir, int observations, std::uint64_t seed,
-         py::object progress) {
-        if (observations < 1) throw py::value_error("observations: expected >= 1, got " + std::to_string(observations));
+      [](const sim::ObjectSpec& spec, const std::filesystem::path& buffer_dir, int observations,
+         std::uint64_t seed, py::object progress) {
+        if (observations < 1)
+          throw py::value_error("observations: expected >= 1, got " + std::to_string(observations));
         sim::CollectionConfig cfg;
         cfg.observations = observations;
         cfg.seed = seed;
@@ -117,8 +122,9 @@ inline void BindSimContent(pybind11::module_& m) {
           seconds = r.collect_seconds;
           success = r.status.success;
           detail = r.status.detail;
-          MemoryBuffer buffer = std::filesystem::exists(buffer_dir / "manifest.json") ? MemoryBuffer::Open(buffer_dir)
-                                                                                     : MemoryBuffer::Create(buffer_dir);
+          MemoryBuffer buffer = std::filesystem::exists(buffer_dir / "manifest.json")
+                                    ? MemoryBuffer::Open(buffer_dir)
+                                    : MemoryBuffer::Create(buffer_dir);
           names.push_back(buffer.Append(r.demo));
         }
         py::dict out;
@@ -130,8 +136,10 @@ inline void BindSimContent(pybind11::module_& m) {
       },
       py::arg("spec"), py::arg("buffer_dir"), py::arg("observations") = 1000, py::arg("seed") = 0,
       py::arg("progress") = py::none(),
-      "Algorithm 1 for one object: I labelled observations around b^W plus the scripted demonstration, "
-      "appended to the buffer (created when missing). progress(done, total) is called every 50 observations.");
+      "Algorithm 1 for one object: I labelled observations around b^W plus the scripted "
+      "demonstration, "
+      "appended to the buffer (created when missing). progress(done, total) is called every 50 "
+      "observations.");
 }
 
 }  // namespace rarbot::bindings

@@ -88,7 +88,9 @@ ENCODER_CHECKPOINT_NAME = "encoder.pt"  # trained rarbot encoders: models/enc_<n
 ENCODER_CKPT_FORMAT = "rarbot.encoder_checkpoint"
 
 # ---- deployment runtime and evaluation (owner: runtime) ----
-EPISODE_RECORD_FORMAT = "rarbot.episode"  # one JSON line per episode (cpp/include/rarbot/runtime/episode_record.h)
+EPISODE_RECORD_FORMAT = (
+    "rarbot.episode"  # one JSON line per episode (cpp/include/rarbot/runtime/episode_record.h)
+)
 RESULTS_FORMAT = "rarbot.results"
 SPLIT_ALL = "all"
 EVAL_METHOD_RAR = "rar"

@@ -105,7 +105,9 @@ def test_deploy_one_sim_episode(tmp_path):
     record = json.loads(records.read_text().splitlines()[0])
     assert record["format"] == "rarbot.episode" and record["object"] == obj
     assert record["outcome"] == episode["outcome"] and record["retrieved"]["object"] == "mug_00"
-    assert record["extra"]["task_success"] is False and record["extra"]["task_detail"]  # the catalog's predicate
+    assert (
+        record["extra"]["task_success"] is False and record["extra"]["task_detail"]
+    )  # the catalog's predicate
 
 
 def test_deploy_rejects_missing_flags():

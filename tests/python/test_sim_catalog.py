@@ -37,7 +37,10 @@ def test_collect_verb_writes_a_buffer(tmp_path, capsys):
     rc = cli.main(["collect", "--out", str(out), "--objects", "can_train_0", "--observations", "4"])
     assert rc == 0
     manifest = json.loads((out / "manifest.json").read_text())
-    assert len(manifest["demos"] if isinstance(manifest, dict) and "demos" in manifest else manifest) == 1
+    assert (
+        len(manifest["demos"] if isinstance(manifest, dict) and "demos" in manifest else manifest)
+        == 1
+    )
     files = sorted(out.glob("demo_*.h5"))
     assert len(files) == 1
     with h5py.File(files[0], "r") as f:

@@ -15,7 +15,11 @@ struct RgbdImage {
   std::vector<float> depth;       // height * width
 
   RgbdImage() = default;
-  RgbdImage(int h, int w) : height(h), width(w), rgb(static_cast<size_t>(h) * w * 3), depth(static_cast<size_t>(h) * w) {}
+  RgbdImage(int h, int w)
+      : height(h),
+        width(w),
+        rgb(static_cast<size_t>(h) * w * 3),
+        depth(static_cast<size_t>(h) * w) {}
   bool empty() const { return height == 0 || width == 0; }
 };
 

@@ -37,7 +37,7 @@ using mjcf::Builder;
 using mjcf::Hsv;
 using mjcf::Rng;
 constexpr double kPi = std::numbers::pi;
-constexpr double kFingerLength = 0.05;  // world.h GripperConfig::finger_length
+constexpr double kFingerLength = 0.05;     // world.h GripperConfig::finger_length
 constexpr double kBottleneckAbove = 0.15;  // b^O: end-effector this far above the grasp pose
 
 struct ClassInfo {
@@ -48,16 +48,26 @@ struct ClassInfo {
 
 const std::vector<ClassInfo>& Classes() {
   static const std::vector<ClassInfo> k = {
-      {"can", "grasp", true},           {"cup", "grasp", true},
-      {"box", "grasp", true},           {"teapot", "grasp", true},
-      {"mug", "pour", true},            {"bowl", "pour", true},
-      {"pan", "pour", true},            {"bottle", "close_bottle", true},
-      {"toaster", "insert_bread", true}, {"screwbottle", "unscrew", true},
-      {"banana", "grasp", false},       {"kettle", "grasp", false},
-      {"tin", "grasp", false},          {"jar", "grasp", false},
-      {"soap", "grasp", false},         {"flask", "grasp", false},
-      {"jug", "pour", false},           {"vase", "pour", false},
-      {"pot", "pour", false},           {"bucket", "pour", false},
+      {"can", "grasp", true},
+      {"cup", "grasp", true},
+      {"box", "grasp", true},
+      {"teapot", "grasp", true},
+      {"mug", "pour", true},
+      {"bowl", "pour", true},
+      {"pan", "pour", true},
+      {"bottle", "close_bottle", true},
+      {"toaster", "insert_bread", true},
+      {"screwbottle", "unscrew", true},
+      {"banana", "grasp", false},
+      {"kettle", "grasp", false},
+      {"tin", "grasp", false},
+      {"jar", "grasp", false},
+      {"soap", "grasp", false},
+      {"flask", "grasp", false},
+      {"jug", "pour", false},
+      {"vase", "pour", false},
+      {"pot", "pour", false},
+      {"bucket", "pour", false},
   };
   return k;
 }
@@ -66,12 +76,13 @@ const std::vector<ClassInfo>& Classes() {
 // 35 objects, 25 novel objects of the training classes and 10 of novel classes).
 const std::map<std::string, int>& IntraCounts() {
   static const std::map<std::string, int> k = {
-      {"can", 3}, {"cup", 3}, {"box", 3}, {"teapot", 2}, {"mug", 3},
+      {"can", 3},  {"cup", 3}, {"box", 3},    {"teapot", 2},  {"mug", 3},
       {"bowl", 3}, {"pan", 2}, {"bottle", 2}, {"toaster", 2}, {"screwbottle", 2}};
   return k;
 }
 
-const std::vector<std::string> kTasks = {"grasp", "pour", "close_bottle", "insert_bread", "unscrew"};
+const std::vector<std::string> kTasks = {"grasp", "pour", "close_bottle", "insert_bread",
+                                         "unscrew"};
 const std::vector<std::string> kSplits = {"train", "intra", "inter"};
 
 // Random colour scheme of one object: a body colour and an accent colour.
@@ -94,7 +105,8 @@ std::string BodyMaterial(Builder& b, Rng& rng, const Palette& p) {
   const std::string builtin = kBuiltins[rng.Int(0, 2)];
   const std::string mark = kMarks[rng.Int(0, 2)];
   return b.TexturedMaterial(builtin, p.main, builtin == "flat" ? p.main : p.accent, mark,
-                            mark == "random" ? rng.Uniform(0.01, 0.08) : 0.0, rng.Uniform(0.1, 0.8));
+                            mark == "random" ? rng.Uniform(0.01, 0.08) : 0.0,
+                            rng.Uniform(0.1, 0.8));
 }
 
 std::string Density(double rho) { return "density=\"" + mjcf::Num(rho) + "\""; }
@@ -128,7 +140,8 @@ void PourCup(ObjectSpec& s, Rng& rng) {
   s.params["cup_inner_radius"] = r_in;
   std::string w;
   const Eigen::Vector4d prgb = Hsv(rng.Uniform(0, 1), 0.8, 0.9);
-  s.mjcf_assets += "<material name=\"held_particle\" rgba=\"" + mjcf::Rgba(prgb) + "\" shininess=\"0.6\"/>\n";
+  s.mjcf_assets +=
+      "<material name=\"held_particle\" rgba=\"" + mjcf::Rgba(prgb) + "\" shininess=\"0.6\"/>\n";
   // Frictionless (condim 1, priority 1 wins over the cup's condim 3): particles behave like a
   // pourable medium and cost one constraint row per contact (4x faster physics than condim 3).
   for (int i = 0; i < n; ++i) {
@@ -138,8 +151,10 @@ void PourCup(ObjectSpec& s, Rng& rng) {
     const double a = 2 * kPi * k / 6 + 0.5 * layer;
     const Vec3 pos(rr * std::cos(a), rr * std::sin(a), 0.006 + pr + layer * (2 * pr + 0.002));
     w += "<body name=\"particle_" + std::to_string(i) + "\" pos=\"" + mjcf::Vec(pos) +
-         "\"><freejoint/><geom name=\"particle_" + std::to_string(i) + "\" type=\"sphere\" size=\"" +
-         mjcf::Num(pr) + "\" material=\"held_particle\" density=\"1200\" condim=\"3\" friction=\"0.3 0.005 0.0001\" priority=\"1\" solref=\"0.02 1.5\"/></body>\n";
+         "\"><freejoint/><geom name=\"particle_" + std::to_string(i) +
+         "\" type=\"sphere\" size=\"" + mjcf::Num(pr) +
+         "\" material=\"held_particle\" density=\"1200\" condim=\"3\" friction=\"0.3 0.005 "
+         "0.0001\" priority=\"1\" solref=\"0.02 1.5\"/></body>\n";
   }
   s.mjcf_world = w;
 }
@@ -173,21 +188,24 @@ void MakeCan(ObjectSpec& s, Rng& rng, Builder& b) {
 }
 
 void MakeCup(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double r0 = rng.Uniform(0.022, 0.027), r1 = rng.Uniform(0.031, 0.037), h = rng.Uniform(0.08, 0.11);
+  const double r0 = rng.Uniform(0.022, 0.027), r1 = rng.Uniform(0.031, 0.037),
+               h = rng.Uniform(0.08, 0.11);
   const Palette p = RandomPalette(rng);
   b.Frustum("body", r0, r1, 0.0, h, BodyMaterial(b, rng, p), 24, Density(250));
-  b.Cylinder("rim", r1 + 0.0015, 0.002, Vec3(0, 0, h - 0.002), b.FlatMaterial(p.accent), Density(250));
+  b.Cylinder("rim", r1 + 0.0015, 0.002, Vec3(0, 0, h - 0.002), b.FlatMaterial(p.accent),
+             Density(250));
   const double z = h - 0.04;
   SetGrasp(s, 0, 0, z, 0, 2 * (r0 + (r1 - r0) * z / h));
 }
 
 void MakeBox(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double hx = rng.Uniform(0.02, 0.034), hy = rng.Uniform(0.035, 0.06), hz = rng.Uniform(0.03, 0.07);
+  const double hx = rng.Uniform(0.02, 0.034), hy = rng.Uniform(0.035, 0.06),
+               hz = rng.Uniform(0.03, 0.07);
   const Palette p = RandomPalette(rng);
   b.Box("body", Vec3(hx, hy, hz), Vec3(0, 0, hz), "", BodyMaterial(b, rng, p), Density(300));
   // A printed band around the box (visual only).
-  b.Box("band", Vec3(hx + 0.0008, hy + 0.0008, hz * 0.2), Vec3(0, 0, hz * rng.Uniform(0.7, 1.3)), "",
-        b.FlatMaterial(p.accent), "contype=\"0\" conaffinity=\"0\" mass=\"0.001\"");
+  b.Box("band", Vec3(hx + 0.0008, hy + 0.0008, hz * 0.2), Vec3(0, 0, hz * rng.Uniform(0.7, 1.3)),
+        "", b.FlatMaterial(p.accent), "contype=\"0\" conaffinity=\"0\" mass=\"0.001\"");
   SetGrasp(s, 0, 0, 2 * hz - 0.04, 0, 2 * hx);
 }
 
@@ -202,11 +220,15 @@ void MakeTeapot(ObjectSpec& s, Rng& rng, Builder& b) {
   b.Cylinder("lid", 0.6 * rxy, 0.003, Vec3(0, 0, 2 * rz - 0.001), acc, Density(350));
   b.Sphere("knob", 0.006, Vec3(0, 0, 2 * rz + 0.005), acc, Density(350));
   const double sp = rng.Uniform(0.006, 0.009);
-  b.Capsule("spout", sp, Vec3(0, 0.7 * rx, 0.8 * rz), Vec3(0, rx + 0.035, 1.6 * rz), body, Density(350));
+  b.Capsule("spout", sp, Vec3(0, 0.7 * rx, 0.8 * rz), Vec3(0, rx + 0.035, 1.6 * rz), body,
+            Density(350));
   const double hr = 0.005;
-  b.Capsule("handle_top", hr, Vec3(0, -0.8 * rx, 1.5 * rz), Vec3(0, -rx - 0.025, 1.4 * rz), acc, Density(350));
-  b.Capsule("handle_back", hr, Vec3(0, -rx - 0.025, 1.4 * rz), Vec3(0, -rx - 0.025, 0.6 * rz), acc, Density(350));
-  b.Capsule("handle_low", hr, Vec3(0, -rx - 0.025, 0.6 * rz), Vec3(0, -0.8 * rx, 0.5 * rz), acc, Density(350));
+  b.Capsule("handle_top", hr, Vec3(0, -0.8 * rx, 1.5 * rz), Vec3(0, -rx - 0.025, 1.4 * rz), acc,
+            Density(350));
+  b.Capsule("handle_back", hr, Vec3(0, -rx - 0.025, 1.4 * rz), Vec3(0, -rx - 0.025, 0.6 * rz), acc,
+            Density(350));
+  b.Capsule("handle_low", hr, Vec3(0, -rx - 0.025, 0.6 * rz), Vec3(0, -0.8 * rx, 0.5 * rz), acc,
+            Density(350));
   SetGrasp(s, 0, 0, rz + 0.006, 0, 2 * rxy);
 }
 
@@ -225,26 +247,30 @@ void MakeMug(ObjectSpec& s, Rng& rng, Builder& b) {
   const std::string m = Vessel(b, rng, p, r_in, t, h, 0.0, 16, 900);
   const double hx = r_in + t, hw = 0.006;
   b.Box("handle_top", Vec3(0.012, hw, 0.005), Vec3(hx + 0.010, 0, 0.8 * h), "", m, Density(900));
-  b.Box("handle_bottom", Vec3(0.012, hw, 0.005), Vec3(hx + 0.010, 0, 0.25 * h), "", m, Density(900));
-  b.Box("handle_grip", Vec3(0.005, hw, 0.275 * h + 0.005), Vec3(hx + 0.020, 0, 0.525 * h), "", m, Density(900));
+  b.Box("handle_bottom", Vec3(0.012, hw, 0.005), Vec3(hx + 0.010, 0, 0.25 * h), "", m,
+        Density(900));
+  b.Box("handle_grip", Vec3(0.005, hw, 0.275 * h + 0.005), Vec3(hx + 0.020, 0, 0.525 * h), "", m,
+        Density(900));
   SetPourTarget(s, h, r_in, r_in);
 }
 
 void MakeBowl(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double r_in = rng.Uniform(0.045, 0.06), h = rng.Uniform(0.045, 0.065), flare = rng.Uniform(0.25, 0.5);
+  const double r_in = rng.Uniform(0.045, 0.06), h = rng.Uniform(0.045, 0.065),
+               flare = rng.Uniform(0.25, 0.5);
   const Palette p = RandomPalette(rng);
   Vessel(b, rng, p, r_in, 0.006, h, flare, 20, 900);
   SetPourTarget(s, h, r_in, r_in + h * std::tan(flare));
 }
 
 void MakePan(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double r_in = rng.Uniform(0.075, 0.09), h = rng.Uniform(0.035, 0.05), flare = rng.Uniform(0.1, 0.3);
+  const double r_in = rng.Uniform(0.075, 0.09), h = rng.Uniform(0.035, 0.05),
+               flare = rng.Uniform(0.1, 0.3);
   Palette p = RandomPalette(rng);
   p.main = Hsv(0, 0, rng.Uniform(0.12, 0.35));  // dark pans, coloured handles
   Vessel(b, rng, p, r_in, 0.005, h, flare, 24, 1500);
   const double L = rng.Uniform(0.10, 0.14), r_out = r_in + h * std::tan(flare) + 0.005;
-  b.Box("handle", Vec3(L / 2, 0.011, 0.006), Vec3(r_out + L / 2 - 0.005, 0, 0.6 * h), "", b.FlatMaterial(p.accent, 0.2),
-        Density(600));
+  b.Box("handle", Vec3(L / 2, 0.011, 0.006), Vec3(r_out + L / 2 - 0.005, 0, 0.6 * h), "",
+        b.FlatMaterial(p.accent, 0.2), Density(600));
   SetPourTarget(s, h, r_in, r_in + h * std::tan(flare));
 }
 
@@ -301,13 +327,15 @@ void MakeScrewBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   const std::string cm = b.FlatMaterial(p.accent, 0.5);
   b.BeginBody("cap", Vec3(0, 0, top));
   // A threaded cap: a hinge about the bottle axis with dry friction (what a thread feels like).
-  b.Joint("cap_hinge", "type=\"hinge\" axis=\"0 0 1\" frictionloss=\"" + mjcf::Num(rng.Uniform(0.02, 0.04)) +
+  b.Joint("cap_hinge", "type=\"hinge\" axis=\"0 0 1\" frictionloss=\"" +
+                           mjcf::Num(rng.Uniform(0.02, 0.04)) +
                            "\" damping=\"0.002\" armature=\"0.0002\"");
   b.Cylinder("cap", cap_r, cap_h / 2, Vec3(0, 0, cap_h / 2), cm, Density(700));
   for (int i = 0; i < 6; ++i) {  // grip ridges, visual only (they also show the rotation)
     const double a = kPi * i / 6;
-    b.Box("cap_ridge" + std::to_string(i), Vec3(cap_r + 0.0008, 0.0012, cap_h * 0.4), Vec3(0, 0, cap_h / 2),
-          mjcf::QuatZ(a), b.FlatMaterial(p.main * 0.8 + Eigen::Vector4d(0, 0, 0, 0.2)),
+    b.Box("cap_ridge" + std::to_string(i), Vec3(cap_r + 0.0008, 0.0012, cap_h * 0.4),
+          Vec3(0, 0, cap_h / 2), mjcf::QuatZ(a),
+          b.FlatMaterial(p.main * 0.8 + Eigen::Vector4d(0, 0, 0, 0.2)),
           "contype=\"0\" conaffinity=\"0\" mass=\"0.0005\"");
   }
   b.EndBody();
@@ -319,7 +347,8 @@ void MakeScrewBottle(ObjectSpec& s, Rng& rng, Builder& b) {
 
 void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   s.free_joint = false;
-  const double hx = rng.Uniform(0.08, 0.1), hy = rng.Uniform(0.05, 0.065), H = rng.Uniform(0.15, 0.18);
+  const double hx = rng.Uniform(0.08, 0.1), hy = rng.Uniform(0.05, 0.065),
+               H = rng.Uniform(0.15, 0.18);
   const double slot_hl = rng.Uniform(0.058, 0.064), slot_hw = rng.Uniform(0.0105, 0.0125);
   const double depth = rng.Uniform(0.11, 0.125);
   Palette p = RandomPalette(rng);
@@ -328,11 +357,15 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   const double floor_z = H - depth;
   b.Box("base", Vec3(hx, hy, floor_z / 2), Vec3(0, 0, floor_z / 2), "", m, Density(600));
   const double side_hw = (hy - slot_hw) / 2, wall_h = depth / 2;
-  b.Box("side_a", Vec3(hx, side_hw, wall_h), Vec3(0, slot_hw + side_hw, floor_z + wall_h), "", m, Density(600));
-  b.Box("side_b", Vec3(hx, side_hw, wall_h), Vec3(0, -slot_hw - side_hw, floor_z + wall_h), "", m, Density(600));
+  b.Box("side_a", Vec3(hx, side_hw, wall_h), Vec3(0, slot_hw + side_hw, floor_z + wall_h), "", m,
+        Density(600));
+  b.Box("side_b", Vec3(hx, side_hw, wall_h), Vec3(0, -slot_hw - side_hw, floor_z + wall_h), "", m,
+        Density(600));
   const double end_hl = (hx - slot_hl) / 2;
-  b.Box("end_a", Vec3(end_hl, slot_hw, wall_h), Vec3(slot_hl + end_hl, 0, floor_z + wall_h), "", m, Density(600));
-  b.Box("end_b", Vec3(end_hl, slot_hw, wall_h), Vec3(-slot_hl - end_hl, 0, floor_z + wall_h), "", m, Density(600));
+  b.Box("end_a", Vec3(end_hl, slot_hw, wall_h), Vec3(slot_hl + end_hl, 0, floor_z + wall_h), "", m,
+        Density(600));
+  b.Box("end_b", Vec3(end_hl, slot_hw, wall_h), Vec3(-slot_hl - end_hl, 0, floor_z + wall_h), "", m,
+        Density(600));
   const std::string acc = b.FlatMaterial(p.accent, 0.3);
   b.Box("lever", Vec3(0.012, 0.008, 0.005), Vec3(hx + 0.01, 0, H * 0.7), "", acc, Density(600));
   b.Box("dial", Vec3(0.008, 0.002, 0.008), Vec3(-0.5 * hx, -hy - 0.002, 0.5 * H), "", acc,
@@ -345,11 +378,12 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   // in the gripper frame; the toaster slot runs along its x axis, hence grasp yaw = pi/2.
   Builder h("held_");
   const double sh_x = 0.006, sh_y = rng.Uniform(0.045, 0.05), sh_z = rng.Uniform(0.05, 0.056);
-  const std::string crumb = h.TexturedMaterial("flat", Hsv(0.1, 0.35, 0.95), Hsv(0.09, 0.4, 0.85), "random",
-                                               0.05, 0.05);
+  const std::string crumb =
+      h.TexturedMaterial("flat", Hsv(0.1, 0.35, 0.95), Hsv(0.09, 0.4, 0.85), "random", 0.05, 0.05);
   const std::string crust = h.FlatMaterial(Hsv(0.07, 0.7, 0.55), 0.1);
   h.Box("slice", Vec3(sh_x, sh_y, sh_z), Vec3(0, 0, sh_z), "", crumb, Density(300));
-  h.Capsule("crust", sh_x, Vec3(0, -sh_y + sh_x, 2 * sh_z), Vec3(0, sh_y - sh_x, 2 * sh_z), crust, Density(300));
+  h.Capsule("crust", sh_x, Vec3(0, -sh_y + sh_x, 2 * sh_z), Vec3(0, sh_y - sh_x, 2 * sh_z), crust,
+            Density(300));
   s.held_body = h.body();
   s.mjcf_assets += h.assets();
   // Fingertips 2.5 cm below the slice's top.
@@ -365,8 +399,10 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
 }
 
 void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double R = rng.Uniform(0.10, 0.14), span = rng.Uniform(0.9, 1.3), r = rng.Uniform(0.015, 0.018);
-  const Eigen::Vector4d yellow = Hsv(rng.Uniform(0.12, 0.16), rng.Uniform(0.6, 0.9), rng.Uniform(0.8, 0.95));
+  const double R = rng.Uniform(0.10, 0.14), span = rng.Uniform(0.9, 1.3),
+               r = rng.Uniform(0.015, 0.018);
+  const Eigen::Vector4d yellow =
+      Hsv(rng.Uniform(0.12, 0.16), rng.Uniform(0.6, 0.9), rng.Uniform(0.8, 0.95));
   const std::string m = b.TexturedMaterial("flat", yellow, yellow * 0.8, "random", 0.03, 0.2);
   const int n = 6;
   // An arc in the x-y plane bulging towards +x, centred so its middle is at the origin.
@@ -376,7 +412,8 @@ void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {
     // Constant radius so the banana lies flat; the ends taper with smaller visual-only caps.
     b.Capsule("seg" + std::to_string(i), r, pt(a0), pt(a1), m, Density(900));
   }
-  b.Sphere("stem", r * 0.45, pt(span / 2 + 0.05), b.FlatMaterial(Hsv(0.08, 0.6, 0.3)), Density(900));
+  b.Sphere("stem", r * 0.45, pt(span / 2 + 0.05), b.FlatMaterial(Hsv(0.08, 0.6, 0.3)),
+           Density(900));
   SetGrasp(s, 0, 0, 0.008, 0, 2 * r);
 }
 
@@ -390,7 +427,8 @@ void MakeKettle(ObjectSpec& s, Rng& rng, Builder& b) {
   b.Capsule("bar", br, Vec3(0, -0.035, H), Vec3(0, 0.035, H), acc, Density(200));
   b.Capsule("post_a", 0.006, Vec3(0, -0.035, H), Vec3(0, -0.035, h - 0.002), acc, Density(200));
   b.Capsule("post_b", 0.006, Vec3(0, 0.035, H), Vec3(0, 0.035, h - 0.002), acc, Density(200));
-  b.Capsule("spout", 0.008, Vec3(r * 0.7, 0, 0.3 * h), Vec3(r + 0.03, 0, 0.75 * h), m, Density(200));
+  b.Capsule("spout", 0.008, Vec3(r * 0.7, 0, 0.3 * h), Vec3(r + 0.03, 0, 0.75 * h), m,
+            Density(200));
   SetGrasp(s, 0, 0, H - 0.02, 0, 2 * br);
 }
 
@@ -398,7 +436,8 @@ void MakeTin(ObjectSpec& s, Rng& rng, Builder& b) {
   const double r = rng.Uniform(0.03, 0.038), h = rng.Uniform(0.045, 0.07);
   const Palette p = RandomPalette(rng);
   b.Cylinder("body", r, h / 2, Vec3(0, 0, h / 2), BodyMaterial(b, rng, p), Density(400));
-  b.Cylinder("lid", r + 0.0015, 0.005, Vec3(0, 0, h - 0.005), b.FlatMaterial(p.accent, 0.8), Density(400));
+  b.Cylinder("lid", r + 0.0015, 0.005, Vec3(0, 0, h - 0.005), b.FlatMaterial(p.accent, 0.8),
+             Density(400));
   SetGrasp(s, 0, 0, h - 0.035, 0, 2 * r + 0.003);
 }
 
@@ -406,12 +445,14 @@ void MakeJar(ObjectSpec& s, Rng& rng, Builder& b) {
   const double r = rng.Uniform(0.027, 0.034), h = rng.Uniform(0.08, 0.11);
   const Palette p = RandomPalette(rng);
   b.Cylinder("body", r, h / 2, Vec3(0, 0, h / 2), BodyMaterial(b, rng, p), Density(500));
-  b.Cylinder("lid", r + 0.002, 0.008, Vec3(0, 0, h + 0.008), b.FlatMaterial(p.accent, 0.7), Density(500));
+  b.Cylinder("lid", r + 0.002, 0.008, Vec3(0, 0, h + 0.008), b.FlatMaterial(p.accent, 0.7),
+             Density(500));
   SetGrasp(s, 0, 0, h + 0.016 - 0.04, 0, 2 * r);
 }
 
 void MakeSoap(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double a = rng.Uniform(0.045, 0.06), c = rng.Uniform(0.026, 0.034), t = rng.Uniform(0.016, 0.022);
+  const double a = rng.Uniform(0.045, 0.06), c = rng.Uniform(0.026, 0.034),
+               t = rng.Uniform(0.016, 0.022);
   const Palette p = RandomPalette(rng);
   b.Ellipsoid("bar", Vec3(c, a, t), Vec3(0, 0, t), BodyMaterial(b, rng, p), Density(900));
   SetGrasp(s, 0, 0, 0.009, 0, 2 * c);
@@ -421,7 +462,8 @@ void MakeFlask(ObjectSpec& s, Rng& rng, Builder& b) {
   const double r = rng.Uniform(0.029, 0.035), h = rng.Uniform(0.15, 0.19);
   const Palette p = RandomPalette(rng);
   b.Cylinder("body", r, h / 2, Vec3(0, 0, h / 2), BodyMaterial(b, rng, p), Density(250));
-  b.Cylinder("cap", r * 0.9, 0.015, Vec3(0, 0, h + 0.015), b.FlatMaterial(p.accent, 0.4), Density(250));
+  b.Cylinder("cap", r * 0.9, 0.015, Vec3(0, 0, h + 0.015), b.FlatMaterial(p.accent, 0.4),
+             Density(250));
   SetGrasp(s, 0, 0, h + 0.03 - 0.04, 0, 2 * r * 0.9);
 }
 
@@ -430,19 +472,25 @@ void MakeJug(ObjectSpec& s, Rng& rng, Builder& b) {
   const Palette p = RandomPalette(rng);
   const std::string m = Vessel(b, rng, p, r_in, t, h, -0.06, 18, 900);
   const double ro = r_in + t;
-  b.Box("spout", Vec3(0.012, 0.016, 0.003), Vec3(-ro - 0.004, 0, h - 0.004), mjcf::QuatZY(0, 0.4), m, Density(900));
-  b.Capsule("handle_top", 0.006, Vec3(ro - 0.004, 0, 0.85 * h), Vec3(ro + 0.03, 0, 0.8 * h), m, Density(900));
-  b.Capsule("handle_grip", 0.006, Vec3(ro + 0.03, 0, 0.8 * h), Vec3(ro + 0.025, 0, 0.3 * h), m, Density(900));
-  b.Capsule("handle_low", 0.006, Vec3(ro + 0.025, 0, 0.3 * h), Vec3(ro - 0.004, 0, 0.25 * h), m, Density(900));
+  b.Box("spout", Vec3(0.012, 0.016, 0.003), Vec3(-ro - 0.004, 0, h - 0.004), mjcf::QuatZY(0, 0.4),
+        m, Density(900));
+  b.Capsule("handle_top", 0.006, Vec3(ro - 0.004, 0, 0.85 * h), Vec3(ro + 0.03, 0, 0.8 * h), m,
+            Density(900));
+  b.Capsule("handle_grip", 0.006, Vec3(ro + 0.03, 0, 0.8 * h), Vec3(ro + 0.025, 0, 0.3 * h), m,
+            Density(900));
+  b.Capsule("handle_low", 0.006, Vec3(ro + 0.025, 0, 0.3 * h), Vec3(ro - 0.004, 0, 0.25 * h), m,
+            Density(900));
   const double r_top = r_in - h * std::tan(0.06);
   SetPourTarget(s, h, r_in, r_top);
 }
 
 void MakeVase(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double r_in = rng.Uniform(0.038, 0.046), h = rng.Uniform(0.14, 0.19), flare = rng.Uniform(0.0, 0.12);
+  const double r_in = rng.Uniform(0.038, 0.046), h = rng.Uniform(0.14, 0.19),
+               flare = rng.Uniform(0.0, 0.12);
   const Palette p = RandomPalette(rng);
   Vessel(b, rng, p, r_in, 0.006, h, flare, 18, 1200);
-  b.Cylinder("foot", r_in + 0.012, 0.006, Vec3(0, 0, 0.006), b.FlatMaterial(p.accent, 0.6), Density(2000));
+  b.Cylinder("foot", r_in + 0.012, 0.006, Vec3(0, 0, 0.006), b.FlatMaterial(p.accent, 0.6),
+             Density(2000));
   SetPourTarget(s, h, r_in, r_in + h * std::tan(flare));
 }
 
@@ -452,14 +500,15 @@ void MakePot(ObjectSpec& s, Rng& rng, Builder& b) {
   Vessel(b, rng, p, r_in, t, h, 0.0, 22, 1200);
   const std::string acc = b.FlatMaterial(Hsv(0, 0, 0.12), 0.2);
   for (int side = -1; side <= 1; side += 2) {
-    b.Box(side < 0 ? "handle_a" : "handle_b", Vec3(0.012, 0.022, 0.005), Vec3(side * (r_in + t + 0.01), 0, 0.85 * h), "",
-          acc, Density(1200));
+    b.Box(side < 0 ? "handle_a" : "handle_b", Vec3(0.012, 0.022, 0.005),
+          Vec3(side * (r_in + t + 0.01), 0, 0.85 * h), "", acc, Density(1200));
   }
   SetPourTarget(s, h, r_in, r_in);
 }
 
 void MakeBucket(ObjectSpec& s, Rng& rng, Builder& b) {
-  const double r_in = rng.Uniform(0.05, 0.06), h = rng.Uniform(0.08, 0.1), flare = rng.Uniform(0.12, 0.25);
+  const double r_in = rng.Uniform(0.05, 0.06), h = rng.Uniform(0.08, 0.1),
+               flare = rng.Uniform(0.12, 0.25);
   const Palette p = RandomPalette(rng);
   Vessel(b, rng, p, r_in, 0.005, h, flare, 20, 1000);
   const double ro = r_in + h * std::tan(flare) + 0.006;
@@ -472,13 +521,16 @@ void MakeBucket(ObjectSpec& s, Rng& rng, Builder& b) {
 using Generator = void (*)(ObjectSpec&, Rng&, Builder&);
 const std::map<std::string, Generator>& Generators() {
   static const std::map<std::string, Generator> k = {
-      {"can", MakeCan},       {"cup", MakeCup},       {"box", MakeBox},
-      {"teapot", MakeTeapot}, {"mug", MakeMug},       {"bowl", MakeBowl},
-      {"pan", MakePan},       {"bottle", MakeBottle}, {"toaster", MakeToaster},
-      {"screwbottle", MakeScrewBottle}, {"banana", MakeBanana}, {"kettle", MakeKettle},
-      {"tin", MakeTin},       {"jar", MakeJar},       {"soap", MakeSoap},
-      {"flask", MakeFlask},   {"jug", MakeJug},       {"vase", MakeVase},
-      {"pot", MakePot},       {"bucket", MakeBucket}};
+      {"can", MakeCan},         {"cup", MakeCup},
+      {"box", MakeBox},         {"teapot", MakeTeapot},
+      {"mug", MakeMug},         {"bowl", MakeBowl},
+      {"pan", MakePan},         {"bottle", MakeBottle},
+      {"toaster", MakeToaster}, {"screwbottle", MakeScrewBottle},
+      {"banana", MakeBanana},   {"kettle", MakeKettle},
+      {"tin", MakeTin},         {"jar", MakeJar},
+      {"soap", MakeSoap},       {"flask", MakeFlask},
+      {"jug", MakeJug},         {"vase", MakeVase},
+      {"pot", MakePot},         {"bucket", MakeBucket}};
   return k;
 }
 
@@ -498,13 +550,15 @@ size_t EditDistance(const std::string& a, const std::string& b) {
   for (size_t i = 1; i <= a.size(); ++i) {
     cur[0] = i;
     for (size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      cur[j] =
+          std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
     std::swap(prev, cur);
   }
   return prev[b.size()];
 }
 
-std::vector<std::string> ClosestNames(const std::string& name, const std::vector<std::string>& names, size_t k) {
+std::vector<std::string> ClosestNames(const std::string& name,
+                                      const std::vector<std::string>& names, size_t k) {
   std::vector<std::pair<size_t, std::string>> scored;
   for (const auto& n : names) {
     size_t d = EditDistance(name, n);
@@ -520,11 +574,12 @@ std::vector<std::string> ClosestNames(const std::string& name, const std::vector
 void CheckPrefixes(const std::string& text, const std::string& prefix, const std::string& what,
                    const std::string& object) {
   static const std::regex kName("\\bname=\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), kName); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), kName);
+       it != std::sregex_iterator(); ++it) {
     const std::string n = (*it)[1].str();
     if (n.rfind(prefix, 0) != 0 && n.rfind("particle_", 0) != 0)
-      throw std::invalid_argument("object '" + object + "': " + what + " name \"" + n + "\" must start with \"" +
-                                  prefix + "\"");
+      throw std::invalid_argument("object '" + object + "': " + what + " name \"" + n +
+                                  "\" must start with \"" + prefix + "\"");
   }
 }
 
@@ -533,7 +588,8 @@ void CheckPrefixes(const std::string& text, const std::string& prefix, const std
 const std::vector<std::string>& TrainingClasses() {
   static const std::vector<std::string> k = [] {
     std::vector<std::string> v;
-    for (const auto& c : Classes()) if (c.training) v.push_back(c.name);
+    for (const auto& c : Classes())
+      if (c.training) v.push_back(c.name);
     return v;
   }();
   return k;
@@ -542,30 +598,36 @@ const std::vector<std::string>& TrainingClasses() {
 const std::vector<std::string>& UnseenClasses() {
   static const std::vector<std::string> k = [] {
     std::vector<std::string> v;
-    for (const auto& c : Classes()) if (!c.training) v.push_back(c.name);
+    for (const auto& c : Classes())
+      if (!c.training) v.push_back(c.name);
     return v;
   }();
   return k;
 }
 
 const std::string& TaskOfClass(const std::string& object_class) {
-  for (const auto& c : Classes()) if (c.name == object_class) return c.task;
+  for (const auto& c : Classes())
+    if (c.name == object_class) return c.task;
   std::vector<std::string> all;
   for (const auto& c : Classes()) all.push_back(c.name);
-  throw std::invalid_argument("unknown object class '" + object_class + "'; known classes: " + JoinNames(all));
+  throw std::invalid_argument("unknown object class '" + object_class +
+                              "'; known classes: " + JoinNames(all));
 }
 
 void CheckTask(const std::string& task) {
   if (std::find(kTasks.begin(), kTasks.end(), task) == kTasks.end())
-    throw std::invalid_argument("unknown task '" + task + "'; expected one of " + JoinNames(kTasks));
+    throw std::invalid_argument("unknown task '" + task + "'; expected one of " +
+                                JoinNames(kTasks));
 }
 
 void CheckSplit(const std::string& split) {
   if (std::find(kSplits.begin(), kSplits.end(), split) == kSplits.end())
-    throw std::invalid_argument("unknown split '" + split + "'; expected one of " + JoinNames(kSplits));
+    throw std::invalid_argument("unknown split '" + split + "'; expected one of " +
+                                JoinNames(kSplits));
 }
 
-ObjectSpec MakeObject(const std::string& object_class, const std::string& split, int index, std::uint64_t seed) {
+ObjectSpec MakeObject(const std::string& object_class, const std::string& split, int index,
+                      std::uint64_t seed) {
   const std::string& task = TaskOfClass(object_class);
   CheckSplit(split);
   ObjectSpec s;
@@ -603,9 +665,12 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
       {"unscrew", {"unscrew_angle"}}};
   for (const auto& p : kRequired.at(spec.task))
     if (!spec.params.count(p))
-      throw std::invalid_argument("object '" + who + "': task " + spec.task + " needs param \"" + p + "\"");
-  if ((spec.task == "pour" || spec.task == "close_bottle" || spec.task == "insert_bread") && spec.held_body.empty())
-    throw std::invalid_argument("object '" + who + "': task " + spec.task + " needs a held object (held_body)");
+      throw std::invalid_argument("object '" + who + "': task " + spec.task + " needs param \"" +
+                                  p + "\"");
+  if ((spec.task == "pour" || spec.task == "close_bottle" || spec.task == "insert_bread") &&
+      spec.held_body.empty())
+    throw std::invalid_argument("object '" + who + "': task " + spec.task +
+                                " needs a held object (held_body)");
 }
 
 Catalog Catalog::Procedural(std::uint64_t seed) {
@@ -620,7 +685,8 @@ Catalog Catalog::Procedural(std::uint64_t seed) {
 std::vector<ObjectSpec> Catalog::Split(const std::string& split) const {
   CheckSplit(split);
   std::vector<ObjectSpec> out;
-  for (const auto& o : objects_) if (o.split == split) out.push_back(o);
+  for (const auto& o : objects_)
+    if (o.split == split) out.push_back(o);
   return out;
 }
 
@@ -631,18 +697,22 @@ std::vector<std::string> Catalog::Names() const {
 }
 
 bool Catalog::Contains(const std::string& name) const {
-  return std::any_of(objects_.begin(), objects_.end(), [&](const ObjectSpec& o) { return o.name == name; });
+  return std::any_of(objects_.begin(), objects_.end(),
+                     [&](const ObjectSpec& o) { return o.name == name; });
 }
 
 const ObjectSpec& Catalog::Get(const std::string& name) const {
-  for (const auto& o : objects_) if (o.name == name) return o;
-  throw std::out_of_range("unknown object '" + name + "'; closest names: " + JoinNames(ClosestNames(name, Names(), 5)) +
-                          " (" + std::to_string(objects_.size()) + " objects in the catalog)");
+  for (const auto& o : objects_)
+    if (o.name == name) return o;
+  throw std::out_of_range("unknown object '" + name +
+                          "'; closest names: " + JoinNames(ClosestNames(name, Names(), 5)) + " (" +
+                          std::to_string(objects_.size()) + " objects in the catalog)");
 }
 
 void Catalog::Add(ObjectSpec spec) {
   ValidateObjectSpec(spec);
-  if (Contains(spec.name)) throw std::invalid_argument("catalog: duplicate object name '" + spec.name + "'");
+  if (Contains(spec.name))
+    throw std::invalid_argument("catalog: duplicate object name '" + spec.name + "'");
   objects_.push_back(std::move(spec));
 }
 
@@ -661,7 +731,9 @@ std::string ReadText(const std::filesystem::path& p, const std::string& who) {
 // Prefixes every name="..." and every reference to those names with `prefix` (user fragments
 // may use plain names).
 std::string PrefixNames(std::string text, const std::string& prefix) {
-  static const std::regex kName("\\b(name|mesh|material|texture|joint|body1|body2)=\"(?!" "object_)([^\"]+)\"");
+  static const std::regex kName(
+      "\\b(name|mesh|material|texture|joint|body1|body2)=\"(?!"
+      "object_)([^\"]+)\"");
   return std::regex_replace(text, kName, "$1=\"" + prefix + "$2\"");
 }
 
@@ -682,7 +754,8 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   };
   auto str = [&](const char* key) {
     const auto& v = field(key);
-    if (!v.is_string()) throw std::runtime_error(who + ": field \"" + std::string(key) + "\" must be a string");
+    if (!v.is_string())
+      throw std::runtime_error(who + ": field \"" + std::string(key) + "\" must be a string");
     return v.get<std::string>();
   };
   ObjectSpec s;
@@ -697,44 +770,57 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
     throw std::runtime_error(who + ": " + e.what());
   }
   const auto& bn = field("bottleneck");
-  if (!bn.is_array() || bn.size() != 4 || !std::all_of(bn.begin(), bn.end(), [](const auto& x) { return x.is_number(); }))
-    throw std::runtime_error(who + ": field \"bottleneck\" must be [x, y, z, theta] (4 numbers, object frame, m/rad)");
-  s.bottleneck_in_object = {bn[0].get<double>(), bn[1].get<double>(), bn[2].get<double>(), bn[3].get<double>()};
+  if (!bn.is_array() || bn.size() != 4 ||
+      !std::all_of(bn.begin(), bn.end(), [](const auto& x) { return x.is_number(); }))
+    throw std::runtime_error(
+        who + ": field \"bottleneck\" must be [x, y, z, theta] (4 numbers, object frame, m/rad)");
+  s.bottleneck_in_object = {bn[0].get<double>(), bn[1].get<double>(), bn[2].get<double>(),
+                            bn[3].get<double>()};
   const double scale = j.value("scale", 1.0);
   if (!(scale > 0)) throw std::runtime_error(who + ": field \"scale\" must be > 0");
   s.free_joint = j.value("free", true);
   Eigen::Vector4d rgba(0.7, 0.7, 0.7, 1);
   if (j.contains("rgba")) {
     const auto& c = j.at("rgba");
-    if (!c.is_array() || c.size() != 4) throw std::runtime_error(who + ": field \"rgba\" must be [r, g, b, a] in [0, 1]");
+    if (!c.is_array() || c.size() != 4)
+      throw std::runtime_error(who + ": field \"rgba\" must be [r, g, b, a] in [0, 1]");
     for (int i = 0; i < 4; ++i) rgba[i] = c[i].get<double>();
   }
   const std::filesystem::path dir = spec_path.parent_path();
   const bool has_mesh = j.contains("mesh"), has_mjcf = j.contains("mjcf");
   if (has_mesh == has_mjcf)
-    throw std::runtime_error(who + ": give exactly one of \"mesh\" (an .obj or .stl file) or \"mjcf\" (an MJCF body fragment file)");
+    throw std::runtime_error(who +
+                             ": give exactly one of \"mesh\" (an .obj or .stl file) or \"mjcf\" "
+                             "(an MJCF body fragment file)");
   if (has_mesh) {
     const std::filesystem::path mesh = std::filesystem::absolute(dir / str("mesh"));
     std::string ext = mesh.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext != ".obj" && ext != ".stl")
-      throw std::runtime_error(who + ": field \"mesh\": expected an .obj or .stl file, got " + mesh.string());
-    if (!std::filesystem::exists(mesh)) throw std::runtime_error(who + ": field \"mesh\": file not found: " + mesh.string());
+      throw std::runtime_error(who + ": field \"mesh\": expected an .obj or .stl file, got " +
+                               mesh.string());
+    if (!std::filesystem::exists(mesh))
+      throw std::runtime_error(who + ": field \"mesh\": file not found: " + mesh.string());
     const double mass = j.value("mass", 0.2);
     // MuJoCo uses the mesh's convex hull for contacts; the visual keeps the full mesh.
-    s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mesh.string() + "\" scale=\"" + mjcf::Num(scale) + " " +
-                    mjcf::Num(scale) + " " + mjcf::Num(scale) + "\"/>\n<material name=\"object_user_mat\" rgba=\"" +
-                    mjcf::Rgba(rgba) + "\"/>\n";
-    s.mjcf_body = "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" material=\"object_user_mat\" mass=\"" +
-                  mjcf::Num(mass) + "\"/>\n";
+    s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mesh.string() + "\" scale=\"" +
+                    mjcf::Num(scale) + " " + mjcf::Num(scale) + " " + mjcf::Num(scale) +
+                    "\"/>\n<material name=\"object_user_mat\" rgba=\"" + mjcf::Rgba(rgba) +
+                    "\"/>\n";
+    s.mjcf_body =
+        "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" "
+        "material=\"object_user_mat\" mass=\"" +
+        mjcf::Num(mass) + "\"/>\n";
   } else {
     const std::filesystem::path frag = dir / str("mjcf");
     s.mjcf_body = PrefixNames(ReadText(frag, who + ": field \"mjcf\""), "object_");
-    if (j.contains("mjcf_assets")) s.mjcf_assets = PrefixNames(ReadText(dir / str("mjcf_assets"), who), "object_");
+    if (j.contains("mjcf_assets"))
+      s.mjcf_assets = PrefixNames(ReadText(dir / str("mjcf_assets"), who), "object_");
   }
   if (j.contains("params")) {
     const auto& p = j.at("params");
-    if (!p.is_object()) throw std::runtime_error(who + ": field \"params\" must be an object of numbers");
+    if (!p.is_object())
+      throw std::runtime_error(who + ": field \"params\" must be an object of numbers");
     for (auto it = p.begin(); it != p.end(); ++it) {
       if (!it.value().is_number())
         throw std::runtime_error(who + ": params." + it.key() + " must be a number");
@@ -749,7 +835,8 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   if (!s.params.count("grasp_z")) {
     s.params["grasp_x"] = s.bottleneck_in_object.x;
     s.params["grasp_y"] = s.bottleneck_in_object.y;
-    s.params["grasp_z"] = std::max(0.008, s.bottleneck_in_object.z - kFingerLength - kBottleneckAbove);
+    s.params["grasp_z"] =
+        std::max(0.008, s.bottleneck_in_object.z - kFingerLength - kBottleneckAbove);
     s.params["grasp_yaw"] = s.bottleneck_in_object.theta;
   }
   try {

@@ -1,9 +1,10 @@
 #include "rarbot/sim/collection.h"
 
+#include <mujoco/mujoco.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <mujoco/mujoco.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -44,18 +45,21 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
                                const PoseSampler& s) {
   if (count < 0) throw std::invalid_argument("SamplePoses: count must be >= 0");
   mjcf::Rng rng(mjcf::HashCombine(seed, "collection-poses"));
-  const double hx = world.table_half_x() - s.table_margin, hy = world.table_half_y() - s.table_margin;
+  const double hx = world.table_half_x() - s.table_margin,
+               hy = world.table_half_y() - s.table_margin;
   const double th = world.table_height();
   const double z_lo = b.z + s.min_height_above_bottleneck, z_hi = th + s.max_height;
   if (!(z_hi > z_lo))
-    throw std::invalid_argument("SamplePoses: max_height is below the bottleneck height; nothing to sample");
+    throw std::invalid_argument(
+        "SamplePoses: max_height is below the bottleneck height; nothing to sample");
   std::vector<Pose4> out;
   out.reserve(count);
   for (int i = 0; i < count; ++i) {
     Pose4 p;
     if (rng.Uniform(0, 1) < s.near_fraction) {
       p = {b.x + s.near_sigma_xy * Gaussian(rng), b.y + s.near_sigma_xy * Gaussian(rng),
-           b.z + s.near_sigma_z * Gaussian(rng), WrapAngle(b.theta + s.near_sigma_theta * Gaussian(rng))};
+           b.z + s.near_sigma_z * Gaussian(rng),
+           WrapAngle(b.theta + s.near_sigma_theta * Gaussian(rng))};
     } else {
       p = {rng.Uniform(-hx, hx), rng.Uniform(-hy, hy), rng.Uniform(z_lo, z_hi),
            WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range))};
@@ -71,7 +75,8 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
 CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,
                                const CollectionProgress& progress) {
   if (config.observations < 1)
-    throw std::invalid_argument("collection: observations must be >= 1, got " + std::to_string(config.observations));
+    throw std::invalid_argument("collection: observations must be >= 1, got " +
+                                std::to_string(config.observations));
   const std::string who = "collection of '" + object.name + "'";
   auto world = std::make_shared<World>(object);
   const ObjectPlacement placement = world->Reset(config.seed);
@@ -82,8 +87,10 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
 
   const Pose4 b = BottleneckInWorld(*world);
   const MoveResult to_b = robot.move_to(b);
-  if (!to_b.ok) throw std::runtime_error(who + ": moving to the bottleneck " + std::to_string(b.x) + ", " +
-                                         std::to_string(b.y) + ", " + std::to_string(b.z) + " failed: " + to_b.reason);
+  if (!to_b.ok)
+    throw std::runtime_error(who + ": moving to the bottleneck " + std::to_string(b.x) + ", " +
+                             std::to_string(b.y) + ", " + std::to_string(b.z) +
+                             " failed: " + to_b.reason);
   CollectionResult result;
   Demonstration& demo = result.demo;
   demo.object_id = object.name;
@@ -110,7 +117,8 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     carried.push_back({m->jnt_qposadr[m->body_jntadr[bid]], T_WE0.inverse() * world->BodyPose(n)});
   }
 
-  const std::vector<Pose4> poses = SamplePoses(*world, b, config.observations, config.seed, config.sampler);
+  const std::vector<Pose4> poses =
+      SamplePoses(*world, b, config.observations, config.seed, config.sampler);
   const int H = demo.bottleneck.height, W = demo.bottleneck.width;
   const std::size_t npix = static_cast<std::size_t>(H) * W;
   demo.obs_rgb.resize(poses.size() * npix * 3);
@@ -128,9 +136,11 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     std::copy(img.rgb.begin(), img.rgb.end(), demo.obs_rgb.begin() + i * npix * 3);
     std::copy(img.depth.begin(), img.depth.end(), demo.obs_depth.begin() + i * npix);
     demo.obs_label[i] = DisplacementInEndEffector(poses[i], b);
-    if (progress && (i % 50 == 49 || i + 1 == poses.size())) progress(static_cast<int>(i + 1), static_cast<int>(poses.size()));
+    if (progress && (i % 50 == 49 || i + 1 == poses.size()))
+      progress(static_cast<int>(i + 1), static_cast<int>(poses.size()));
   }
-  result.collect_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.collect_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   mj_copyData(d, m, saved);
   mj_deleteData(saved);
   mj_forward(m, d);
@@ -138,13 +148,15 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   const double drift = (world->ObjectPose().translation() - object_before.translation()).norm();
   if (drift > config.max_object_drift) {
     std::ostringstream s;
-    s << who << ": the object moved " << drift << " m during collection (limit " << config.max_object_drift << " m)";
+    s << who << ": the object moved " << drift << " m during collection (limit "
+      << config.max_object_drift << " m)";
     throw std::runtime_error(s.str());
   }
 
   // Back at b^W: the expert demonstrates; its trajectory is what replay will stream.
   const RecordedDemo rec = RecordDemonstration(robot, {}, config.demo_settle);
-  if (!rec.result.motion.ok) throw std::runtime_error(who + ": demonstration motion failed: " + rec.result.motion.reason);
+  if (!rec.result.motion.ok)
+    throw std::runtime_error(who + ": demonstration motion failed: " + rec.result.motion.reason);
   result.status = rec.result.status;
   demo.traj_twist = rec.trajectory.twist;
   demo.traj_gripper = rec.trajectory.gripper;
@@ -162,10 +174,13 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   return result;
 }
 
-std::vector<std::string> CollectToBuffer(const std::vector<ObjectSpec>& objects, const std::filesystem::path& dir,
-                                         const CollectionConfig& config,
-                                         const std::function<void(const std::string&, int, int)>& progress) {
-  MemoryBuffer buffer = std::filesystem::exists(dir / std::string(schema::kManifestName)) ? MemoryBuffer::Open(dir) : MemoryBuffer::Create(dir);
+std::vector<std::string> CollectToBuffer(
+    const std::vector<ObjectSpec>& objects, const std::filesystem::path& dir,
+    const CollectionConfig& config,
+    const std::function<void(const std::string&, int, int)>& progress) {
+  MemoryBuffer buffer = std::filesystem::exists(dir / std::string(schema::kManifestName))
+                            ? MemoryBuffer::Open(dir)
+                            : MemoryBuffer::Create(dir);
   std::vector<std::string> names;
   for (const ObjectSpec& o : objects) {
     const CollectionResult r = CollectObject(o, config, [&](int done, int total) {

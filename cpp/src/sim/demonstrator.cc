@@ -13,7 +13,8 @@ double P(const World& w, const char* key) {
   const auto& p = w.object().params;
   const auto it = p.find(key);
   if (it == p.end())
-    throw std::invalid_argument("demonstrator: object '" + w.object().name + "' has no param \"" + key + "\"");
+    throw std::invalid_argument("demonstrator: object '" + w.object().name + "' has no param \"" +
+                                key + "\"");
   return it->second;
 }
 
@@ -21,7 +22,8 @@ double P(const World& w, const char* key) {
 SE3 InWorld(const World& w, double x, double y, double z, double yaw) {
   const Pose4 o = w.ObjectPose4();
   const double c = std::cos(o.theta), s = std::sin(o.theta);
-  return EndEffectorToSE3({o.x + c * x - s * y, o.y + s * x + c * y, o.z + z, WrapAngle(o.theta + yaw)});
+  return EndEffectorToSE3(
+      {o.x + c * x - s * y, o.y + s * x + c * y, o.z + z, WrapAngle(o.theta + yaw)});
 }
 
 }  // namespace
@@ -35,14 +37,19 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
   const std::string& task = w.object().task;
   const Vec3 d = pert.offset;
   const double k = pert.motion_scale;
-  const double gx = P(w, "grasp_x") + d.x(), gy = P(w, "grasp_y") + d.y(), gz = P(w, "grasp_z") + d.z();
+  const double gx = P(w, "grasp_x") + d.x(), gy = P(w, "grasp_y") + d.y(),
+               gz = P(w, "grasp_z") + d.z();
   const double yaw = P(w, "grasp_yaw");
   std::vector<Waypoint> plan;
   if (task == "grasp") {
     const SE3 above = InWorld(w, gx, gy, gz + kFingerLength + 0.04, yaw);
     const SE3 grasp = InWorld(w, gx, gy, gz + kFingerLength, yaw);
-    const SE3 lifted = InWorld(w, gx, gy, gz + kFingerLength + k * (P(w, "lift_height") + 0.04), yaw);
-    plan = {{above, 0, 1.2}, {grasp, 0, 0.8}, {grasp, 1, 0.6}, {lifted, 1, 1.5},
+    const SE3 lifted =
+        InWorld(w, gx, gy, gz + kFingerLength + k * (P(w, "lift_height") + 0.04), yaw);
+    plan = {{above, 0, 1.2},
+            {grasp, 0, 0.8},
+            {grasp, 1, 0.6},
+            {lifted, 1, 1.5},
             {lifted, 1, P(w, "hold_time") + 0.4}};
   } else if (task == "pour") {
     // Cup above the container, tilted about the finger-closing axis (x_E) so the particles
@@ -54,7 +61,8 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     SE3 tilted = over * ExpSE3((Vec6() << 0, 0, 0, tilt, 0, 0).finished());
     // Shift so that the cup's opening (2.5 cm along the cup axis from E, +z_E) is over the centre.
     const Vec3 opening = tilted * Vec3(0, 0, 0.025);
-    tilted.translation() += Vec3(over.translation().x() - opening.x(), over.translation().y() - opening.y(), 0);
+    tilted.translation() +=
+        Vec3(over.translation().x() - opening.x(), over.translation().y() - opening.y(), 0);
     SE3 over_shifted = over;
     over_shifted.translation() = tilted.translation();
     // Leave upwards while still tilted, then turn the empty cup back upright.
@@ -62,8 +70,8 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     away.translation().z() += 0.12;
     SE3 upright = over_shifted;
     upright.translation().z() += 0.12;
-    plan = {{over, 1, 1.5}, {over_shifted, 1, 0.5}, {tilted, 1, 3.0}, {tilted, 1, 1.0}, {away, 1, 1.0},
-            {upright, 1, 1.0}};
+    plan = {{over, 1, 1.5},   {over_shifted, 1, 0.5}, {tilted, 1, 3.0},
+            {tilted, 1, 1.0}, {away, 1, 1.0},         {upright, 1, 1.0}};
   } else if (task == "close_bottle") {
     // Cap lower edge at the seated height, pressed 2 mm, released, gripper backs off.
     const double seated = P(w, "neck_top_z") - P(w, "cap_inner_depth");
@@ -88,10 +96,11 @@ std::vector<Waypoint> ExpertPlan(const World& w, const ExpertPerturbation& pert)
     const SE3 half = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn / 2).finished());
     const SE3 turned = grasp * ExpSE3((Vec6() << 0, 0, 0, 0, 0, -turn).finished());
     const SE3 up = turned * ExpSE3((Vec6() << 0, 0, -0.05, 0, 0, 0).finished());
-    plan = {{above, 0, 1.0}, {grasp, 0, 0.6}, {grasp, 1, 0.6}, {half, 1, 1.5}, {turned, 1, 1.5},
-            {turned, 0, 0.5}, {up, 0, 0.8}};
+    plan = {{above, 0, 1.0},  {grasp, 0, 0.6},  {grasp, 1, 0.6}, {half, 1, 1.5},
+            {turned, 1, 1.5}, {turned, 0, 0.5}, {up, 0, 0.8}};
   } else {
-    throw std::invalid_argument("demonstrator: unknown task '" + task + "' of object '" + w.object().name + "'");
+    throw std::invalid_argument("demonstrator: unknown task '" + task + "' of object '" +
+                                w.object().name + "'");
   }
   return plan;
 }
@@ -112,7 +121,8 @@ Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan,
   return t;
 }
 
-MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world, TaskMonitor* monitor) {
+MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world,
+                             TaskMonitor* monitor) {
   for (std::size_t i = 0; i < traj.size(); ++i) {
     robot.set_gripper(traj.gripper[i]);
     const MoveResult r = robot.apply_twist(traj.twist[i], traj.dt);
@@ -132,7 +142,8 @@ void Settle(SimRobot& robot, TaskMonitor& monitor, double seconds) {
 }
 }  // namespace
 
-RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation, double settle_after) {
+RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation,
+                                 double settle_after) {
   World& w = robot.world();
   RecordedDemo demo;
   TaskMonitor monitor(w);
@@ -149,7 +160,8 @@ RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& pert
   return demo;
 }
 
-EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory, double settle_after) {
+EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory,
+                                   double settle_after) {
   World& w = robot.world();
   EpisodeResult r;
   TaskMonitor monitor(w);

@@ -48,7 +48,8 @@ std::string Rgba(const Eigen::Vector4d& c) {
 }
 
 std::string QuatZY(double yaw, double pitch) {
-  const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY());
+  const Eigen::Quaterniond q =
+      Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY());
   return Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " + Num(q.z());
 }
 
@@ -60,12 +61,25 @@ Eigen::Vector4d Hsv(double h, double s, double v, double a) {
   const double hp = h * 6.0;
   const double x = c * (1 - std::abs(std::fmod(hp, 2.0) - 1));
   double r = 0, g = 0, b = 0;
-  if (hp < 1) { r = c; g = x; }
-  else if (hp < 2) { r = x; g = c; }
-  else if (hp < 3) { g = c; b = x; }
-  else if (hp < 4) { g = x; b = c; }
-  else if (hp < 5) { r = x; b = c; }
-  else { r = c; b = x; }
+  if (hp < 1) {
+    r = c;
+    g = x;
+  } else if (hp < 2) {
+    r = x;
+    g = c;
+  } else if (hp < 3) {
+    g = c;
+    b = x;
+  } else if (hp < 4) {
+    g = x;
+    b = c;
+  } else if (hp < 5) {
+    r = x;
+    b = c;
+  } else {
+    r = c;
+    b = x;
+  }
   const double m = v - c;
   return {r + m, g + m, b + m, a};
 }
@@ -81,15 +95,16 @@ std::string Builder::TexturedMaterial(const std::string& builtin, const Eigen::V
              " " + Num(rgb2[1]) + " " + Num(rgb2[2]) + "\" mark=\"" + mark + "\" markrgb=\"" +
              Num(rgb2[0] * 0.6) + " " + Num(rgb2[1] * 0.6) + " " + Num(rgb2[2] * 0.6) +
              "\" random=\"" + Num(random) + "\" width=\"64\" height=\"64\"/>\n";
-  assets_ += "<material name=\"" + mat + "\" texture=\"" + tex + "\" texrepeat=\"2 2\" shininess=\"" +
-             Num(shininess) + "\" specular=\"" + Num(0.2 + 0.5 * shininess) + "\"/>\n";
+  assets_ += "<material name=\"" + mat + "\" texture=\"" + tex +
+             "\" texrepeat=\"2 2\" shininess=\"" + Num(shininess) + "\" specular=\"" +
+             Num(0.2 + 0.5 * shininess) + "\"/>\n";
   return mat;
 }
 
 std::string Builder::FlatMaterial(const Eigen::Vector4d& rgba, double shininess) {
   const std::string mat = Name("mat" + std::to_string(n_materials_++));
-  assets_ += "<material name=\"" + mat + "\" rgba=\"" + Rgba(rgba) + "\" shininess=\"" + Num(shininess) +
-             "\" specular=\"" + Num(0.2 + 0.5 * shininess) + "\"/>\n";
+  assets_ += "<material name=\"" + mat + "\" rgba=\"" + Rgba(rgba) + "\" shininess=\"" +
+             Num(shininess) + "\" specular=\"" + Num(0.2 + 0.5 * shininess) + "\"/>\n";
   return mat;
 }
 
@@ -106,29 +121,30 @@ void Builder::Cylinder(const std::string& part, double radius, double half_heigh
            Num(half_height) + "\" pos=\"" + Vec(pos) + "\"" + Mat(material) + Extra(extra) + "/>\n";
 }
 
-void Builder::Box(const std::string& part, const Vec3& half, const Vec3& pos, const std::string& quat,
-                  const std::string& material, const std::string& extra) {
-  body_ += "<geom name=\"" + Name(part) + "\" type=\"box\" size=\"" + Vec(half) + "\" pos=\"" + Vec(pos) +
-           "\"" + (quat.empty() ? std::string() : " quat=\"" + quat + "\"") + Mat(material) + Extra(extra) +
-           "/>\n";
+void Builder::Box(const std::string& part, const Vec3& half, const Vec3& pos,
+                  const std::string& quat, const std::string& material, const std::string& extra) {
+  body_ += "<geom name=\"" + Name(part) + "\" type=\"box\" size=\"" + Vec(half) + "\" pos=\"" +
+           Vec(pos) + "\"" + (quat.empty() ? std::string() : " quat=\"" + quat + "\"") +
+           Mat(material) + Extra(extra) + "/>\n";
 }
 
 void Builder::Capsule(const std::string& part, double radius, const Vec3& from, const Vec3& to,
                       const std::string& material, const std::string& extra) {
-  body_ += "<geom name=\"" + Name(part) + "\" type=\"capsule\" size=\"" + Num(radius) + "\" fromto=\"" +
-           Vec(from) + " " + Vec(to) + "\"" + Mat(material) + Extra(extra) + "/>\n";
+  body_ += "<geom name=\"" + Name(part) + "\" type=\"capsule\" size=\"" + Num(radius) +
+           "\" fromto=\"" + Vec(from) + " " + Vec(to) + "\"" + Mat(material) + Extra(extra) +
+           "/>\n";
 }
 
 void Builder::Ellipsoid(const std::string& part, const Vec3& radii, const Vec3& pos,
                         const std::string& material, const std::string& extra) {
-  body_ += "<geom name=\"" + Name(part) + "\" type=\"ellipsoid\" size=\"" + Vec(radii) + "\" pos=\"" +
-           Vec(pos) + "\"" + Mat(material) + Extra(extra) + "/>\n";
+  body_ += "<geom name=\"" + Name(part) + "\" type=\"ellipsoid\" size=\"" + Vec(radii) +
+           "\" pos=\"" + Vec(pos) + "\"" + Mat(material) + Extra(extra) + "/>\n";
 }
 
-void Builder::Sphere(const std::string& part, double radius, const Vec3& pos, const std::string& material,
-                     const std::string& extra) {
-  body_ += "<geom name=\"" + Name(part) + "\" type=\"sphere\" size=\"" + Num(radius) + "\" pos=\"" + Vec(pos) +
-           "\"" + Mat(material) + Extra(extra) + "/>\n";
+void Builder::Sphere(const std::string& part, double radius, const Vec3& pos,
+                     const std::string& material, const std::string& extra) {
+  body_ += "<geom name=\"" + Name(part) + "\" type=\"sphere\" size=\"" + Num(radius) + "\" pos=\"" +
+           Vec(pos) + "\"" + Mat(material) + Extra(extra) + "/>\n";
 }
 
 void Builder::ConvexMesh(const std::string& part, const std::vector<Vec3>& vertices,
@@ -166,7 +182,8 @@ void Builder::Ring(const std::string& part, double r_inner, double thick, double
   for (int i = 0; i < n; ++i) {
     const double a = 2 * std::numbers::pi * i / n;
     const Vec3 pos(r_mid * std::cos(a), r_mid * std::sin(a), z0 + height / 2);
-    Box(part + std::to_string(i), Vec3(thick / 2, half_w, slant / 2), pos, QuatZY(a, flare), material, extra);
+    Box(part + std::to_string(i), Vec3(thick / 2, half_w, slant / 2), pos, QuatZY(a, flare),
+        material, extra);
   }
 }
 

@@ -48,8 +48,8 @@ class Builder {
 
   // Materials: a textured one (MuJoCo builtin cube texture) or a flat colour. Returns the name.
   std::string TexturedMaterial(const std::string& builtin, const Eigen::Vector4d& rgb1,
-                               const Eigen::Vector4d& rgb2, const std::string& mark,
-                               double random, double shininess);
+                               const Eigen::Vector4d& rgb2, const std::string& mark, double random,
+                               double shininess);
   std::string FlatMaterial(const Eigen::Vector4d& rgba, double shininess = 0.3);
 
   // Geoms (sizes are MuJoCo's: radii and half-lengths). extra: more attributes, verbatim.

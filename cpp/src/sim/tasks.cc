@@ -1,9 +1,10 @@
 #include "rarbot/sim/tasks.h"
 
+#include <mujoco/mujoco.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <mujoco/mujoco.h>
 #include <stdexcept>
 
 namespace rarbot::sim {
@@ -29,12 +30,15 @@ SE3 HeldInObject(const World& w) { return w.ObjectPose().inverse() * w.BodyPose(
 
 TaskStatus Pour(const World& w) {
   const int n = static_cast<int>(Param(w, "particles"));
-  const double rim = Param(w, "rim_z"), r_open = Param(w, "opening_radius"), frac = Param(w, "pour_fraction");
-  const double r_bottom = w.object().params.count("inner_radius_bottom") ? Param(w, "inner_radius_bottom") : r_open;
+  const double rim = Param(w, "rim_z"), r_open = Param(w, "opening_radius"),
+               frac = Param(w, "pour_fraction");
+  const double r_bottom =
+      w.object().params.count("inner_radius_bottom") ? Param(w, "inner_radius_bottom") : r_open;
   const SE3 T_OW = w.ObjectPose().inverse();
   const SE3 T_HW = w.BodyPose(kHeldBody).inverse();
   const double cup_h = w.object().params.count("cup_height") ? Param(w, "cup_height") : 0.0;
-  const double cup_r = w.object().params.count("cup_inner_radius") ? Param(w, "cup_inner_radius") : 0.0;
+  const double cup_r =
+      w.object().params.count("cup_inner_radius") ? Param(w, "cup_inner_radius") : 0.0;
   int inside = 0;
   for (int i = 0; i < n; ++i) {
     const std::string name = "particle_" + std::to_string(i);
@@ -42,15 +46,18 @@ TaskStatus Pour(const World& w) {
     const double r_allowed = r_bottom + (r_open - r_bottom) * std::clamp(p.z() / rim, 0.0, 1.0);
     // z > -1 cm: a particle pressed into the container's bottom still counts as inside it.
     const Vec3 in_cup = T_HW * w.BodyPose(name).translation();
-    const bool still_in_cup = in_cup.z() > -0.01 && in_cup.z() < cup_h && in_cup.head<2>().norm() < cup_r + 0.002;
-    const bool in = !still_in_cup && p.z() > -0.01 && p.z() < rim && p.head<2>().norm() < r_allowed &&
+    const bool still_in_cup =
+        in_cup.z() > -0.01 && in_cup.z() < cup_h && in_cup.head<2>().norm() < cup_r + 0.002;
+    const bool in = !still_in_cup && p.z() > -0.01 && p.z() < rim &&
+                    p.head<2>().norm() < r_allowed &&
                     w.BodyLinearVelocity(name).norm() < 0.05;  // at rest in the container
     inside += in;
   }
   TaskStatus s;
   s.progress = std::min(1.0, inside / (frac * n));
   s.success = inside >= frac * n;
-  s.detail = Fmt("%.0f of %.0f particles in the container (need %.0f)", inside, n, std::ceil(frac * n));
+  s.detail =
+      Fmt("%.0f of %.0f particles in the container (need %.0f)", inside, n, std::ceil(frac * n));
   return s;
 }
 
@@ -63,8 +70,12 @@ TaskStatus CloseBottle(const World& w) {
   const double upright = H.linear()(2, 2);
   TaskStatus s;
   s.success = radial <= clearance && std::abs(dz) <= 0.004 && upright > 0.99;
-  s.progress = s.success ? 1.0 : std::clamp(1.0 - std::max(radial - clearance, std::abs(dz) - 0.004) / 0.05, 0.0, 0.99);
-  s.detail = Fmt("cap radial offset %.4f m (<= %.4f), height above seated %.4f m", radial, clearance, dz);
+  s.progress =
+      s.success
+          ? 1.0
+          : std::clamp(1.0 - std::max(radial - clearance, std::abs(dz) - 0.004) / 0.05, 0.0, 0.99);
+  s.detail =
+      Fmt("cap radial offset %.4f m (<= %.4f), height above seated %.4f m", radial, clearance, dz);
   return s;
 }
 
@@ -79,7 +90,8 @@ TaskStatus InsertBread(const World& w) {
   s.success = in_slot && below >= depth;
   s.progress = in_slot ? std::clamp(below / depth, 0.0, 1.0) : 0.0;
   if (!s.success && s.progress >= 1.0) s.progress = 0.99;
-  s.detail = Fmt("slice bottom %.4f m below the top (need %.3f), slot offset %.4f m", below, depth, std::abs(p.y()));
+  s.detail = Fmt("slice bottom %.4f m below the top (need %.3f), slot offset %.4f m", below, depth,
+                 std::abs(p.y()));
   if (!in_slot) s.detail += " (outside the slot)";
   return s;
 }
@@ -103,7 +115,8 @@ TaskStatus EvaluateTaskNow(const World& w, double rest_z) {
     const double need = Param(w, "lift_height");
     TaskStatus s;
     // Lifted and held by the fingers (not, say, thrown on top of something).
-    const bool touching = w.InContact(kLeftFingerBody, kObjectBody) || w.InContact(kRightFingerBody, kObjectBody);
+    const bool touching =
+        w.InContact(kLeftFingerBody, kObjectBody) || w.InContact(kRightFingerBody, kObjectBody);
     s.success = lift >= need && touching;
     s.progress = std::clamp(lift / need, 0.0, 1.0);
     s.detail = Fmt("lift %.4f m (need %.3f)", lift, need);

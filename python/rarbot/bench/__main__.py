@@ -23,8 +23,12 @@ def run_cpp(build_dir: Path, out: Path, min_time: str) -> list[str]:
         print(f"[bench] no C++ benchmark binaries under {bench_dir} (run `make build`)")
     for binary in binaries:
         print(f"\n=== {binary.name} ===", flush=True)
-        cmd = [str(binary), f"--benchmark_min_time={min_time}",
-               f"--benchmark_out={out / (binary.name + '.json')}", "--benchmark_out_format=json"]
+        cmd = [
+            str(binary),
+            f"--benchmark_min_time={min_time}",
+            f"--benchmark_out={out / (binary.name + '.json')}",
+            "--benchmark_out_format=json",
+        ]
         if subprocess.run(cmd).returncode != 0:
             failed.append(binary.name)
     return failed
@@ -52,7 +56,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--build-dir", type=Path, default=Path("build/cpp"))
     parser.add_argument("--out", type=Path, default=Path("out/bench"))
     parser.add_argument("--only", default=None, help="substring of the benchmarks to run")
-    parser.add_argument("--min-time", default="0.2", help="Google Benchmark --benchmark_min_time (seconds; Debian libbenchmark 1.7 wants a plain number)")
+    parser.add_argument(
+        "--min-time",
+        default="0.2",
+        help="Google Benchmark --benchmark_min_time (seconds; Debian libbenchmark 1.7 wants a plain number)",
+    )
     parser.add_argument("--skip-cpp", action="store_true")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

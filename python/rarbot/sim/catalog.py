@@ -30,7 +30,9 @@ def object_views(spec, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return _core.sim_object_views(spec, seed)
 
 
-def contact_sheet(out: str | Path, config: ContactSheetConfig = ContactSheetConfig(), progress: bool = True) -> Path:
+def contact_sheet(
+    out: str | Path, config: ContactSheetConfig = ContactSheetConfig(), progress: bool = True
+) -> Path:
     """Writes a PNG: for every catalog object its wrist view (left) and third-person view
     (right), titled name / class / task, grouped by split."""
     import matplotlib
@@ -48,7 +50,7 @@ def contact_sheet(out: str | Path, config: ContactSheetConfig = ContactSheetConf
         wrist, third = object_views(spec, config.placement_seed)
         # Crop the third-person view around the table centre and match the wrist view's height.
         h, w = third.shape[:2]
-        crop = third[h // 6: h - h // 6, w // 6: w - w // 6]
+        crop = third[h // 6 : h - h // 6, w // 6 : w - w // 6]
         step = max(1, crop.shape[0] // wrist.shape[0])
         crop = crop[::step, ::step][: wrist.shape[0]]
         if crop.shape[0] < wrist.shape[0]:
@@ -62,9 +64,14 @@ def contact_sheet(out: str | Path, config: ContactSheetConfig = ContactSheetConf
         for s in ax.spines.values():
             s.set_edgecolor(colour)
             s.set_linewidth(2.5)
-        ax.set_title(f"{spec.name}\n{spec.object_class} · {spec.task}", fontsize=7, color=colour, pad=2)
-    fig.suptitle("rarbot catalog: wrist view at the bottleneck | third-person view   "
-                 "(green: train, blue: intra, red: inter)", fontsize=10)
+        ax.set_title(
+            f"{spec.name}\n{spec.object_class} · {spec.task}", fontsize=7, color=colour, pad=2
+        )
+    fig.suptitle(
+        "rarbot catalog: wrist view at the bottleneck | third-person view   "
+        "(green: train, blue: intra, red: inter)",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.97), h_pad=0.6, w_pad=0.3)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,9 @@ from rarbot.sim.catalog import ContactSheetConfig, catalog_objects, contact_shee
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=None, help="write a PNG contact sheet of all objects here")
-    parser.add_argument("--split", choices=("train", "intra", "inter"), default=None, help="list one split only")
+    parser.add_argument(
+        "--split", choices=("train", "intra", "inter"), default=None, help="list one split only"
+    )
     parser.add_argument("--catalog-seed", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0, help="object placement seed of the pictures")
 
@@ -19,10 +21,15 @@ def main(args: argparse.Namespace) -> int:
     try:
         for spec in catalog_objects(args.catalog_seed, args.split):
             b = spec.bottleneck_in_object
-            print(f"{spec.name:24s} {spec.object_class:12s} {spec.task:13s} {spec.split:6s} "
-                  f"b^O=({b.x:+.3f}, {b.y:+.3f}, {b.z:.3f}, {b.theta:+.2f})")
+            print(
+                f"{spec.name:24s} {spec.object_class:12s} {spec.task:13s} {spec.split:6s} "
+                f"b^O=({b.x:+.3f}, {b.y:+.3f}, {b.z:.3f}, {b.theta:+.2f})"
+            )
         if args.out:
-            path = contact_sheet(args.out, ContactSheetConfig(catalog_seed=args.catalog_seed, placement_seed=args.seed))
+            path = contact_sheet(
+                args.out,
+                ContactSheetConfig(catalog_seed=args.catalog_seed, placement_seed=args.seed),
+            )
             print(f"wrote {path}")
     except (ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot sim catalog: {exc}", file=sys.stderr)

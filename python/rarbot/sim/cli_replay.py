@@ -16,7 +16,9 @@ from rarbot.sim.catalog import catalog_objects
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--poses", type=int, default=10, help="new object poses per object")
-    parser.add_argument("--objects", nargs="*", default=None, help="object names (default: the train split)")
+    parser.add_argument(
+        "--objects", nargs="*", default=None, help="object names (default: the train split)"
+    )
     parser.add_argument("--split", default="train")
     parser.add_argument("--catalog-seed", type=int, default=0)
     parser.add_argument("--json", default=None, help="also write the table as JSON")
@@ -35,13 +37,23 @@ def main(args: argparse.Namespace) -> int:
         ok = sum(r["success"])
         total_ok += ok
         total += len(r["success"])
-        rows.append({"object": spec.name, "task": spec.task, "demo_success": r["demo_success"], "replay_success": ok,
-                     "poses": len(r["success"]), "seconds": time.perf_counter() - t0,
-                     "failures": [d for s, d in zip(r["success"], r["detail"]) if not s]})
-    print(f"| object | task | demo | replay success | wall s |\n|---|---|---|---|---|")
+        rows.append(
+            {
+                "object": spec.name,
+                "task": spec.task,
+                "demo_success": r["demo_success"],
+                "replay_success": ok,
+                "poses": len(r["success"]),
+                "seconds": time.perf_counter() - t0,
+                "failures": [d for s, d in zip(r["success"], r["detail"], strict=True) if not s],
+            }
+        )
+    print("| object | task | demo | replay success | wall s |\n|---|---|---|---|---|")
     for row in rows:
-        print(f"| {row['object']} | {row['task']} | {'ok' if row['demo_success'] else 'FAIL'} | "
-              f"{row['replay_success']}/{row['poses']} | {row['seconds']:.1f} |")
+        print(
+            f"| {row['object']} | {row['task']} | {'ok' if row['demo_success'] else 'FAIL'} | "
+            f"{row['replay_success']}/{row['poses']} | {row['seconds']:.1f} |"
+        )
     print(f"| **all** | | | {total_ok}/{total} ({100.0 * total_ok / max(total, 1):.0f}%) | |")
     for row in rows:
         for f in row["failures"]:

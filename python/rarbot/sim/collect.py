@@ -22,16 +22,23 @@ class CollectConfig:
     catalog_seed: int = 0
 
 
-def collect(specs: list, out: str | Path, config: CollectConfig = CollectConfig(), progress: bool = True) -> list[dict]:
+def collect(
+    specs: list, out: str | Path, config: CollectConfig = CollectConfig(), progress: bool = True
+) -> list[dict]:
     """Collects every object (one demonstration each) into the buffer at `out`."""
     results = []
     for spec in specs:
-        with tqdm(total=config.observations, desc=spec.name, unit="obs", disable=not progress, leave=True) as bar:
+        with tqdm(
+            total=config.observations, desc=spec.name, unit="obs", disable=not progress, leave=True
+        ) as bar:
+
             def on_progress(done: int, total: int) -> None:
                 bar.update(done - bar.n)
 
             t0 = time.perf_counter()
-            r = _core.sim_collect_object_to_buffer(spec, str(out), config.observations, config.seed, on_progress)
+            r = _core.sim_collect_object_to_buffer(
+                spec, str(out), config.observations, config.seed, on_progress
+            )
             r["object"] = spec.name
             r["total_seconds"] = time.perf_counter() - t0
             bar.set_postfix_str(f"demo {'ok' if r['demo_success'] else 'FAILED'}")
@@ -42,7 +49,9 @@ def collect(specs: list, out: str | Path, config: CollectConfig = CollectConfig(
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="buffer directory (created when missing)")
     parser.add_argument("--split", choices=("train", "intra", "inter"), default="train")
-    parser.add_argument("--objects", nargs="*", default=None, help="object names or user spec .json files")
+    parser.add_argument(
+        "--objects", nargs="*", default=None, help="object names or user spec .json files"
+    )
     parser.add_argument("--observations", type=int, default=1000, help="I, observations per object")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--catalog-seed", type=int, default=0)
@@ -52,16 +61,23 @@ def main(args: argparse.Namespace) -> int:
     try:
         if args.objects:
             catalog = _core.Catalog.procedural(args.catalog_seed)
-            specs = [_core.load_user_object(n) if n.endswith(".json") else catalog.get(n) for n in args.objects]
+            specs = [
+                _core.load_user_object(n) if n.endswith(".json") else catalog.get(n)
+                for n in args.objects
+            ]
         else:
             specs = catalog_objects(args.catalog_seed, args.split)
-        results = collect(specs, args.out, CollectConfig(args.observations, args.seed, args.catalog_seed))
+        results = collect(
+            specs, args.out, CollectConfig(args.observations, args.seed, args.catalog_seed)
+        )
     except (IndexError, KeyError, ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot collect: {exc}", file=sys.stderr)
         return 2
     for r in results:
         rate = args.observations / max(r["collect_seconds"], 1e-9)
-        print(f"{r['object']:24s} {r['demo']}  {args.observations} obs in {r['collect_seconds']:.2f} s "
-              f"({rate:.0f} obs/s), total {r['total_seconds']:.1f} s, demo {'ok' if r['demo_success'] else 'FAILED: ' + r['demo_detail']}")
+        print(
+            f"{r['object']:24s} {r['demo']}  {args.observations} obs in {r['collect_seconds']:.2f} s "
+            f"({rate:.0f} obs/s), total {r['total_seconds']:.1f} s, demo {'ok' if r['demo_success'] else 'FAILED: ' + r['demo_detail']}"
+        )
     failed = [r for r in results if not r["demo_success"]]
     return 1 if failed else 0

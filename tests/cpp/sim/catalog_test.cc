@@ -25,7 +25,8 @@ TEST(Catalog, PaperSplits) {
     train_classes.insert(o.object_class);
     tasks.insert(o.task);
   }
-  EXPECT_EQ(tasks, (std::set<std::string>{"grasp", "pour", "close_bottle", "insert_bread", "unscrew"}));
+  EXPECT_EQ(tasks,
+            (std::set<std::string>{"grasp", "pour", "close_bottle", "insert_bread", "unscrew"}));
   for (const auto& o : c.Split("intra")) EXPECT_TRUE(train_classes.count(o.object_class)) << o.name;
   for (const auto& o : c.Split("inter")) {
     EXPECT_FALSE(train_classes.count(o.object_class)) << o.name;
@@ -42,7 +43,8 @@ TEST(Catalog, DeterministicFromSeed) {
     EXPECT_EQ(a.objects()[i].held_body, b.objects()[i].held_body);
   }
   int differ = 0;
-  for (size_t i = 0; i < a.objects().size(); ++i) differ += a.objects()[i].mjcf_body != d.objects()[i].mjcf_body;
+  for (size_t i = 0; i < a.objects().size(); ++i)
+    differ += a.objects()[i].mjcf_body != d.objects()[i].mjcf_body;
   EXPECT_EQ(differ, 45);
   // Objects of one class vary in shape (different MJCF) within a catalog.
   EXPECT_NE(a.Get("can_intra_0").mjcf_body, a.Get("can_intra_1").mjcf_body);
@@ -62,7 +64,8 @@ TEST(Catalog, UnknownNamesSuggestCloseOnes) {
 }
 
 // Every object compiles in the world; after a reset it rests where it was put (no toppling, no
-// sinking), the held object (if any) is still between the fingers and pour particles are in the cup.
+// sinking), the held object (if any) is still between the fingers and pour particles are in the
+// cup.
 TEST(Catalog, EveryObjectCompilesAndRestsStably) {
   const Catalog c = Catalog::Procedural(0);
   // The training objects and the unseen classes: one object of each of the 20 classes.
@@ -103,8 +106,11 @@ TEST(Catalog, LoadsUserObjects) {
   {
     // A binary STL cube (MuJoCo 2.2.2 reads binary STL only), 5 cm, base on z = 0.
     std::ofstream f(dir.path() / "cube.stl", std::ios::binary);
-    const float v[8][3] = {{0,0,0},{0.05f,0,0},{0.05f,0.05f,0},{0,0.05f,0},{0,0,0.05f},{0.05f,0,0.05f},{0.05f,0.05f,0.05f},{0,0.05f,0.05f}};
-    const int t[12][3] = {{0,2,1},{0,3,2},{4,5,6},{4,6,7},{0,1,5},{0,5,4},{1,2,6},{1,6,5},{2,3,7},{2,7,6},{3,0,4},{3,4,7}};
+    const float v[8][3] = {
+        {0, 0, 0},     {0.05f, 0, 0},     {0.05f, 0.05f, 0},     {0, 0.05f, 0},
+        {0, 0, 0.05f}, {0.05f, 0, 0.05f}, {0.05f, 0.05f, 0.05f}, {0, 0.05f, 0.05f}};
+    const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                          {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
     const char header[80] = {};
     f.write(header, 80);
     const std::uint32_t n = 12;
@@ -154,12 +160,22 @@ TEST(Catalog, LoadsUserObjects) {
       EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     }
   };
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "mesh": "cube.stl"})", "bottleneck");
-  expect_error(R"({"name": "x", "class": "box", "task": "juggle", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})", "juggle");
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2], "mesh": "cube.stl"})", "bottleneck");
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "nope.obj"})", "nope.obj");
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0]})", "mesh");
-  expect_error(R"({"name": "x", "class": "box", "task": "pour", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})", "rim_z");
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "mesh": "cube.stl"})",
+               "bottleneck");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "juggle", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})",
+      "juggle");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2], "mesh": "cube.stl"})",
+      "bottleneck");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "nope.obj"})",
+      "nope.obj");
+  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0]})",
+               "mesh");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "pour", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})",
+      "rim_z");
   expect_error("{not json", "invalid JSON");
 }
 

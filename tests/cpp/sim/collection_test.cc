@@ -26,9 +26,9 @@ TEST(Collection, SamplerCoversTheStartRegionAndIsDeterministic) {
     near += (p.Translation() - b.Translation()).norm() < 0.08;
     EXPECT_GE(p.z, b.z - 0.05 - 1e-12);
   }
-  EXPECT_GT(max_z, 0.65);                       // reaches the 70 cm start height
-  EXPECT_GT(max_x, 0.8 * w.table_half_x());     // and the table's edge
-  EXPECT_GT(near, 700);                         // denser near the bottleneck
+  EXPECT_GT(max_z, 0.65);                    // reaches the 70 cm start height
+  EXPECT_GT(max_x, 0.8 * w.table_half_x());  // and the table's edge
+  EXPECT_GT(near, 700);                      // denser near the bottleneck
 }
 
 TEST(Collection, CollectsLabelledObservationsAndWritesTheBuffer) {

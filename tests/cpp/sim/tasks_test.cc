@@ -41,13 +41,16 @@ TEST_P(TaskPhysics, ExpertSucceedsNearMissFails) {
 
 INSTANTIATE_TEST_SUITE_P(
     Tasks, TaskPhysics,
-    ::testing::Values(Case{"can_train_0", {Vec3::Zero(), 0.5}},                   // lifted 7 cm only
-                      Case{"bottle_train_0", {Vec3(0.02, 0, 0), 1.0}},            // cap on the rim
-                      Case{"toaster_train_0", {Vec3(0, 0.035, 0), 1.0}},          // slice on the wall
-                      Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}},           // turned too little
-                      // The slowest (~20 s CPU: 20 particles in contact): pours 12 cm beside the mug.
-                      Case{"mug_train_0", {Vec3(0.12, 0, 0), 1.0}}),
-    [](const auto& info) { return std::string(info.param.object).substr(0, std::string(info.param.object).find('_')); });
+    ::testing::Values(
+        Case{"can_train_0", {Vec3::Zero(), 0.5}},           // lifted 7 cm only
+        Case{"bottle_train_0", {Vec3(0.02, 0, 0), 1.0}},    // cap on the rim
+        Case{"toaster_train_0", {Vec3(0, 0.035, 0), 1.0}},  // slice on the wall
+        Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}},   // turned too little
+        // The slowest (~20 s CPU: 20 particles in contact): pours 12 cm beside the mug.
+        Case{"mug_train_0", {Vec3(0.12, 0, 0), 1.0}}),
+    [](const auto& info) {
+      return std::string(info.param.object).substr(0, std::string(info.param.object).find('_'));
+    });
 
 TEST(TaskMonitor, GraspNeedsTheHoldTime) {
   const Catalog c = Catalog::Procedural(0);
@@ -70,7 +73,8 @@ TEST(TaskMonitor, GraspNeedsTheHoldTime) {
 
 TEST(TaskMonitor, UntouchedSceneIsNoSuccess) {
   const Catalog c = Catalog::Procedural(0);
-  for (const char* name : {"can_train_0", "bottle_train_0", "toaster_train_0", "screwbottle_train_0", "mug_train_0"}) {
+  for (const char* name :
+       {"can_train_0", "bottle_train_0", "toaster_train_0", "screwbottle_train_0", "mug_train_0"}) {
     WorldConfig cfg;
     cfg.settle_time = 0.05;
     World w(c.Get(name), cfg);

@@ -29,34 +29,34 @@ namespace rarbot::sim {
 // bottleneck) and a uniform box covering every start pose of the test protocol (the table
 // area, up to start_height above the table, any yaw).
 struct PoseSampler {
-  double near_fraction = 0.5;     // share of poses drawn around b^W
-  double near_sigma_xy = 0.04;    // m
-  double near_sigma_z = 0.04;     // m
-  double near_sigma_theta = 0.35; // rad
-  double far_yaw_range = 3.14159; // rad, uniform in [-range, range] around b^W's yaw
+  double near_fraction = 0.5;                  // share of poses drawn around b^W
+  double near_sigma_xy = 0.04;                 // m
+  double near_sigma_z = 0.04;                  // m
+  double near_sigma_theta = 0.35;              // rad
+  double far_yaw_range = 3.14159;              // rad, uniform in [-range, range] around b^W's yaw
   double min_height_above_bottleneck = -0.05;  // m: lowest E origin relative to b^W
-  double max_height = 0.70;       // m above the table (the protocol's start height)
-  double table_margin = 0.0;      // m inside the table edge
+  double max_height = 0.70;                    // m above the table (the protocol's start height)
+  double table_margin = 0.0;                   // m inside the table edge
 };
 
 struct CollectionConfig {
-  int observations = 1000;         // I
-  std::uint64_t seed = 0;          // object placement and visited poses
+  int observations = 1000;  // I
+  std::uint64_t seed = 0;   // object placement and visited poses
   PoseSampler sampler;
-  double max_object_drift = 0.002; // m
-  double demo_settle = 0.5;        // s of physics after the demonstration
+  double max_object_drift = 0.002;  // m
+  double demo_settle = 0.5;         // s of physics after the demonstration
 };
 
 // Draws I poses for bottleneck b (deterministic from seed), inside the world's workspace.
-std::vector<Pose4> SamplePoses(const World& world, const Pose4& bottleneck, int count, std::uint64_t seed,
-                               const PoseSampler& sampler = {});
+std::vector<Pose4> SamplePoses(const World& world, const Pose4& bottleneck, int count,
+                               std::uint64_t seed, const PoseSampler& sampler = {});
 
 // Progress callback: (observations done, observations total).
 using CollectionProgress = std::function<void(int, int)>;
 
 struct CollectionResult {
-  Demonstration demo;    // ready for MemoryBuffer::Append
-  TaskStatus status;     // outcome of the demonstration
+  Demonstration demo;          // ready for MemoryBuffer::Append
+  TaskStatus status;           // outcome of the demonstration
   double collect_seconds = 0;  // wall time of the observation loop
 };
 
@@ -67,9 +67,9 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
 
 // Collects every object and appends one demonstration each to the buffer at `buffer_dir`
 // (created when missing). Returns the demo names written.
-std::vector<std::string> CollectToBuffer(const std::vector<ObjectSpec>& objects,
-                                         const std::filesystem::path& buffer_dir,
-                                         const CollectionConfig& config,
-                                         const std::function<void(const std::string&, int, int)>& progress = {});
+std::vector<std::string> CollectToBuffer(
+    const std::vector<ObjectSpec>& objects, const std::filesystem::path& buffer_dir,
+    const CollectionConfig& config,
+    const std::function<void(const std::string&, int, int)>& progress = {});
 
 }  // namespace rarbot::sim

@@ -16,9 +16,9 @@
 namespace rarbot::sim {
 
 struct Trajectory {
-  std::vector<Twist> twist;      // end-effector frame, constant over each step
-  std::vector<double> gripper;   // command in [0, 1] during each step
-  double dt = 0.05;              // 20 Hz
+  std::vector<Twist> twist;     // end-effector frame, constant over each step
+  std::vector<double> gripper;  // command in [0, 1] during each step
+  double dt = 0.05;             // 20 Hz
   std::size_t size() const { return twist.size(); }
 };
 
@@ -45,9 +45,9 @@ std::vector<Waypoint> ExpertPlan(const World& world, const ExpertPerturbation& p
 Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan, double dt = 0.05);
 
 struct EpisodeResult {
-  MoveResult motion;    // failure of a motion command, if any
-  TaskStatus status;    // task predicate at the end
-  Pose4 bottleneck;     // b^W used
+  MoveResult motion;  // failure of a motion command, if any
+  TaskStatus status;  // task predicate at the end
+  Pose4 bottleneck;   // b^W used
 };
 
 // Streams a trajectory open-loop (set_gripper + apply_twist per step), updating `monitor`.
@@ -66,6 +66,7 @@ RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& pert
 
 // Open-loop replay in the robot's current episode: moves to b^W of the current object pose,
 // streams the trajectory, evaluates the task.
-EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory, double settle_after = 0.5);
+EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory,
+                                   double settle_after = 0.5);
 
 }  // namespace rarbot::sim
