@@ -34,6 +34,7 @@ class DemoConfig:
     encoder_steps: int = 400
     deploy_binary: Path = Path("build/cpp/cpp/apps/rarbot-deploy")
     force: bool = False
+    workers: int = 2  # rarbot-deploy processes, one per core
     # None: every object of the split (collect) / of the protocol (deploy)
     train_objects: list[str] | None = None
     test_objects: str = "split:all"
@@ -167,9 +168,38 @@ def run_demo(cfg: DemoConfig) -> dict:
     results = out / "results.json"
     if not cfg.deploy_binary.exists():
         raise SystemExit(f"[demo] {cfg.deploy_binary} not found: run `make build` first")
-    _run(
-        "deploy",
-        [
+    if results.exists() and not cfg.force:
+        print(f"[demo] deploy: already done ({results}); --force redoes it", flush=True)
+    else:
+        deploy_in_parallel(cfg, buffer, align_dir, enc_dir, results)
+    summary = json.loads(results.read_text())
+    print_summary(summary, out, time.monotonic() - t_start)
+    return summary
+
+
+def _protocol_objects(cfg: DemoConfig) -> list[str]:
+    if not cfg.test_objects.startswith("split:"):
+        return cfg.test_objects.split(",")
+    from rarbot.sim.catalog import catalog_objects
+
+    split = cfg.test_objects.split(":", 1)[1]
+    splits = ("train", "intra", "inter") if split == "all" else (split,)
+    return [o.name for sp in splits for o in catalog_objects(0, sp)]
+
+
+def deploy_in_parallel(
+    cfg: DemoConfig, buffer: Path, align_dir: Path, enc_dir: Path, results: Path
+) -> None:
+    """Runs rarbot-deploy as one process per core (LibTorch and MuJoCo on one thread each) over
+    interleaved shares of the objects, then merges their results into `results`."""
+    objects = _protocol_objects(cfg)
+    workers = max(1, min(cfg.workers, len(objects)))
+    procs, parts = [], []
+    t0 = time.monotonic()
+    for k in range(workers):
+        share = objects[k::workers]
+        part = results.with_name(f"results.part{k}.json")
+        argv = [
             str(cfg.deploy_binary),
             "--buffer",
             str(buffer),
@@ -180,22 +210,55 @@ def run_demo(cfg: DemoConfig) -> dict:
             "--robot",
             "sim",
             "--objects",
-            cfg.test_objects,
+            ",".join(share),
             "--episodes",
             str(cfg.episodes),
             "--seed",
             str(cfg.seed + 1000),
+            "--threads",
+            "1",
             "--out",
-            str(results),
+            str(part),
             "--records",
-            str(out / "episodes.jsonl"),
-        ],
-        results if not cfg.force else out / ".never",
-        cfg,
+            str(results.with_name(f"episodes.part{k}.jsonl")),
+        ]
+        print(f"\n[demo] deploy worker {k}: {shlex.join(argv)}", flush=True)
+        procs.append(subprocess.Popen(argv))
+        parts.append(part)
+    codes = [p.wait() for p in procs]
+    if any(codes):
+        raise SystemExit(
+            f"[demo] deploy failed (exit codes {codes}); rerun the commands above to see why"
+        )
+    merged = merge_results([json.loads(p.read_text()) for p in parts])
+    results.write_text(json.dumps(merged, indent=1))
+    with open(results.with_name("episodes.jsonl"), "w") as out:
+        for k in range(workers):
+            out.write(results.with_name(f"episodes.part{k}.jsonl").read_text())
+    print(
+        f"[demo] deploy: {len(merged['episodes'])} episodes on {workers} workers in "
+        f"{time.monotonic() - t0:.0f} s",
+        flush=True,
     )
-    summary = json.loads(results.read_text())
-    print_summary(summary, out, time.monotonic() - t_start)
-    return summary
+    cfg.stages_done.append("deploy")
+
+
+def merge_results(parts: list[dict]) -> dict:
+    """One results document from several rarbot-deploy runs over disjoint objects."""
+    episodes = [e for p in parts for e in p["episodes"]]
+    by_split: dict[str, dict] = {}
+    outcomes: dict[str, int] = {}
+    for e in episodes:
+        s = by_split.setdefault(e["split"], {"episodes": 0, "success": 0})
+        s["episodes"] += 1
+        s["success"] += int(bool(e["success"]))
+        outcomes[e["outcome"]] = outcomes.get(e["outcome"], 0) + 1
+    for s in by_split.values():
+        s["rate"] = s["success"] / s["episodes"]
+    merged = {k: v for k, v in parts[0].items() if k not in ("episodes", "summary")}
+    merged["episodes"] = episodes
+    merged["summary"] = {"by_split": by_split, "outcomes": outcomes}
+    return merged
 
 
 def print_summary(results: dict, out: Path, seconds: float) -> None:
@@ -213,7 +276,7 @@ def print_summary(results: dict, out: Path, seconds: float) -> None:
             s = by_split[split]
             print(f"  {split:<8} {s['episodes']:>8} {s['rate']:>8.2f} {PAPER_SUCCESS[split]:>8.2f}")
     outcomes = ", ".join(f"{k}={v}" for k, v in sorted(results["summary"]["outcomes"].items()))
-    print(f"  outcomes: {outcomes}")
+    print(f"  runtime outcomes (alignment + replay, before the task check): {outcomes}")
     print(f"[demo] finished in {seconds / 60:.1f} min")
     print(f"[demo] pictures: {chart}, {out / 'models' / 'align' / 'learning_curve.png'}")
     print(
