@@ -54,6 +54,11 @@ class PyRobot : public Robot, public py::trampoline_self_life_support {
   void set_gripper(double command) override {
     PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command);
   }
+  // Optional in Python: a driver of a simulator returns its simulated time; otherwise wall time.
+  double now() override {
+    if (auto t = CallIfOverridden<double>("now", "float (seconds)")) return *t;
+    return Robot::now();
+  }
   // The safety path must never throw: a Python exception is reported as unraisable.
   void stop() override {
     try {
@@ -302,7 +307,10 @@ void BindRobot(py::module_& m) {
       .def("set_gripper", &Robot::set_gripper, py::arg("command"),
            py::call_guard<py::gil_scoped_release>(), "Gripper command in [0, 1]: 0 open, 1 closed.")
       .def("stop", &Robot::stop, py::call_guard<py::gil_scoped_release>(),
-           "Stops all motion now; never raises.");
+           "Stops all motion now; never raises.")
+      .def("now", &Robot::now, py::call_guard<py::gil_scoped_release>(),
+           "The robot's clock in seconds (watchdog and time limits): wall time unless a driver "
+           "overrides it (a simulator returns simulated time).");
 
   m.def("_drive_robot_for_test", &DriveRobotWithoutGil, py::arg("robot"), py::arg("n"),
         py::arg("in_thread") = true,

@@ -114,11 +114,43 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("max_angular_accel", &SafetyLimits::max_angular_accel)
       .def_readwrite("watchdog_s", &SafetyLimits::watchdog_s);
 
+  py::class_<IndexConfig>(m, "IndexConfig",
+                          "Retrieval index: 'exact' (cosine scan) or FAISS ('faiss-hnsw', "
+                          "'faiss-ivf', when this build has FAISS) and their knobs.")
+      .def(py::init<>())
+      .def_property(
+          "kind", [](const IndexConfig& c) { return std::string(IndexKindName(c.kind)); },
+          [](IndexConfig& c, const std::string& name) {
+            try {
+              c.kind = IndexKindFromName(name);
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error(std::string("IndexConfig.kind: ") + e.what());
+            }
+          })
+      .def_property(
+          "hnsw_m", [](const IndexConfig& c) { return c.faiss.hnsw_m; },
+          [](IndexConfig& c, int v) { c.faiss.hnsw_m = v; })
+      .def_property(
+          "hnsw_ef_construction", [](const IndexConfig& c) { return c.faiss.hnsw_ef_construction; },
+          [](IndexConfig& c, int v) { c.faiss.hnsw_ef_construction = v; })
+      .def_property(
+          "hnsw_ef_search", [](const IndexConfig& c) { return c.faiss.hnsw_ef_search; },
+          [](IndexConfig& c, int v) { c.faiss.hnsw_ef_search = v; })
+      .def_property(
+          "ivf_nlist", [](const IndexConfig& c) { return c.faiss.ivf_nlist; },
+          [](IndexConfig& c, int v) { c.faiss.ivf_nlist = v; })
+      .def_property(
+          "ivf_nprobe", [](const IndexConfig& c) { return c.faiss.ivf_nprobe; },
+          [](IndexConfig& c, int v) { c.faiss.ivf_nprobe = v; });
+  m.def("faiss_available", &FaissAvailable, "Whether this build has the FAISS index.");
+
   py::class_<RuntimeConfig>(m, "RuntimeConfig",
-                            "Runtime settings: align, safety, replay on/off, SIGINT handling.")
+                            "Runtime settings: align, safety, index, replay on/off, SIGINT "
+                            "handling.")
       .def(py::init<>())
       .def_readwrite("align", &RuntimeConfig::align)
       .def_readwrite("safety", &RuntimeConfig::safety)
+      .def_readwrite("index", &RuntimeConfig::index)
       .def_readwrite("replay", &RuntimeConfig::replay)
       .def_readwrite("handle_sigint", &RuntimeConfig::handle_sigint)
       .def_readwrite("intra_op_threads", &RuntimeConfig::intra_op_threads);
@@ -139,6 +171,7 @@ void BindRuntime(py::module_& m) {
           [](const std::filesystem::path& buffer, const std::filesystem::path& align_model,
              const std::filesystem::path& encoder_model, const RuntimeConfig& config) {
             try {
+              py::gil_scoped_release release;  // an approximate index over a large buffer
               return Runtime::Load({buffer, align_model, encoder_model}, config);
             } catch (const std::invalid_argument& e) {
               throw py::value_error(e.what());
@@ -185,6 +218,8 @@ void BindRuntime(py::module_& m) {
                              [](const Runtime& rt) { return rt.memory().demos.size(); })
       .def_property_readonly("num_features",
                              [](const Runtime& rt) { return rt.memory().index->Size(); })
+      .def_property_readonly("index_kind",
+                             [](const Runtime& rt) { return rt.memory().index->Kind(); })
       .def_property_readonly("demo_objects", [](const Runtime& rt) {
         std::vector<std::string> out;
         for (const auto& d : rt.memory().demos) out.push_back(d.object_id);

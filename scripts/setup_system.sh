@@ -11,6 +11,7 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl-dev libosmesa6-dev libgl1-mesa-dri
   clang-format ffmpeg ccache
   libcli11-dev
+  libfaiss-dev libopenblas0-pthread
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -96,7 +96,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "base seed of the object placements");
   app.add_option("--catalog-seed", catalog_seed,
                  "seed of the procedural catalog (must match the buffer's)");
-  app.add_option("--video", video_dir, "write one MP4 per episode into this directory");
+  app.add_option("--video", video_dir,
+                 "record [wrist RGB | wrist depth | third-person] at 30 fps of simulated time: "
+                 "PATH.mp4 gets every episode in sequence, any other PATH is a directory with "
+                 "one MP4 per episode");
   app.add_option("--out", out_path, "results JSON");
   app.add_option("--records", records_path, "episode records, JSON lines");
   app.add_option("--retrieve", retrieve, "retrieve every iteration (Algorithm 2) or once")
@@ -106,26 +109,44 @@ int main(int argc, char** argv) {
   app.add_option("--gain", config.align.gain, "fraction of each predicted displacement executed");
   app.add_option("--time-limit", config.align.time_limit_s, "alignment time limit (s)");
   app.add_option("--threads", threads, "LibTorch intra-op threads (0: default)");
+  std::string index_kind = "exact";
+  app.add_option(
+         "--index", index_kind,
+         "retrieval index: exact (cosine scan) or approximate FAISS (faiss-hnsw, faiss-ivf)")
+      ->check(CLI::IsMember({"exact", "faiss-hnsw", "faiss-ivf"}));
+  app.add_option("--ef-search", config.index.faiss.hnsw_ef_search,
+                 "faiss-hnsw: query beam width (recall vs time)");
+  app.add_option("--nprobe", config.index.faiss.ivf_nprobe,
+                 "faiss-ivf: inverted lists visited per query");
   app.add_option("--settle", settle_s,
                  "physics seconds after a completed episode before judging the task");
   app.add_option("--workspace-margin", workspace_margin,
                  "workspace box margin around the table (m)");
   CLI11_PARSE(app, argc, argv);
   config.align.retrieve_every_iteration = retrieve == "every";
+  config.index.kind = IndexKindFromName(index_kind);
 
   try {
     config.intra_op_threads = threads;
     std::unique_ptr<Runtime> runtime = Runtime::Load(paths, config);
-    std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s), alignment %s\n",
+    std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s, index %s), alignment %s\n",
                 runtime->memory().demos.size(), runtime->memory().index->Size(),
-                runtime->encoder().EncoderName().c_str(), runtime->aligner().Name().c_str());
+                runtime->encoder().EncoderName().c_str(), runtime->memory().index->Kind().c_str(),
+                runtime->aligner().Name().c_str());
     const sim::Catalog catalog = sim::Catalog::Procedural(catalog_seed);
     std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, objects);
     if (max_objects > 0 && static_cast<int>(selected.size()) > max_objects)
       selected.resize(static_cast<std::size_t>(max_objects));
     std::unique_ptr<EpisodeRecordWriter> writer;
     if (!records_path.empty()) writer = std::make_unique<EpisodeRecordWriter>(records_path);
-    if (!video_dir.empty()) std::filesystem::create_directories(video_dir);
+    const std::string video_ext = std::filesystem::path(video_dir).extension().string();
+    const bool one_video = video_ext == ".mp4" || video_ext == ".avi";
+    std::unique_ptr<sim::VideoRecorder> run_video;  // --video PATH.mp4: the whole run
+    if (one_video) {
+      run_video = std::make_unique<sim::VideoRecorder>(video_dir);
+    } else if (!video_dir.empty()) {
+      std::filesystem::create_directories(video_dir);
+    }
     InstallSigintHandler();
 
     std::map<std::string, Tally> by_split, by_task, by_object;
@@ -144,20 +165,21 @@ int main(int argc, char** argv) {
       for (int e = 0; e < episodes && !InterruptRequested(); ++e, ++index) {
         const std::uint64_t episode_seed = seed + 1000003ULL * static_cast<std::uint64_t>(index);
         world->Reset(episode_seed);
-        std::unique_ptr<sim::VideoRecorder> video;
-        if (!video_dir.empty())
-          video = std::make_unique<sim::VideoRecorder>(
+        std::unique_ptr<sim::VideoRecorder> episode_video;
+        if (!video_dir.empty() && !one_video)
+          episode_video = std::make_unique<sim::VideoRecorder>(
               std::filesystem::path(video_dir) / (spec.name + "_" + std::to_string(e) + ".mp4"));
+        sim::VideoRecorder* video = one_video ? run_video.get() : episode_video.get();
         const auto t0 = std::chrono::steady_clock::now();
         EpisodeRecord record;
         SimEpisodeOptions sim_options;
         sim_options.settle_s = settle_s;
         sim_options.workspace_margin = workspace_margin;
         const sim::TaskStatus task =
-            RunSimEpisode(*runtime, sim_robot, index, record, sim_options, video.get());
+            RunSimEpisode(*runtime, sim_robot, index, record, sim_options, video);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (video) video->Close();
+        if (episode_video) episode_video->Close();
         record.object = spec.name;
         record.seed = episode_seed;
         const bool success = task.success;  // the catalog's physical predicate decides
@@ -196,6 +218,12 @@ int main(int argc, char** argv) {
     std::printf("outcomes:");
     for (const auto& [name, n] : reasons) std::printf(" %s=%d", name.c_str(), n);
     std::printf("\n");
+    if (run_video) {
+      run_video->Close();
+      std::printf("video: %s (%d frames)\n", video_dir.c_str(), run_video->frames());
+    } else if (!video_dir.empty()) {
+      std::printf("videos: %s/\n", video_dir.c_str());
+    }
     if (!out_path.empty()) {
       nlohmann::json summary = {{"by_split", nlohmann::json::object()},
                                 {"by_task", nlohmann::json::object()},

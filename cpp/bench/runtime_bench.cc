@@ -1,6 +1,8 @@
 // Runtime benchmarks. Figures, never assertions; each beside a reference from the same run:
 //  - Retrieve/N: exact cosine retrieval over N x 256 features vs the memory-bandwidth bound
 //    (bytes scanned / copy bandwidth of a memcpy of the same size, measured in the same run).
+//  - RetrieveApproximate/rows/kind: FAISS HNSW and IVF (kind 1, 2) vs the exact index (kind 0)
+//    at 10^4, 10^5, 10^6 x 256: query time, recall@1 against the exact top-1, build time.
 //  - ServoStep: one servo iteration of the real ServoLoop (observe, encode, retrieve, align,
 //    command), its split into encode / retrieve / align / command ms, and heap allocations per
 //    step MEASURED by counting every global operator new in this binary, split by phase.
@@ -11,8 +13,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <new>
 #include <random>
@@ -21,6 +25,7 @@
 #include <vector>
 
 #include "rarbot/runtime/adapters.h"
+#include "rarbot/runtime/faiss_index.h"
 #include "rarbot/runtime/feature_index.h"
 #include "rarbot/runtime/servo_loop.h"
 
@@ -111,6 +116,144 @@ void BM_Retrieve(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<int64_t>(bytes) * state.iterations());
 }
 BENCHMARK(BM_Retrieve)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMicrosecond);
+
+// ---- approximate (FAISS) vs exact retrieval: query time and recall@1, same rows, same run ----
+// Queries are stored rows plus Gaussian noise of half their norm (cosine ~0.9 to their source),
+// the regime of retrieval, where the live view resembles a stored one; recall@1 is agreement
+// with the exact index's top-1 on the same query.
+constexpr int kAnnQueries = 200;
+constexpr int kAnnDim = 256;
+
+struct AnnCase {
+  Eigen::Index n = 0;
+  RowMajorMatrixXf features, queries;
+  std::vector<int> row_demo;
+  std::unique_ptr<ExactCosineIndex> exact;
+  std::vector<int> truth;  // exact top-1 row of each query
+  double exact_us = 0;     // exact query time, mean over the queries
+  std::map<int, std::unique_ptr<FeatureIndex>> indexes;
+  std::map<int, double> build_s;
+};
+
+struct AnnResult {
+  Eigen::Index n;
+  std::string kind;
+  double query_us, exact_us, recall, build_s;
+};
+std::vector<AnnResult> g_ann_results;
+
+const char* AnnKindName(int kind) {
+  return kind == 0 ? "exact" : kind == 1 ? "faiss-hnsw" : "faiss-ivf";
+}
+
+AnnCase& AnnCaseFor(Eigen::Index n) {
+  static AnnCase c;
+  if (c.n == n) return c;
+  c = AnnCase{};  // frees the previous size first
+  c.n = n;
+  c.features = RandomFeatures(n, kAnnDim);
+  c.row_demo.assign(static_cast<std::size_t>(n), 0);
+  c.exact = std::make_unique<ExactCosineIndex>(c.features, c.row_demo);
+  std::mt19937 gen(11);
+  std::uniform_int_distribution<Eigen::Index> pick(0, n - 1);
+  std::normal_distribution<float> g;
+  c.queries.resize(kAnnQueries, kAnnDim);
+  for (int q = 0; q < kAnnQueries; ++q) {
+    Eigen::VectorXf noise(kAnnDim);
+    for (auto& v : noise) v = g(gen);
+    const Eigen::VectorXf row = c.features.row(pick(gen)).transpose();
+    c.queries.row(q) = (row + noise * (0.5f * row.norm() / noise.norm())).transpose();
+  }
+  std::vector<SearchHit> hit(1);
+  const auto t0 = Clock::now();
+  for (int q = 0; q < kAnnQueries; ++q) {
+    c.exact->Search({c.queries.row(q).data(), kAnnDim}, 1, hit);
+    c.truth.push_back(hit[0].row);
+  }
+  c.exact_us = 1e6 * std::chrono::duration<double>(Clock::now() - t0).count() / kAnnQueries;
+  return c;
+}
+
+FeatureIndex& AnnIndexFor(AnnCase& c, int kind) {
+  if (kind == 0) return *c.exact;
+  auto it = c.indexes.find(kind);
+  if (it != c.indexes.end()) return *it->second;
+  FaissIndexConfig config;
+  config.type = kind == 1 ? FaissIndexConfig::Type::kHnswFlat : FaissIndexConfig::Type::kIvfFlat;
+  const std::string what = std::string(AnnKindName(kind)) + " over " + std::to_string(c.n);
+  config.progress = [&what](std::int64_t done, std::int64_t total) {
+    std::fprintf(stderr, "\r[bench] building %s rows: %3.0f%%", what.c_str(),
+                 100.0 * double(done) / double(total));
+    if (done == total) std::fprintf(stderr, "\n");
+  };
+  const auto t0 = Clock::now();
+  auto index = std::make_unique<FaissIndex>(c.features, c.row_demo, config);
+  c.build_s[kind] = std::chrono::duration<double>(Clock::now() - t0).count();
+  return *(c.indexes[kind] = std::move(index));
+}
+
+void BM_RetrieveApproximateAt(benchmark::State& state, Eigen::Index n, int kind) {
+  if (kind != 0 && !FaissAvailable()) {
+    state.SkipWithError("built without FAISS (apt-get install libfaiss-dev)");
+    return;
+  }
+  AnnCase& c = AnnCaseFor(n);
+  FeatureIndex& index = AnnIndexFor(c, kind);
+  std::vector<SearchHit> hit(1);
+  int agree = 0;
+  for (int q = 0; q < kAnnQueries; ++q) {
+    index.Search({c.queries.row(q).data(), kAnnDim}, 1, hit);
+    agree += hit[0].row == c.truth[static_cast<std::size_t>(q)];
+  }
+  int q = 0;
+  const long long news0 = g_news.load();
+  const auto t0 = Clock::now();
+  for (auto _ : state) {
+    index.Search({c.queries.row(q).data(), kAnnDim}, 1, hit);
+    benchmark::DoNotOptimize(hit.data());
+    q = (q + 1) % kAnnQueries;
+  }
+  const double query_us =
+      1e6 * std::chrono::duration<double>(Clock::now() - t0).count() / double(state.iterations());
+  const double recall = double(agree) / kAnnQueries;
+  state.counters["allocs_per_query"] = double(g_news.load() - news0) / double(state.iterations());
+  state.counters["recall_at_1"] = recall;
+  state.counters["exact_us"] = c.exact_us;
+  state.counters["speedup_vs_exact"] = c.exact_us / query_us;
+  state.counters["build_s"] = kind == 0 ? 0.0 : c.build_s[kind];
+  state.SetLabel(AnnKindName(kind));
+  g_ann_results.push_back(
+      {n, AnnKindName(kind), query_us, c.exact_us, recall, kind == 0 ? 0.0 : c.build_s[kind]});
+}
+// The HNSW build over 10^6 x 256 takes tens of minutes on 2 cores (FAISS builds the graph with
+// ~10^4 inner products per row), so it runs only with --ann-full; exact and IVF run at 10^6.
+void BM_RetrieveApproximate(benchmark::State& state) {
+  BM_RetrieveApproximateAt(state, state.range(0), static_cast<int>(state.range(1)));
+}
+BENCHMARK(BM_RetrieveApproximate)
+    ->ArgsProduct({{10000, 100000}, {0, 1, 2}})
+    ->Args({1000000, 0})
+    ->Args({1000000, 2})
+    ->ArgNames({"rows", "kind"})
+    ->Unit(benchmark::kMicrosecond);
+
+void PrintAnnSummary() {
+  if (g_ann_results.empty()) return;
+  // Google Benchmark may run a case more than once (repetitions): the last run of each wins.
+  std::map<std::pair<Eigen::Index, std::string>, AnnResult> last;
+  for (const AnnResult& r : g_ann_results) last[{r.n, r.kind}] = r;
+  std::printf("\nretrieval over N x %d features, %d near-duplicate queries (1 thread per query):\n",
+              kAnnDim, kAnnQueries);
+  std::printf("%9s %-11s %12s %12s %9s %10s %9s\n", "rows", "index", "query_us", "exact_us",
+              "speed-up", "recall@1", "build_s");
+  for (auto& [key, r] : last) {
+    // The reference: the exact index's timed queries at the same size, when they ran.
+    if (auto e = last.find({r.n, "exact"}); e != last.end()) r.exact_us = e->second.query_us;
+    std::printf("%9lld %-11s %12.1f %12.1f %8.1fx %10.3f %9.1f\n", static_cast<long long>(r.n),
+                r.kind.c_str(), r.query_us, r.exact_us, r.exact_us / r.query_us, r.recall,
+                r.build_s);
+  }
+}
 
 // ---- one servo step ----
 RgbdImage BenchImage(unsigned seed) {
@@ -214,6 +357,7 @@ class CountingRobot final : public Robot {
   }
   void set_gripper(double c) override { r_.set_gripper(c); }
   void stop() override { r_.stop(); }
+  double now() override { return r_.now(); }
 
  private:
   template <typename F>
@@ -295,6 +439,11 @@ int main(int argc, char** argv) {
   for (int i = 0; i < argc; ++i) {
     if (std::string(argv[i]) == "--models" && i + 1 < argc) {
       g_models_dir = argv[++i];
+    } else if (std::string(argv[i]) == "--ann-full") {
+      benchmark::RegisterBenchmark(
+          "BM_RetrieveApproximate/rows:1000000/kind:1",
+          [](benchmark::State& st) { BM_RetrieveApproximateAt(st, 1000000, 1); })
+          ->Unit(benchmark::kMicrosecond);
     } else {
       rest.push_back(argv[i]);
     }
@@ -304,6 +453,7 @@ int main(int argc, char** argv) {
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
   benchmark::RunSpecifiedBenchmarks();
+  PrintAnnSummary();
   benchmark::Shutdown();
   return 0;
 }

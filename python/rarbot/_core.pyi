@@ -128,6 +128,9 @@ class Robot:
     def apply_twist(self, twist_ee: Twist, dt: float) -> MoveResult: ...
     def set_gripper(self, command: float) -> None: ...
     def stop(self) -> None: ...
+    def now(self) -> float:
+        """The robot's clock (s) for the watchdog and time limits; override in a simulator."""
+        ...
 
 def _drive_robot_for_test(robot: Robot, n: int, in_thread: bool = True) -> dict[str, object]: ...
 
@@ -175,6 +178,38 @@ class MemoryBuffer:
     def feature_keys(self) -> list[str]: ...
 
 # ---------------------------------------------------------------------------------------------
+# models (bindings/models.cc): the LibTorch loaders of the runtime. ModelError is a ValueError
+# that names the manifest file and field, or the input and its expected value.
+# ---------------------------------------------------------------------------------------------
+
+class ModelError(ValueError): ...
+
+class AlignmentModel:
+    @staticmethod
+    def load(
+        dir: str | os.PathLike[str], threads: int = 0, verify_sha256: bool = True
+    ) -> AlignmentModel: ...
+    def predict(self, live: RgbdImage, goal: RgbdImage) -> Pose4: ...
+    def predict_batch(self, live: list[RgbdImage], goal: list[RgbdImage]) -> list[Pose4]: ...
+    @property
+    def manifest(self) -> dict[str, object]: ...
+
+class EncoderModel:
+    @staticmethod
+    def load(
+        dir: str | os.PathLike[str], threads: int = 0, verify_sha256: bool = True
+    ) -> EncoderModel: ...
+    def encode(self, image: RgbdImage) -> npt.NDArray[np.float32]: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def encoder_name(self) -> str: ...
+    @property
+    def weights_hash(self) -> str: ...
+    @property
+    def manifest(self) -> dict[str, object]: ...
+
+# ---------------------------------------------------------------------------------------------
 # runtime (bindings/runtime.cc): Algorithm 2 in C++; episodes run with the GIL released.
 # ---------------------------------------------------------------------------------------------
 
@@ -199,9 +234,21 @@ class SafetyLimits:
     watchdog_s: float
     def __init__(self) -> None: ...
 
+class IndexConfig:
+    kind: str  # "exact" | "faiss-hnsw" | "faiss-ivf"
+    hnsw_m: int
+    hnsw_ef_construction: int
+    hnsw_ef_search: int
+    ivf_nlist: int
+    ivf_nprobe: int
+    def __init__(self) -> None: ...
+
+def faiss_available() -> bool: ...
+
 class RuntimeConfig:
     align: AlignConfig
     safety: SafetyLimits
+    index: IndexConfig
     replay: bool
     handle_sigint: bool
     intra_op_threads: int
@@ -218,6 +265,7 @@ class ExactCosineIndex:
 class Runtime:
     num_demos: int
     num_features: int
+    index_kind: str  # "exact_cosine" | "faiss_hnsw_flat" | "faiss_ivf_flat"
     demo_objects: list[str]
     @staticmethod
     def load(

@@ -96,6 +96,11 @@ SPLIT_ALL = "all"
 EVAL_METHOD_RAR = "rar"
 EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
 SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}
+# retrieval index of the runtime (cpp/include/rarbot/runtime/index_config.h; rarbot-deploy --index)
+INDEX_EXACT = "exact"
+INDEX_FAISS_HNSW = "faiss-hnsw"
+INDEX_FAISS_IVF = "faiss-ivf"
+INDEX_KINDS = (INDEX_EXACT, INDEX_FAISS_HNSW, INDEX_FAISS_IVF)
 
 # ---- simulator (owner: sim core; mirrors cpp/include/rarbot/sim/world.h) ----
 SIM_GL_ENV = "RARBOT_GL"  # "egl" (default) or "osmesa"

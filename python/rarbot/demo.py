@@ -20,6 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 PAPER_SUCCESS = {"train": 0.80, "intra": 0.73, "inter": 0.67}
+# The paper's protocol (Sec. IV-B): 10 episodes on each of 35 objects, the 10 training objects,
+# 15 unseen objects of the training classes and 10 objects of novel classes. The catalog holds
+# 25 intra-class objects; the protocol takes 15 of them, every class once before any twice.
+PROTOCOL_INTRA = 15
 
 
 @dataclass
@@ -30,14 +34,19 @@ class DemoConfig:
     episodes: int = 10
     seed: int = 0
     align_config: str = "training/configs/align_demo.yaml"
-    encoder: str = "contrastive_rgbd"
+    # Retrieval features: EfficientNet-Lite0 with ImageNet weights from a PyPI wheel, the one
+    # pretrained encoder available offline (intra-class retrieval accuracy on simulator queries
+    # 0.52 vs 0.27 for the buffer-trained contrastive encoder, see the README). With
+    # "contrastive_rgbd" the demo trains that encoder on the buffer first (encoder_steps).
+    encoder: str = "imagenet_effnet_lite0"
     encoder_steps: int = 400
     deploy_binary: Path = Path("build/cpp/cpp/apps/rarbot-deploy")
     force: bool = False
     workers: int = 2  # rarbot-deploy processes, one per core
     # None: every object of the split (collect) / of the protocol (deploy)
     train_objects: list[str] | None = None
-    test_objects: str = "split:all"
+    # "protocol" (the paper's 35 objects), "split:all|train|intra|inter" or comma-separated names
+    test_objects: str = "protocol"
     stages_done: list[str] = field(default_factory=list)
 
     @classmethod
@@ -59,6 +68,10 @@ class DemoConfig:
             cfg.episodes = args.episodes
         if args.deploy_binary:
             cfg.deploy_binary = Path(args.deploy_binary)
+        if getattr(args, "encoder", ""):
+            cfg.encoder = args.encoder
+        if getattr(args, "test_objects", ""):
+            cfg.test_objects = args.test_objects
         return cfg
 
 
@@ -74,6 +87,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
     parser.add_argument("--deploy-binary", default="", help="path to rarbot-deploy")
+    parser.add_argument(
+        "--test-objects",
+        default="",
+        help="deploy on: protocol (default; the paper's 35 objects), split:all (all 45), "
+        "split:NAME, or comma-separated object names",
+    )
+    parser.add_argument(
+        "--encoder",
+        default="",
+        help="retrieval encoder (registry name; default imagenet_effnet_lite0; "
+        "contrastive_rgbd is trained on the buffer first)",
+    )
 
 
 def _run(stage: str, argv: list[str], done_marker: Path, cfg: DemoConfig, ok_codes=(0,)) -> None:
@@ -96,7 +121,7 @@ def run_demo(cfg: DemoConfig) -> dict:
     buffer = out / "buffer"
     models = out / "models"
     align_dir = models / "align"
-    enc_dir = models / "encoder"
+    enc_dir = models / f"enc_{cfg.encoder}"  # as `rarbot export-encoder` names it
     t_start = time.monotonic()
 
     objects = ["--objects", *cfg.train_objects] if cfg.train_objects else ["--split", "train"]
@@ -131,39 +156,7 @@ def run_demo(cfg: DemoConfig) -> dict:
         align_dir / "manifest.json",
         cfg,
     )
-    # Retrieval features that are meaningful offline: the contrastive RGB-D encoder trained
-    # self-supervised on the buffer's own observations (no downloadable weights needed).
-    _run(
-        "train-encoder",
-        py
-        + [
-            "train-encoder",
-            "--buffer",
-            str(buffer),
-            "--out",
-            str(enc_dir),
-            "--steps",
-            str(cfg.encoder_steps),
-        ],
-        enc_dir / "manifest.json",
-        cfg,
-    )
-    _run(
-        "extract-features",
-        py
-        + [
-            "extract-features",
-            "--buffer",
-            str(buffer),
-            "--encoder",
-            cfg.encoder,
-            "--weights",
-            str(enc_dir / "encoder.pt"),
-        ],
-        out / ".features-done",
-        cfg,
-    )
-    (out / ".features-done").touch()
+    _encoder_stages(cfg, py, buffer, enc_dir, out / f".features-{cfg.encoder}")
 
     results = out / "results.json"
     if not cfg.deploy_binary.exists():
@@ -177,14 +170,52 @@ def run_demo(cfg: DemoConfig) -> dict:
     return summary
 
 
+def _encoder_stages(cfg: DemoConfig, py: list[str], buffer: Path, enc_dir: Path, done: Path):
+    """Exports (or, for the buffer-trained contrastive encoder, trains) the retrieval encoder
+    into enc_dir (TorchScript + manifest for the C++ runtime), then stores its features for
+    every buffer observation: the runtime's index."""
+    weights: list[str] = []
+    if cfg.encoder == "contrastive_rgbd":
+        # Trained self-supervised on the buffer's own observations (no download needed).
+        train = ["train-encoder", "--buffer", str(buffer), "--out", str(enc_dir)]
+        train += ["--steps", str(cfg.encoder_steps)]
+        _run("train-encoder", py + train, enc_dir / "manifest.json", cfg)
+        weights = ["--weights", str(enc_dir / "encoder.pt")]
+    else:
+        export = ["export-encoder", "--encoder", cfg.encoder, "--out", str(enc_dir)]
+        _run("export-encoder", py + export, enc_dir / "manifest.json", cfg)
+    extract = ["extract-features", "--buffer", str(buffer), "--encoder", cfg.encoder, *weights]
+    _run("extract-features", py + extract, done, cfg)
+    done.touch()
+
+
 def _protocol_objects(cfg: DemoConfig) -> list[str]:
+    from rarbot.sim.catalog import catalog_objects
+
+    if cfg.test_objects == "protocol":
+        return paper_protocol(catalog_objects(0))
     if not cfg.test_objects.startswith("split:"):
         return cfg.test_objects.split(",")
-    from rarbot.sim.catalog import catalog_objects
 
     split = cfg.test_objects.split(":", 1)[1]
     splits = ("train", "intra", "inter") if split == "all" else (split,)
     return [o.name for sp in splits for o in catalog_objects(0, sp)]
+
+
+def paper_protocol(objects: list) -> list[str]:
+    """Training and inter-class objects, and PROTOCOL_INTRA intra-class objects taken round-robin
+    over their classes (catalog order within a class)."""
+    by_class: dict[str, list[str]] = {}
+    for o in objects:
+        if o.split == "intra":
+            by_class.setdefault(o.object_class, []).append(o.name)
+    intra: list[str] = []
+    for rank in range(max((len(v) for v in by_class.values()), default=0)):
+        for names in by_class.values():
+            if rank < len(names) and len(intra) < PROTOCOL_INTRA:
+                intra.append(names[rank])
+    chosen = set(intra)
+    return [o.name for o in objects if o.split != "intra" or o.name in chosen]
 
 
 def deploy_in_parallel(

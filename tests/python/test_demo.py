@@ -29,10 +29,16 @@ def test_merge_results_counts_every_episode_once():
     assert merged["summary"]["outcomes"] == {"success": 3, "align_max_iterations": 1}
 
 
-def test_protocol_objects_cover_the_papers_splits(tmp_path):
+def test_protocol_objects_are_the_papers_35(tmp_path):
     cfg = DemoConfig(out=tmp_path)
     names = _protocol_objects(cfg)
-    assert len(names) == len(set(names)) == 45  # 10 train + 25 intra-class + 10 inter-class
-    assert sum(n.endswith("_train_0") for n in names) == 10
+    assert len(names) == len(set(names)) == 35  # 10 train + 15 intra-class + 10 inter-class
+    assert sum("_train_" in n for n in names) == 10
+    assert sum("_inter_" in n for n in names) == 10
+    intra = [n for n in names if "_intra_" in n]
+    classes = [n.split("_intra_")[0] for n in intra]
+    assert len(intra) == 15 and len(set(classes)) == 10  # every training class at least once
+    cfg.test_objects = "split:all"
+    assert len(_protocol_objects(cfg)) == 45  # the whole catalog
     cfg.test_objects = "can_train_0,box_intra_1"
     assert _protocol_objects(cfg) == ["can_train_0", "box_intra_1"]

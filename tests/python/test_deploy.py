@@ -6,6 +6,7 @@ episode ends in a NAMED outcome, not success."""
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -21,16 +22,17 @@ SIZE = 128
 
 
 def deploy_binary() -> Path | None:
-    for build in ("build/cpp", "build/runtime"):
-        p = ROOT / build / "cpp" / "apps" / "rarbot-deploy"
-        if p.is_file():
-            return p
-    return None
+    """The most recently built rarbot-deploy (make build: build/cpp; a helper's build dir)."""
+    found = [
+        p
+        for build in ("build/cpp", "build/runtime")
+        if (p := ROOT / build / "cpp" / "apps" / "rarbot-deploy").is_file()
+    ]
+    return max(found, key=lambda p: p.stat().st_mtime) if found else None
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
-def test_deploy_one_sim_episode(tmp_path):
+def make_artefacts(tmp_path: Path) -> None:
+    """The test models and a one-demo 128x128 buffer with their features, under tmp_path."""
     subprocess.run(
         [
             sys.executable,
@@ -68,8 +70,11 @@ def test_deploy_one_sim_episode(tmp_path):
     with torch.no_grad():
         f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
     buffer.write_features("onehot", "0123456789abcdef0123", {name: (f, f[0])})
-    out, records = tmp_path / "results.json", tmp_path / "episodes.jsonl"
-    proc = subprocess.run(
+
+
+def run_deploy(tmp_path: Path, *extra: str) -> subprocess.CompletedProcess:
+    """One episode on the first training object (3 alignment iterations at most)."""
+    return subprocess.run(
         [
             str(deploy_binary()),
             "--buffer",
@@ -86,15 +91,20 @@ def test_deploy_one_sim_episode(tmp_path):
             "1",
             "--max-iterations",
             "3",
-            "--out",
-            str(out),
-            "--records",
-            str(records),
+            *extra,
         ],
         capture_output=True,
         text=True,
         timeout=300,
     )
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
+def test_deploy_one_sim_episode(tmp_path):
+    make_artefacts(tmp_path)
+    out, records = tmp_path / "results.json", tmp_path / "episodes.jsonl"
+    proc = run_deploy(tmp_path, "--out", str(out), "--records", str(records))
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert "[1/1] " in proc.stdout and "outcomes:" in proc.stdout
     results = json.loads(out.read_text())
@@ -108,6 +118,48 @@ def test_deploy_one_sim_episode(tmp_path):
     assert (
         record["extra"]["task_success"] is False and record["extra"]["task_detail"]
     )  # the catalog's predicate
+    # The alignment moves took simulated time, recorded beside the wall time.
+    assert record["align_robot_s"] > 0 and record["align_s"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
+@pytest.mark.skipif(
+    shutil.which("ffprobe") is None, reason="ffprobe missing (apt-get install ffmpeg)"
+)
+def test_deploy_video_has_frames_with_wrist_and_third_person_panels(tmp_path):
+    make_artefacts(tmp_path)
+    video, records = tmp_path / "run.mp4", tmp_path / "episodes.jsonl"
+    proc = run_deploy(tmp_path, "--video", str(video), "--records", str(records))
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert f"video: {video}" in proc.stdout
+    probe = subprocess.run(
+        [
+            "ffprobe",
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=nb_read_frames,width,height,codec_name",
+            "-of",
+            "json",
+            str(video),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    stream = json.loads(probe.stdout)["streams"][0]
+    frames, width, height = int(stream["nb_read_frames"]), stream["width"], stream["height"]
+    # [wrist RGB | wrist depth | third-person], 240 px high: three panels side by side.
+    assert height == 240 and width >= 3 * 240, stream
+    # One frame at the start, then one per 1/30 s of the simulated episode.
+    record = json.loads(records.read_text().splitlines()[0])
+    sim_s = record["align_robot_s"] + record["replay_robot_s"]
+    assert sim_s > 0
+    assert abs(frames - (1 + 30 * sim_s)) <= 2 + 0.05 * frames, (frames, sim_s)
 
 
 def test_deploy_rejects_missing_flags():

@@ -20,6 +20,7 @@ ALL = [
     "imagenet_rn50",
     "colour_shape",
     "contrastive_rgbd",
+    "imagenet_effnet_lite0",
 ]
 
 

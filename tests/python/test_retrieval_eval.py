@@ -9,7 +9,14 @@ import pytest
 
 from rarbot.buffer import BufferNotFoundError
 from rarbot.cli import main as cli_main
-from rarbot.retrieval.evaluate import accuracy, confusion, evaluate_encoder, wilson_interval
+from rarbot.retrieval.evaluate import (
+    QueryResult,
+    accuracy,
+    confusion,
+    evaluate_encoder,
+    task_accuracy,
+    wilson_interval,
+)
 from rarbot.retrieval.features import extract_features
 from rarbot.retrieval.index import FeatureIndex, FeatureMismatchError
 from rarbot.retrieval.registry import build_encoder
@@ -159,3 +166,19 @@ def test_cached_and_uncached_evaluation_agree(buffers):
         (r.query_demo, r.retrieved_demo, r.retrieved_obs) for r in fresh
     ]
     assert [r.score for r in cached] == pytest.approx([r.score for r in fresh], abs=1e-6)
+
+
+def test_inter_class_queries_are_scored_by_task():
+    # A banana has no demonstration of its class; retrieving a grasp demonstration (of any
+    # class) is the useful answer, a pour demonstration is not.
+    def q(i, retrieved_class, retrieved_task):
+        return QueryResult(
+            "enc", "q", "banana_inter_0", "banana", "inter", i, "d", "o",
+            retrieved_class, 0, 0.9, "grasp", retrieved_task,
+        )  # fmt: skip
+
+    rs = [q(0, "bottle", "grasp"), q(1, "mug", "pour"), q(2, "can", "grasp"), q(3, "can", "grasp")]
+    assert accuracy(rs, {"bottle", "mug", "can"}) == []
+    (acc,) = task_accuracy(rs, {"bottle", "mug", "can"})
+    assert (acc.criterion, acc.split, acc.n, acc.correct) == ("task", "inter", 4, 3)
+    assert acc.ci_low < 0.75 < acc.ci_high

@@ -174,3 +174,66 @@ def test_exact_index_matches_numpy_and_checks_shapes():
         index.search(np.zeros(31, np.float32))
     with pytest.raises(ValueError):
         _core.ExactCosineIndex(feats, np.arange(10, dtype=np.int32))
+
+
+class SlowSimulatedRobot(PyKinematicRobot):
+    """A Python driver with its own (simulated) clock: each twist takes dt of robot time, while
+    the wall clock runs slower than that (as a simulator slower than real time)."""
+
+    def __init__(self, obj: int, wall_s: float, jump_s: float = 0.0):
+        super().__init__(obj)
+        self.clock, self.wall_s, self.jump_s = 50.0, wall_s, jump_s
+
+    def now(self):
+        return self.clock
+
+    def apply_twist(self, twist, dt):
+        import time
+
+        time.sleep(self.wall_s)
+        self.clock += dt + self.jump_s
+        return super().apply_twist(twist, dt)
+
+
+def test_the_watchdog_reads_the_python_drivers_clock(artefacts):
+    settings = RuntimeSettings()
+    settings.safety.watchdog_s = 0.08  # above dt = 0.05 s of robot time
+    rt = load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)
+    slow = SlowSimulatedRobot(obj=1, wall_s=0.1)  # 0.1 s of wall time per step: over the period
+    record = rt.run_episode(slow)
+    assert record["outcome"] == "success", record["reason"]
+    assert record["replay_robot_s"] == pytest.approx(6 * 0.05)
+    assert record["replay_s"] >= 6 * 0.1  # wall time, recorded beside it
+    jumpy = SlowSimulatedRobot(obj=1, wall_s=0.0, jump_s=1.0)
+    record = rt.run_episode(jumpy)
+    assert record["outcome"] == "watchdog" and "replay step" in record["reason"]
+    assert jumpy.stops == 1
+    assert _core.Robot.now(PyKinematicRobot(0)) > 0  # the default: wall time
+
+
+@pytest.mark.skipif(
+    not getattr(_core, "faiss_available", lambda: False)(), reason="built without FAISS"
+)
+@pytest.mark.parametrize("kind", ["faiss-hnsw", "faiss-ivf"])
+def test_runtime_with_a_faiss_index(artefacts, kind):
+    from rarbot.runtime import IndexSettings
+
+    settings = RuntimeSettings(index=IndexSettings(kind=kind, ivf_nprobe=2))
+    rt = load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)
+    assert rt.index_kind == {"faiss-hnsw": "faiss_hnsw_flat", "faiss-ivf": "faiss_ivf_flat"}[kind]
+    record = rt.run_episode(PyKinematicRobot(obj=2))
+    assert record["outcome"] == "success", record["reason"]
+    assert record["retrieved"]["object"] == "object_2"
+
+
+def test_index_settings_reject_unknown_kinds(artefacts):
+    from rarbot.runtime import IndexSettings
+
+    with pytest.raises(ValueError, match="IndexSettings.kind = 'annoy'"):
+        IndexSettings(kind="annoy")
+    config = _core.IndexConfig()
+    with pytest.raises(ValueError, match="expected exact, faiss-hnsw or faiss-ivf"):
+        config.kind = "annoy"
+    settings = RuntimeSettings(index=IndexSettings(kind="faiss-ivf", ivf_nprobe=0))
+    with pytest.raises(Exception, match="ivf_nprobe = 0"):
+        load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)

@@ -130,8 +130,8 @@ def test_osmesa_and_egl_agree(tmp_path):
     assert egl is not None, err
     osmesa, err = _frame_in_child("osmesa", tmp_path / "osmesa.npz")
     if osmesa is None:
-        if "libglvnd" in err:
-            pytest.skip(f"OSMesa unavailable with MuJoCo 2.2.2 here: {err.strip()}")
+        if "cannot load the library" in err:
+            pytest.skip(f"libOSMesa is not installed: {err.strip()}")
         pytest.fail(err)
     assert (np.abs(egl[0].astype(int) - osmesa[0].astype(int)) > 2).mean() < 0.01
     assert np.abs(egl[1] - osmesa[1]).max() < 1e-3

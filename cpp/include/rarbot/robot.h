@@ -2,6 +2,7 @@
 // arm driver later, or a driver written in Python through the pybind11 trampoline).
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <string_view>
 
@@ -50,6 +51,14 @@ class Robot {
   virtual void set_gripper(double command) = 0;
   // Stops all motion now (safety path; must never throw).
   virtual void stop() = 0;
+  // The robot's clock in seconds (monotonic, arbitrary origin): what the runtime's watchdog and
+  // alignment time limit measure. A real arm runs in wall time (the default, steady_clock); a
+  // simulator returns its simulated time, so a simulation slower than real time is not mistaken
+  // for a stalled control loop.
+  virtual double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
 };
 
 }  // namespace rarbot

@@ -52,6 +52,8 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
           {"replay_steps", r.replay_steps},
           {"align_s", r.align_s},
           {"replay_s", r.replay_s},
+          {"align_robot_s", r.align_robot_s},
+          {"replay_robot_s", r.replay_robot_s},
           {"outcome", std::string(OutcomeName(r.outcome))},
           {"success", r.outcome == Outcome::kSuccess},
           {"reason", r.detail},
@@ -94,6 +96,9 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
   r.replay_steps = Field(j, "replay_steps").get<int>();
   r.align_s = Field(j, "align_s").get<double>();
   r.replay_s = Field(j, "replay_s").get<double>();
+  // Added within schema 1; records written before them read as 0.
+  r.align_robot_s = j.value("align_robot_s", 0.0);
+  r.replay_robot_s = j.value("replay_robot_s", 0.0);
   r.outcome = OutcomeFromName(Field(j, "outcome").get<std::string>());
   r.detail = Field(j, "reason").get<std::string>();
   r.extra = Field(j, "extra");

@@ -61,7 +61,7 @@ std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int threa
 }
 
 Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& encoder_name,
-                  const std::string& weights_hash) {
+                  const std::string& weights_hash, const IndexConfig& index) {
   const MemoryBuffer buffer = MemoryBuffer::Open(buffer_dir);
   const FeatureSet fs = buffer.ReadFeatures(encoder_name, weights_hash);
   Memory m;
@@ -95,14 +95,16 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
   RowMajorMatrixXf features = Eigen::Map<const RowMajorMatrixXf>(
       fs.obs.data(), static_cast<Eigen::Index>(fs.rows()), fs.dim);
   std::vector<int> row_demo(fs.row_demo.begin(), fs.row_demo.end());
-  m.index = std::make_unique<ExactCosineIndex>(std::move(features), std::move(row_demo));
+  m.index = MakeFeatureIndex(std::move(features), std::move(row_demo), index);
   return m;
 }
 
 std::unique_ptr<Runtime> Runtime::Load(const RuntimePaths& paths, RuntimeConfig config) {
   auto encoder = LoadEncoder(paths.encoder_model, config.intra_op_threads);
   auto aligner = LoadAlignmentPredictor(paths.alignment_model, config.intra_op_threads);
-  Memory memory = LoadMemory(paths.buffer, encoder->EncoderName(), encoder->WeightsHash());
+  ValidateIndexConfig(config.index);  // before the (possibly long) index build
+  Memory memory =
+      LoadMemory(paths.buffer, encoder->EncoderName(), encoder->WeightsHash(), config.index);
   return std::make_unique<Runtime>(std::move(encoder), std::move(aligner), std::move(memory),
                                    config);
 }
@@ -121,7 +123,8 @@ std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem
 std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int) {
   NotBuilt(dir.string());
 }
-Memory LoadMemory(const std::filesystem::path& dir, const std::string&, const std::string&) {
+Memory LoadMemory(const std::filesystem::path& dir, const std::string&, const std::string&,
+                  const IndexConfig&) {
   NotBuilt(dir.string());
 }
 std::unique_ptr<Runtime> Runtime::Load(const RuntimePaths& paths, RuntimeConfig) {

@@ -1,6 +1,5 @@
 #include "rarbot/runtime/replay.h"
 
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -8,7 +7,6 @@ namespace rarbot::runtime {
 
 Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limits,
               EpisodeRecord& record) {
-  using Clock = std::chrono::steady_clock;
   record.replay_steps = 0;
   if (traj.twist.empty())
     return Status::Fail(Outcome::kEmptyTrajectory,
@@ -32,16 +30,18 @@ Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limi
         return at(Status::Fail(Outcome::kRobotFailure, "robot ee_pose is not finite"));
       const Vec3 next = IntegrateTwist(EndEffectorToSE3(here), twist, traj.dt).translation();
       if (Status s = CheckWorkspace(limits, next, "replay target"); !s.ok()) return at(s);
-      const auto t0 = Clock::now();
+      // The watchdog measures the control step on the robot's clock (simulated time in sim).
+      double t0 = 0.0, t1 = 0.0;
+      if (Status s = ReadRobotClock(robot, t0); !s.ok()) return at(s);
       if (traj.gripper[t] != gripper) {
         gripper = traj.gripper[t];
         robot.set_gripper(gripper);
       }
       const MoveResult r = robot.apply_twist(twist, traj.dt);
-      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       if (!r.ok) return at(Status::Fail(Outcome::kRobotFailure, "apply_twist failed: " + r.reason));
       ++record.replay_steps;
-      if (Status s = CheckWatchdog(limits, elapsed, "replay step"); !s.ok()) return at(s);
+      if (Status s = ReadRobotClock(robot, t1); !s.ok()) return at(s);
+      if (Status s = CheckWatchdog(limits, t1 - t0, "replay step"); !s.ok()) return at(s);
       previous = twist;
     }
   } catch (const std::exception& e) {

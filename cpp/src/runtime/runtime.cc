@@ -1,6 +1,7 @@
 #include "rarbot/runtime/runtime.h"
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -22,6 +23,7 @@ void StopQuietly(Robot& robot) {
 void ValidateRuntimeConfig(const RuntimeConfig& c) {
   ValidateAlignConfig(c.align);
   ValidateLimits(c.safety);
+  ValidateIndexConfig(c.index);
 }
 
 void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner,
@@ -93,10 +95,19 @@ EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
       record.demo_object = d.object_id;
     }
   };
+  // The robot's clock around each phase, for the record (a failing clock already fails the
+  // phase itself, with its reason).
+  auto robot_time = [&robot] {
+    double t = 0.0;
+    return ReadRobotClock(robot, t).ok() ? t : std::nan("");
+  };
   try {
     const auto t0 = Clock::now();
+    const double r0 = robot_time();
     Status s = loop_->Run(robot, record);
     record.align_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double r1 = robot_time();
+    record.align_robot_s = std::isfinite(r1 - r0) ? r1 - r0 : 0.0;
     set_demo();
     if (s.outcome != Outcome::kAligned) return finish(std::move(s));
     record.aligned = true;
@@ -105,6 +116,8 @@ EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
     s = Replay(robot, memory_.demos[static_cast<std::size_t>(record.demo)].trajectory,
                config_.safety, record);
     record.replay_s = std::chrono::duration<double>(Clock::now() - t1).count();
+    const double r2 = robot_time();
+    record.replay_robot_s = std::isfinite(r2 - r1) ? r2 - r1 : 0.0;
     return finish(std::move(s));
   } catch (const std::exception& e) {
     set_demo();

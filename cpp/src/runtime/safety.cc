@@ -112,6 +112,16 @@ Status CheckWatchdog(const SafetyLimits& l, double elapsed_s, const char* what) 
                                               elapsed_s, l.watchdog_s));
 }
 
+Status ReadRobotClock(Robot& robot, double& t) {
+  try {
+    t = robot.now();
+  } catch (const std::exception& e) {
+    return Status::Fail(Outcome::kRobotFailure, std::string("robot now() threw: ") + e.what());
+  }
+  if (!std::isfinite(t)) return Status::Fail(Outcome::kRobotFailure, "robot now() is not finite");
+  return Status::Ok();
+}
+
 Pose4 ClipStep(const Pose4& d, double max_step_m, double max_step_rad) {
   Pose4 out = d;
   const double n = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);

@@ -12,9 +12,6 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
-double S(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 }  // namespace
 
@@ -53,18 +50,22 @@ ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<De
 Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
   record.iterations.clear();
   record.iterations.reserve(static_cast<std::size_t>(config_.max_iterations));
-  const auto start = Clock::now();
+  // Wall time for the per-phase timings in the record; the robot's clock for the limits.
+  double start = 0.0;
+  if (Status s = ReadRobotClock(robot, start); !s.ok()) return s;
   int demo = -1;
   float similarity = 0.0f;
   for (int it = 0; it < config_.max_iterations; ++it) {
     if (InterruptRequested())
       return Status::Fail(Outcome::kInterrupted,
                           "interrupted during alignment, iteration " + std::to_string(it));
-    if (S(start, Clock::now()) > config_.time_limit_s)
+    double robot_t0 = 0.0;
+    if (Status s = ReadRobotClock(robot, robot_t0); !s.ok()) return s;
+    if (robot_t0 - start > config_.time_limit_s)
       return Status::Fail(Outcome::kAlignTimeLimit,
                           "alignment did not converge within time_limit_s = " +
-                              std::to_string(config_.time_limit_s) + " s (" + std::to_string(it) +
-                              " iterations)");
+                              std::to_string(config_.time_limit_s) + " s of robot time (" +
+                              std::to_string(it) + " iterations)");
     IterationRecord ir;
     ir.iteration = it;
     const auto t0 = Clock::now();
@@ -159,7 +160,10 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
       ir.command_ms = Ms(t3, t4);
       record.iterations.push_back(ir);
       if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "move_by failed: " + r.reason);
-      if (Status s = CheckWatchdog(limits_, S(t0, t4), "alignment iteration"); !s.ok()) return s;
+      double robot_t1 = 0.0;
+      if (Status s = ReadRobotClock(robot, robot_t1); !s.ok()) return s;
+      if (Status s = CheckWatchdog(limits_, robot_t1 - robot_t0, "alignment iteration"); !s.ok())
+        return s;
     } catch (const std::exception& e) {
       record.iterations.push_back(ir);
       return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());

@@ -29,6 +29,7 @@
 #include <stdexcept>
 
 #include "mjcf_builder.h"
+#include "rarbot/sim/world.h"
 
 namespace rarbot::sim {
 namespace {
@@ -39,6 +40,20 @@ using mjcf::Rng;
 constexpr double kPi = std::numbers::pi;
 constexpr double kFingerLength = 0.05;     // world.h GripperConfig::finger_length
 constexpr double kBottleneckAbove = 0.15;  // b^O: end-effector this far above the grasp pose
+
+// b^O for a target point of the object: the end-effector placed so that the WRIST CAMERA, which
+// sits beside the finger line (WorldConfig::wrist_camera_offset, 7 cm), is straight above the
+// point. With the fingers above it instead, the object sat at the image edge at the bottleneck
+// (7 cm off-axis 15-20 cm above it, against a 21 degree half field of view), and most
+// near-bottleneck observations, the ones that decide alignment precision, saw it only in part.
+// A human demonstrator would choose a bottleneck from which the object is in view. The
+// demonstration then begins with a sideways move of the offset: the expert plans from the
+// object's grasp parameters, not from b^O. A held object stays out of view either way (it hangs
+// under the fingers, 7 cm off the camera's axis, a few cm below it).
+Pose4 CameraAbove(double x, double y, double z, double yaw) {
+  const Vec3 v = EndEffectorToSE3({0, 0, 0, yaw}).rotation() * WorldConfig{}.wrist_camera_offset;
+  return {x - v.x(), y - v.y(), z, yaw};
+}
 
 struct ClassInfo {
   std::string name;
@@ -117,7 +132,8 @@ void SetGrasp(ObjectSpec& s, double x, double y, double z_tip, double yaw, doubl
   s.params["grasp_z"] = std::max(0.008, z_tip);
   s.params["grasp_yaw"] = yaw;
   s.params["grasp_width"] = width;
-  s.bottleneck_in_object = {x, y, s.params["grasp_z"] + kFingerLength + kBottleneckAbove, yaw};
+  s.bottleneck_in_object =
+      CameraAbove(x, y, s.params["grasp_z"] + kFingerLength + kBottleneckAbove, yaw);
 }
 
 // The held cup of a pour, with its particles (top-level free spheres placed in the cup's frame).
@@ -127,7 +143,16 @@ void PourCup(ObjectSpec& s, Rng& rng) {
   const Palette p = RandomPalette(rng);
   const std::string m = h.FlatMaterial(p.main, 0.5);
   h.Cylinder("bottom", r_in + thick, 0.003, Vec3(0, 0, 0.003), m, Density(600));
-  h.Ring("wall", r_in, thick, 0.0, height, 0.0, 14, m, Density(600));
+  // The fingers close along the cup's x axis (held yaw 0), onto wall boxes 0 and 7. The other
+  // boxes use collision bit 2 only (contype = conaffinity = 2; World::BuildMjcf gives every
+  // default geom conaffinity 3 and the finger pads 1): they collide with everything except the
+  // pads. A pad then touches the one box facing it (4 contacts) instead of also the corners of
+  // its two neighbours (8): 24 fewer elliptic rows, ~20% of a pour scene's constraint rows.
+  constexpr int kWallBoxes = 14;
+  h.Ring("wall", r_in, thick, 0.0, height, 0.0, kWallBoxes, m, [&](int i) {
+    const bool faces_a_finger = i == 0 || i == kWallBoxes / 2;
+    return Density(600) + (faces_a_finger ? "" : " contype=\"2\" conaffinity=\"2\"");
+  });
   s.held_body = h.body();
   s.mjcf_assets += h.assets();
   // Fingertips 3.5 cm below the rim: the cup's bottom is 8.5 cm below the end-effector origin.
@@ -142,19 +167,35 @@ void PourCup(ObjectSpec& s, Rng& rng) {
   const Eigen::Vector4d prgb = Hsv(rng.Uniform(0, 1), 0.8, 0.9);
   s.mjcf_assets +=
       "<material name=\"held_particle\" rgba=\"" + mjcf::Rgba(prgb) + "\" shininess=\"0.6\"/>\n";
-  // Frictionless (condim 1, priority 1 wins over the cup's condim 3): particles behave like a
-  // pourable medium and cost one constraint row per contact (4x faster physics than condim 3).
+  // The particles are a pourable medium: frictionless spheres (condim 1; priority 1 makes the
+  // particle's condim and solref win in every contact it has) with stiff, critically damped
+  // contacts (solref 0.005 1: 2.5 dt). Why each choice, measured on mug/bowl/pan pours:
+  // - condim 3 (friction 0.3) costs 3 constraint rows and an elliptic cone per contact: the
+  //   solver then ran 4-5x slower per step than with condim 1, for the same pour outcome.
+  // - The former soft solref (0.02 1.5) let spheres falling ~10 cm sink through the 8 mm
+  //   container bottom (5-12 mm penetration, stuck between it and the table); at 0.005 they
+  //   rest on it (< 0.1 mm) and do not bounce out.
+  // - Three slide joints (world x, y, z) instead of a free joint: a frictionless sphere gets no
+  //   torque from contacts (normals pass through its centre) or gravity, so its rotation is
+  //   dynamically inert; dropping the 3 rotational dofs per particle (nv 140 -> 80) changes
+  //   no trajectory and roughly halves the solver's cost (dense matrices are nefc x nv).
   for (int i = 0; i < n; ++i) {
     // Three layers of seven (a centre and a ring of six), less one: 20 spheres.
     const int layer = i / 7, k = i % 7;
     const double rr = k == 0 ? 0.0 : 0.0165;
     const double a = 2 * kPi * k / 6 + 0.5 * layer;
     const Vec3 pos(rr * std::cos(a), rr * std::sin(a), 0.006 + pr + layer * (2 * pr + 0.002));
-    w += "<body name=\"particle_" + std::to_string(i) + "\" pos=\"" + mjcf::Vec(pos) +
-         "\"><freejoint/><geom name=\"particle_" + std::to_string(i) +
-         "\" type=\"sphere\" size=\"" + mjcf::Num(pr) +
-         "\" material=\"held_particle\" density=\"1200\" condim=\"3\" friction=\"0.3 0.005 "
-         "0.0001\" priority=\"1\" solref=\"0.02 1.5\"/></body>\n";
+    const std::string id = "particle_" + std::to_string(i);
+    w += "<body name=\"" + id + "\" pos=\"" + mjcf::Vec(pos) + "\">";
+    for (const char* axis : {"x", "y", "z"})
+      w += "<joint name=\"" + id + "_" + axis + "\" type=\"slide\" axis=\"" +
+           (axis[0] == 'x'   ? "1 0 0"
+            : axis[0] == 'y' ? "0 1 0"
+                             : "0 0 1") +
+           "\"/>";
+    w += "<geom name=\"" + id + "\" type=\"sphere\" size=\"" + mjcf::Num(pr) +
+         "\" material=\"held_particle\" density=\"1200\" condim=\"1\" priority=\"1\" "
+         "solref=\"0.005 1\"/></body>\n";
   }
   s.mjcf_world = w;
 }
@@ -171,7 +212,7 @@ void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open) 
   s.params["grasp_z"] = rim_z;
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 0;
-  s.bottleneck_in_object = {0, 0, rim_z + 0.30, 0};
+  s.bottleneck_in_object = CameraAbove(0, 0, rim_z + 0.30, 0);
 }
 
 // ---------------- shape generators: one per class ----------------
@@ -232,12 +273,16 @@ void MakeTeapot(ObjectSpec& s, Rng& rng, Builder& b) {
   SetGrasp(s, 0, 0, rz + 0.006, 0, 2 * rxy);
 }
 
-// Hollow vessel walls + bottom; returns the material used.
+// Hollow vessel walls + bottom; returns the material used. The wall ring starts half-way up
+// the 8 mm bottom disc, not on the table: only the disc touches the table (5 contacts instead
+// of ~70 when every wall box also stood on it, which tripled a pour scene's constraint rows).
+// The walls' inner faces are where they were (r_in at z = 0, flared); the rim is unchanged.
 std::string Vessel(Builder& b, Rng& rng, const Palette& p, double r_in, double thick, double height,
                    double flare, int n, double rho) {
   const std::string m = BodyMaterial(b, rng, p);
   b.Cylinder("bottom", r_in + thick, 0.004, Vec3(0, 0, 0.004), m, Density(rho));
-  b.Ring("wall", r_in, thick, 0.0, height, flare, n, m, Density(rho));
+  const double z0 = 0.004;
+  b.Ring("wall", r_in + z0 * std::tan(flare), thick, z0, height - z0, flare, n, m, Density(rho));
   return m;
 }
 
@@ -314,7 +359,7 @@ void MakeBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["grasp_z"] = top - (c_h - c_top);
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 2 * (c_in + c_t);
-  s.bottleneck_in_object = {0, 0, top + 0.003 + kFingerLength + kBottleneckAbove, 0};
+  s.bottleneck_in_object = CameraAbove(0, 0, top + 0.003 + kFingerLength + kBottleneckAbove, 0);
 }
 
 void MakeScrewBottle(ObjectSpec& s, Rng& rng, Builder& b) {
@@ -395,7 +440,8 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["grasp_yaw"] = kPi / 2;
   s.params["grasp_width"] = 2 * sh_x;
   // Above the slot with the slice's bottom 2 cm above the top.
-  s.bottleneck_in_object = {0, 0, H + 0.02 + 2 * sh_z - 0.025 + kFingerLength + 0.12, kPi / 2};
+  s.bottleneck_in_object =
+      CameraAbove(0, 0, H + 0.02 + 2 * sh_z - 0.025 + kFingerLength + 0.12, kPi / 2);
 }
 
 void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {

@@ -24,20 +24,9 @@ double Gaussian(mjcf::Rng& rng) {
 
 // The gripper carries the held object and the particles rigidly while poses are visited.
 struct Carried {
-  int qpos = -1;  // free joint address
+  int body = -1;  // a floating body (free joint, or x/y/z slides for the particles)
   SE3 in_gripper;
 };
-
-void SetFreePose(mjData* d, int qpos, const SE3& T) {
-  const Eigen::Quaterniond q(T.linear());
-  d->qpos[qpos + 0] = T.translation().x();
-  d->qpos[qpos + 1] = T.translation().y();
-  d->qpos[qpos + 2] = T.translation().z();
-  d->qpos[qpos + 3] = q.w();
-  d->qpos[qpos + 4] = q.x();
-  d->qpos[qpos + 5] = q.y();
-  d->qpos[qpos + 6] = q.z();
-}
 
 }  // namespace
 
@@ -52,6 +41,17 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
   if (!(z_hi > z_lo))
     throw std::invalid_argument(
         "SamplePoses: max_height is below the bottleneck height; nothing to sample");
+  if (!(s.far_view_fraction > 0 && s.far_view_fraction <= 1))
+    throw std::invalid_argument("SamplePoses: far_view_fraction must be in (0, 1], got " +
+                                std::to_string(s.far_view_fraction));
+  // Far poses keep the bottleneck's view centre (the table point under the wrist camera at b^W)
+  // inside the camera's field of view: a pose from which the object is out of sight carries no
+  // information about the way back to b^W; it only adds label noise to alignment and
+  // distractors to retrieval. The test protocol's start pose (70 cm above the table centre, which
+  // sees the whole table) is inside this region.
+  const Vec3& o = world.config().wrist_camera_offset;
+  const Vec3 cam_b = EndEffectorToSE3(b) * o;
+  const double tan_half = std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
   std::vector<Pose4> out;
   out.reserve(count);
   for (int i = 0; i < count; ++i) {
@@ -61,8 +61,15 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
            b.z + s.near_sigma_z * Gaussian(rng),
            WrapAngle(b.theta + s.near_sigma_theta * Gaussian(rng))};
     } else {
-      p = {rng.Uniform(-hx, hx), rng.Uniform(-hy, hy), rng.Uniform(z_lo, z_hi),
-           WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range))};
+      const double z = rng.Uniform(z_lo, z_hi);
+      const double yaw = WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range));
+      const Vec3 off = EndEffectorToSE3({0, 0, 0, yaw}).rotation() * o;  // E -> camera, world
+      // Camera height above the objects' mid-height (~5 cm): where the view is narrowest.
+      const double h = std::max(z + off.z() - th - 0.05, 0.02);
+      const double r = h * tan_half * s.far_view_fraction * std::sqrt(rng.Uniform(0, 1));
+      const double phi = rng.Uniform(-M_PI, M_PI);
+      p = {cam_b.x() + r * std::cos(phi) - off.x(), cam_b.y() + r * std::sin(phi) - off.y(), z,
+           yaw};
     }
     p.x = std::clamp(p.x, -hx, hx);
     p.y = std::clamp(p.y, -hy, hy);
@@ -113,8 +120,7 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     if (!name) continue;
     const std::string n(name);
     if (n != kHeldBody && n.rfind("particle_", 0) != 0) continue;
-    if (m->body_jntnum[bid] != 1 || m->jnt_type[m->body_jntadr[bid]] != mjJNT_FREE) continue;
-    carried.push_back({m->jnt_qposadr[m->body_jntadr[bid]], T_WE0.inverse() * world->BodyPose(n)});
+    carried.push_back({bid, T_WE0.inverse() * world->BodyPose(n)});
   }
 
   const std::vector<Pose4> poses =
@@ -131,7 +137,7 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const SE3 T = EndEffectorToSE3(poses[i]);
     world->TeleportGripper(T);
-    for (const Carried& c : carried) SetFreePose(d, c.qpos, T * c.in_gripper);
+    for (const Carried& c : carried) world->SetFloatingBodyPose(c.body, T * c.in_gripper);
     renderer->RenderInto(*world, wrist, img);
     std::copy(img.rgb.begin(), img.rgb.end(), demo.obs_rgb.begin() + i * npix * 3);
     std::copy(img.depth.begin(), img.depth.end(), demo.obs_depth.begin() + i * npix);

@@ -173,6 +173,12 @@ void Builder::Frustum(const std::string& part, double r0, double r1, double z0, 
 
 void Builder::Ring(const std::string& part, double r_inner, double thick, double z0, double height,
                    double flare, int n, const std::string& material, const std::string& extra) {
+  Ring(part, r_inner, thick, z0, height, flare, n, material, [&](int) { return extra; });
+}
+
+void Builder::Ring(const std::string& part, double r_inner, double thick, double z0, double height,
+                   double flare, int n, const std::string& material,
+                   const std::function<std::string(int)>& extra_of) {
   // Each box's tangential half-width covers its share of the mean circumference, with overlap
   // so the wall is closed for small spheres.
   const double slant = height / std::cos(flare);
@@ -183,7 +189,7 @@ void Builder::Ring(const std::string& part, double r_inner, double thick, double
     const double a = 2 * std::numbers::pi * i / n;
     const Vec3 pos(r_mid * std::cos(a), r_mid * std::sin(a), z0 + height / 2);
     Box(part + std::to_string(i), Vec3(thick / 2, half_w, slant / 2), pos, QuatZY(a, flare),
-        material, extra);
+        material, extra_of(i));
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,10 @@ class Builder {
   // at the bottom, from z0 to z0 + height, flared outwards by `flare` radians.
   void Ring(const std::string& part, double r_inner, double thick, double z0, double height,
             double flare, int n, const std::string& material, const std::string& extra = "");
+  // Same, with the extra attributes of box i (at angle 2 pi i / n) given by extra_of(i).
+  void Ring(const std::string& part, double r_inner, double thick, double z0, double height,
+            double flare, int n, const std::string& material,
+            const std::function<std::string(int)>& extra_of);
   void Site(const std::string& part, const Vec3& pos, double size = 0.005);
   // Verbatim body text (child bodies with joints, e.g. a hinged cap).
   void Raw(const std::string& text) { body_ += text; }

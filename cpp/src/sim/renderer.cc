@@ -51,27 +51,93 @@ std::string OtherBackendHint(GlBackend failed) {
 }
 }  // namespace
 
+// The back-end libraries are loaded at run time (dlopen RTLD_GLOBAL), never linked. Why:
+// MuJoCo 2.2.2's GL loader (src/render/glad/glad.c, mjGlad_open_gl) takes its entry points
+// from the first of eglGetProcAddress, OSMesaGetProcAddress, glXGetProcAddressARB found in the
+// process's GLOBAL symbol scope (dlopen(NULL)), else from the first libGL/libGLX/libEGL/
+// libOSMesa in load order. With libEGL linked into the executable it always found
+// eglGetProcAddress, whose libglvnd entry points never reach an OSMesa context (gladLoadGL
+// error). Loading only the chosen back-end, globally, makes MuJoCo take that back-end's
+// loader; the GL back-end is one per process anyway (GlContext::Shared).
+namespace {
+
+void* LoadBackendLibrary(GlBackend backend) {
+  static const char* const kEgl[] = {"libEGL.so.1", "libEGL.so", nullptr};
+  static const char* const kOsmesa[] = {"libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so",
+                                        nullptr};
+  std::string errors;
+  for (const char* const* name = backend == GlBackend::kEgl ? kEgl : kOsmesa; *name; ++name) {
+    if (void* handle = dlopen(*name, RTLD_NOW | RTLD_GLOBAL)) return handle;
+    errors += std::string(errors.empty() ? "" : "; ") + dlerror();
+  }
+  ContextError(backend, "cannot load the library (" + errors + ")");
+}
+
+template <typename F>
+F Symbol(void* library, const char* name, GlBackend backend) {
+  void* f = dlsym(library, name);
+  if (!f) ContextError(backend, std::string("the library has no ") + name);
+  return reinterpret_cast<F>(f);
+}
+
+// What MuJoCo's loader will find in the global scope (see above).
+bool GloballyVisible(const char* symbol) {
+  void* self = dlopen(nullptr, RTLD_NOW | RTLD_GLOBAL);
+  return self && dlsym(self, symbol);
+}
+
+using OsmesaCreateContextExt = OSMesaContext (*)(GLenum, GLint, GLint, GLint, OSMesaContext);
+using OsmesaMakeCurrent = GLboolean (*)(OSMesaContext, void*, GLenum, GLsizei, GLsizei);
+using OsmesaDestroyContext = void (*)(OSMesaContext);
+
+}  // namespace
+
 struct GlContext::Impl {
+  void* library = nullptr;  // never dlclosed: MuJoCo keeps its function pointers
   // EGL
+  PFNEGLGETPROCADDRESSPROC egl_get_proc_address = nullptr;
+  PFNEGLINITIALIZEPROC egl_initialize = nullptr;
+  PFNEGLCHOOSECONFIGPROC egl_choose_config = nullptr;
+  PFNEGLBINDAPIPROC egl_bind_api = nullptr;
+  PFNEGLCREATECONTEXTPROC egl_create_context = nullptr;
+  PFNEGLMAKECURRENTPROC egl_make_current = nullptr;
+  PFNEGLDESTROYCONTEXTPROC egl_destroy_context = nullptr;
+  PFNEGLTERMINATEPROC egl_terminate = nullptr;
+  PFNEGLGETERRORPROC egl_get_error = nullptr;
   EGLDisplay display = EGL_NO_DISPLAY;
   EGLContext context = EGL_NO_CONTEXT;
   // OSMesa
+  OsmesaCreateContextExt osmesa_create = nullptr;
+  OsmesaMakeCurrent osmesa_make_current = nullptr;
+  OsmesaDestroyContext osmesa_destroy = nullptr;
   OSMesaContext osmesa = nullptr;
   std::vector<unsigned char> buffer;
 };
 
 GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_unique<Impl>()) {
+  Impl& g = *impl_;
+  g.library = LoadBackendLibrary(backend);
   if (backend == GlBackend::kEgl) {
+    g.egl_get_proc_address =
+        Symbol<PFNEGLGETPROCADDRESSPROC>(g.library, "eglGetProcAddress", backend);
+    g.egl_initialize = Symbol<PFNEGLINITIALIZEPROC>(g.library, "eglInitialize", backend);
+    g.egl_choose_config = Symbol<PFNEGLCHOOSECONFIGPROC>(g.library, "eglChooseConfig", backend);
+    g.egl_bind_api = Symbol<PFNEGLBINDAPIPROC>(g.library, "eglBindAPI", backend);
+    g.egl_create_context = Symbol<PFNEGLCREATECONTEXTPROC>(g.library, "eglCreateContext", backend);
+    g.egl_make_current = Symbol<PFNEGLMAKECURRENTPROC>(g.library, "eglMakeCurrent", backend);
+    g.egl_destroy_context =
+        Symbol<PFNEGLDESTROYCONTEXTPROC>(g.library, "eglDestroyContext", backend);
+    g.egl_terminate = Symbol<PFNEGLTERMINATEPROC>(g.library, "eglTerminate", backend);
+    g.egl_get_error = Symbol<PFNEGLGETERRORPROC>(g.library, "eglGetError", backend);
     auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-        eglGetProcAddress("eglGetPlatformDisplayEXT"));
+        g.egl_get_proc_address("eglGetPlatformDisplayEXT"));
     if (!get_platform_display) ContextError(backend, "eglGetPlatformDisplayEXT is not available");
-    impl_->display =
-        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (impl_->display == EGL_NO_DISPLAY) ContextError(backend, "no surfaceless Mesa EGL display");
+    g.display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (g.display == EGL_NO_DISPLAY) ContextError(backend, "no surfaceless Mesa EGL display");
     EGLint major = 0, minor = 0;
-    if (!eglInitialize(impl_->display, &major, &minor))
+    if (!g.egl_initialize(g.display, &major, &minor))
       ContextError(backend,
-                   "eglInitialize failed (EGL error 0x" + std::to_string(eglGetError()) + ")");
+                   "eglInitialize failed (EGL error 0x" + std::to_string(g.egl_get_error()) + ")");
     const EGLint config_attribs[] = {EGL_RED_SIZE,
                                      8,
                                      EGL_GREEN_SIZE,
@@ -91,15 +157,24 @@ GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_uni
                                      EGL_NONE};
     EGLConfig config;
     EGLint n = 0;
-    if (!eglChooseConfig(impl_->display, config_attribs, &config, 1, &n) || n < 1)
+    if (!g.egl_choose_config(g.display, config_attribs, &config, 1, &n) || n < 1)
       ContextError(backend, "no EGL config with RGBA8, depth 24, stencil 8, desktop OpenGL");
-    if (!eglBindAPI(EGL_OPENGL_API)) ContextError(backend, "eglBindAPI(EGL_OPENGL_API) failed");
-    impl_->context = eglCreateContext(impl_->display, config, EGL_NO_CONTEXT, nullptr);
-    if (impl_->context == EGL_NO_CONTEXT) ContextError(backend, "eglCreateContext failed");
+    if (!g.egl_bind_api(EGL_OPENGL_API)) ContextError(backend, "eglBindAPI(EGL_OPENGL_API) failed");
+    g.context = g.egl_create_context(g.display, config, EGL_NO_CONTEXT, nullptr);
+    if (g.context == EGL_NO_CONTEXT) ContextError(backend, "eglCreateContext failed");
   } else {
-    impl_->osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
-    if (!impl_->osmesa) ContextError(backend, "OSMesaCreateContextExt failed");
-    impl_->buffer.resize(4 * 4 * 4);  // rendering goes to MuJoCo's offscreen framebuffer object
+    if (GloballyVisible("eglGetProcAddress"))
+      ContextError(backend,
+                   "libEGL is in this process's global symbol scope (linked into the "
+                   "executable or loaded with RTLD_GLOBAL), so MuJoCo 2.2.2 would take EGL's GL "
+                   "entry points, which never reach an OSMesa context; run OSMesa in a process "
+                   "that does not link libEGL");
+    g.osmesa_create = Symbol<OsmesaCreateContextExt>(g.library, "OSMesaCreateContextExt", backend);
+    g.osmesa_make_current = Symbol<OsmesaMakeCurrent>(g.library, "OSMesaMakeCurrent", backend);
+    g.osmesa_destroy = Symbol<OsmesaDestroyContext>(g.library, "OSMesaDestroyContext", backend);
+    g.osmesa = g.osmesa_create(OSMESA_RGBA, 24, 8, 0, nullptr);
+    if (!g.osmesa) ContextError(backend, "OSMesaCreateContextExt failed");
+    g.buffer.resize(4 * 4 * 4);  // rendering goes to MuJoCo's offscreen framebuffer object
   }
   // Check that it can be made current now, so that a broken set-up fails here, clearly.
   MakeCurrent();
@@ -107,29 +182,32 @@ GlContext::GlContext(GlBackend backend) : backend_(backend), impl_(std::make_uni
 }
 
 GlContext::~GlContext() {
-  if (impl_->context != EGL_NO_CONTEXT) {
-    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroyContext(impl_->display, impl_->context);
+  Impl& g = *impl_;
+  if (g.context != EGL_NO_CONTEXT) {
+    g.egl_make_current(g.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    g.egl_destroy_context(g.display, g.context);
   }
-  if (impl_->display != EGL_NO_DISPLAY) eglTerminate(impl_->display);
-  if (impl_->osmesa) OSMesaDestroyContext(impl_->osmesa);
+  if (g.display != EGL_NO_DISPLAY) g.egl_terminate(g.display);
+  if (g.osmesa) g.osmesa_destroy(g.osmesa);
 }
 
 void GlContext::MakeCurrent() {
+  Impl& g = *impl_;
   if (backend_ == GlBackend::kEgl) {
-    if (!eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context))
+    if (!g.egl_make_current(g.display, EGL_NO_SURFACE, EGL_NO_SURFACE, g.context))
       ContextError(backend_, "eglMakeCurrent failed");
   } else {
-    if (!OSMesaMakeCurrent(impl_->osmesa, impl_->buffer.data(), GL_UNSIGNED_BYTE, 4, 4))
+    if (!g.osmesa_make_current(g.osmesa, g.buffer.data(), GL_UNSIGNED_BYTE, 4, 4))
       ContextError(backend_, "OSMesaMakeCurrent failed");
   }
 }
 
 void GlContext::Release() {
+  Impl& g = *impl_;
   if (backend_ == GlBackend::kEgl) {
-    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    g.egl_make_current(g.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   } else {
-    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    g.osmesa_make_current(nullptr, nullptr, 0, 0, 0);
   }
 }
 
@@ -181,18 +259,6 @@ void InstallMujocoErrorHandler() {
   (void)installed;
 }
 
-// The libglvnd libraries whose unversioned names MuJoCo 2.2.2 dlopens before libOSMesa.so.
-std::string GlvndLibrariesPresent() {
-  std::string found;
-  for (const char* name : {"libGLX.so", "libGL.so", "libEGL.so"}) {
-    if (void* handle = dlopen(name, RTLD_LAZY | RTLD_LOCAL)) {
-      dlclose(handle);
-      found += (found.empty() ? "" : ", ") + std::string(name);
-    }
-  }
-  return found;
-}
-
 }  // namespace
 
 struct Renderer::Impl {
@@ -224,15 +290,10 @@ Renderer::Renderer(const World& world, GlBackend backend) : impl_(std::make_uniq
   } catch (const std::runtime_error& e) {
     mjv_freeScene(&impl_->scene);
     std::string why = e.what();
-    if (backend == GlBackend::kOsmesa) {
-      const std::string glvnd = GlvndLibrariesPresent();
-      if (!glvnd.empty())
-        why +=
-            " (MuJoCo 2.2.2 takes its OpenGL entry points from the first of libGLX.so, libGL.so, "
-            "libEGL.so, "
-            "libOSMesa.so that exists; here " +
-            glvnd + " (libglvnd) exist, and their entry points never reach an OSMesa context)";
-    }
+    if (backend == GlBackend::kOsmesa)
+      why +=
+          " (MuJoCo 2.2.2 takes its GL entry points from the first of eglGetProcAddress, "
+          "OSMesaGetProcAddress, glXGetProcAddressARB in the global symbol scope)";
     throw std::runtime_error(
         std::string("sim::Renderer: cannot set up MuJoCo rendering with the ") +
         GlBackendName(backend) + " back-end: " + why + OtherBackendHint(backend));

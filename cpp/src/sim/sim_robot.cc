@@ -191,4 +191,6 @@ void SimRobot::set_gripper(double command) {
 
 void SimRobot::stop() { stop_generation_.fetch_add(1); }
 
+double SimRobot::now() { return world_->time(); }
+
 }  // namespace rarbot::sim

@@ -109,12 +109,19 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
   std::ostringstream x;
   x << "<mujoco model=\"rarbot_tabletop\">\n"
     << "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n"
-    << "  <option timestep=\"" << Num(c.physics_dt)
-    << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"10\">\n"
+    << "  <option timestep=\""
+    << Num(c.physics_dt)
+    // jacobian="dense": MuJoCo's "auto" picks the sparse Jacobian from nv >= 60 (a pour scene
+    // has nv 80), and 2.2.2's sparse path was 1.7x (frictionless particles) to 4x (before)
+    // slower per step than the dense one on these scenes; small scenes are dense either way.
+    << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"10\" jacobian=\"dense\">\n"
     << "    <flag multiccd=\"enable\"/>\n  </option>\n"
     // 2.2.2 defaults to 100 contacts: a pour's 20 particles in a cup overflow that and the
-    // dropped contacts include the fingers' (added by helper "catalog").
-    << "  <size nconmax=\"1500\" njmax=\"4000\"/>\n"
+    // dropped contacts include the fingers' (added by helper "catalog"). The scenes peak near
+    // 100 contacts / 300 rows; 2.2.2 sizes its stack ~5 njmax^2 numbers and zeroes it in
+    // mj_makeData, so njmax 4000 (was) cost 0.55 s and 645 MB per World, 1000 costs 0.05 s and
+    // 45 MB. Overflowing either limit throws (CheckCapacity), never drops contacts silently.
+    << "  <size nconmax=\"300\" njmax=\"1000\"/>\n"
     // Fixed extent: depth near/far planes (znear * extent, zfar * extent) do not depend on
     // the object, so metric depth is the same formula for every scene.
     << "  <statistic extent=\"2\" center=\"0 0 " << Num(th) << "\"/>\n"
@@ -142,7 +149,11 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << object.mjcf_assets << "\n"
     << "  </asset>\n"
     << "  <default>\n"
-    << "    <geom friction=\"1 0.005 0.0001\" condim=\"3\"/>\n"
+    // Collision bits: every default geom has contype 1 and conaffinity 3, the finger pads 1 and
+    // 1, so a geom with contype = conaffinity = 2 (the held cup's walls away from the fingers)
+    // collides with everything but the pads; geoms not using bit 2 collide as with MuJoCo's
+    // defaults.
+    << "    <geom friction=\"1 0.005 0.0001\" condim=\"3\" contype=\"1\" conaffinity=\"3\"/>\n"
     << "  </default>\n"
     << "  <worldbody>\n"
     << "    <light name=\"key\" directional=\"true\" pos=\"0.5 -0.5 3\" dir=\"-0.2 0.2 -1\""
@@ -204,7 +215,8 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
       << "        <geom name=\"" << name << "_pad\" type=\"box\" size=\""
       << Vec(pad_half_thick, 0.012, g.finger_length / 2) << "\" pos=\""
       << Vec(s * pad_half_thick, 0, g.finger_length / 2) << "\" mass=\"" << Num(g.finger_mass)
-      << "\" material=\"gripper_pad\" friction=\"1.2 0.01 0.0002\"/>\n"
+      << "\" material=\"gripper_pad\" friction=\"1.2 0.01 0.0002\" contype=\"1\" "
+         "conaffinity=\"1\"/>\n"
       << "      </body>\n";
   }
   x << "    </body>\n";
@@ -281,12 +293,11 @@ World::World(ObjectSpec object, WorldConfig config) : object_(std::move(object))
   for (int b = 1; b < model_->nbody; ++b) {
     const char* name = mj_id2name(model_, mjOBJ_BODY, b);
     if (!name || std::string(name).rfind("particle_", 0) != 0) continue;
-    const int j = model_->body_jntadr[b];
-    if (model_->body_jntnum[b] != 1 || model_->jnt_type[j] != mjJNT_FREE ||
-        model_->body_parentid[b] != 0)
-      throw std::runtime_error("sim::World: object '" + object_.name +
-                               "': ObjectSpec.mjcf_world body '" + name +
-                               "' must be a top-level body with exactly one <freejoint/>");
+    if (model_->body_parentid[b] != 0 || FloatingKind(b) == Floating::kNone)
+      throw std::runtime_error(
+          "sim::World: object '" + object_.name + "': ObjectSpec.mjcf_world body '" + name +
+          "' must be a top-level body with exactly one <freejoint/> or three slide joints along "
+          "the world x, y and z axes (in that order)");
     particle_bodies_.push_back(b);
   }
   mj_resetData(model_, data_);
@@ -372,7 +383,7 @@ void World::GraspHeldObject() {
   int still = 0;
   for (int i = 0; i < max_steps && still < 25; ++i) {
     pin();
-    mj_step(model_, data_);
+    StepOnce();
     still = FingerSpeed() < 1e-3 && i > 10 ? still + 1 : 0;
   }
   mj_forward(model_, data_);
@@ -381,17 +392,53 @@ void World::GraspHeldObject() {
 void World::PlaceParticles(const SE3& T_WH) {
   // ObjectSpec::mjcf_world bodies "particle_<i>": their MJCF pos is in the held body's frame.
   for (const int b : particle_bodies_) {
-    const int j = model_->body_jntadr[b];
-    mjtNum* q = data_->qpos + model_->jnt_qposadr[j];
     const Vec3 local(model_->body_pos[3 * b], model_->body_pos[3 * b + 1],
                      model_->body_pos[3 * b + 2]);
-    const Vec3 w = T_WH * local;
-    q[0] = w.x();
-    q[1] = w.y();
-    q[2] = w.z();
-    q[3] = 1;
-    q[4] = q[5] = q[6] = 0;
-    for (int i = 0; i < 6; ++i) data_->qvel[model_->jnt_dofadr[j] + i] = 0;
+    SE3 T = SE3::Identity();
+    T.translation() = T_WH * local;
+    SetFloatingBodyPose(b, T);
+  }
+}
+
+World::Floating World::FloatingKind(int body) const {
+  if (body <= 0 || body >= model_->nbody) return Floating::kNone;
+  const int j = model_->body_jntadr[body], n = model_->body_jntnum[body];
+  if (n == 1 && model_->jnt_type[j] == mjJNT_FREE) return Floating::kFree;
+  if (n != 3) return Floating::kNone;
+  for (int k = 0; k < 3; ++k) {
+    if (model_->jnt_type[j + k] != mjJNT_SLIDE) return Floating::kNone;
+    const mjtNum* axis = model_->jnt_axis + 3 * (j + k);
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(axis[c] - (c == k ? 1.0 : 0.0)) > 1e-9) return Floating::kNone;
+  }
+  // Slide joints move the body relative to its parent: only at the top level are they world axes.
+  return model_->body_parentid[body] == 0 ? Floating::kTranslation : Floating::kNone;
+}
+
+void World::SetFloatingBodyPose(int body, const SE3& T) {
+  const int j = model_->body_jntadr[body];
+  const Floating kind = FloatingKind(body);
+  if (kind == Floating::kNone) {
+    const char* name =
+        body >= 0 && body < model_->nbody ? mj_id2name(model_, mjOBJ_BODY, body) : nullptr;
+    throw std::invalid_argument("sim::World::SetFloatingBodyPose: body " + std::to_string(body) +
+                                " ('" + (name ? name : "?") +
+                                "') has neither a free joint nor x/y/z slide joints");
+  }
+  mjtNum* q = data_->qpos + model_->jnt_qposadr[j];
+  mjtNum* v = data_->qvel + model_->jnt_dofadr[j];
+  if (kind == Floating::kFree) {
+    q[0] = T.translation().x();
+    q[1] = T.translation().y();
+    q[2] = T.translation().z();
+    ToMjQuat(T.linear(), q + 3);
+    for (int i = 0; i < 6; ++i) v[i] = 0;
+  } else {
+    // Slide joint positions are offsets from the body's MJCF pos (along world x, y, z).
+    for (int i = 0; i < 3; ++i) {
+      q[i] = T.translation()[i] - model_->body_pos[3 * body + i];
+      v[i] = 0;
+    }
   }
 }
 
@@ -399,13 +446,25 @@ void World::Settle(double seconds) {
   const int n = static_cast<int>(std::lround(seconds / dt()));
   for (int i = 0; i < n; ++i) {
     // The mocap target holds the start pose; nothing else is commanded.
-    mj_step(model_, data_);
+    StepOnce();
   }
   mj_forward(model_, data_);
 }
 
 void World::Step(int n) {
-  for (int i = 0; i < n; ++i) mj_step(model_, data_);
+  for (int i = 0; i < n; ++i) StepOnce();
+}
+
+void World::StepOnce() {
+  mj_step(model_, data_);
+  // MuJoCo drops contacts / constraints past nconmax / njmax with only a warning counter:
+  // a scene that needs more must fail loudly, not lose (say) the fingers' contacts.
+  if (data_->warning[mjWARN_CONTACTFULL].number > 0 || data_->warning[mjWARN_CNSTRFULL].number > 0)
+    throw std::runtime_error(
+        "sim::World: object '" + object_.name + "': more than " + std::to_string(model_->nconmax) +
+        " contacts or " + std::to_string(model_->njmax) +
+        " constraint rows at t = " + std::to_string(data_->time) +
+        " s (MuJoCo would drop some); raise <size nconmax/njmax> in World::BuildMjcf");
 }
 void World::Forward() { mj_forward(model_, data_); }
 void World::Kinematics() {

@@ -18,7 +18,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from rarbot.retrieval.export import example_inputs
 from rarbot.retrieval.registry import available_encoders, build_encoder
 
-DEFAULT = "colour_shape,contrastive_rgbd,dino_vits16,dino_vits8,dinov2_vits14,clip_vitb32,r3m_rn50,imagenet_rn50,dino_vitb16"
+DEFAULT = "colour_shape,contrastive_rgbd,imagenet_effnet_lite0,dino_vits16,dino_vits8,dinov2_vits14,clip_vitb32,r3m_rn50,imagenet_rn50,dino_vitb16"
 
 
 def _time(fn, min_time: float) -> float:

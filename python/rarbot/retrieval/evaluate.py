@@ -33,10 +33,16 @@ class QueryResult:
     retrieved_class: str
     retrieved_obs: int
     score: float
+    query_task: str = ""
+    retrieved_task: str = ""
 
     @property
     def correct(self) -> bool:
         return self.query_class == self.retrieved_class
+
+    @property
+    def same_task(self) -> bool:
+        return bool(self.query_task) and self.query_task == self.retrieved_task
 
 
 @dataclass(frozen=True)
@@ -51,7 +57,11 @@ class Accuracy:
     objects: int
     object_accuracy_min: float
     object_accuracy_max: float
-    weights: str = ""  # "random-init", "none" (no weights needed) or the weight file's name
+    weights: str = ""  # "random-init", "none" (no weights needed), a bundled label or a file name
+    # "class": the retrieved demo's object is of the query's class (paper Fig. 5, intra-class);
+    # "task": its task is the query object's task (inter-class queries, whose class has no demo:
+    # a banana that retrieves a lying bottle's grasp is a useful retrieval).
+    criterion: str = "class"
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -110,24 +120,36 @@ def evaluate_encoder(
                     str(r.object_class),
                     hit.obs_index,
                     hit.score,
+                    str(entry.task),
+                    str(r.task),
                 )
             )
     return results
 
 
 def accuracy(results: list[QueryResult], memory_classes: set[str]) -> list[Accuracy]:
-    """Per split, over the queries whose class exists in the memory buffer."""
+    """Same-class accuracy per split, over the queries whose class exists in the memory buffer."""
+    rs = [r for r in results if r.query_class in memory_classes]
+    return _accuracy_by_split(rs, lambda r: r.correct, "class")
+
+
+def task_accuracy(results: list[QueryResult], memory_classes: set[str]) -> list[Accuracy]:
+    """Same-task accuracy per split, over the queries whose class has no demonstration."""
+    rs = [r for r in results if r.query_class not in memory_classes and r.query_task]
+    return _accuracy_by_split(rs, lambda r: r.same_task, "task")
+
+
+def _accuracy_by_split(results: list[QueryResult], hit, criterion: str) -> list[Accuracy]:
     out = []
     by_split: dict[str, list[QueryResult]] = defaultdict(list)
     for r in results:
-        if r.query_class in memory_classes:
-            by_split[r.query_split].append(r)
+        by_split[r.query_split].append(r)
     for split, rs in sorted(by_split.items()):
-        k = sum(r.correct for r in rs)
+        k = sum(hit(r) for r in rs)
         lo, hi = wilson_interval(k, len(rs))
         per_obj: dict[str, list[bool]] = defaultdict(list)
         for r in rs:
-            per_obj[r.query_object].append(r.correct)
+            per_obj[r.query_object].append(hit(r))
         accs = [float(np.mean(v)) for v in per_obj.values()]
         out.append(
             Accuracy(
@@ -141,6 +163,7 @@ def accuracy(results: list[QueryResult], memory_classes: set[str]) -> list[Accur
                 len(per_obj),
                 min(accs),
                 max(accs),
+                criterion=criterion,
             )
         )
     return out
@@ -199,7 +222,7 @@ def plot_accuracy(path: Path, accs: list[Accuracy], split: str = "intra") -> Non
     labels = [f"{a.encoder}\n({a.weights})" if a.weights else a.encoder for a in rows]
     ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
     ax.set_ylim(0, 1)
-    ax.set_ylabel("same-class retrieval accuracy")
+    ax.set_ylabel(f"same-{rows[0].criterion if rows else 'class'} retrieval accuracy")
     ax.set_title(f"{rows[0].split} queries, Wilson 95% CI" if rows else "", fontsize=9)
     for xi, a in zip(x, rows, strict=False):
         ax.text(xi, 0.03, f"{a.accuracy:.2f}\nn={a.n}", ha="center", fontsize=7, color="white")
@@ -294,12 +317,16 @@ def run_evaluation(
     for name in encoders:
         w = weights.get(name)
         enc = build_encoder(name, weights=w, tiny=tiny)
+        spec = get_spec(name)
         label = (
-            Path(str(w)).name if w else ("random-init" if get_spec(name).needs_weights else "none")
+            Path(str(w)).name
+            if w
+            else (spec.bundled or ("random-init" if spec.needs_weights else "none"))
         )
         rs = evaluate_encoder(enc, memory, queries, batch_size=batch_size, progress=progress)
         results[name] = rs
-        accs += [replace(a, weights=label) for a in accuracy(rs, memory_classes)]
+        found = accuracy(rs, memory_classes) + task_accuracy(rs, memory_classes)
+        accs += [replace(a, weights=label) for a in found]
     write_csv(out_dir / "retrieval_accuracy.csv", accs)
     write_csv(out_dir / "queries.csv", [r for rs in results.values() for r in rs])
     write_confusion_csv(out_dir / "confusion.csv", [r for rs in results.values() for r in rs])

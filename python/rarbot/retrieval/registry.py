@@ -76,20 +76,32 @@ class EncoderSpec:
     builder: Builder
     description: str
     weights: str | None  # rarbot.weights registry name of the official file, if any
-    needs_weights: bool  # False: meaningful without any download (hand-crafted)
+    needs_weights: bool  # False: meaningful without any download (hand-crafted, bundled)
+    # What a build without a weights file loads when it is not random init (e.g. weights that
+    # ship inside a PyPI wheel); shown in reports instead of "random-init".
+    bundled: str = ""
 
 
 _REGISTRY: dict[str, EncoderSpec] = {}
 
 
 def register_encoder(
-    name: str, description: str = "", weights: str | None = None, needs_weights: bool = True
+    name: str,
+    description: str = "",
+    weights: str | None = None,
+    needs_weights: bool = True,
+    bundled: str = "",
 ) -> Callable[[Builder], Builder]:
     def wrap(builder: Builder) -> Builder:
         if name in _REGISTRY:
             raise ValueError(f"encoder {name!r} registered twice")
         _REGISTRY[name] = EncoderSpec(
-            name, builder, description or (builder.__doc__ or "").strip(), weights, needs_weights
+            name,
+            builder,
+            description or (builder.__doc__ or "").strip(),
+            weights,
+            needs_weights,
+            bundled,
         )
         return builder
 

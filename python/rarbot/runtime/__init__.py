@@ -7,9 +7,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rarbot.runtime.config import AlignSettings, RuntimeSettings, SafetySettings
+from rarbot.runtime.config import AlignSettings, IndexSettings, RuntimeSettings, SafetySettings
 
-__all__ = ["AlignSettings", "RuntimeSettings", "SafetySettings", "load_runtime"]
+__all__ = [
+    "AlignSettings",
+    "IndexSettings",
+    "RuntimeSettings",
+    "SafetySettings",
+    "load_runtime",
+]
 
 
 def load_runtime(

@@ -31,9 +31,28 @@ class SafetySettings:
 
 
 @dataclass
+class IndexSettings:
+    """The retrieval index: exact cosine scan, or approximate FAISS (when the build has it)."""
+
+    kind: str = C.INDEX_EXACT  # one of C.INDEX_KINDS
+    hnsw_m: int = 32
+    hnsw_ef_construction: int = 40
+    hnsw_ef_search: int = 64
+    ivf_nlist: int = 0  # 0: round(sqrt(rows))
+    ivf_nprobe: int = 16
+
+    def __post_init__(self) -> None:
+        if self.kind not in C.INDEX_KINDS:
+            raise ValueError(
+                f"IndexSettings.kind = {self.kind!r} (expected one of {', '.join(C.INDEX_KINDS)})"
+            )
+
+
+@dataclass
 class RuntimeSettings:
     align: AlignSettings = field(default_factory=AlignSettings)
     safety: SafetySettings = field(default_factory=SafetySettings)
+    index: IndexSettings = field(default_factory=IndexSettings)
     replay: bool = True
     handle_sigint: bool = True
     intra_op_threads: int = 0
@@ -52,8 +71,12 @@ class RuntimeSettings:
                     setattr(safety, name, list(value))
             else:
                 setattr(safety, name, value)
+        index = _core.IndexConfig()
+        for name, value in vars(self.index).items():
+            setattr(index, name, value)
         cfg.align = align
         cfg.safety = safety
+        cfg.index = index
         cfg.replay = self.replay
         cfg.handle_sigint = self.handle_sigint
         cfg.intra_op_threads = self.intra_op_threads

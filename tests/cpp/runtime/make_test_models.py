@@ -1,14 +1,17 @@
 """Writes two tiny TorchScript models with manifests for the runtime's tests (real LibTorch
 loads them): an alignment model computing d^E analytically from the poses the test robot
 encodes in depth[0, 0:4] (+10 offset), and an encoder giving the one-hot of the object id in
-depth[0, 4]. Usage: make_test_models.py OUT_DIR SIZE NUM_OBJECTS"""
+depth[0, 4]. Usage: make_test_models.py OUT_DIR SIZE NUM_OBJECTS (the manifests are written by
+rarbot.runtime.standin_models.write_model, imported from this checkout)."""
 
-import hashlib
-import json
 import sys
 from pathlib import Path
 
 import torch
+
+# Runs stand-alone (ctest, pytest: `python make_test_models.py ...`), installed package or not.
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "python"))
+from rarbot.runtime.standin_models import alignment_io, encoder_io, write_model  # noqa: E402
 
 
 class Align(torch.nn.Module):
@@ -41,53 +44,17 @@ class OneHot(torch.nn.Module):
         return torch.nn.functional.normalize(f, dim=1)
 
 
-def spec(name, dtype, shape):
-    return {"name": name, "dtype": dtype, "shape": shape}
-
-
-def write(module, out: Path, kind: str, size: int, encoder=None, inputs=None, outputs=None):
-    out.mkdir(parents=True, exist_ok=True)
-    torch.jit.script(module).save(str(out / "model.ts"))
-    manifest = {
-        "format": "rarbot.model",
-        "kind": kind,
-        "name": out.name,
-        "artifact": "model.ts",
-        "sha256": hashlib.sha256((out / "model.ts").read_bytes()).hexdigest(),
-        "config_hash": "test",
-        "image_size": [size, size],
-        "inputs": inputs,
-        "outputs": outputs,
-    }
-    if encoder:
-        manifest["encoder"] = encoder
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
-
-
 def main() -> None:
     out, size, k = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-    rgb, depth = ["B", size, size, 3], ["B", size, size]
-    write(
-        Align(),
-        out / "align",
-        "alignment",
-        size,
-        inputs=[
-            spec("rgb_live", "uint8", rgb),
-            spec("depth_live", "float32", depth),
-            spec("rgb_goal", "uint8", rgb),
-            spec("depth_goal", "float32", depth),
-        ],
-        outputs=[spec("displacement", "float32", ["B", 4])],
-    )
-    write(
+    write_model(Align(), out / "align", "alignment", size, *alignment_io(size), config_hash="test")
+    write_model(
         OneHot(k),
         out / "encoder",
         "encoder",
         size,
+        *encoder_io(size, k),
         encoder={"name": "onehot", "weights_hash": "0123456789abcdef0123", "dim": k},
-        inputs=[spec("rgb", "uint8", rgb), spec("depth", "float32", depth)],
-        outputs=[spec("features", "float32", ["B", k])],
+        config_hash="test",
     )
 
 

@@ -77,6 +77,46 @@ TEST(Replay, WatchdogOnASlowControlStep) {
   EXPECT_EQ(record.replay_steps, 1);
 }
 
+// The watchdog reads the robot's clock, not the wall clock.
+TEST(Replay, WatchdogTripsWhenTheRobotClockJumpsPastThePeriod) {
+  Memory m = MakeMemory(1, 4);
+  SafetyLimits l;
+  l.watchdog_s = 0.5;
+  KinematicRobot robot;
+  robot.simulated_clock = true;
+  robot.clock_jump_s = 1.0;  // each step takes dt + 1 s of robot time, no wall time at all
+  EpisodeRecord record;
+  const Status s = Replay(robot, m.demos[0].trajectory, l, record);
+  EXPECT_EQ(s.outcome, Outcome::kWatchdog) << s.detail;
+  EXPECT_NE(s.detail.find("1.050 s"), std::string::npos) << s.detail;  // dt 0.05 + 1 s
+  EXPECT_EQ(record.replay_steps, 1);
+}
+
+TEST(Replay, SlowWallClockDoesNotTripTheWatchdogWhenTheRobotClockAdvancesByDt) {
+  Memory m = MakeMemory(1, 3);
+  SafetyLimits l;
+  l.watchdog_s =
+      0.08;  // above dt = 0.05 s (robot time), below the 0.12 s of wall time a step takes
+  KinematicRobot robot;
+  robot.simulated_clock = true;  // a simulator running 2.4x slower than real time
+  robot.twist_sleep_s = 0.12;
+  EpisodeRecord record;
+  const Status s = Replay(robot, m.demos[0].trajectory, l, record);
+  EXPECT_TRUE(s.ok()) << s.detail;
+  EXPECT_EQ(record.replay_steps, 3);
+}
+
+TEST(Replay, AFailingRobotClockEndsWithAReason) {
+  Memory m = MakeMemory(1, 3);
+  KinematicRobot robot;
+  robot.clock_throws = true;
+  EpisodeRecord record;
+  const Status s = Replay(robot, m.demos[0].trajectory, {}, record);
+  EXPECT_EQ(s.outcome, Outcome::kRobotFailure);
+  EXPECT_NE(s.detail.find("now() threw"), std::string::npos) << s.detail;
+  EXPECT_TRUE(robot.twists.empty());
+}
+
 TEST(Replay, InterruptAndEmptyTrajectory) {
   Memory m = MakeMemory(1, 3);
   KinematicRobot robot;

@@ -38,6 +38,18 @@ TEST(Runtime, RetrieveAlignReplay) {
   EXPECT_FALSE(r.iterations.empty());
 }
 
+TEST(Runtime, RecordsThePhasesOnTheRobotClock) {
+  auto rt = Make();
+  KinematicRobot robot;
+  robot.object = 1;
+  robot.simulated_clock = true;
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_NEAR(r.align_robot_s, 0.1 * static_cast<double>(r.iterations.size()), 1e-9);
+  EXPECT_NEAR(r.replay_robot_s, 8 * 0.05, 1e-9);  // 8 twists of dt 0.05 s
+  EXPECT_LT(r.align_s, 5.0);                      // wall time, recorded separately
+}
+
 TEST(Runtime, AbnormalEndStopsTheRobot) {
   auto aligner = std::make_shared<AnalyticAligner>();
   aligner->emit_nan = true;

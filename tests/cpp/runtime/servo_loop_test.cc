@@ -86,6 +86,35 @@ TEST(ServoLoop, TimeLimit) {
   EXPECT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAlignTimeLimit);
 }
 
+// The time limit and the watchdog of an alignment iteration read the robot's clock.
+TEST(ServoLoop, TimeLimitIsOnTheRobotClock) {
+  Fixture f;
+  f.robot.execution_gain = 0.0;  // never gets there
+  f.robot.simulated_clock = true;
+  f.robot.move_time_s = 2.0;  // every move takes 2 s of robot time (and no wall time)
+  AlignConfig c;
+  c.max_iterations = 100;
+  c.time_limit_s = 5.0;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {});
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kAlignTimeLimit) << s.detail;
+  EXPECT_EQ(f.record.iterations.size(), 3u);  // at 0, 2, 4 s; the check at 6 s stops it
+}
+
+TEST(ServoLoop, WatchdogOnTheRobotClock) {
+  Fixture f;
+  f.robot.simulated_clock = true;
+  f.robot.move_time_s = 3.0;
+  SafetyLimits l;
+  l.watchdog_s = 2.0;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, l);
+  const Status s = loop.Run(f.robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kWatchdog) << s.detail;
+  EXPECT_EQ(f.robot.moves, 1);
+  f.robot.move_time_s = 1.0;  // under the period: converges as usual
+  EXPECT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAligned);
+}
+
 TEST(ServoLoop, NanFromTheNetworkEndsWithAReason) {
   Fixture f;
   f.aligner.emit_nan = true;

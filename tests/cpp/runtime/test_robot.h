@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -44,7 +45,14 @@ class KinematicRobot : public Robot {
   int object = 0;
   double execution_gain = 1.0;  // fraction of each commanded move actually executed
   bool fail_moves = false;
-  double twist_sleep_s = 0.0;
+  double twist_sleep_s = 0.0;  // wall time each apply_twist takes
+  // A simulated clock (as the simulator's): now() returns `clock`, which advances by dt per
+  // twist plus clock_jump_s, and by move_time_s per move; otherwise now() is wall time.
+  bool simulated_clock = false;
+  double clock = 100.0;
+  double clock_jump_s = 0.0;
+  double move_time_s = 0.1;
+  bool clock_throws = false;
   std::vector<Twist> twists;
   std::vector<double> gripper_commands;
   int stops = 0;
@@ -55,6 +63,7 @@ class KinematicRobot : public Robot {
   MoveResult move_to(const Pose4& target) override {
     if (fail_moves) return MoveResult::Fail("unreachable (test)");
     ++moves;
+    clock += move_time_s;
     pose.x += execution_gain * (target.x - pose.x);
     pose.y += execution_gain * (target.y - pose.y);
     pose.z += execution_gain * (target.z - pose.z);
@@ -65,11 +74,16 @@ class KinematicRobot : public Robot {
     if (twist_sleep_s > 0)
       std::this_thread::sleep_for(std::chrono::duration<double>(twist_sleep_s));
     twists.push_back(twist);
+    clock += dt + clock_jump_s;
     pose = EndEffectorFromSE3(IntegrateTwist(EndEffectorToSE3(pose), twist, dt));
     return MoveResult::Ok();
   }
   void set_gripper(double command) override { gripper_commands.push_back(command); }
   void stop() override { ++stops; }
+  double now() override {
+    if (clock_throws) throw std::runtime_error("clock unavailable (test)");
+    return simulated_clock ? clock : Robot::now();
+  }
 };
 
 // f(o_live, o_b) computed analytically from the poses encoded in the two views.

@@ -31,6 +31,34 @@ TEST(Collection, SamplerCoversTheStartRegionAndIsDeterministic) {
   EXPECT_GT(near, 700);                      // denser near the bottleneck
 }
 
+TEST(Collection, FarPosesKeepTheBottleneckViewInSight) {
+  // Every far pose sees the point the camera looks at from b^W (within the field of view); the
+  // protocol's start pose would be one of them. (Near poses, Gaussian around b^W, may lose it in
+  // their tails: only far ones are drawn here.)
+  const Catalog c = Catalog::Procedural(0);
+  World w(c.Get("box_train_0"));
+  w.Reset(2);
+  const Pose4 b = BottleneckInWorld(w);
+  const Vec3 o = w.config().wrist_camera_offset;
+  const Vec3 cam_b = EndEffectorToSE3(b) * o;
+  const Vec3 target(cam_b.x(), cam_b.y(), w.table_height() + 0.05);
+  const double half_fov = w.config().wrist_camera.fovy_deg / 2;
+  PoseSampler only_far;
+  only_far.near_fraction = 0;
+  int far = 0;
+  for (const Pose4& p : SamplePoses(w, b, 2000, 7, only_far)) {
+    far += (p.Translation() - b.Translation()).norm() > 0.15;
+    // The camera's optical axis is +z_E (straight down); off-axis angle of the target.
+    const Vec3 in_e = EndEffectorToSE3(p).inverse() * target - o;
+    const double deg = std::atan2(std::hypot(in_e.x(), in_e.y()), in_e.z()) * 180 / M_PI;
+    EXPECT_LT(deg, half_fov) << p.x << " " << p.y << " " << p.z;
+  }
+  EXPECT_GT(far, 1000);  // most of them well away from b^W
+  PoseSampler bad;
+  bad.far_view_fraction = 0;
+  EXPECT_THROW(SamplePoses(w, b, 1, 0, bad), std::invalid_argument);
+}
+
 TEST(Collection, CollectsLabelledObservationsAndWritesTheBuffer) {
   const Catalog c = Catalog::Procedural(0);
   CollectionConfig cfg;

@@ -24,6 +24,8 @@ TEST(Demonstrator, TwistsReproduceThePlan) {
 }
 
 TEST(Demonstrator, BottleneckSeesTheObjectFromAbove) {
+  // At b^W the object's origin is near the wrist camera's optical axis (not at the image edge)
+  // and 15-60 cm below the end-effector.
   const Catalog c = Catalog::Procedural(0);
   WorldConfig cfg;
   cfg.settle_time = 0.02;  // geometry only: no need to let the physics settle
@@ -32,7 +34,12 @@ TEST(Demonstrator, BottleneckSeesTheObjectFromAbove) {
     w.Reset(9);
     const Pose4 b = BottleneckInWorld(w);
     const Pose4 obj = w.ObjectPose4();
-    EXPECT_LT(std::hypot(b.x - obj.x, b.y - obj.y), 0.02) << o.name;
+    w.TeleportGripper(EndEffectorToSE3(b));
+    // MuJoCo cameras look along their -z axis.
+    const Vec3 in_cam = w.CameraPose("wrist").inverse() * Vec3(obj.x, obj.y, obj.z);
+    const double off_axis_deg =
+        std::atan2(std::hypot(in_cam.x(), in_cam.y()), -in_cam.z()) * 180 / M_PI;
+    EXPECT_LT(off_axis_deg, 8.0) << o.name;
     EXPECT_GT(b.z - obj.z, 0.15) << o.name;
     EXPECT_LT(b.z - obj.z, 0.60) << o.name;
   }

@@ -159,10 +159,11 @@ TEST(Renderer, EglAndOsmesaAgree) {
   try {
     osmesa = FrameFromChild("osmesa", dir.path() / "osmesa.bin");
   } catch (const std::runtime_error& e) {
-    // Only the documented MuJoCo 2.2.2 + libglvnd limitation may skip; anything else fails.
+    // Only a machine without libOSMesa may skip; anything else fails (the renderer loads the
+    // back-end libraries itself so that MuJoCo 2.2.2 takes OSMesa's GL entry points).
     const std::string what = e.what();
-    if (what.find("libglvnd") != std::string::npos)
-      GTEST_SKIP() << "OSMesa unavailable here: " << what;
+    if (what.find("cannot load the library") != std::string::npos)
+      GTEST_SKIP() << "libOSMesa is not installed: " << what;
     FAIL() << what;
   }
   std::set<int> values(osmesa.rgb.begin(), osmesa.rgb.end());

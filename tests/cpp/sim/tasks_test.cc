@@ -41,16 +41,40 @@ TEST_P(TaskPhysics, ExpertSucceedsNearMissFails) {
 
 INSTANTIATE_TEST_SUITE_P(
     Tasks, TaskPhysics,
-    ::testing::Values(
-        Case{"can_train_0", {Vec3::Zero(), 0.5}},           // lifted 7 cm only
-        Case{"bottle_train_0", {Vec3(0.02, 0, 0), 1.0}},    // cap on the rim
-        Case{"toaster_train_0", {Vec3(0, 0.035, 0), 1.0}},  // slice on the wall
-        Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}},   // turned too little
-        // The slowest (~20 s CPU: 20 particles in contact): pours 12 cm beside the mug.
-        Case{"mug_train_0", {Vec3(0.12, 0, 0), 1.0}}),
+    ::testing::Values(Case{"can_train_0", {Vec3::Zero(), 0.5}},           // lifted 7 cm only
+                      Case{"bottle_train_0", {Vec3(0.02, 0, 0), 1.0}},    // cap on the rim
+                      Case{"toaster_train_0", {Vec3(0, 0.035, 0), 1.0}},  // slice on the wall
+                      Case{"screwbottle_train_0", {Vec3::Zero(), 0.6}},   // turned too little
+                      // Pours (~1.5 s CPU each run): beside the container, clear of its rim.
+                      Case{"mug_train_0", {Vec3(0.12, 0, 0), 1.0}},
+                      Case{"bowl_train_0", {Vec3(0.14, 0, 0), 1.0}},
+                      Case{"pan_train_0", {Vec3(0.17, 0, 0), 1.0}}),
     [](const auto& info) {
       return std::string(info.param.object).substr(0, std::string(info.param.object).find('_'));
     });
+
+// The particles leave the held cup by gravity and contact and come to rest ON the container's
+// 8 mm bottom disc (stiff particle contacts), not sunk into it or into the table under it.
+TEST(PourPhysics, ParticlesRestOnTheContainerBottom) {
+  const Catalog c = Catalog::Procedural(0);
+  auto world = std::make_shared<World>(c.Get("bowl_train_0"));
+  world->Reset(11);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;
+  SimRobot robot(world, rc);
+  const RecordedDemo d = RecordDemonstration(robot, {}, 0.3);
+  ASSERT_TRUE(d.result.status.success) << d.result.status.detail;
+  const double r = world->object().params.at("particle_radius");
+  const SE3 T_OW = world->ObjectPose().inverse();
+  int in_container = 0;
+  for (int i = 0; i < 20; ++i) {
+    const Vec3 p = T_OW * world->BodyPose("particle_" + std::to_string(i)).translation();
+    if (p.head<2>().norm() > world->object().params.at("opening_radius")) continue;
+    ++in_container;
+    EXPECT_GT(p.z(), 0.008 + r - 1e-3) << "particle " << i << " sank into the bottom";
+  }
+  EXPECT_GE(in_container, 12);
+}
 
 TEST(TaskMonitor, GraspNeedsTheHoldTime) {
   const Catalog c = Catalog::Procedural(0);

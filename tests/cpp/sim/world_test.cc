@@ -149,6 +149,66 @@ TEST(World, ParticlesStartInTheHeldBodyFrame) {
   EXPECT_NEAR(p.z(), h.z() + 0.025, 4e-3);  // resting on the cube's top face
 }
 
+TEST(World, TranslationOnlyParticlesAreFloatingBodies) {
+  // Particles with x/y/z slide joints (the catalog's frictionless pour spheres) are placed in
+  // the held body's frame like free ones, and SetFloatingBodyPose moves them.
+  ObjectSpec spec = TestBox();
+  spec.held_body = "<geom name=\"held_geom\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.08\"/>";
+  spec.held_in_gripper = {0.0, 0.0, -0.03, 0.0};
+  spec.mjcf_world =
+      "<body name=\"particle_0\" pos=\"0 0 0.03\"><joint type=\"slide\" axis=\"1 0 0\"/>"
+      "<joint type=\"slide\" axis=\"0 1 0\"/><joint type=\"slide\" axis=\"0 0 1\"/>"
+      "<geom type=\"sphere\" size=\"0.005\" mass=\"0.002\" condim=\"1\"/></body>";
+  World world(spec);
+  world.Reset(0);
+  const Vec3 h = world.BodyPose(kHeldBody).translation();
+  Vec3 p = world.BodyPose("particle_0").translation();
+  EXPECT_NEAR(p.x(), h.x(), 3e-3);
+  EXPECT_NEAR(p.y(), h.y(), 3e-3);
+  EXPECT_NEAR(p.z(), h.z() + 0.025, 4e-3);
+  SE3 T = SE3::Identity();
+  T.translation() = Vec3(0.1, -0.05, 0.2);
+  world.SetFloatingBodyPose(world.BodyId("particle_0"), T);
+  world.Forward();
+  p = world.BodyPose("particle_0").translation();
+  EXPECT_LT((p - T.translation()).norm(), 1e-9);
+  EXPECT_THROW(world.SetFloatingBodyPose(world.BodyId(kTableBody), T), std::invalid_argument);
+}
+
+TEST(World, ParticleBodiesMustFloat) {
+  ObjectSpec spec = TestBox();
+  spec.mjcf_world =
+      "<body name=\"particle_0\" pos=\"0 0 0.03\"><joint type=\"slide\" axis=\"1 0 0\"/>"
+      "<geom type=\"sphere\" size=\"0.005\" mass=\"0.002\"/></body>";
+  try {
+    World world(spec);
+    FAIL() << "a particle with one slide joint was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("particle_0"));
+    EXPECT_THAT(e.what(), HasSubstr("three slide joints"));
+  }
+}
+
+TEST(World, ContactOverflowThrowsInsteadOfDroppingContacts) {
+  // One object made of 320 small spheres resting on the table: more contacts than the scene's
+  // nconmax (300). MuJoCo alone would drop the excess with only a warning counter.
+  ObjectSpec spec = TestBox();
+  spec.mjcf_body.clear();
+  for (int i = 0; i < 320; ++i) {
+    const double x = -0.17 + 0.011 * (i % 32), y = -0.06 + 0.011 * (i / 32);
+    spec.mjcf_body += "<geom type=\"sphere\" size=\"0.005\" pos=\"" + std::to_string(x) + " " +
+                      std::to_string(y) + " 0.0049\" mass=\"0.001\" condim=\"1\"/>";
+  }
+  World world(spec);
+  try {
+    world.Step(2);
+    FAIL() << "no error past nconmax";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("contacts"));
+    EXPECT_THAT(e.what(), HasSubstr("nconmax"));
+  }
+}
+
 TEST(World, StepAdvancesTime) {
   World world(EmptyScene());
   world.Reset(0);

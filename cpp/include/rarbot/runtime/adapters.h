@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "rarbot/runtime/index_config.h"
 #include "rarbot/runtime/interfaces.h"
 #include "rarbot/runtime/memory.h"
 
@@ -25,10 +26,11 @@ std::shared_ptr<AlignmentPredictor> LoadAlignmentPredictor(const std::filesystem
 std::shared_ptr<Encoder> LoadEncoder(const std::filesystem::path& dir, int intra_op_threads = 0);
 
 // Reads the buffer's demonstrations (bottleneck + trajectory, no observations) and the feature
-// store of (encoder_name, weights_hash) into a Memory with an ExactCosineIndex over the
-// observation features (rows tagged with their demo). Throws naming the buffer and the missing
-// feature key (listing the available ones) when the encoder's features are absent.
+// store of (encoder_name, weights_hash) into a Memory with the configured index (exact cosine by
+// default) over the observation features (rows tagged with their demo). Throws naming the
+// buffer and the missing feature key (listing the available ones) when the encoder's features
+// are absent.
 Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& encoder_name,
-                  const std::string& weights_hash);
+                  const std::string& weights_hash, const IndexConfig& index = {});
 
 }  // namespace rarbot::runtime

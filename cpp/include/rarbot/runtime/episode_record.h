@@ -36,9 +36,13 @@ struct EpisodeRecord {
   float similarity = 0.0f;
   std::vector<IterationRecord> iterations;
   bool aligned = false;
-  int replay_steps = 0;  // twists actually sent
-  double align_s = 0.0;
-  double replay_s = 0.0;
+  int replay_steps = 0;   // twists actually sent
+  double align_s = 0.0;   // wall time
+  double replay_s = 0.0;  // wall time
+  // The same phases on the robot's clock (Robot::now(): simulated time in sim); their ratio to
+  // the wall times is how much slower than real time the robot ran.
+  double align_robot_s = 0.0;
+  double replay_robot_s = 0.0;
   Outcome outcome = Outcome::kSuccess;
   std::string detail;
   nlohmann::json extra = nlohmann::json::object();  // caller-defined (e.g. task_success)

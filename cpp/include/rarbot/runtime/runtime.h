@@ -8,6 +8,7 @@
 
 #include "rarbot/robot.h"
 #include "rarbot/runtime/episode_record.h"
+#include "rarbot/runtime/index_config.h"
 #include "rarbot/runtime/interfaces.h"
 #include "rarbot/runtime/memory.h"
 #include "rarbot/runtime/safety.h"
@@ -18,6 +19,7 @@ namespace rarbot::runtime {
 struct RuntimeConfig {
   AlignConfig align;
   SafetyLimits safety;
+  IndexConfig index;          // the retrieval index Load builds (exact, or FAISS when built)
   bool replay = true;         // false: stop after alignment (for alignment-only evaluation)
   bool handle_sigint = true;  // install the SIGINT handler for the duration of an episode
   int intra_op_threads = 0;   // LibTorch intra-op threads for the loaded models (0: default)

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "rarbot/geometry.h"
+#include "rarbot/robot.h"
 #include "rarbot/runtime/outcome.h"
 
 namespace rarbot::runtime {
@@ -19,7 +20,8 @@ struct SafetyLimits {
   double max_angular_speed = 3.0;   // rad/s, |w| of a commanded twist
   double max_linear_accel = 10.0;   // m/s^2, |v_t - v_{t-1}| / dt
   double max_angular_accel = 60.0;  // rad/s^2
-  // Maximum wall time of one control step (one align iteration, one replayed twist), seconds;
+  // Maximum duration of one control step (one align iteration, one replayed twist) on the
+  // robot's clock (Robot::now(): wall time on a real arm, simulated time in sim), seconds;
   // 0 disables the watchdog.
   double watchdog_s = 5.0;
 };
@@ -39,6 +41,9 @@ Status CheckWorkspace(const SafetyLimits& limits, const Vec3& position, const ch
 Status CheckTwist(const SafetyLimits& limits, const Twist& twist, const Twist& previous, double dt);
 // kWatchdog when elapsed_s exceeds the watchdog period.
 Status CheckWatchdog(const SafetyLimits& limits, double elapsed_s, const char* what);
+// t = robot.now() (the clock the watchdog and time limits measure); kRobotFailure when the
+// driver's clock throws or is not finite.
+Status ReadRobotClock(Robot& robot, double& t);
 
 // Per-step clipping of a move_by displacement: the translation is scaled down to at most
 // max_step_m (direction kept), the rotation clamped to +-max_step_rad.

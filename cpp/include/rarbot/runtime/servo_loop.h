@@ -21,7 +21,7 @@ struct AlignConfig {
   double stop_translation_m = 5e-3;   // gamma of Algorithm 2
   double stop_rotation_rad = 0.0349;  // 2 degrees
   int max_iterations = 30;
-  double time_limit_s = 60.0;
+  double time_limit_s = 60.0;  // on the robot's clock (Robot::now(): simulated time in sim)
   bool retrieve_every_iteration = true;  // Algorithm 2 retrieves every iteration; false: once
 };
 

@@ -4,6 +4,9 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "rarbot/runtime/runtime.h"
 #include "rarbot/sim/sim_robot.h"
@@ -12,12 +15,11 @@
 
 namespace rarbot::runtime {
 
-// Forwards to the simulated robot; after every motion command it updates the task monitor and
-// appends a video frame (when recording).
+// Forwards to the simulated robot; after every motion command it updates the task monitor.
 class MonitoredSimRobot final : public Robot {
  public:
-  MonitoredSimRobot(sim::SimRobot& robot, sim::TaskMonitor& monitor, sim::VideoRecorder* video)
-      : robot_(robot), monitor_(monitor), video_(video) {}
+  MonitoredSimRobot(sim::SimRobot& robot, sim::TaskMonitor& monitor)
+      : robot_(robot), monitor_(monitor) {}
   RgbdImage observe() override { return robot_.observe(); }
   Pose4 ee_pose() override { return robot_.ee_pose(); }
   MoveResult move_to(const Pose4& target) override { return After(robot_.move_to(target)); }
@@ -27,25 +29,27 @@ class MonitoredSimRobot final : public Robot {
   }
   void set_gripper(double c) override { robot_.set_gripper(c); }
   void stop() override { robot_.stop(); }
+  double now() override { return robot_.now(); }  // simulated time
 
  private:
   MoveResult After(MoveResult r) {
     monitor_.Update(robot_.world());
-    if (video_) video_->Capture(robot_.world(), robot_.renderer());
     return r;
   }
   sim::SimRobot& robot_;
   sim::TaskMonitor& monitor_;
-  sim::VideoRecorder* video_;
 };
 
 struct SimEpisodeOptions {
   double settle_s = 2.5;           // physics after a completed episode (grasp needs its hold time)
   double workspace_margin = 0.05;  // the runtime's workspace box: the world's, with this margin
+  double video_fps = 30.0;         // frames per second of SIMULATED time when recording
 };
 
 // Runs one episode on `robot`, whose world was just Reset. Fills record.extra with task_success,
-// task_progress, task_detail, split and task; returns the task status.
+// task_progress, task_detail, split and task; returns the task status. With `video`, a frame
+// (wrist RGB | wrist depth | third-person) every 1 / video_fps s of simulated time, so the video
+// plays at the speed of the simulated arm.
 inline sim::TaskStatus RunSimEpisode(Runtime& runtime, sim::SimRobot& robot, int episode,
                                      EpisodeRecord& record, const SimEpisodeOptions& options = {},
                                      sim::VideoRecorder* video = nullptr) {
@@ -56,14 +60,27 @@ inline sim::TaskStatus RunSimEpisode(Runtime& runtime, sim::SimRobot& robot, int
   limits.workspace_max = box.max();
   runtime.SetSafetyLimits(limits);
   sim::TaskMonitor monitor(world);
-  MonitoredSimRobot monitored(robot, monitor, video);
+  MonitoredSimRobot monitored(robot, monitor);
+  struct ClearCallback {  // the callback refers to this frame's video: removed on every exit
+    sim::SimRobot& robot;
+    ~ClearCallback() { robot.SetStepCallback({}, 1); }
+  } clear{robot};
+  if (video) {
+    if (!(options.video_fps > 0))
+      throw std::invalid_argument(
+          "SimEpisodeOptions.video_fps = " + std::to_string(options.video_fps) + " (expected > 0)");
+    const int period =
+        std::max(1, static_cast<int>(std::lround(1.0 / (options.video_fps * world.dt()))));
+    video->Capture(world, robot.renderer());  // the first frame: the start of the episode
+    robot.SetStepCallback([video, &world, &robot] { video->Capture(world, robot.renderer()); },
+                          period);
+  }
   record = runtime.RunEpisode(monitored, episode);
   if (record.outcome == Outcome::kSuccess) {
     const int per_update = std::max(1, static_cast<int>(0.05 / world.dt()));
     for (double t = 0; t < options.settle_s; t += per_update * world.dt()) {
-      world.Step(per_update);
+      robot.Wait(per_update * world.dt());  // physics, with the video callback
       monitor.Update(world);
-      if (video) video->Capture(world, robot.renderer());
     }
   }
   monitor.Update(world);

@@ -37,6 +37,9 @@ struct PoseSampler {
   double min_height_above_bottleneck = -0.05;  // m: lowest E origin relative to b^W
   double max_height = 0.70;                    // m above the table (the protocol's start height)
   double table_margin = 0.0;                   // m inside the table edge
+  // Far poses put b^W's view centre within this fraction of the half field of view (so the
+  // object is in sight); 1 = anywhere in the inscribed circle of the image.
+  double far_view_fraction = 0.8;
 };
 
 struct CollectionConfig {

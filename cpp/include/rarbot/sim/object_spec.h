@@ -32,8 +32,10 @@ struct ObjectSpec {
   Pose4 held_in_gripper;
   // Optional loose top-level bodies (MuJoCo allows free joints only at the top level), e.g. the
   // ~20 spheres a pour starts with inside the held cup. Bodies named "particle_<i>" with a
-  // <freejoint/>; their pos is given in the held body's frame: World::Reset moves them there
-  // (held pose * pos, zero velocity) after grasping the held object, then settles.
+  // <freejoint/>, or with three slide joints along world x, y, z (translation only: what the
+  // catalog's frictionless spheres use, whose rotation is dynamically inert); their pos is
+  // given in the held body's frame: World::Reset moves them there (held pose * pos, zero
+  // velocity) after grasping the held object, then settles.
   // [added by helper "catalog" for the pour task]
   std::string mjcf_world;
 

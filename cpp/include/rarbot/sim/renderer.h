@@ -3,6 +3,10 @@
 // optical axis (z = near / (1 - d (1 - near / far)) from the depth buffer value d).
 //
 // One back-end per process (the first Renderer's): MuJoCo's GL function table is global.
+// The back-end library (libEGL.so.1 / libOSMesa.so.8) is dlopened (RTLD_GLOBAL) when the
+// first context is made, not linked: MuJoCo 2.2.2 takes its GL entry points from whichever
+// *GetProcAddress is globally visible (EGL's first), so a linked libEGL broke OSMesa. An
+// OSMesa context in a process whose executable links libEGL itself fails with that reason.
 // Threading: an OpenGL context is current on at most one thread at a time. There is one
 // process-wide context (GlContext::Shared, created on first use, kept for the process's
 // life); every Renderer call takes that context's lock, makes it current, works and releases

@@ -46,6 +46,9 @@ class SimRobot : public Robot {
   MoveResult apply_twist(const Twist& twist_ee, double dt) override;
   void set_gripper(double command) override;
   void stop() override;
+  // Simulated time (World::time()): the runtime's watchdog and time limits then measure the
+  // simulation, not how fast this machine runs it.
+  double now() override;
 
   // Calls `callback` every `period_steps` physics steps that a command of this robot takes
   // (e.g. to record a video at a frame rate: period = 1 / (fps * dt)); an empty callback

@@ -15,7 +15,10 @@
 // Physics: a free gripper body welded to a mocap target "gripper_target" (a body that IS a
 // mocap body never lifts anything), elliptic cones, impratio 10, multiccd, noslip 10, finger
 // slide joints driven by position actuators (kp 300, +/-20 N). Motion = moving the mocap
-// target; grasps are physical (friction only, never welded).
+// target; grasps are physical (friction only, never welded). Dense constraint Jacobian (faster
+// than 2.2.2's sparse one on the 80-dof pour scenes); nconmax 300 / njmax 1000, and a step
+// that would exceed them throws. Collision bits: default geoms contype 1 / conaffinity 3,
+// finger pads 1 / 1; a geom with contype = conaffinity = 2 collides with all but the pads.
 //
 // Thread safety: a World is not thread-safe; use one per thread.
 #pragma once
@@ -165,6 +168,11 @@ class World {
   // Total normal contact force between the two bodies' subtrees (N).
   double ContactForce(const std::string& a, const std::string& b) const;
 
+  // Teleports a floating body (a top-level body with a free joint, or with three slide joints
+  // along world x, y, z such as the pour particles) to T with zero velocity; a translation-only
+  // body takes T's translation. For resets and kinematic collection, never during a task.
+  void SetFloatingBodyPose(int body, const SE3& T);
+
   // Workspace: the box the end-effector origin may be commanded in (table footprint
   // enlarged by `margin`, from the table top to start_height + 0.1).
   Eigen::AlignedBox3d Workspace(double margin = 0.05) const;
@@ -186,6 +194,9 @@ class World {
   void GraspHeldObject();
   void Settle(double seconds);
   void PlaceParticles(const SE3& T_WH);
+  void StepOnce();  // mj_step + the contact-capacity check
+  enum class Floating { kNone, kFree, kTranslation };
+  Floating FloatingKind(int body) const;
 
   ObjectSpec object_;
   WorldConfig config_;

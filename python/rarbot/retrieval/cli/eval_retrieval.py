@@ -33,7 +33,7 @@ def main(args: argparse.Namespace) -> int:
     )
     for a in accs:
         print(
-            f"{a.encoder:<18} {a.split:<6} accuracy {a.accuracy:.3f} "
+            f"{a.encoder:<22} {a.split:<6} same-{a.criterion:<5} accuracy {a.accuracy:.3f} "
             f"[{a.ci_low:.3f}, {a.ci_high:.3f}] n={a.n} objects={a.objects}"
         )
     print(

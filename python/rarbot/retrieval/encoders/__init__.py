@@ -1,3 +1,10 @@
 """Built-in encoders; importing this package registers them (rarbot.retrieval.registry)."""
 
-from rarbot.retrieval.encoders import clip, contrastive, dino, handcrafted, resnet  # noqa: F401
+from rarbot.retrieval.encoders import (  # noqa: F401
+    clip,
+    contrastive,
+    dino,
+    efficientnet,
+    handcrafted,
+    resnet,
+)
