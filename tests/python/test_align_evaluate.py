@@ -3,6 +3,11 @@
 import numpy as np
 import pytest
 
+# Loaded at collection, before any test makes a renderer: importing torchvision (which pulls in
+# triton through torch._dynamo) AFTER an EGL renderer exists segfaults inside the native libraries
+# (repro: make_robot(...) then `import torchvision`), and test_align_model needs torchvision.
+import torchvision  # noqa: F401
+
 from rarbot.align.evaluate import (
     SyntheticAlignEnv,
     align_closed_loop,

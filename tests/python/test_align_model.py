@@ -138,3 +138,47 @@ def test_head_input_scaling_is_per_group_not_per_dimension():
     assert torch.allclose(std[:7], std[0].expand(7)) and torch.allclose(std[7:], std[7].expand(4))
     assert std[0] > 0.1 and std[7] < 0.05  # depth has its own scale, features theirs
     torch.testing.assert_close(mean, live.mean(0))
+
+
+def test_coarse_fine_compact_cnn_scripts_and_switches_to_the_fine_head():
+    cfg = tiny("compact-cnn", input_size=16, fine_radius_m=0.05, fine_switch_m=0.03)
+    net, _ = build_network(cfg)
+    net.label_std.copy_(torch.tensor([0.1, 0.1, 0.1, 1.0]))
+    net.fine_std.copy_(torch.tensor([0.025, 0.025, 0.025, 1.0]))
+    net.eval()
+    ts = script_network(net)
+    x = example_inputs(SIZE, batch=3)
+    with torch.no_grad():
+        a, b = net(*x), ts(*x)
+        assert a.shape == (3, 4) and float((a - b).abs().max()) <= 1e-5
+        # raw outputs: coarse says 1 cm (row 0) or 30 cm (row 1); fine says 2 mm
+        y = torch.tensor([[0.1, 0, 0, 0, 1, 0.08, 0, 0, 0, 1], [3.0, 0, 0, 0, 1, 0.08, 0, 0, 0, 1]])
+        d = ts.decode_outputs(y)
+    assert abs(float(d[0, 0]) - 0.002) < 1e-6  # near: the fine head
+    assert abs(float(d[1, 0]) - 0.3) < 1e-6  # far: the coarse head
+
+
+def test_pooled_input_matches_full_resolution_preprocessing():
+    """Training on pre-pooled images (dataset.pooled_demo) is the exported module's computation."""
+    from rarbot.align.dataset import from_demonstration, pooled_demo
+    from rarbot.align.synthetic import synthetic_demonstration
+
+    net, _ = build_network(tiny("compact-cnn", input_size=16))
+    net.eval()
+    demo = from_demonstration("d", synthetic_demonstration(0, 4, SIZE), SIZE)
+    small = pooled_demo(demo, 16)
+    with torch.no_grad():
+        full = net.forward_normalised(
+            torch.from_numpy(demo.obs_rgb),
+            torch.from_numpy(demo.obs_depth),
+            torch.from_numpy(demo.obs_rgb),
+            torch.from_numpy(demo.obs_depth),
+        )
+        pooled = net.forward_normalised(
+            torch.from_numpy(small.obs_rgb),
+            torch.from_numpy(small.obs_depth),
+            torch.from_numpy(small.obs_rgb),
+            torch.from_numpy(small.obs_depth),
+        )
+    assert small.obs_rgb.shape == (4, 16, 16, 3)
+    assert float((full - pooled).abs().max()) <= 1e-4

@@ -128,3 +128,42 @@ def test_manifest_that_does_not_match_the_artefact(tmp_path):
     (tmp_path / "m" / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man))
     with pytest.raises(ValueError, match="field 'kind'"):
         load_exported(tmp_path / "m")
+
+
+@pytest.mark.slow
+def test_demo_recipe_coarse_fine_goal_swap_and_time_budget(buffer, tmp_path):
+    """The align_demo recipe in miniature: pooled input, coarse + fine heads, goal swap, and a
+    wall-clock budget that ends the epochs (the LR reaches ~0 within it)."""
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.train import train_alignment
+
+    cfg = AlignConfig.from_dict(
+        {
+            "name": "d",
+            "image_size": SIZE,
+            "augment": {"enabled": True, "background_swap": 0.5, "max_shift_px": 0},
+            "data": {"goal_swap_fraction": 0.3},
+            "model": {
+                "backbone": "compact-cnn",
+                "compact_channels": [8, 16],
+                "hidden": [32],
+                "input_size": 16,
+                "fine_radius_m": 0.05,
+                "fine_switch_m": 0.03,
+            },
+            "train": {
+                "epochs": 1000,
+                "batch_size": 16,
+                "time_budget_s": 3.0,
+                "fine_rotation_weight": 10.0,
+                "patience": 1000,
+            },
+        }
+    )
+    res = train_alignment(buffer, cfg, tmp_path / "d", progress=False)
+    h = res.metrics["history"]
+    assert 1 <= len(h) < 1000 and h[-1]["lr"] < 0.05 * cfg.train.lr
+    module, man = load_exported(tmp_path / "d")
+    assert man["config"]["model"]["fine_radius_m"] == 0.05
+    x = [torch.from_numpy(np.zeros((1, SIZE, SIZE, 3), np.uint8)), torch.full((1, SIZE, SIZE), 0.3)]
+    assert module(x[0], x[1], x[0], x[1]).shape == (1, 4)

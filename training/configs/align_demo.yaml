@@ -1,17 +1,34 @@
-# The alignment network trained by `make demo`: the compact RGB-D CNN (the only backbone that
-# learns real features offline; the frozen ImageNet backbones need downloaded weights), sized
-# so that training on 10 objects x 1,000 observations fits a 2-core CPU in about 10 minutes.
+# The alignment network trained by `make demo` (10 objects x 1,000 observations): the compact
+# RGB-D CNN with early fusion of live + goal, trained from scratch (the frozen ImageNet backbones
+# need downloaded weights, except efficientnet-lite0, and their cached features cannot be
+# background-augmented).
+# - input pooled to 64 px inside the model (the exported contract still takes 128 px images);
+# - background swap: the table is world-fixed during collection, so without it the network
+#   servos on the table texture instead of the object (rotation error ~100 degrees in closed loop);
+# - goal swap: pairs of nearby observations down to 0 mm (collected pairs start at ~12 mm);
+# - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
+#   when the coarse prediction is within 3 cm, where Algorithm 2 decides success (5 mm);
+# - cosine LR over a wall-clock budget: the epochs end by time_budget_s whatever the load, so
+#   `train-align` fits 8 minutes on 2 cores (loading, pooling and export took 3.3 min more at load 10).
 name: align_demo
 image_size: 128
 model:
   backbone: compact-cnn
-  compact_channels: [32, 64, 96, 128, 128]
+  input_size: 64
+  compact_channels: [32, 64, 128, 128]
   hidden: [256]
   dropout: 0.1
+  fine_radius_m: 0.05
+  fine_switch_m: 0.03
 augment:
   enabled: true
+  background_swap: 0.5
+  max_shift_px: 0
+data:
+  goal_swap_fraction: 0.3
 train:
-  epochs: 8
+  epochs: 12
   batch_size: 64
   lr: 0.001
-  patience: 3
+  patience: 100
+  time_budget_s: 270

@@ -12,6 +12,7 @@ from rarbot.align.model import build_network
 
 CHECKPOINT_FORMAT = "rarbot.align.checkpoint"
 CHECKPOINT_NAME = "checkpoint.pt"
+OPTIONAL_BUFFERS = ("fine_mean", "fine_std")
 
 
 def save_checkpoint(
@@ -48,6 +49,13 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, AlignConfig, dic
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # weights are restored from the bundle just below
         net, _ = build_network(cfg, skip_weights=True)
-    net.load_state_dict(bundle["state_dict"])
+    missing, unexpected = net.load_state_dict(bundle["state_dict"], strict=False)
+    # checkpoints from before the coarse + fine option have no fine statistics (unused there)
+    missing = [k for k in missing if k not in OPTIONAL_BUFFERS]
+    if missing or unexpected:
+        raise ValueError(
+            f"{path}: field 'state_dict': does not match the configured network "
+            f"(missing {missing[:5]}, unexpected {list(unexpected)[:5]})"
+        )
     net.eval()
     return net, cfg, bundle

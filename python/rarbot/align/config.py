@@ -30,6 +30,14 @@ class ModelConfig:
     compact_channels: list[int] = field(
         default_factory=lambda: [32, 64, 96, 128, 128]
     )  # compact-cnn
+    # compact-cnn: the stacked input is average-pooled to input_size x input_size inside the
+    # model (None: image_size); the exported contract still takes image_size images.
+    input_size: int | None = None
+    # compact-cnn coarse + fine: a second head trained on the pairs with ||d_xyz|| < fine_radius_m
+    # (normalised with their statistics), used in the exported module when the coarse prediction
+    # is below fine_switch_m; None = one head
+    fine_radius_m: float | None = None
+    fine_switch_m: float = 0.03
 
 
 @dataclass
@@ -37,7 +45,11 @@ class AugmentConfig:
     enabled: bool = False  # off by default; only used by compact-cnn (frozen features are cached)
     color_jitter: float = 0.1  # +- brightness/contrast fraction
     depth_noise_m: float = 0.002  # std of additive depth noise, metres
-    max_shift_px: int = 4  # random crop-and-pad shift
+    max_shift_px: int = 4  # random shift of live AND goal together (keeps the label valid)
+    # probability that an image's background (table and floor, known from the table depth) is
+    # replaced by another image's, flipped/rotated: the table texture is world-fixed during
+    # collection, so without this the network can servo on the table instead of the object
+    background_swap: float = 0.0
 
 
 @dataclass
@@ -49,6 +61,13 @@ class DataConfig:
     heldout_object_fraction: float = 0.0  # else: this fraction of training objects held out
     heldout_pose_fraction: float = 0.1  # fraction of each training demo's observations held out
     max_obs_per_demo: int | None = None
+    # compact-cnn: this fraction of each batch takes as goal an observation within
+    # goal_swap_radius_m of the bottleneck and as live one of its goal_swap_neighbours nearest
+    # observations (itself included), labelled with their relative displacement: the collected
+    # pairs never come closer than ~1 cm to b, and Algorithm 2 stops at 5 mm
+    goal_swap_fraction: float = 0.0
+    goal_swap_radius_m: float = 0.06
+    goal_swap_neighbours: int = 24
 
 
 @dataclass
@@ -62,6 +81,15 @@ class TrainConfig:
     num_threads: int = 2  # torch.set_num_threads (at most 2 on the shared machine)
     feature_batch_size: int = 64
     cache_features: bool = True  # frozen features on disk under <out>/features_cache
+    # per-pair loss weight (s + median) / (s + ||d_xyz||) with s = small_weight_scale_m: precision
+    # near the bottleneck decides success; 0 = plain MSE
+    small_weight_scale_m: float = 0.0
+    # wall-clock seconds for the epochs (None: no limit): the cosine LR runs on the larger of the
+    # step and the time fraction, so a loaded machine gets fewer steps, not a cut-off schedule
+    time_budget_s: float | None = None
+    # weight of the fine head's (sin, cos) errors: in its units (xyz / 2.5 cm) a 5 mm error costs
+    # 0.04 and a 2 degree one 0.0012, so without a weight the fine head neglects the rotation
+    fine_rotation_weight: float = 1.0
 
 
 @dataclass
@@ -80,8 +108,27 @@ class AlignConfig:
             )
         if self.image_size < 32:
             raise ValueError(f"image_size: expected >= 32, got {self.image_size}")
+        if self.model.input_size is not None and not 16 <= self.model.input_size <= self.image_size:
+            raise ValueError(
+                f"model.input_size: expected 16 <= input_size <= image_size ({self.image_size}), "
+                f"got {self.model.input_size}"
+            )
+        if self.model.fine_radius_m is not None:
+            if self.model.backbone != "compact-cnn":
+                raise ValueError("model.fine_radius_m: only the compact-cnn has a fine head")
+            if not 0 < self.model.fine_switch_m <= self.model.fine_radius_m:
+                raise ValueError(
+                    "model.fine_switch_m: expected 0 < fine_switch_m <= fine_radius_m "
+                    f"({self.model.fine_radius_m}), got {self.model.fine_switch_m}"
+                )
         if self.train.num_threads < 1:
             raise ValueError("train.num_threads: expected >= 1")
+        if not 0.0 <= self.data.goal_swap_fraction <= 1.0:
+            raise ValueError("data.goal_swap_fraction: expected in [0, 1]")
+        if not 0.0 <= self.augment.background_swap <= 1.0:
+            raise ValueError("augment.background_swap: expected in [0, 1]")
+        if self.train.small_weight_scale_m < 0:
+            raise ValueError("train.small_weight_scale_m: expected >= 0")
         if not 0.0 <= self.data.heldout_pose_fraction < 1.0:
             raise ValueError("data.heldout_pose_fraction: expected in [0, 1)")
 

@@ -42,6 +42,26 @@ class AlignDemo:
     obs_depth: np.ndarray  # (I, H, W) float32
     labels: np.ndarray  # (I, 4) float64, d^E_i with theta wrapped to [-pi, pi)
     sha256: str = ""  # the demo file's sha256 (feature cache key); "" for in-memory demos
+    # depth of the table in the goal image (the bottleneck height b_z above the table plane z=0,
+    # camera looking straight down), or None when unknown: with it, the table depth in
+    # observation i is goal_table_depth - label_z (background augmentation in training).
+    goal_table_depth: float | None = None
+
+
+TABLE_TOLERANCE_M = 0.003  # a pixel within this of the table depth (or deeper) is background
+
+
+def table_depth_of(demo) -> float | None:
+    """b_z when the goal image really shows the table at that depth (>= 2% of the pixels), else
+    None (in-memory or synthetic demonstrations without a table plane)."""
+    pose = getattr(demo, "bottleneck_pose", None)
+    if pose is None or np.asarray(pose).shape != (4,):
+        return None
+    z = float(np.asarray(pose)[2])
+    depth = np.asarray(demo.bottleneck_depth)
+    if not np.isfinite(z) or np.mean(np.abs(depth - z) < TABLE_TOLERANCE_M) < 0.02:
+        return None
+    return z
 
 
 def from_demonstration(
@@ -116,6 +136,7 @@ def from_demonstration(
         obs_depth,
         labels,
         sha256,
+        table_depth_of(demo),
     )
 
 
@@ -270,3 +291,34 @@ def error_summary(pred: np.ndarray, true: np.ndarray) -> dict:
         "trans_mm_mean": float(t.mean()),
         "rot_deg_mean": float(r.mean()),
     }
+
+
+def pooled_demo(demo: AlignDemo, size: int, chunk: int = 256) -> AlignDemo:
+    """The demonstration with its images average-pooled to size x size (RGB as float32 in
+    0..255): the compact CNN pools its input to model.input_size first and the preprocessing
+    before that is per-pixel affine, so training on these is the exported network's computation
+    at a quarter of the cost per batch (and of the augmentation)."""
+    import dataclasses
+
+    import torch
+    import torch.nn.functional as F
+
+    def pool_rgb(x: np.ndarray) -> np.ndarray:
+        t = torch.from_numpy(np.ascontiguousarray(x)).permute(0, 3, 1, 2).float()
+        return F.adaptive_avg_pool2d(t, size).permute(0, 2, 3, 1).contiguous().numpy()
+
+    def pool_depth(x: np.ndarray) -> np.ndarray:
+        return F.adaptive_avg_pool2d(torch.from_numpy(np.ascontiguousarray(x))[:, None], size)[
+            :, 0
+        ].numpy()
+
+    def chunks(f, x):
+        return np.concatenate([f(x[s : s + chunk]) for s in range(0, len(x), chunk)])
+
+    return dataclasses.replace(
+        demo,
+        goal_rgb=pool_rgb(demo.goal_rgb[None])[0],
+        goal_depth=pool_depth(demo.goal_depth[None])[0],
+        obs_rgb=chunks(pool_rgb, demo.obs_rgb),
+        obs_depth=chunks(pool_depth, demo.obs_depth),
+    )

@@ -77,9 +77,12 @@ def align_closed_loop(
     goal_rgb: np.ndarray,
     goal_depth: np.ndarray,
     bottleneck: np.ndarray,
-    max_iterations: int = 10,
+    max_iterations: int = 30,
     stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
+    stop_rad: float = C.ALIGN_STOP_ROTATION_RAD,
 ) -> TrialResult:
+    """Stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc): once the prediction is
+    within stop_m AND stop_rad (after making that last move), or after max_iterations."""
     it = 0
     while it < max_iterations:
         rgb, depth = env.observe()
@@ -88,7 +91,7 @@ def align_closed_loop(
             raise ValueError(f"alignment network returned non-finite displacement {d}")
         env.move_to(apply_displacement(env.pose(), d))
         it += 1
-        if np.linalg.norm(d[:3]) < stop_m:
+        if np.linalg.norm(d[:3]) < stop_m and abs(d[3]) < stop_rad:
             break
     err = displacement_in_ee(env.pose(), bottleneck)
     t = float(np.linalg.norm(err[:3]) * 1000)
@@ -103,6 +106,8 @@ def summarise(results: list[TrialResult]) -> dict:
     return {
         "trials": len(results),
         "success_rate": float(np.mean([x.success for x in results])),
+        # within 5 mm whatever the yaw: rotationally symmetric objects (a plain can) show no yaw
+        "success_translation_rate": float(np.mean(t < 5.0)),
         "trans_mm_median": float(np.median(t)),
         "trans_mm_p95": float(np.percentile(t, 95)),
         "rot_deg_median": float(np.median(r)),
@@ -158,18 +163,32 @@ class SimAlignEnv:
             self.failures.append(r.reason)
 
 
+def demo_bottleneck_in_object(demo) -> np.ndarray | None:
+    """b^O as this demonstration recorded it: its bottleneck pose relative to the object's
+    placement at collection (attribute 'placement' = x, y, yaw), or None when not recorded. The
+    goal image o_b was taken there, so that is the pose to reach even if the catalog's
+    bottleneck_in_object has changed since the buffer was collected."""
+    placement = (getattr(demo, "attributes", None) or {}).get("placement")
+    if placement is None or len(placement) != 3:
+        return None
+    x, y, yaw = (float(v) for v in placement)
+    return displacement_in_ee(np.array([x, y, 0.0, yaw]), np.asarray(demo.bottleneck_pose, float))
+
+
 def evaluate_in_sim(
     model_dir: str,
     buffer: str,
     splits: tuple[str, ...] = ("train", "intra"),
     trials: int = 10,
     seed: int = 1000,
-    max_iterations: int = 10,
+    max_iterations: int = 30,
     progress: bool = True,
+    objects: tuple[str, ...] | None = None,
 ) -> dict:
     """Algorithm 2 with the demonstration's own bottleneck observation o_b: for each demonstration
     of the buffer in `splits`, `trials` fresh object placements (seeds unseen in collection), the
-    arm starting at the world's start pose (70 cm above the table)."""
+    arm starting at the world's start pose (70 cm above the table). `objects`: only the
+    demonstrations of these object ids or classes (None: all)."""
     from tqdm import tqdm
 
     from rarbot.align.export import load_exported
@@ -180,21 +199,31 @@ def evaluate_in_sim(
     predict = torchscript_predictor(module)
     buf = MemoryBuffer.open(buffer)
     per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}
+    per_object: dict[str, list[TrialResult]] = {}
     entries = [e for e in buf.entries if e.split in splits]
+    if objects:
+        entries = [e for e in entries if e.object_id in objects or e.object_class in objects]
     if not entries:
-        raise ValueError(f"{buffer}: no demonstrations with split in {splits}")
+        raise ValueError(
+            f"{buffer}: no demonstrations with split in {splits}"
+            + (f" and object id or class in {objects}" if objects else "")
+        )
     bar = tqdm(total=len(entries) * trials, desc="align in sim", disable=not progress)
     for e in entries:
         demo = buf.load(e.name, observations=False)
+        b_obj = demo_bottleneck_in_object(demo)
         for k in range(trials):
             robot = make_robot(e.object_id, seed + k)
-            b = np.asarray(bottleneck_world_pose(robot.world).to_numpy(), dtype=np.float64)
+            if b_obj is None:
+                b = np.asarray(bottleneck_world_pose(robot.world).to_numpy(), dtype=np.float64)
+            else:
+                b = apply_displacement(np.asarray(robot.world.object_pose().to_numpy()), b_obj)
             env = SimAlignEnv(robot)
-            per_split[e.split].append(
-                align_closed_loop(
-                    predict, env, demo.bottleneck_rgb, demo.bottleneck_depth, b, max_iterations
-                )
+            res = align_closed_loop(
+                predict, env, demo.bottleneck_rgb, demo.bottleneck_depth, b, max_iterations
             )
+            per_split[e.split].append(res)
+            per_object.setdefault(e.object_id, []).append(res)
             bar.update(1)
     bar.close()
     out = {
@@ -206,4 +235,7 @@ def evaluate_in_sim(
     for s, res in per_split.items():
         if res:
             out[s] = summarise(res)
+    out["per_object_success"] = {
+        k: float(np.mean([r.success for r in v])) for k, v in per_object.items()
+    }
     return out

@@ -14,7 +14,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--trials", type=int, default=10, help="object placements per demonstration"
     )
     parser.add_argument("--seed", type=int, default=1000)
-    parser.add_argument("--max-iterations", type=int, default=10)
+    parser.add_argument(
+        "--max-iterations", type=int, default=30, help="as the C++ runtime (AlignSettings)"
+    )
+    parser.add_argument(
+        "--objects", nargs="*", default=None, help="only these object ids or classes (default: all)"
+    )
     parser.add_argument("--out", help="write the summary JSON here")
 
 
@@ -22,7 +27,13 @@ def main(args: argparse.Namespace) -> int:
     from rarbot.align.evaluate import evaluate_in_sim
 
     res = evaluate_in_sim(
-        args.model, args.buffer, tuple(args.splits), args.trials, args.seed, args.max_iterations
+        args.model,
+        args.buffer,
+        tuple(args.splits),
+        args.trials,
+        args.seed,
+        args.max_iterations,
+        objects=tuple(args.objects) if args.objects else None,
     )
     text = json.dumps(res, indent=2)
     print(text)

@@ -100,7 +100,17 @@ def main(argv: list[str]) -> int:
             {
                 "name": "fixture-trained",
                 "image_size": SIZE,
-                "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+                # the demo recipe in miniature: pooled input, coarse + fine heads, goal swap
+                "model": {
+                    "backbone": "compact-cnn",
+                    "compact_channels": [8, 16],
+                    "hidden": [32],
+                    "input_size": 16,
+                    "fine_radius_m": 0.05,
+                    "fine_switch_m": 0.03,
+                },
+                "augment": {"enabled": True, "background_swap": 0.5},
+                "data": {"goal_swap_fraction": 0.25},
                 "train": {"epochs": 2, "batch_size": 8},
             }
         )

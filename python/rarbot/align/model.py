@@ -12,6 +12,9 @@ Preprocessing and label de-normalisation are inside the module.
   brings depth to the range of the features, an MLP -> 4 normalised outputs.
 - CompactAlignmentNetwork: a small CNN trained from scratch on goal + live stacked (8 channels).
 
+Both derive from AlignmentModule, which holds the one contract forward() (input checks, then
+forward_normalised of the subclass, then decode).
+
 theta: the network predicts (sin theta, cos theta) and the module returns atan2 of them, so there
 is no discontinuity at +-pi (collected starts can be yawed by more than 90 degrees from b^W);
 x, y, z are normalised with training-set mean and std. The heads have NUM_OUTPUTS = 5 raw outputs
@@ -42,7 +45,7 @@ def _check_inputs(rgb: torch.Tensor, depth: torch.Tensor, h: int, w: int, what: 
         raise RuntimeError("depth_" + what + ": contains NaN or Inf")
 
 
-NUM_OUTPUTS = 5  # x, y, z (normalised), sin(theta), cos(theta)
+NUM_OUTPUTS = 5  # x, y, z (normalised), sin(theta), cos(theta); spelled 5 in scripted code
 
 
 def decode(y: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
@@ -105,12 +108,14 @@ class AlignHead(nn.Module):
         return self.net(x)
 
 
-class FrozenAlignmentNetwork(nn.Module):
-    def __init__(self, encoder: FrozenImageEncoder, head: AlignHead):
+class AlignmentModule(nn.Module):
+    """The TorchScript contract shared by every alignment network: checks the four raw inputs,
+    runs the subclass's forward_normalised (raw head outputs, NUM_OUTPUTS per row) and decodes
+    them to metres and radians with the label statistics stored in the module."""
+
+    def __init__(self, image_size: int):
         super().__init__()
-        self.encoder = encoder
-        self.head = head
-        self.image_size = encoder.image_size
+        self.image_size = image_size
         self.register_buffer("label_mean", torch.zeros(4))
         self.register_buffer("label_std", torch.ones(4))
 
@@ -121,7 +126,7 @@ class FrozenAlignmentNetwork(nn.Module):
         rgb_goal: torch.Tensor,
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
-        return self.head(self.encoder(rgb_live, depth_live), self.encoder(rgb_goal, depth_goal))
+        raise NotImplementedError("AlignmentModule subclasses define forward_normalised")
 
     def forward(
         self,
@@ -132,16 +137,46 @@ class FrozenAlignmentNetwork(nn.Module):
     ) -> torch.Tensor:
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
-        y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
-        return decode(y, self.label_mean, self.label_std)
+        return self.decode_outputs(
+            self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
+        )
+
+    def decode_outputs(self, y: torch.Tensor) -> torch.Tensor:
+        """Raw outputs of forward_normalised -> d^E [B,4] in metres and radians."""
+        return decode(y[:, :5], self.label_mean, self.label_std)
 
 
-class CompactAlignmentNetwork(nn.Module):
-    """Goal + live RGB-D stacked (8 channels), stride-2 conv blocks, flattened map -> MLP."""
+class FrozenAlignmentNetwork(AlignmentModule):
+    def __init__(self, encoder: FrozenImageEncoder, head: AlignHead):
+        super().__init__(encoder.image_size)
+        self.encoder = encoder
+        self.head = head
 
-    def __init__(self, image_size: int, channels: list[int], hidden: list[int], dropout: float):
-        super().__init__()
-        self.image_size = image_size
+    def forward_normalised(
+        self,
+        rgb_live: torch.Tensor,
+        depth_live: torch.Tensor,
+        rgb_goal: torch.Tensor,
+        depth_goal: torch.Tensor,
+    ) -> torch.Tensor:
+        return self.head(self.encoder(rgb_live, depth_live), self.encoder(rgb_goal, depth_goal))
+
+
+class CompactAlignmentNetwork(AlignmentModule):
+    """Early fusion: live + goal RGB-D stacked (8 channels), average-pooled to input_size inside
+    the module (cost), stride-2 conv blocks, flattened map -> MLP."""
+
+    def __init__(
+        self,
+        image_size: int,
+        channels: list[int],
+        hidden: list[int],
+        dropout: float,
+        input_size: int | None = None,
+        fine_switch_m: float = 0.0,
+    ):
+        super().__init__(image_size)
+        self.input_size = image_size if input_size is None else int(input_size)
         layers: list[nn.Module] = []
         c = 8
         for ch in channels:
@@ -152,14 +187,21 @@ class CompactAlignmentNetwork(nn.Module):
             ]
             c = ch
         self.conv = nn.Sequential(*layers)
-        side = image_size
+        side = self.input_size
         for _ in channels:
             side = (side + 1) // 2
         self.head = mlp(c * side * side, hidden, NUM_OUTPUTS, dropout)
+        # coarse + fine: a second head on the same features, normalised with the statistics of
+        # the pairs near b, used when the coarse prediction is within fine_switch_m of b
+        self.fine_switch_m = float(fine_switch_m)
+        self.has_fine = fine_switch_m > 0
+        self.head_fine = (
+            mlp(c * side * side, hidden, NUM_OUTPUTS, dropout) if self.has_fine else nn.Identity()
+        )
         self.register_buffer("depth_mean", torch.tensor(0.5))
         self.register_buffer("depth_std", torch.tensor(0.2))
-        self.register_buffer("label_mean", torch.zeros(4))
-        self.register_buffer("label_std", torch.ones(4))
+        self.register_buffer("fine_mean", torch.zeros(4))
+        self.register_buffer("fine_std", torch.ones(4))
 
     def one(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         r = rgb.permute(0, 3, 1, 2).float() / 255.0 - 0.5
@@ -173,10 +215,25 @@ class CompactAlignmentNetwork(nn.Module):
         rgb_goal: torch.Tensor,
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
-        return torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
+        x = torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
+        if self.input_size != self.image_size:
+            x = F.adaptive_avg_pool2d(x, self.input_size)
+        return x
 
     def forward_stacked(self, x: torch.Tensor) -> torch.Tensor:
-        return self.head(self.conv(x).flatten(1))
+        """[B,5] coarse raw outputs, or [B,10] coarse | fine with the fine head."""
+        f = self.conv(x).flatten(1)
+        if self.has_fine:
+            return torch.cat([self.head(f), self.head_fine(f)], dim=1)
+        return self.head(f)
+
+    def decode_outputs(self, y: torch.Tensor) -> torch.Tensor:
+        coarse = decode(y[:, :5], self.label_mean, self.label_std)
+        if not self.has_fine:
+            return coarse
+        fine = decode(y[:, 5:], self.fine_mean, self.fine_std)
+        near = torch.linalg.vector_norm(coarse[:, :3], dim=1, keepdim=True) < self.fine_switch_m
+        return torch.where(near, fine, coarse)
 
     def forward_normalised(
         self,
@@ -186,18 +243,6 @@ class CompactAlignmentNetwork(nn.Module):
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
         return self.forward_stacked(self.stack(rgb_live, depth_live, rgb_goal, depth_goal))
-
-    def forward(
-        self,
-        rgb_live: torch.Tensor,
-        depth_live: torch.Tensor,
-        rgb_goal: torch.Tensor,
-        depth_goal: torch.Tensor,
-    ) -> torch.Tensor:
-        _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
-        _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
-        y = self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
-        return decode(y, self.label_mean, self.label_std)
 
 
 def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
@@ -209,7 +254,12 @@ def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
     if m.backbone == "compact-cnn":
         torch.manual_seed(seed)
         net = CompactAlignmentNetwork(
-            cfg.image_size, list(m.compact_channels), list(m.hidden), m.dropout
+            cfg.image_size,
+            list(m.compact_channels),
+            list(m.hidden),
+            m.dropout,
+            m.input_size,
+            m.fine_switch_m if m.fine_radius_m else 0.0,
         )
         return net, {
             "backbone": m.backbone,

@@ -17,13 +17,16 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from rarbot.align import dataset as D
+from rarbot.align.augment import augment_batch
 from rarbot.align.checkpoint import CHECKPOINT_NAME, save_checkpoint
 from rarbot.align.config import AlignConfig
 from rarbot.align.features_cache import cache_key, demo_features
+from rarbot.align.goal_swap import GoalSwapSampler
 from rarbot.align.model import build_network
 
 METRICS_NAME = "metrics.json"
 CURVE_NAME = "learning_curve.png"
+TRAIN_SAMPLE = "train_sample"  # up to 2,000 training pairs for the final training-set metrics
 
 
 @dataclass
@@ -52,24 +55,6 @@ def input_stats(live: torch.Tensor, n_rgb: int) -> tuple[torch.Tensor, torch.Ten
     std[:n_rgb] = centred[:, :n_rgb].std().clamp_min(1e-6) if n_rgb else 1.0
     std[n_rgb:] = centred[:, n_rgb:].std().clamp_min(1e-6) if live.shape[1] > n_rgb else 1.0
     return mean, std
-
-
-def _augment(rgb: torch.Tensor, depth: torch.Tensor, cfg, gen: torch.Generator):
-    """Colour jitter, depth noise and a small random shift (same for the whole batch item)."""
-    a = cfg.augment
-    x = rgb.float()
-    b = rgb.shape[0]
-    gain = 1 + a.color_jitter * (2 * torch.rand(b, 1, 1, 1, generator=gen) - 1)
-    bias = 255 * a.color_jitter * (2 * torch.rand(b, 1, 1, 1, generator=gen) - 1)
-    x = (x * gain + bias).clamp(0, 255)
-    depth = depth + a.depth_noise_m * torch.randn(depth.shape, generator=gen)
-    if a.max_shift_px > 0:
-        dx, dy = (
-            int(v) for v in torch.randint(-a.max_shift_px, a.max_shift_px + 1, (2,), generator=gen)
-        )
-        x = torch.roll(x, (dy, dx), dims=(1, 2))
-        depth = torch.roll(depth, (dy, dx), dims=(1, 2))
-    return x.round().to(torch.uint8), depth
 
 
 def _plot_curve(history: list[dict], path: Path, title: str) -> None:
@@ -129,6 +114,11 @@ def train_alignment(
     )
     if len(idx[D.SPLIT_TRAIN]) == 0:
         raise D.AlignDataError("no training pairs after the split; expected at least one")
+    sample_rng = np.random.default_rng(cfg.train.seed)
+    n_tr = len(idx[D.SPLIT_TRAIN])
+    idx.splits[TRAIN_SAMPLE] = idx[D.SPLIT_TRAIN][
+        np.sort(sample_rng.choice(n_tr, size=min(n_tr, 2000), replace=False))
+    ]
     stats = D.LabelStats.fit(D.gather_labels(demos, idx[D.SPLIT_TRAIN]))
     net, info = build_network(cfg)
     if info["weights_random"]:
@@ -140,11 +130,22 @@ def train_alignment(
     net.label_mean.copy_(torch.tensor(stats.mean, dtype=torch.float32))
     net.label_std.copy_(torch.tensor(stats.std, dtype=torch.float32))
     frozen = cfg.model.backbone != "compact-cnn"
+    fine = (not frozen) and cfg.model.fine_radius_m is not None
+    if fine:  # the fine head's labels: zero mean, std half the radius (theta as sin, cos)
+        r = cfg.model.fine_radius_m
+        fine_stats = D.LabelStats(np.zeros(4), np.array([r / 2, r / 2, r / 2, 1.0]))
+        net.fine_mean.copy_(torch.tensor(fine_stats.mean, dtype=torch.float32))
+        net.fine_std.copy_(torch.tensor(fine_stats.std, dtype=torch.float32))
+        w = cfg.train.fine_rotation_weight
+        fine_columns = torch.tensor([1.0, 1.0, 1.0, w, w])
     y = {
         k: torch.tensor(stats.encode(D.gather_labels(demos, v)).reshape(-1, 5), dtype=torch.float32)
         for k, v in idx.splits.items()
     }
 
+    img_demos = (
+        demos  # the images the compact CNN trains on (pre-pooled when input_size is smaller)
+    )
     if frozen:
         key = cache_key(
             cfg.model.backbone,
@@ -169,17 +170,80 @@ def train_alignment(
         net.depth_mean.fill_(float(train_depth.mean()))
         net.depth_std.fill_(float(max(train_depth.std(), 1e-3)))
         model = net
+        if net.input_size < net.image_size:  # train on pre-pooled images (see pooled_demo)
+            img_demos = [
+                D.pooled_demo(d, net.input_size)
+                for d in tqdm(demos, desc="pool images", disable=not progress, leave=False)
+            ]
 
     def batch_inputs(split: str, sel: np.ndarray):
+        """Network inputs of the pairs idx[split][sel] (frozen: cached features)."""
         if frozen:
             live_f, goal_f = data[split]
             return live_f[sel], goal_f[sel]
         rows = idx[split][sel]
-        rl = torch.from_numpy(np.stack([demos[i].obs_rgb[j] for i, j in rows]))
-        dl = torch.from_numpy(np.stack([demos[i].obs_depth[j] for i, j in rows]))
-        rg = torch.from_numpy(np.stack([demos[i].goal_rgb for i, _ in rows]))
-        dg = torch.from_numpy(np.stack([demos[i].goal_depth for i, _ in rows]))
+        rl = torch.from_numpy(np.stack([img_demos[i].obs_rgb[j] for i, j in rows]))
+        dl = torch.from_numpy(np.stack([img_demos[i].obs_depth[j] for i, j in rows]))
+        rg = torch.from_numpy(np.stack([img_demos[i].goal_rgb for i, _ in rows]))
+        dg = torch.from_numpy(np.stack([img_demos[i].goal_depth for i, _ in rows]))
         return rl, dl, rg, dg
+
+    labels_train = D.gather_labels(demos, idx[D.SPLIT_TRAIN])
+    table_goal_of = np.array(
+        [np.nan if d.goal_table_depth is None else d.goal_table_depth for d in demos]
+    )
+    swap = None
+    if not frozen and cfg.data.goal_swap_fraction > 0:
+        swap = GoalSwapSampler.build(
+            demos, idx[D.SPLIT_TRAIN], cfg.data.goal_swap_radius_m, cfg.data.goal_swap_neighbours
+        )
+    np_rng = np.random.default_rng(cfg.train.seed)
+
+    def compact_train_batch(sel: np.ndarray):
+        """Images, targets [B,5], physical labels [B,4] and table depths of one training batch,
+        the last goal_swap_fraction of it replaced by small-displacement pairs."""
+        rows = idx[D.SPLIT_TRAIN][sel]
+        demo_i, live_j = rows[:, 0], rows[:, 1]
+        goal_j = np.full(len(rows), -1)  # -1: the bottleneck observation o_b
+        lab = labels_train[sel]
+        n_swap = int(round(cfg.data.goal_swap_fraction * len(rows))) if swap else 0
+        if n_swap:
+            d, li, gi, rel = swap.sample(demo_i[-n_swap:], np_rng)
+            keep = len(rows) - n_swap
+            demo_i = np.concatenate([demo_i[:keep], d])
+            live_j = np.concatenate([live_j[:keep], li])
+            goal_j = np.concatenate([goal_j[:keep], gi])
+            lab = np.concatenate([lab[:keep], rel])
+        dm = [img_demos[i] for i in demo_i]
+        rl = torch.from_numpy(np.stack([m.obs_rgb[j] for m, j in zip(dm, live_j, strict=True)]))
+        dl = torch.from_numpy(np.stack([m.obs_depth[j] for m, j in zip(dm, live_j, strict=True)]))
+        rg = torch.from_numpy(
+            np.stack(
+                [m.goal_rgb if j < 0 else m.obs_rgb[j] for m, j in zip(dm, goal_j, strict=True)]
+            )
+        )
+        dg = torch.from_numpy(
+            np.stack(
+                [m.goal_depth if j < 0 else m.obs_depth[j] for m, j in zip(dm, goal_j, strict=True)]
+            )
+        )
+        tg0 = table_goal_of[demo_i]
+        live_z = np.array([m.labels[j, 2] for m, j in zip(dm, live_j, strict=True)])
+        goal_z = np.array(
+            [0.0 if j < 0 else m.labels[j, 2] for m, j in zip(dm, goal_j, strict=True)]
+        )
+        t_live = torch.tensor(tg0 - live_z, dtype=torch.float32)
+        t_goal = torch.tensor(tg0 - goal_z, dtype=torch.float32)
+        target = torch.tensor(stats.encode(lab), dtype=torch.float32)
+        return (rl, dl, rg, dg), target, lab, t_live, t_goal
+
+    def loss_weights(lab: np.ndarray) -> torch.Tensor | None:
+        s = cfg.train.small_weight_scale_m
+        if s <= 0:
+            return None
+        n = np.linalg.norm(lab[:, :3], axis=1)
+        w = (s + np.median(np.linalg.norm(labels_train[:, :3], axis=1))) / (s + n)
+        return torch.tensor(w, dtype=torch.float32)
 
     def forward(inputs):
         return net.head(*inputs) if frozen else net.forward_normalised(*inputs)
@@ -191,59 +255,95 @@ def train_alignment(
         outs = [
             forward(batch_inputs(split, np.arange(s, min(n, s + 256)))) for s in range(0, n, 256)
         ]
-        return torch.cat(outs).numpy() if outs else np.zeros((0, 5), np.float32)
+        return torch.cat(outs).numpy() if outs else np.zeros((0, 10 if fine else 5), np.float32)
 
-    def loss_of(split: str) -> float | None:
+    def loss_and_physical(split: str) -> tuple[float | None, dict]:
+        """One pass over a split: (normalised MSE, error summary in mm / degrees)."""
         if len(idx[split]) == 0:
-            return None
-        return float(F.mse_loss(torch.from_numpy(predict(split)), y[split]))
+            return None, {"n": 0}
+        out = torch.from_numpy(predict(split))
+        loss = float(F.mse_loss(out[:, :5], y[split]))
+        with torch.no_grad():
+            pred = net.decode_outputs(out).double().numpy()  # coarse / fine as exported
+        return loss, D.error_summary(pred, D.gather_labels(demos, idx[split]))
 
     def physical(split: str) -> dict:
-        pred = stats.decode(predict(split).astype(np.float64))
-        return D.error_summary(pred, D.gather_labels(demos, idx[split]))
+        return loss_and_physical(split)[1]
 
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(cfg.train.epochs, 1))
+    # cosine LR per batch over max(step / all steps, elapsed / time budget): with a time budget
+    # the schedule completes within it whatever the machine's load, and training stops there
+    steps_per_epoch = max(1, -(-len(idx[D.SPLIT_TRAIN]) // cfg.train.batch_size))
+    total_steps, step, t_train = steps_per_epoch * max(cfg.train.epochs, 1), 0, time.time()
+    budget = cfg.train.time_budget_s
+
+    def progress_fraction() -> float:
+        f = step / total_steps
+        if budget:
+            f = max(f, (time.time() - t_train) / budget)
+        return min(f, 1.0)
+
     gen = torch.Generator().manual_seed(cfg.train.seed)
     val_split = D.SPLIT_VAL_POSE if len(idx[D.SPLIT_VAL_POSE]) else D.SPLIT_TRAIN
     best, best_state, bad, history = float("inf"), None, 0, []
     n_train = len(idx[D.SPLIT_TRAIN])
     bar = tqdm(range(cfg.train.epochs), desc=f"train-align {cfg.name}", disable=not progress)
     for epoch in bar:
+        if progress_fraction() >= 1.0:
+            break
         model.train()
         if frozen:
             net.encoder.eval()
         perm = torch.randperm(n_train, generator=gen).numpy()
-        total = 0.0
+        total, seen = 0.0, 0
         for s in range(0, n_train, cfg.train.batch_size):
             sel = perm[s : s + cfg.train.batch_size]
             if len(sel) < 2 and n_train >= 2:
                 continue  # BatchNorm needs two samples
-            inputs = batch_inputs(D.SPLIT_TRAIN, sel)
-            if not frozen and cfg.augment.enabled:
-                rl, dl = _augment(inputs[0], inputs[1], cfg, gen)
-                inputs = (rl, dl, inputs[2], inputs[3])
-            loss = F.mse_loss(forward(inputs), y[D.SPLIT_TRAIN][sel])
+            if frozen:
+                inputs, target = batch_inputs(D.SPLIT_TRAIN, sel), y[D.SPLIT_TRAIN][sel]
+                weights = loss_weights(labels_train[sel])
+            else:
+                inputs, target, lab, t_live, t_goal = compact_train_batch(sel)
+                weights = loss_weights(lab)
+                if cfg.augment.enabled:
+                    inputs = augment_batch(inputs, t_live, t_goal, cfg, gen)
+            raw = forward(inputs)
+            err = (raw[:, :5] - target).pow(2).mean(1)
+            loss = err.mean() if weights is None else (err * weights).mean()
+            if fine:
+                lab_b = labels_train[sel] if frozen else lab
+                near = np.linalg.norm(lab_b[:, :3], axis=1) < cfg.model.fine_radius_m
+                if near.any():
+                    ft = torch.tensor(fine_stats.encode(lab_b[near]), dtype=torch.float32)
+                    fe = (raw[torch.from_numpy(near), 5:] - ft).pow(2) * fine_columns
+                    loss = loss + fe.mean(1).sum() / len(sel)
+            for group in opt.param_groups:
+                group["lr"] = cfg.train.lr * 0.5 * (1 + np.cos(np.pi * progress_fraction()))
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
+            step += 1
             total += loss.item() * len(sel)
-        sched.step()
-        vl = loss_of(val_split)
-        ph = physical(val_split)
+            seen += len(sel)
+            if budget and progress_fraction() >= 1.0:
+                break
+        vl, ph = loss_and_physical(val_split)
         history.append(
             {
                 "epoch": epoch + 1,
-                "train_loss": total / n_train,
+                "train_loss": total / max(seen, 1),
                 "val_pose_loss": vl,
-                "val_object_loss": loss_of(D.SPLIT_VAL_OBJECT),
+                "val_object_loss": loss_and_physical(D.SPLIT_VAL_OBJECT)[0],
+                "lr": opt.param_groups[0]["lr"],
+                "seconds": round(time.time() - t0, 1),
                 "val_pose_trans_mm": ph.get("trans_mm_median"),
                 "val_pose_rot_deg": ph.get("rot_deg_median"),
             }
         )
         bar.set_postfix(
-            train=f"{total / n_train:.4f}",
+            train=f"{total / max(seen, 1):.4f}",
             val=f"{vl:.4f}",
             mm=f"{ph.get('trans_mm_median', 0):.1f}",
         )
@@ -266,9 +366,9 @@ def train_alignment(
         "epochs_run": len(history),
         "best_val_loss": best,
         "train_seconds": round(time.time() - t0, 2),
-        "pairs": idx.sizes(),
+        "pairs": {k: v for k, v in idx.sizes().items() if k != TRAIN_SAMPLE},
         "label_stats": stats.to_dict(),
-        "train": physical(D.SPLIT_TRAIN),
+        "train": physical(TRAIN_SAMPLE),
         "val_pose": physical(D.SPLIT_VAL_POSE),
         "val_object": physical(D.SPLIT_VAL_OBJECT),
         "history": history,

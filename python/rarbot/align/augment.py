@@ -1,0 +1,105 @@
+"""Training-time augmentation of alignment batches (compact CNN; frozen features are cached).
+
+Why background swap: during collection (Algorithm 1) the object stays put, so the table texture
+is as informative of d^E as the object; a network trained on it servos to where the table looked
+right and misses the object once it is placed elsewhere. Replacing each image's background (every
+pixel at the table depth or deeper) with another image's background, flipped and rotated, makes
+the table carry no information, so the object must.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from rarbot.align.dataset import TABLE_TOLERANCE_M
+
+
+def background_mask(depth: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
+    """[B,H,W] True where a pixel is table or beyond (depth >= table - tolerance); all False for
+    images whose table depth is unknown (NaN)."""
+    known = torch.isfinite(table)
+    t = torch.where(known, table, torch.zeros_like(table)).view(-1, 1, 1)
+    return (depth >= t - TABLE_TOLERANCE_M) & known.view(-1, 1, 1)
+
+
+def background_swap(
+    rgb: torch.Tensor,
+    depth: torch.Tensor,
+    table: torch.Tensor,
+    prob: float,
+    gen: torch.Generator,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """rgb [B,H,W,3] (uint8, or float in 0..255), depth f32 [B,H,W], table f32 [B] (NaN = unknown). Each image, with
+    probability `prob`, gets the background of another image of the batch (its objects painted
+    over with its mean background colour and the table depth), rotated by k*90 degrees and
+    flipped; depth beyond the table keeps its offset from the table (the floor stays the floor)."""
+    b = rgb.shape[0]
+    if b < 2 or prob <= 0:
+        return rgb, depth
+    bg = background_mask(depth, table)
+    has_bg = bg.flatten(1).any(1)
+    if not bool(has_bg.any()):
+        return rgb, depth
+    t = torch.where(torch.isfinite(table), table, torch.zeros_like(table)).view(-1, 1, 1)
+    candidates = torch.nonzero(has_bg).flatten()
+    src = candidates[torch.randint(len(candidates), (b,), generator=gen)]
+    s_bg = bg[src]
+    s_rgb = rgb[src].float()
+    count = s_bg.flatten(1).sum(1).clamp_min(1).view(-1, 1, 1, 1)
+    mean = (s_rgb * s_bg.unsqueeze(-1)).sum((1, 2), keepdim=True) / count
+    s_rgb = torch.where(s_bg.unsqueeze(-1), s_rgb, mean)
+    s_depth = torch.where(s_bg, depth[src] - t[src], torch.zeros_like(depth))
+    k = int(torch.randint(4, (1,), generator=gen))
+    s_rgb = torch.rot90(s_rgb, k, (1, 2))
+    s_depth = torch.rot90(s_depth, k, (1, 2))
+    if bool(torch.rand(1, generator=gen) < 0.5):
+        s_rgb, s_depth = s_rgb.flip(2), s_depth.flip(2)
+    apply = bg & (torch.rand(b, generator=gen) < prob).view(-1, 1, 1) & has_bg.view(-1, 1, 1)
+    out_rgb = torch.where(apply.unsqueeze(-1), _like(s_rgb, rgb), rgb)
+    out_depth = torch.where(apply, s_depth + t, depth)
+    return out_rgb, out_depth
+
+
+def colour_and_noise(
+    rgb: torch.Tensor,
+    depth: torch.Tensor,
+    jitter: float,
+    depth_noise_m: float,
+    gen: torch.Generator,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per-image brightness/contrast jitter and additive depth noise."""
+    b = rgb.shape[0]
+    x = rgb.float()
+    gain = 1 + jitter * (2 * torch.rand(b, 1, 1, 1, generator=gen) - 1)
+    bias = 255 * jitter * (2 * torch.rand(b, 1, 1, 1, generator=gen) - 1)
+    x = (x * gain + bias).clamp(0, 255)
+    depth = depth + depth_noise_m * torch.randn(depth.shape, generator=gen)
+    return _like(x, rgb), depth
+
+
+def _like(x: torch.Tensor, ref: torch.Tensor) -> torch.Tensor:
+    """Float image x in the dtype of ref (uint8 images are rounded; training on pre-pooled
+    float images keeps them float)."""
+    return x.round().to(torch.uint8) if ref.dtype == torch.uint8 else x.to(ref.dtype)
+
+
+def augment_batch(inputs, table_live, table_goal, cfg, gen: torch.Generator):
+    """(rgb_live, depth_live, rgb_goal, depth_goal) -> augmented copy (labels unchanged).
+
+    Background swap on live and goal independently, colour jitter and depth noise on the live
+    image, and one random shift of live and goal together (a shift of one image alone would move
+    the apparent camera by a few millimetres and corrupt the label at the precision that matters).
+    """
+    a = cfg.augment
+    rl, dl, rg, dg = inputs
+    if a.background_swap > 0:
+        rl, dl = background_swap(rl, dl, table_live, a.background_swap, gen)
+        rg, dg = background_swap(rg, dg, table_goal, a.background_swap, gen)
+    rl, dl = colour_and_noise(rl, dl, a.color_jitter, a.depth_noise_m, gen)
+    if a.max_shift_px > 0:
+        dx, dy = (
+            int(v) for v in torch.randint(-a.max_shift_px, a.max_shift_px + 1, (2,), generator=gen)
+        )
+        rl, rg = (torch.roll(x, (dy, dx), dims=(1, 2)) for x in (rl, rg))
+        dl, dg = (torch.roll(x, (dy, dx), dims=(1, 2)) for x in (dl, dg))
+    return rl, dl, rg, dg
