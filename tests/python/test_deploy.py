@@ -8,14 +8,11 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
-import torch
 
-from rarbot.buffer import Demonstration, MemoryBuffer
+from deploy_artefacts import make_deploy_artefacts
 
 ROOT = Path(__file__).resolve().parents[2]
 SIZE = 128
@@ -33,43 +30,7 @@ def deploy_binary() -> Path | None:
 
 def make_artefacts(tmp_path: Path) -> None:
     """The test models and a one-demo 128x128 buffer with their features, under tmp_path."""
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "tests/cpp/runtime/make_test_models.py"),
-            str(tmp_path),
-            str(SIZE),
-            "3",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    encoder = torch.jit.load(str(tmp_path / "encoder" / "model.ts"))
-    buffer = MemoryBuffer.create(tmp_path / "buffer")
-    rng = np.random.default_rng(0)
-    rgb = rng.integers(0, 255, (2, SIZE, SIZE, 3), dtype=np.uint8)
-    depth = np.full((2, SIZE, SIZE), 0.5, np.float32)
-    b = np.array([0.0, 0.0, 0.3, 0.0])
-    demo = Demonstration(
-        object_id="mug_00",
-        object_class="mug",
-        task="grasp",
-        split="train",
-        bottleneck_pose=b,
-        bottleneck_rgb=rgb[0],
-        bottleneck_depth=depth[0],
-        obs_rgb=rgb,
-        obs_depth=depth,
-        obs_pose=np.stack([b, b]),
-        obs_label=np.zeros((2, 4)),
-        traj_twist=np.zeros((3, 6)),
-        traj_gripper=np.zeros(3),
-        dt=0.05,
-    )
-    name = buffer.append(demo)
-    with torch.no_grad():
-        f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
-    buffer.write_features("onehot", "0123456789abcdef0123", {name: (f, f[0])})
+    make_deploy_artefacts(tmp_path, SIZE, "mug_00")
 
 
 def run_deploy(tmp_path: Path, *extra: str) -> subprocess.CompletedProcess:

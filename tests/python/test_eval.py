@@ -4,16 +4,12 @@ episode, plumbing only) and the result tables / Fig. 6-style chart from known ro
 from __future__ import annotations
 
 import csv
-import subprocess
-import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
-import torch
 
+from deploy_artefacts import make_deploy_artefacts
 from rarbot import _core
-from rarbot.buffer import Demonstration, MemoryBuffer
 from rarbot.eval.protocol import EvalConfig, run_protocol
 from rarbot.eval.report import per_group, per_object, plot_success, write_tables
 
@@ -58,44 +54,7 @@ def test_config_validation():
     not hasattr(_core, "Runtime") or not hasattr(_core, "World"), reason="needs runtime + sim"
 )
 def test_protocol_one_sim_episode(tmp_path):
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "tests/cpp/runtime/make_test_models.py"),
-            str(tmp_path),
-            "128",
-            "3",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    encoder = torch.jit.load(str(tmp_path / "encoder" / "model.ts"))
-    buffer = MemoryBuffer.create(tmp_path / "buffer")
-    rng = np.random.default_rng(0)
-    rgb = rng.integers(0, 255, (2, 128, 128, 3), dtype=np.uint8)
-    depth = np.full((2, 128, 128), 0.5, np.float32)
-    b = np.array([0.0, 0.0, 0.3, 0.0])
-    name = buffer.append(
-        Demonstration(
-            object_id="x",
-            object_class="mug",
-            task="grasp",
-            split="train",
-            bottleneck_pose=b,
-            bottleneck_rgb=rgb[0],
-            bottleneck_depth=depth[0],
-            obs_rgb=rgb,
-            obs_depth=depth,
-            obs_pose=np.stack([b, b]),
-            obs_label=np.zeros((2, 4)),
-            traj_twist=np.zeros((3, 6)),
-            traj_gripper=np.zeros(3),
-            dt=0.05,
-        )
-    )
-    with torch.no_grad():
-        f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
-    buffer.write_features("onehot", "0123456789abcdef0123", {name: (f, f[0])})
+    make_deploy_artefacts(tmp_path, 128, "x")
     obj = _core.Catalog.procedural(0).split("train")[0].name
     cfg = EvalConfig(
         tmp_path / "buffer", tmp_path / "align", tmp_path / "encoder", objects=[obj], episodes=1

@@ -237,3 +237,18 @@ def test_index_settings_reject_unknown_kinds(artefacts):
     settings = RuntimeSettings(index=IndexSettings(kind="faiss-ivf", ivf_nprobe=0))
     with pytest.raises(Exception, match="ivf_nprobe = 0"):
         load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)
+
+
+def test_python_defaults_are_the_cpp_defaults():
+    # The typed Python settings mirror rarbot::runtime::AlignConfig / SafetyLimits; a default
+    # changed on one side only would make `rarbot eval` and rarbot-deploy run differently.
+    from rarbot.runtime.config import AlignSettings, SafetySettings
+
+    for py, core in (
+        (AlignSettings(), _core.AlignConfig()),
+        (SafetySettings(), _core.SafetyLimits()),
+    ):
+        for name, value in vars(py).items():
+            if value is None:
+                continue
+            assert getattr(core, name) == pytest.approx(value), name

@@ -9,7 +9,7 @@ from rarbot import constants as C
 
 @dataclass
 class AlignSettings:
-    gain: float = 1.0
+    gain: float = C.ALIGN_GAIN
     max_step_m: float = 0.05
     max_step_rad: float = 0.35
     stop_translation_m: float = C.ALIGN_STOP_TRANSLATION_M

@@ -15,7 +15,11 @@
 namespace rarbot::runtime {
 
 struct AlignConfig {
-  double gain = 1.0;                  // fraction of the predicted displacement executed per step
+  // Fraction of the predicted displacement executed per step. Below 1 it damps the network's
+  // noise near the bottleneck, where the stop rule is decided: on the make-demo protocol, 0.7
+  // against 1.0 converged 188 vs 159 of 250 unseen-object episodes (success 0.56 vs 0.46
+  // intra-class, 0.24 vs 0.25 inter-class; training objects 0.86 vs 0.88).
+  double gain = 0.7;
   double max_step_m = 0.05;           // per-step clipping of the translation
   double max_step_rad = 0.35;         // per-step clipping of the rotation
   double stop_translation_m = 5e-3;   // gamma of Algorithm 2
