@@ -61,10 +61,10 @@ test-sanitize: venv  ## gtests under AddressSanitizer + UBSan (build/asan)
 bench: build install  ## benchmarks: printed figures with same-run reference ratios
 	$(PY) -m rarbot.bench --build-dir $(BUILD)
 
-demo: build install  ## the main job (paper protocol, 350 episodes; ~9 min after the build on 2 cores)
+demo: build install  ## the main job (paper protocol, 350 episodes; ~17 min from a fresh clone on 2 cores)
 	$(PY) -m rarbot.cli demo --out out/demo
 
-demo-quick: build install  ## the main job on a reduced set (~2 min after the build)
+demo-quick: build install  ## the main job on a reduced set (~1 min after the build)
 	$(PY) -m rarbot.cli demo --quick --out out/demo-quick
 
 lint: venv  ## ruff + clang-format --dry-run

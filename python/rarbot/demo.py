@@ -79,7 +79,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", default="out/demo", help="where buffers, models, records and pictures go"
     )
-    parser.add_argument("--quick", action="store_true", help="reduced set (~5 minutes)")
+    parser.add_argument(
+        "--quick", action="store_true", help="reduced set (~1 minute after the build)"
+    )
     parser.add_argument(
         "--observations", type=int, default=0, help="autonomous observations per object"
     )

@@ -80,16 +80,26 @@ def align_closed_loop(
     max_iterations: int = 30,
     stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
     stop_rad: float = C.ALIGN_STOP_ROTATION_RAD,
+    gain: float = C.ALIGN_GAIN,
+    max_step_m: float = 0.05,
+    max_step_rad: float = 0.35,
 ) -> TrialResult:
-    """Stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc): once the prediction is
-    within stop_m AND stop_rad (after making that last move), or after max_iterations."""
+    """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
+    safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation
+    to max_step_rad; stops once the prediction is within stop_m AND stop_rad (after making
+    that last move), or after max_iterations."""
     it = 0
     while it < max_iterations:
         rgb, depth = env.observe()
         d = predict(rgb, depth, goal_rgb, goal_depth)
         if not np.all(np.isfinite(d)):
             raise ValueError(f"alignment network returned non-finite displacement {d}")
-        env.move_to(apply_displacement(env.pose(), d))
+        step = gain * np.asarray(d, dtype=np.float64)
+        n = float(np.linalg.norm(step[:3]))
+        if n > max_step_m:
+            step[:3] *= max_step_m / n
+        step[3] = float(np.clip(step[3], -max_step_rad, max_step_rad))
+        env.move_to(apply_displacement(env.pose(), step))
         it += 1
         if np.linalg.norm(d[:3]) < stop_m and abs(d[3]) < stop_rad:
             break
