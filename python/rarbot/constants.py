@@ -72,6 +72,8 @@ DEFAULT_FOVY_DEG = 42.0
 # ---- alignment / runtime ----
 ALIGN_STOP_TRANSLATION_M = 5e-3  # gamma of Algorithm 2
 ALIGN_GAIN = 0.7  # fraction of each predicted displacement executed (servo_loop.h)
+ALIGN_MAX_STEP_M = 0.05  # per-step clipping of the translation (servo_loop.h)
+ALIGN_MAX_STEP_RAD = 0.35  # per-step clipping of the rotation (servo_loop.h)
 ALIGN_STOP_ROTATION_RAD = 0.0349  # 2 degrees
 CONTROL_RATE_HZ = 20.0
 

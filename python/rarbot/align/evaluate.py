@@ -81,8 +81,8 @@ def align_closed_loop(
     stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
     stop_rad: float = C.ALIGN_STOP_ROTATION_RAD,
     gain: float = C.ALIGN_GAIN,
-    max_step_m: float = 0.05,
-    max_step_rad: float = 0.35,
+    max_step_m: float = C.ALIGN_MAX_STEP_M,
+    max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
 ) -> TrialResult:
     """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
     safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation

@@ -10,8 +10,8 @@ from rarbot import constants as C
 @dataclass
 class AlignSettings:
     gain: float = C.ALIGN_GAIN
-    max_step_m: float = 0.05
-    max_step_rad: float = 0.35
+    max_step_m: float = C.ALIGN_MAX_STEP_M
+    max_step_rad: float = C.ALIGN_MAX_STEP_RAD
     stop_translation_m: float = C.ALIGN_STOP_TRANSLATION_M
     stop_rotation_rad: float = C.ALIGN_STOP_ROTATION_RAD
     max_iterations: int = 30
