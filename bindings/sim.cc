@@ -100,6 +100,8 @@ void BindSimCatalog(py::module_& m) {
       .def_readwrite("held_in_gripper", &ObjectSpec::held_in_gripper)
       .def_readwrite("mjcf_world", &ObjectSpec::mjcf_world)
       .def_readwrite("bottleneck_in_object", &ObjectSpec::bottleneck_in_object)
+      .def_readwrite("rotational_symmetry", &ObjectSpec::rotational_symmetry,
+                     "1 none, n >= 2 n-fold, 0 continuous (about the object's z axis)")
       .def_readwrite("params", &ObjectSpec::params)
       .def("__repr__", [](const ObjectSpec& s) {
         return "ObjectSpec(name=" + std::string(py::repr(py::str(s.name))) +

@@ -305,6 +305,7 @@ class ObjectSpec:
     held_in_gripper: Pose4
     mjcf_world: str
     bottleneck_in_object: Pose4
+    rotational_symmetry: int
     params: dict[str, float]
     def __init__(self) -> None: ...
 

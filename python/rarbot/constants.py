@@ -19,6 +19,11 @@ ATTR_SPLIT = "split"
 ATTR_IMAGE_HEIGHT = "image_height"
 ATTR_IMAGE_WIDTH = "image_width"
 ATTR_ATTRIBUTES_JSON = "attributes_json"  # free-form attributes, JSON text
+# keys inside attributes_json that the simulator's collection writes and alignment reads
+ATTRS_PLACEMENT = "placement"  # [x, y, yaw] of the object at collection (world)
+ATTRS_ROTATIONAL_SYMMETRY = "rotational_symmetry"  # 1 none, n n-fold, 0 continuous (ObjectSpec)
+# [x, y, z] of the wrist camera in the end-effector's yaw frame (m); the camera looks straight down
+ATTRS_WRIST_CAMERA_IN_YAW_FRAME = "wrist_camera_in_yaw_frame"
 
 # groups and datasets of a demonstration file
 BOTTLENECK = "bottleneck"

@@ -8,7 +8,8 @@ import torch
 from rarbot.align.augment import augment_batch, background_mask, background_swap
 from rarbot.align.config import AlignConfig
 from rarbot.align.evaluate import apply_displacement, displacement_in_ee
-from rarbot.align.goal_swap import GoalSwapSampler, poses_from_labels, relative_labels
+from rarbot.align.frames import poses_from_labels, relative_labels
+from rarbot.align.goal_swap import GoalSwapSampler
 
 
 def scene(b=4, size=16, seed=0):

@@ -182,3 +182,29 @@ def test_pooled_input_matches_full_resolution_preprocessing():
         )
     assert small.obs_rgb.shape == (4, 16, 16, 3)
     assert float((full - pooled).abs().max()) <= 1e-4
+
+
+def test_masked_table_hides_the_table_from_frozen_features():
+    """mask_table: the frozen encoder sees only what stands above the table plane, in eager and
+    TorchScript alike (the table's texture is world-fixed in the training data)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        net, _ = build_network(tiny("resnet18-frozen", mask_table=True))
+    net.eval()
+    g = torch.Generator().manual_seed(0)
+    rgb = torch.randint(0, 256, (2, SIZE, SIZE, 3), dtype=torch.uint8, generator=g)
+    depth = torch.full((2, SIZE, SIZE), 0.30)
+    depth[:, 10:18, 10:18] = 0.22  # the object
+    depth[:, :, -3:] = 1.0  # the floor beyond the table's edge
+    other = torch.randint(0, 256, rgb.shape, dtype=torch.uint8, generator=g)
+    new_table = torch.where((depth < 0.29).unsqueeze(-1), rgb, other)  # same object, new table
+    new_object = torch.where((depth < 0.29).unsqueeze(-1), other, rgb)
+    with torch.no_grad():
+        f = net.encoder(rgb, depth)
+        assert torch.allclose(net.encoder(new_table, depth), f)
+        assert not torch.allclose(net.encoder(new_object, depth), f)
+        a = net(rgb, depth, new_table, depth)
+        b = script_network(net)(rgb, depth, new_table, depth)
+    assert float((a - b).abs().max()) <= 1e-5
+    with pytest.raises(ValueError, match="table_quantile"):
+        tiny("resnet18-frozen", mask_table=True, table_quantile=0.0)

@@ -6,10 +6,15 @@
 # - background swap: the table is world-fixed during collection, so without it the network
 #   servos on the table texture instead of the object (rotation error ~100 degrees in closed loop);
 # - goal swap: pairs of nearby observations down to 0 mm (collected pairs start at ~12 mm);
+# - camera turn: half the live images turned about the optical axis, relabelled exactly (no
+#   close-up view showed the object far from its bottleneck yaw, so a mug ended with its handle
+#   on the wrong side);
+# - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
+#   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
 #   when the coarse prediction is within 3 cm, where Algorithm 2 decides success (5 mm);
 # - cosine LR over a wall-clock budget: the epochs end by time_budget_s whatever the load, so
-#   `train-align` fits 8 minutes on 2 cores (loading, pooling and export take ~1-2 min more).
+#   40 epochs end first here: 680 s of epochs, 11.5 min for `train-align` in all on 2 cores.
 name: align_compact
 image_size: 128
 model:
@@ -23,6 +28,7 @@ model:
 augment:
   enabled: true
   background_swap: 0.5
+  camera_turn: 0.5
   max_shift_px: 0
 data:
   goal_swap_fraction: 0.3

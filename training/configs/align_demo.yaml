@@ -6,6 +6,10 @@
 # - background swap: the table is world-fixed during collection, so without it the network
 #   servos on the table texture instead of the object (rotation error ~100 degrees in closed loop);
 # - goal swap: pairs of nearby observations down to 0 mm (collected pairs start at ~12 mm);
+# - no camera turns (see align_compact.yaml): in 12 epochs they cost more than they give
+#   (make-demo protocol success 0.63 / 0.27 / 0.12 with them, 0.98 / 0.49 / 0.18 without);
+# - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
+#   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
 #   when the coarse prediction is within 3 cm, where Algorithm 2 decides success (5 mm);
 # - cosine LR over a wall-clock budget: the epochs end by time_budget_s whatever the load, so

@@ -27,6 +27,11 @@ inline constexpr std::string_view kAttrSplit = "split";
 inline constexpr std::string_view kAttrImageHeight = "image_height";
 inline constexpr std::string_view kAttrImageWidth = "image_width";
 inline constexpr std::string_view kAttrAttributesJson = "attributes_json";
+// Keys inside attributes_json that the simulator's collection writes and alignment reads.
+inline constexpr std::string_view kAttrsPlacement = "placement";  // object x, y, yaw at collection
+inline constexpr std::string_view kAttrsRotationalSymmetry = "rotational_symmetry";  // ObjectSpec
+// [x, y, z] of the wrist camera in the end-effector's yaw frame (m); the camera looks straight down
+inline constexpr std::string_view kAttrsWristCameraInYawFrame = "wrist_camera_in_yaw_frame";
 
 // groups and datasets of a demonstration file
 inline constexpr std::string_view kBottleneck = "bottleneck";

@@ -59,30 +59,36 @@ struct ClassInfo {
   std::string name;
   std::string task;
   bool training;
+  int rotational_symmetry;  // ObjectSpec::rotational_symmetry of every object of the class
 };
 
 const std::vector<ClassInfo>& Classes() {
+  // Symmetry from the shapes below (from above, textures aside): cylinders and round vessels
+  // are continuous (0); a box, a soap bar, a two-handled pot or bucket 2-fold, and the toaster
+  // (its slots are; the lever and dial are a few pixels at the bottleneck, and a half-turned
+  // slice goes into the slot as well); anything with one handle or spout none.
+  // catalog_test.cc checks these against the wrist camera's depth images.
   static const std::vector<ClassInfo> k = {
-      {"can", "grasp", true},
-      {"cup", "grasp", true},
-      {"box", "grasp", true},
-      {"teapot", "grasp", true},
-      {"mug", "pour", true},
-      {"bowl", "pour", true},
-      {"pan", "pour", true},
-      {"bottle", "close_bottle", true},
-      {"toaster", "insert_bread", true},
-      {"screwbottle", "unscrew", true},
-      {"banana", "grasp", false},
-      {"kettle", "grasp", false},
-      {"tin", "grasp", false},
-      {"jar", "grasp", false},
-      {"soap", "grasp", false},
-      {"flask", "grasp", false},
-      {"jug", "pour", false},
-      {"vase", "pour", false},
-      {"pot", "pour", false},
-      {"bucket", "pour", false},
+      {"can", "grasp", true, 0},
+      {"cup", "grasp", true, 0},
+      {"box", "grasp", true, 2},
+      {"teapot", "grasp", true, 1},
+      {"mug", "pour", true, 1},
+      {"bowl", "pour", true, 0},
+      {"pan", "pour", true, 1},
+      {"bottle", "close_bottle", true, 0},
+      {"toaster", "insert_bread", true, 2},
+      {"screwbottle", "unscrew", true, 0},
+      {"banana", "grasp", false, 1},
+      {"kettle", "grasp", false, 1},
+      {"tin", "grasp", false, 0},
+      {"jar", "grasp", false, 0},
+      {"soap", "grasp", false, 2},
+      {"flask", "grasp", false, 0},
+      {"jug", "pour", false, 1},
+      {"vase", "pour", false, 0},
+      {"pot", "pour", false, 2},
+      {"bucket", "pour", false, 2},
   };
   return k;
 }
@@ -651,13 +657,19 @@ const std::vector<std::string>& UnseenClasses() {
   return k;
 }
 
-const std::string& TaskOfClass(const std::string& object_class) {
+namespace {
+const ClassInfo& ClassOf(const std::string& object_class) {
   for (const auto& c : Classes())
-    if (c.name == object_class) return c.task;
+    if (c.name == object_class) return c;
   std::vector<std::string> all;
   for (const auto& c : Classes()) all.push_back(c.name);
   throw std::invalid_argument("unknown object class '" + object_class +
                               "'; known classes: " + JoinNames(all));
+}
+}  // namespace
+
+const std::string& TaskOfClass(const std::string& object_class) {
+  return ClassOf(object_class).task;
 }
 
 void CheckTask(const std::string& task) {
@@ -681,6 +693,7 @@ ObjectSpec MakeObject(const std::string& object_class, const std::string& split,
   s.object_class = object_class;
   s.task = task;
   s.split = split;
+  s.rotational_symmetry = ClassOf(object_class).rotational_symmetry;
   Rng rng(mjcf::HashCombine(seed, s.name));
   Builder b("object_");
   Generators().at(object_class)(s, rng, b);
@@ -701,6 +714,11 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
   CheckSplit(spec.split);
   if (spec.object_class.empty()) throw std::invalid_argument("object '" + who + "': empty class");
   if (spec.mjcf_body.empty()) throw std::invalid_argument("object '" + who + "': empty mjcf_body");
+  if (spec.rotational_symmetry < 0 || spec.rotational_symmetry > kMaxRotationalSymmetry)
+    throw std::invalid_argument("object '" + who + "': rotational_symmetry " +
+                                std::to_string(spec.rotational_symmetry) +
+                                ": expected 0 (continuous), 1 (none) or an order 2.." +
+                                std::to_string(kMaxRotationalSymmetry));
   CheckPrefixes(spec.mjcf_body, "object_", "body fragment", who);
   CheckPrefixes(spec.held_body, "held_", "held fragment", who);
   static const std::map<std::string, std::vector<std::string>> kRequired = {
@@ -825,6 +843,15 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   const double scale = j.value("scale", 1.0);
   if (!(scale > 0)) throw std::runtime_error(who + ": field \"scale\" must be > 0");
   s.free_joint = j.value("free", true);
+  if (j.contains("rotational_symmetry")) {
+    const auto& v = j.at("rotational_symmetry");
+    if (!v.is_number_integer() || v.get<int>() < 0 || v.get<int>() > kMaxRotationalSymmetry)
+      throw std::runtime_error(who +
+                               ": field \"rotational_symmetry\" must be an integer: 0 "
+                               "(continuous), 1 (none, the default) or an order 2.." +
+                               std::to_string(kMaxRotationalSymmetry) + ", got " + v.dump());
+    s.rotational_symmetry = v.get<int>();
+  }
   Eigen::Vector4d rgba(0.7, 0.7, 0.7, 1);
   if (j.contains("rgba")) {
     const auto& c = j.at("rgba");

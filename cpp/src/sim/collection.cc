@@ -167,8 +167,13 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   demo.traj_twist = rec.trajectory.twist;
   demo.traj_gripper = rec.trajectory.gripper;
   demo.dt = rec.trajectory.dt;
+  // Where the camera is relative to the yaw frame: training turns live images about the optical
+  // axis (rarbot.align.augment), which moves the end-effector around the camera.
+  const Vec3 camera = EndEffectorToSE3({0, 0, 0, 0}) * world->config().wrist_camera_offset;
   nlohmann::json attrs = {
-      {"placement", {placement.x, placement.y, placement.theta}},
+      {std::string(schema::kAttrsPlacement), {placement.x, placement.y, placement.theta}},
+      {std::string(schema::kAttrsRotationalSymmetry), object.rotational_symmetry},
+      {std::string(schema::kAttrsWristCameraInYawFrame), {camera.x(), camera.y(), camera.z()}},
       {"seed", config.seed},
       {"observations", config.observations},
       {"pose_reaching", "kinematic (gripper pose set directly, no physics step)"},

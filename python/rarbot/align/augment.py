@@ -1,5 +1,12 @@
 """Training-time augmentation of alignment batches (compact CNN; frozen features are cached).
 
+Why camera turns: the near half of Algorithm 1's poses keeps the yaw within ~20 degrees of b^W,
+and from the far half the object is small, so no close-up view ever showed the object turned far
+from its bottleneck yaw, and the network, having to be told a mug's handle is on the wrong side,
+was not. Turning the camera about its own optical axis turns the image about its centre and
+changes nothing else (depth is distance along the axis), so a live image turned by any angle is an
+exact view from a known pose: the end-effector swung around the camera.
+
 Why background swap: during collection (Algorithm 1) the object stays put, so the table texture
 is as informative of d^E as the object; a network trained on it servos to where the table looked
 right and misses the object once it is placed elsewhere. Replacing each image's background (every
@@ -9,9 +16,49 @@ the table carry no information, so the object must.
 
 from __future__ import annotations
 
+import math
+
 import torch
+import torch.nn.functional as F
 
 from rarbot.align.dataset import TABLE_TOLERANCE_M
+
+# The image turns the opposite way to the camera's yaw: a downward-looking camera sees the world
+# mirrored relative to the view from above (checked against renders: test_align_camera_turn.py).
+IMAGE_TURN_PER_CAMERA_TURN = -1.0
+
+
+def turn_images(
+    rgb: torch.Tensor, depth: torch.Tensor, alpha: torch.Tensor, table: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The views after turning the camera by alpha [B] (rad) about its optical axis: rgb
+    [B,H,W,3] (uint8 or float 0..255) and depth [B,H,W] turned about the image centre. The
+    corners that come from outside the old view are filled as table: depth `table` [B] (the
+    table is a plane at constant depth under a downward camera), colour mirrored from inside
+    (background swap may repaint them); NaN table depths leave the filled corners at the
+    nearest pixel's depth."""
+    b, h, w = depth.shape
+    a = IMAGE_TURN_PER_CAMERA_TURN * alpha.to(torch.float32)
+    c, s = torch.cos(a), torch.sin(a)
+    theta = torch.zeros(b, 2, 3)
+    # affine_grid maps output to input coordinates (x right, y down, in [-1, 1]); square pixels
+    theta[:, 0, 0], theta[:, 0, 1] = c, -s * h / w
+    theta[:, 1, 0], theta[:, 1, 1] = s * w / h, c
+    grid = F.affine_grid(theta, (b, 1, h, w), align_corners=False)
+    x = rgb.permute(0, 3, 1, 2).float()
+    out_rgb = F.grid_sample(x, grid, "bilinear", "reflection", align_corners=False)
+    d = depth.unsqueeze(1)
+    out_d = F.grid_sample(d, grid, "nearest", "border", align_corners=False)[:, 0]
+    inside = F.grid_sample(torch.ones_like(d), grid, "nearest", "zeros", align_corners=False)[:, 0]
+    t = table.to(torch.float32).view(-1, 1, 1).expand_as(out_d)
+    out_d = torch.where((inside < 0.5) & torch.isfinite(t), t, out_d)
+    return _like(out_rgb.permute(0, 2, 3, 1), rgb), out_d
+
+
+def random_turns(n: int, prob: float, gen: torch.Generator) -> torch.Tensor:
+    """Angle per image: uniform in [-pi, pi) with probability prob, else 0."""
+    turn = torch.rand(n, generator=gen) < prob
+    return torch.where(turn, (torch.rand(n, generator=gen) * 2 - 1) * math.pi, torch.zeros(n))
 
 
 def background_mask(depth: torch.Tensor, table: torch.Tensor) -> torch.Tensor:

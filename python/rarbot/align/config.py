@@ -25,6 +25,12 @@ class ModelConfig:
         2  # frozen backbones: adaptive average pool of the last map to PxP (keeps layout)
     )
     depth_size: int = 16  # depth downsampled to depth_size x depth_size
+    # frozen backbones: paint the table (every pixel within table_tolerance of the depth
+    # quantile table_quantile, or deeper) in the backbone's mean colour before encoding, inside
+    # the exported model. Frozen features are cached, so background swap cannot hide the
+    # world-fixed table from them; without this they servo on the table, not the object.
+    mask_table: bool = False
+    table_quantile: float = 0.8  # the table fills more than 1 - q of a wrist view
     hidden: list[int] = field(default_factory=lambda: [512, 256])
     dropout: float = 0.1
     compact_channels: list[int] = field(
@@ -50,6 +56,11 @@ class AugmentConfig:
     # replaced by another image's, flipped/rotated: the table texture is world-fixed during
     # collection, so without this the network can servo on the table instead of the object
     background_swap: float = 0.0
+    # probability that a live image is turned by a uniform random angle about the camera's
+    # optical axis, with its label recomputed for the pose the camera turn implies (an exact
+    # view when the camera looks straight down): close-ups of the object at any yaw error.
+    # Needs the demonstration's wrist_camera_in_yaw_frame attribute (sim collection writes it)
+    camera_turn: float = 0.0
 
 
 @dataclass
@@ -127,6 +138,14 @@ class AlignConfig:
             raise ValueError("data.goal_swap_fraction: expected in [0, 1]")
         if not 0.0 <= self.augment.background_swap <= 1.0:
             raise ValueError("augment.background_swap: expected in [0, 1]")
+        if not 0.0 < self.model.table_quantile <= 1.0:
+            raise ValueError(
+                f"model.table_quantile: expected in (0, 1], got {self.model.table_quantile}"
+            )
+        if not 0.0 <= self.augment.camera_turn <= 1.0:
+            raise ValueError(
+                f"augment.camera_turn: expected a probability in [0, 1], got {self.augment.camera_turn}"
+            )
         if self.train.small_weight_scale_m < 0:
             raise ValueError("train.small_weight_scale_m: expected >= 0")
         if not 0.0 <= self.data.heldout_pose_fraction < 1.0:

@@ -15,19 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from rarbot import constants as C
+from rarbot.align.errors import AlignDataError
+from rarbot.align.frames import wrap_angle
+from rarbot.align.symmetry import demo_symmetry, symmetric_labels
+
+__all__ = ["AlignDataError", "wrap_angle"]  # re-exported (homes: errors.py, frames.py)
 
 SPLIT_TRAIN = "train"
 SPLIT_VAL_POSE = "val_pose"
 SPLIT_VAL_OBJECT = "val_object"
-
-
-class AlignDataError(ValueError):
-    """Unusable data for alignment training (names the buffer/demonstration and field)."""
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wraps angles to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass
@@ -46,6 +42,23 @@ class AlignDemo:
     # camera looking straight down), or None when unknown: with it, the table depth in
     # observation i is goal_table_depth - label_z (background augmentation in training).
     goal_table_depth: float | None = None
+    # the object's rotational symmetry (rarbot.align.symmetry: 1 none, n n-fold, 0 continuous)
+    # and its axis (x, y) in the frame of b; targets are the labels towards the nearest
+    # equivalent bottleneck (= labels without symmetry): what the network is trained on
+    symmetry: int = 1
+    axis_in_b: np.ndarray | None = None
+    targets: np.ndarray | None = None
+    # the wrist camera's (x, y) in the end-effector's yaw frame, when recorded (camera turns)
+    camera_xy: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.targets is None:
+            if self.symmetry != 1 and self.axis_in_b is None:
+                raise AlignDataError(
+                    f"demonstration {self.name!r}: rotational_symmetry {self.symmetry} needs the "
+                    "object's axis (axis_in_b); expected [x, y] in the frame of b"
+                )
+            self.targets = symmetric_labels(self.labels, self.axis_in_b, self.symmetry)
 
 
 TABLE_TOLERANCE_M = 0.003  # a pixel within this of the table depth (or deeper) is background
@@ -62,6 +75,23 @@ def table_depth_of(demo) -> float | None:
     if not np.isfinite(z) or np.mean(np.abs(depth - z) < TABLE_TOLERANCE_M) < 0.02:
         return None
     return z
+
+
+def wrist_camera_xy(demo, where: str) -> np.ndarray | None:
+    """The demonstration's attribute wrist_camera_in_yaw_frame as (x, y), or None if absent."""
+    v = (getattr(demo, "attributes", None) or {}).get(C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME)
+    if v is None:
+        return None
+    try:
+        a = np.asarray(v, dtype=float) if isinstance(v, list) else None
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != (3,) or not np.isfinite(a).all():
+        raise AlignDataError(
+            f"{where}: attribute '{C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME}': expected [x, y, z] in "
+            f"metres, got {v!r}"
+        )
+    return a[:2]
 
 
 def from_demonstration(
@@ -125,6 +155,7 @@ def from_demonstration(
         obs_rgb, obs_depth, labels = obs_rgb[:max_obs], obs_depth[:max_obs], labels[:max_obs]
     labels = labels.astype(np.float64).copy()
     labels[:, 3] = wrap_angle(labels[:, 3])
+    order, axis = demo_symmetry(demo, where)
     return AlignDemo(
         name,
         demo.object_id,
@@ -137,6 +168,9 @@ def from_demonstration(
         labels,
         sha256,
         table_depth_of(demo),
+        order,
+        axis,
+        camera_xy=wrist_camera_xy(demo, where),
     )
 
 
@@ -240,7 +274,8 @@ def make_splits(
 
 
 def gather_labels(demos: list[AlignDemo], rows: np.ndarray) -> np.ndarray:
-    return np.stack([demos[i].labels[j] for i, j in rows]) if len(rows) else np.zeros((0, 4))
+    """The training targets of the pairs (labels towards the nearest equivalent bottleneck)."""
+    return np.stack([demos[i].targets[j] for i, j in rows]) if len(rows) else np.zeros((0, 4))
 
 
 @dataclass

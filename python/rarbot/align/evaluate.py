@@ -16,7 +16,8 @@ from typing import Protocol
 import numpy as np
 
 from rarbot import constants as C
-from rarbot.align.dataset import wrap_angle
+from rarbot.align.frames import wrap_angle
+from rarbot.align.symmetry import symmetric_error
 
 
 class AlignEnv(Protocol):
@@ -47,9 +48,11 @@ def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
 @dataclass
 class TrialResult:
     iterations: int
-    trans_mm: float
+    trans_mm: float  # to the nearest equivalent of b^W (b^W itself without symmetry)
     rot_deg: float
-    success: bool  # within 5 mm and 2 degrees of b^W
+    success: bool  # within 5 mm and 2 degrees of it
+    raw_trans_mm: float = float("nan")  # to b^W itself, whatever the object's symmetry
+    raw_rot_deg: float = float("nan")
 
 
 Predictor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
@@ -83,11 +86,15 @@ def align_closed_loop(
     gain: float = C.ALIGN_GAIN,
     max_step_m: float = C.ALIGN_MAX_STEP_M,
     max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
+    symmetry: int = 1,
+    axis: np.ndarray | None = None,
 ) -> TrialResult:
     """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
     safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation
     to max_step_rad; stops once the prediction is within stop_m AND stop_rad (after making
-    that last move), or after max_iterations."""
+    that last move), or after max_iterations. The error is measured to the equivalent of the
+    bottleneck nearest to the final pose (rarbot.align.symmetry; object axis `axis` (x, y) in
+    the world), which is the bottleneck itself when symmetry is 1."""
     it = 0
     while it < max_iterations:
         rgb, depth = env.observe()
@@ -103,10 +110,15 @@ def align_closed_loop(
         it += 1
         if np.linalg.norm(d[:3]) < stop_m and abs(d[3]) < stop_rad:
             break
-    err = displacement_in_ee(env.pose(), bottleneck)
+    final = env.pose()
+    raw = displacement_in_ee(final, bottleneck)
+    err = symmetric_error(final, bottleneck, axis, symmetry)
     t = float(np.linalg.norm(err[:3]) * 1000)
     r = float(abs(np.degrees(err[3])))
-    return TrialResult(it, t, r, t < 5.0 and r < np.degrees(C.ALIGN_STOP_ROTATION_RAD))
+    ok = t < C.ALIGN_STOP_TRANSLATION_M * 1000 and r < np.degrees(C.ALIGN_STOP_ROTATION_RAD)
+    return TrialResult(
+        it, t, r, ok, float(np.linalg.norm(raw[:3]) * 1000), float(abs(np.degrees(raw[3])))
+    )
 
 
 def summarise(results: list[TrialResult]) -> dict:
@@ -123,7 +135,13 @@ def summarise(results: list[TrialResult]) -> dict:
         "rot_deg_median": float(np.median(r)),
         "rot_deg_p95": float(np.percentile(r, 95)),
         "iterations_mean": float(n.mean()),
+        "iterations_median": float(np.median(n)),
         "iterations_max": int(n.max()),
+        # the same trials measured to b^W itself (differs for symmetric objects only)
+        "raw_success_rate": float(
+            np.mean([x.raw_trans_mm < 5.0 and x.raw_rot_deg < 2.0 for x in results])
+        ),
+        "raw_trans_mm_median": float(np.nanmedian([x.raw_trans_mm for x in results])),
     }
 
 
@@ -178,7 +196,7 @@ def demo_bottleneck_in_object(demo) -> np.ndarray | None:
     placement at collection (attribute 'placement' = x, y, yaw), or None when not recorded. The
     goal image o_b was taken there, so that is the pose to reach even if the catalog's
     bottleneck_in_object has changed since the buffer was collected."""
-    placement = (getattr(demo, "attributes", None) or {}).get("placement")
+    placement = (getattr(demo, "attributes", None) or {}).get(C.ATTRS_PLACEMENT)
     if placement is None or len(placement) != 3:
         return None
     x, y, yaw = (float(v) for v in placement)
@@ -210,6 +228,7 @@ def evaluate_in_sim(
     buf = MemoryBuffer.open(buffer)
     per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}
     per_object: dict[str, list[TrialResult]] = {}
+    records: list[dict] = []
     entries = [e for e in buf.entries if e.split in splits]
     if objects:
         entries = [e for e in entries if e.object_id in objects or e.object_class in objects]
@@ -229,11 +248,32 @@ def evaluate_in_sim(
             else:
                 b = apply_displacement(np.asarray(robot.world.object_pose().to_numpy()), b_obj)
             env = SimAlignEnv(robot)
+            # the simulated object itself says which bottlenecks are equivalent (its spec), so
+            # buffers collected before demonstrations recorded the symmetry are measured alike
+            axis = np.asarray(robot.world.object_pose().to_numpy())[:2]
+            order = robot.world.object.rotational_symmetry
             res = align_closed_loop(
-                predict, env, demo.bottleneck_rgb, demo.bottleneck_depth, b, max_iterations
+                predict,
+                env,
+                demo.bottleneck_rgb,
+                demo.bottleneck_depth,
+                b,
+                max_iterations,
+                symmetry=order,
+                axis=axis,
             )
             per_split[e.split].append(res)
             per_object.setdefault(e.object_id, []).append(res)
+            records.append(
+                {
+                    "object": e.object_id,
+                    "split": e.split,
+                    "seed": seed + k,
+                    "symmetry": int(order),
+                    **{f: round(float(v), 3) for f, v in vars(res).items() if f != "success"},
+                    "success": bool(res.success),
+                }
+            )
             bar.update(1)
     bar.close()
     out = {
@@ -248,4 +288,5 @@ def evaluate_in_sim(
     out["per_object_success"] = {
         k: float(np.mean([r.success for r in v])) for k, v in per_object.items()
     }
+    out["trials"] = records
     return out

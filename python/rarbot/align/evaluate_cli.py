@@ -1,4 +1,5 @@
-"""Closed-loop alignment in simulation (Algorithm 2): success within 5 mm / 2 degrees of b^W."""
+"""Closed-loop alignment in simulation (Algorithm 2): success within 5 mm / 2 degrees of b^W
+(of its nearest equivalent, for a rotationally symmetric object)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--objects", nargs="*", default=None, help="only these object ids or classes (default: all)"
     )
-    parser.add_argument("--out", help="write the summary JSON here")
+    parser.add_argument(
+        "--out", help="write the summary JSON here (and the error plot next to it, as .png)"
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -36,8 +39,14 @@ def main(args: argparse.Namespace) -> int:
         objects=tuple(args.objects) if args.objects else None,
     )
     text = json.dumps(res, indent=2)
-    print(text)
+    print(json.dumps({k: v for k, v in res.items() if k != "trials"}, indent=2))
     if args.out:
-        with open(args.out, "w") as f:
-            f.write(text + "\n")
+        from pathlib import Path
+
+        from rarbot.align.plots import plot_closed_loop
+
+        out = Path(args.out)
+        out.write_text(text + "\n")
+        plot_closed_loop(res, out.with_suffix(".png"))
+        print(f"wrote {out} and {out.with_suffix('.png')}")
     return 0

@@ -17,9 +17,16 @@ from rarbot.align.dataset import AlignDemo
 
 
 def cache_key(
-    backbone: str, weights_hash: str, feature_pool: int, depth_size: int, image_size: int
+    backbone: str,
+    weights_hash: str,
+    feature_pool: int,
+    depth_size: int,
+    image_size: int,
+    mask_table: float | None = None,
 ) -> str:
-    return f"{backbone}@{weights_hash}_p{feature_pool}_d{depth_size}_s{image_size}"
+    """mask_table: the table quantile when the table is masked before encoding, else None."""
+    mask = "" if mask_table is None else f"_m{mask_table:g}"
+    return f"{backbone}@{weights_hash}_p{feature_pool}_d{depth_size}_s{image_size}{mask}"
 
 
 @torch.no_grad()

@@ -14,30 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rarbot.align.dataset import AlignDemo, wrap_angle
-
-
-def poses_from_labels(labels: np.ndarray) -> np.ndarray:
-    """d^E_i [N,4] -> p_i [N,4] in the frame of b (b = 0): theta = -d_theta, xyz = -R(theta) d_xyz."""
-    th = -labels[:, 3]
-    c, s = np.cos(th), np.sin(th)
-    x = -(c * labels[:, 0] - s * labels[:, 1])
-    y = -(s * labels[:, 0] + c * labels[:, 1])
-    return np.column_stack([x, y, -labels[:, 2], th])
-
-
-def relative_labels(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """d^E(p -> q) row-wise (evaluate.displacement_in_ee, vectorised)."""
-    c, s = np.cos(p[:, 3]), np.sin(p[:, 3])
-    dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
-    return np.column_stack(
-        [c * dx + s * dy, -s * dx + c * dy, q[:, 2] - p[:, 2], wrap_angle(q[:, 3] - p[:, 3])]
-    )
+from rarbot.align.dataset import AlignDemo
+from rarbot.align.frames import poses_from_labels, wrap_angle
+from rarbot.align.symmetry import symmetric_relative_labels
 
 
 @dataclass
 class GoalSwapSampler:
     poses: list[np.ndarray]  # per demo, [I,4] in the frame of b
+    symmetry: list[tuple[int, np.ndarray | None]]  # per demo, (order, object axis in b's frame)
     goals: list[np.ndarray]  # per demo, indices of (training) observations near b
     neighbours: list[np.ndarray]  # per demo, [len(goals), K] nearest training observations
 
@@ -47,6 +32,7 @@ class GoalSwapSampler:
     ) -> GoalSwapSampler:
         """Only training observations (train_rows) are used as goals or neighbours."""
         poses, goals, neighbours = [], [], []
+        symmetry = [(d.symmetry, d.axis_in_b) for d in demos]
         for i, d in enumerate(demos):
             p = poses_from_labels(d.labels)
             poses.append(p)
@@ -63,7 +49,7 @@ class GoalSwapSampler:
             nn = rows[np.argsort(dist, axis=1)[:, :kk]] if len(near) else np.zeros((0, kk), int)
             goals.append(near)
             neighbours.append(nn)
-        return GoalSwapSampler(poses, goals, neighbours)
+        return GoalSwapSampler(poses, symmetry, goals, neighbours)
 
     def sample(
         self, demo_idx: np.ndarray, rng: np.random.Generator
@@ -84,4 +70,9 @@ class GoalSwapSampler:
             return d, li, gi, np.zeros((0, 4))
         p = np.stack([self.poses[i][j] for i, j in zip(d, li, strict=True)])
         q = np.stack([self.poses[i][j] for i, j in zip(d, gi, strict=True)])
-        return d, li, gi, relative_labels(p, q)
+        # towards the goal's equivalent nearest in yaw, as the collected pairs' targets are
+        lab = np.empty((len(d), 4))
+        for k, i in enumerate(d):
+            order, axis = self.symmetry[i]
+            lab[k] = symmetric_relative_labels(p[k : k + 1], q[k : k + 1], axis, order)[0]
+        return d, li, gi, lab

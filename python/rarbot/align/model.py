@@ -28,6 +28,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from rarbot.align.backbones import Backbone
+from rarbot.align.dataset import TABLE_TOLERANCE_M
 
 
 def _check_inputs(rgb: torch.Tensor, depth: torch.Tensor, h: int, w: int, what: str) -> None:
@@ -70,8 +71,19 @@ def mlp(in_dim: int, hidden: list[int], out_dim: int, dropout: float) -> nn.Sequ
 class FrozenImageEncoder(nn.Module):
     """One RGB-D image -> [feature map pooled PxP | depth pooled SxS], flattened. Frozen."""
 
-    def __init__(self, backbone: Backbone, feature_pool: int, depth_size: int, image_size: int):
+    def __init__(
+        self,
+        backbone: Backbone,
+        feature_pool: int,
+        depth_size: int,
+        image_size: int,
+        mask_table: bool = False,
+        table_quantile: float = 0.8,
+    ):
         super().__init__()
+        self.mask_table = mask_table
+        self.table_quantile = table_quantile
+        self.table_tolerance = TABLE_TOLERANCE_M
         self.trunk = backbone.trunk
         self.register_buffer("mean", torch.tensor(backbone.mean).view(1, 3, 1, 1) * 255.0)
         self.register_buffer("std", torch.tensor(backbone.std).view(1, 3, 1, 1) * 255.0)
@@ -85,6 +97,13 @@ class FrozenImageEncoder(nn.Module):
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
         x = (rgb.permute(0, 3, 1, 2).float() - self.mean) / self.std
+        if self.mask_table:
+            # a downward camera sees the table as a plane at one depth, the largest share of
+            # the view; it and whatever is deeper (the floor) become the mean colour (0 here)
+            flat = depth.flatten(1)
+            k = max(1, min(flat.shape[1], int(self.table_quantile * flat.shape[1])))
+            table = flat.kthvalue(k, dim=1).values.view(-1, 1, 1, 1)
+            x = x * (depth.unsqueeze(1) < table - self.table_tolerance).to(x.dtype)
         f = F.adaptive_avg_pool2d(self.trunk(x), self.feature_pool).flatten(1)
         d = F.adaptive_avg_pool2d(depth.unsqueeze(1), self.depth_size).flatten(1)
         return torch.cat([f, d], dim=1)
@@ -268,7 +287,9 @@ def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
             "weights_random": False,
         }
     bb = build_backbone(m.backbone, m.weights, seed, skip_weights=skip_weights)
-    enc = FrozenImageEncoder(bb, m.feature_pool, m.depth_size, cfg.image_size)
+    enc = FrozenImageEncoder(
+        bb, m.feature_pool, m.depth_size, cfg.image_size, m.mask_table, m.table_quantile
+    )
     torch.manual_seed(seed + 1)
     head = AlignHead(enc.dim, list(m.hidden), m.dropout)
     net = FrozenAlignmentNetwork(enc, head)

@@ -17,12 +17,14 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from rarbot.align import dataset as D
-from rarbot.align.augment import augment_batch
+from rarbot.align.augment import augment_batch, random_turns, turn_images
 from rarbot.align.checkpoint import CHECKPOINT_NAME, save_checkpoint
 from rarbot.align.config import AlignConfig
 from rarbot.align.features_cache import cache_key, demo_features
+from rarbot.align.frames import poses_from_labels, turn_about_camera
 from rarbot.align.goal_swap import GoalSwapSampler
 from rarbot.align.model import build_network
+from rarbot.align.symmetry import symmetric_relative_labels
 
 METRICS_NAME = "metrics.json"
 CURVE_NAME = "learning_curve.png"
@@ -153,6 +155,7 @@ def train_alignment(
             cfg.model.feature_pool,
             cfg.model.depth_size,
             cfg.image_size,
+            cfg.model.table_quantile if cfg.model.mask_table else None,
         )
         cache_dir = out / "features_cache" if cfg.train.cache_features else None
         feats = demo_features(
@@ -234,8 +237,31 @@ def train_alignment(
         )
         t_live = torch.tensor(tg0 - live_z, dtype=torch.float32)
         t_goal = torch.tensor(tg0 - goal_z, dtype=torch.float32)
+        if cfg.augment.enabled and cfg.augment.camera_turn > 0:
+            lab = lab.copy()
+            rl, dl = camera_turns(demo_i, live_j, goal_j, lab, rl, dl, t_live)
         target = torch.tensor(stats.encode(lab), dtype=torch.float32)
         return (rl, dl, rg, dg), target, lab, t_live, t_goal
+
+    def camera_turns(demo_i, live_j, goal_j, lab, rl, dl, t_live):
+        """Turns a random share of the live images about the optical axis (augment.camera_turn)
+        and relabels those rows in place in lab for the pose the turn implies."""
+        alpha = random_turns(len(demo_i), cfg.augment.camera_turn, gen).numpy().astype(np.float64)
+        rows = [k for k in np.nonzero(alpha)[0] if demos[demo_i[k]].camera_xy is not None]
+        if not rows:
+            return rl, dl
+        for k in rows:
+            d = demos[demo_i[k]]
+            p = turn_about_camera(
+                poses_from_labels(d.labels[live_j[k]][None]), alpha[k : k + 1], d.camera_xy
+            )
+            q = np.zeros((1, 4)) if goal_j[k] < 0 else poses_from_labels(d.labels[goal_j[k]][None])
+            lab[k] = symmetric_relative_labels(p, q, d.axis_in_b, d.symmetry)[0]
+        idx_t = torch.as_tensor(rows)
+        r2, d2 = turn_images(rl[idx_t], dl[idx_t], torch.from_numpy(alpha[rows]), t_live[idx_t])
+        rl, dl = rl.clone(), dl.clone()
+        rl[idx_t], dl[idx_t] = r2, d2
+        return rl, dl
 
     def loss_weights(lab: np.ndarray) -> torch.Tensor | None:
         s = cfg.train.small_weight_scale_m

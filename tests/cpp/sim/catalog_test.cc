@@ -4,10 +4,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <fstream>
+#include <map>
+#include <numbers>
 #include <set>
 
+#include "rarbot/sim/demonstrator.h"
+#include "rarbot/sim/renderer.h"
 #include "rarbot/sim/world.h"
 #include "test_support.h"
 
@@ -101,6 +108,73 @@ TEST(Catalog, EveryObjectCompilesAndRestsStably) {
   }
 }
 
+// Fraction of object pixels whose depth differs by more than 1 cm between the wrist views from
+// b^W and from b^W turned by `angle` about the object's vertical axis.
+double DepthChangeUnderTurn(const ObjectSpec& o, double angle) {
+  WorldConfig cfg;
+  cfg.settle_time = 0.02;  // geometry only
+  World w(o, cfg);
+  w.Reset(9);
+  Renderer r(w);
+  const Pose4 obj = w.ObjectPose4();
+  const Pose4 b_obj = DisplacementInEndEffector(obj, BottleneckInWorld(w));
+  const double c = std::cos(angle), s = std::sin(angle);
+  const Pose4 turned = ApplyDisplacement(
+      obj, {c * b_obj.x - s * b_obj.y, s * b_obj.x + c * b_obj.y, b_obj.z, b_obj.theta + angle});
+  w.TeleportGripper(EndEffectorToSE3(BottleneckInWorld(w)));
+  const RgbdImage a = r.RenderWrist(w);
+  w.TeleportGripper(EndEffectorToSE3(turned));
+  const RgbdImage b = r.RenderWrist(w);
+  // The camera looks straight down from the same height in both views: pixels at the table's
+  // depth or deeper (the table, the floor beyond its edge) are not the object.
+  const float table_depth = static_cast<float>(w.CameraPose("wrist").translation().z()) - 0.005f;
+  // A pixel counts when it and its four neighbours all changed: the thin lines along which a
+  // 20-gon's walls move under a turn do not count, a handle's area does.
+  const int h = a.height, wd = a.width;
+  auto changed = [&](int y, int x) {
+    const size_t i = static_cast<size_t>(y) * wd + x;
+    return std::min(a.depth[i], b.depth[i]) < table_depth &&
+           std::abs(a.depth[i] - b.depth[i]) > 0.01f;
+  };
+  size_t n = 0;
+  for (int y = 1; y + 1 < h; ++y)
+    for (int x = 1; x + 1 < wd; ++x)
+      n += changed(y, x) && changed(y - 1, x) && changed(y + 1, x) && changed(y, x - 1) &&
+           changed(y, x + 1);
+  return static_cast<double>(n) / (static_cast<double>(h) * wd);
+}
+
+TEST(Catalog, DeclaredSymmetryIsWhatTheWristCameraSees) {
+  // Every object of a class declares its class's symmetry, and the declaration holds in the
+  // images alignment trains on: turning the bottleneck by a symmetry angle leaves the depth
+  // view unchanged (up to the wall polygons), while a half turn visibly changes the view of
+  // an object declared without symmetry (its handle, spout or lever moves).
+  const Catalog c = Catalog::Procedural(0);
+  std::map<std::string, int> declared;
+  for (const auto& o : c.objects()) {
+    auto [it, fresh] = declared.emplace(o.object_class, o.rotational_symmetry);
+    EXPECT_EQ(it->second, o.rotational_symmetry) << o.name;
+  }
+  EXPECT_EQ(declared.at("can"), 0);
+  EXPECT_EQ(declared.at("box"), 2);
+  EXPECT_EQ(declared.at("mug"), 1);
+  constexpr double kPi = std::numbers::pi;
+  for (const auto& o : c.objects()) {
+    const int n = o.rotational_symmetry;
+    if (n == 1) {
+      const double half = DepthChangeUnderTurn(o, kPi);
+      std::printf("  %-19s none       half turn changes %.4f of the pixels\n", o.name.c_str(), half);
+      EXPECT_GT(half, 0.004) << o.name << " looks symmetric: declare its rotational_symmetry";
+    } else {
+      const double angle = n == 0 ? 1.1 : 2 * kPi / n;  // 1.1 rad: no wall polygon's symmetry
+      const double same = DepthChangeUnderTurn(o, angle);
+      std::printf("  %-19s order %d    turn by %.2f rad changes %.4f\n", o.name.c_str(), n, angle,
+                  same);
+      EXPECT_LT(same, 0.0025) << o.name << " is not symmetric under a turn of " << angle;
+    }
+  }
+}
+
 TEST(Catalog, LoadsUserObjects) {
   rarbot::testing::TempDir dir;
   {
@@ -133,6 +207,7 @@ TEST(Catalog, LoadsUserObjects) {
   }
   const ObjectSpec s = LoadUserObject(dir.path() / "cube.json");
   EXPECT_EQ(s.name, "my_cube");
+  EXPECT_EQ(s.rotational_symmetry, 1);  // the default: no symmetry assumed
   EXPECT_DOUBLE_EQ(s.params.at("lift_height"), 0.10);
   World w(s);
   w.Reset(1);
@@ -143,9 +218,10 @@ TEST(Catalog, LoadsUserObjects) {
     std::ofstream f(dir.path() / "frag.xml");
     f << R"(<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/>)";
     std::ofstream g(dir.path() / "frag.json");
-    g << R"({"name": "my_can", "class": "can", "task": "grasp", "bottleneck": [0, 0, 0.26, 0], "mjcf": "frag.xml"})";
+    g << R"({"name": "my_can", "class": "can", "task": "grasp", "bottleneck": [0, 0, 0.26, 0], "mjcf": "frag.xml", "rotational_symmetry": 0})";
   }
   const ObjectSpec f = LoadUserObject(dir.path() / "frag.json");
+  EXPECT_EQ(f.rotational_symmetry, 0);
   EXPECT_NE(f.mjcf_body.find("name=\"object_body\""), std::string::npos) << f.mjcf_body;
   World w2(f);
   w2.Reset(2);
@@ -176,6 +252,12 @@ TEST(Catalog, LoadsUserObjects) {
   expect_error(
       R"({"name": "x", "class": "box", "task": "pour", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})",
       "rim_z");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl", "rotational_symmetry": "round"})",
+      "rotational_symmetry");
+  expect_error(
+      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl", "rotational_symmetry": -1})",
+      "rotational_symmetry");
   expect_error("{not json", "invalid JSON");
 }
 

@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
 #include "test_support.h"
 
 namespace rarbot::sim {
@@ -91,6 +95,13 @@ TEST(Collection, CollectsLabelledObservationsAndWritesTheBuffer) {
   const Demonstration loaded = MemoryBuffer::Open(dir.path() / "buf").Load(name);
   EXPECT_EQ(loaded.object_id, "can_train_0");
   EXPECT_EQ(loaded.obs_rgb, d.obs_rgb);
+  // What alignment training needs to label a symmetric object's observations.
+  const auto attrs = nlohmann::json::parse(loaded.attributes_json);
+  EXPECT_EQ(attrs.at("rotational_symmetry").get<int>(), 0);  // a can
+  EXPECT_EQ(attrs.at("placement").size(), 3u);
+  const auto cam = attrs.at("wrist_camera_in_yaw_frame").get<std::vector<double>>();
+  ASSERT_EQ(cam.size(), 3u);
+  EXPECT_NEAR(std::hypot(cam[0], cam[1]), 0.07, 1e-9);  // WorldConfig::wrist_camera_offset
   EXPECT_EQ(loaded.num_steps(), d.num_steps());
 }
 

@@ -11,6 +11,9 @@
 
 namespace rarbot::sim {
 
+// Highest n-fold symmetry an object spec may declare (beyond it, declare 0: continuous).
+inline constexpr int kMaxRotationalSymmetry = 24;
+
 struct ObjectSpec {
   std::string name;          // unique id, e.g. "mug_03"
   std::string object_class;  // e.g. "mug"
@@ -41,6 +44,15 @@ struct ObjectSpec {
 
   // b^O: the bottleneck pose of the end-effector in the object frame (object visible from it).
   Pose4 bottleneck_in_object;
+
+  // Order n of the object's rotational symmetry about its z axis, as the wrist camera sees it
+  // and as the task allows: 1 none (a mug's handle), n >= 2 n-fold (2: a box, a toaster
+  // without its lever...), 0 continuous (a can, a bowl). b^O turned by 2 pi k / n (any angle
+  // for 0) about the object's axis is then an equally good bottleneck: its image is the same,
+  // and the demonstration replayed from it does the task. Alignment training labels each
+  // observation with the nearest such bottleneck (otherwise one image has many labels), and
+  // alignment error is measured to it. Recorded in every demonstration's attributes.
+  int rotational_symmetry = 1;
 
   // Task parameters (e.g. "lift_height", "slot_depth", "neck_radius") and their values.
   std::map<std::string, double> params;

@@ -1,0 +1,48 @@
+"""4-DoF pose algebra of the alignment data, vectorised over rows (numpy twins of
+cpp/include/rarbot/geometry.h; no torch, no _core, so datasets load without either).
+
+A label d^E_i = d^E(p_i -> b) is b in the yaw frame of p_i; poses "in the frame of b" put b at 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Wraps angles to [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def poses_from_labels(labels: np.ndarray) -> np.ndarray:
+    """d^E_i [N,4] -> p_i [N,4] in the frame of b (b = 0): theta = -d_theta, xyz = -R(theta) d_xyz."""
+    th = -labels[:, 3]
+    c, s = np.cos(th), np.sin(th)
+    x = -(c * labels[:, 0] - s * labels[:, 1])
+    y = -(s * labels[:, 0] + c * labels[:, 1])
+    return np.column_stack([x, y, -labels[:, 2], th])
+
+
+def relative_labels(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """d^E(p -> q) row-wise (evaluate.displacement_in_ee, vectorised)."""
+    c, s = np.cos(p[:, 3]), np.sin(p[:, 3])
+    dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
+    return np.column_stack(
+        [c * dx + s * dy, -s * dx + c * dy, q[:, 2] - p[:, 2], wrap_angle(q[:, 3] - p[:, 3])]
+    )
+
+
+def turn_about_camera(p: np.ndarray, alpha: np.ndarray, camera_xy: np.ndarray) -> np.ndarray:
+    """Poses p [N,4] turned by alpha [N] about the optical axis of a downward-looking camera at
+    camera_xy ([2] or [N,2], in the end-effector's yaw frame): the camera stays where it is,
+    the end-effector swings around it."""
+    p = np.asarray(p, float)
+    cam = np.broadcast_to(np.asarray(camera_xy, float), (len(p), 2))
+
+    def rotate(th, v):
+        c, s = np.cos(th), np.sin(th)
+        return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]])
+
+    th = p[:, 3] + alpha
+    xy = p[:, :2] + rotate(p[:, 3], cam) - rotate(th, cam)
+    return np.column_stack([xy, p[:, 2], wrap_angle(th)])
