@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -163,7 +163,8 @@ TEST(Catalog, DeclaredSymmetryIsWhatTheWristCameraSees) {
     const int n = o.rotational_symmetry;
     if (n == 1) {
       const double half = DepthChangeUnderTurn(o, kPi);
-      std::printf("  %-19s none       half turn changes %.4f of the pixels\n", o.name.c_str(), half);
+      std::printf("  %-19s none       half turn changes %.4f of the pixels\n", o.name.c_str(),
+                  half);
       EXPECT_GT(half, 0.004) << o.name << " looks symmetric: declare its rotational_symmetry";
     } else {
       const double angle = n == 0 ? 1.1 : 2 * kPi / n;  // 1.1 rad: no wall polygon's symmetry
