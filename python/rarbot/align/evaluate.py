@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 
 from rarbot import constants as C
-from rarbot.align.frames import wrap_angle
+from rarbot.align.frames import relative_labels, wrap_angle
 from rarbot.align.symmetry import symmetric_error
 
 
@@ -27,10 +27,15 @@ class AlignEnv(Protocol):
 
 
 def displacement_in_ee(p: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """d^E (geometry.h): R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b - theta_p)."""
-    c, s = np.cos(p[3]), np.sin(p[3])
-    dx, dy = b[0] - p[0], b[1] - p[1]
-    return np.array([c * dx + s * dy, -s * dx + c * dy, b[2] - p[2], wrap_angle(b[3] - p[3])])
+    """d^E (geometry.h): R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b - theta_p); one pose."""
+    return relative_labels(np.asarray(p, float)[None], np.asarray(b, float)[None])[0]
+
+
+def within_bar(trans_mm: float, rot_deg: float) -> bool:
+    """The success bar: within the stop rule's 5 mm and 2 degrees."""
+    return trans_mm < C.ALIGN_STOP_TRANSLATION_M * 1000 and rot_deg < np.degrees(
+        C.ALIGN_STOP_ROTATION_RAD
+    )
 
 
 def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -115,9 +120,13 @@ def align_closed_loop(
     err = symmetric_error(final, bottleneck, axis, symmetry)
     t = float(np.linalg.norm(err[:3]) * 1000)
     r = float(abs(np.degrees(err[3])))
-    ok = t < C.ALIGN_STOP_TRANSLATION_M * 1000 and r < np.degrees(C.ALIGN_STOP_ROTATION_RAD)
     return TrialResult(
-        it, t, r, ok, float(np.linalg.norm(raw[:3]) * 1000), float(abs(np.degrees(raw[3])))
+        it,
+        t,
+        r,
+        within_bar(t, r),
+        float(np.linalg.norm(raw[:3]) * 1000),
+        float(abs(np.degrees(raw[3]))),
     )
 
 
@@ -129,7 +138,7 @@ def summarise(results: list[TrialResult]) -> dict:
         "trials": len(results),
         "success_rate": float(np.mean([x.success for x in results])),
         # within 5 mm whatever the yaw: rotationally symmetric objects (a plain can) show no yaw
-        "success_translation_rate": float(np.mean(t < 5.0)),
+        "success_translation_rate": float(np.mean(t < C.ALIGN_STOP_TRANSLATION_M * 1000)),
         "trans_mm_median": float(np.median(t)),
         "trans_mm_p95": float(np.percentile(t, 95)),
         "rot_deg_median": float(np.median(r)),
@@ -139,7 +148,7 @@ def summarise(results: list[TrialResult]) -> dict:
         "iterations_max": int(n.max()),
         # the same trials measured to b^W itself (differs for symmetric objects only)
         "raw_success_rate": float(
-            np.mean([x.raw_trans_mm < 5.0 and x.raw_rot_deg < 2.0 for x in results])
+            np.mean([within_bar(x.raw_trans_mm, x.raw_rot_deg) for x in results])
         ),
         "raw_trans_mm_median": float(np.nanmedian([x.raw_trans_mm for x in results])),
     }
@@ -243,14 +252,15 @@ def evaluate_in_sim(
         b_obj = demo_bottleneck_in_object(demo)
         for k in range(trials):
             robot = make_robot(e.object_id, seed + k)
+            obj = np.asarray(robot.world.object_pose().to_numpy(), dtype=np.float64)
             if b_obj is None:
                 b = np.asarray(bottleneck_world_pose(robot.world).to_numpy(), dtype=np.float64)
             else:
-                b = apply_displacement(np.asarray(robot.world.object_pose().to_numpy()), b_obj)
+                b = apply_displacement(obj, b_obj)
             env = SimAlignEnv(robot)
             # the simulated object itself says which bottlenecks are equivalent (its spec), so
             # buffers collected before demonstrations recorded the symmetry are measured alike
-            axis = np.asarray(robot.world.object_pose().to_numpy())[:2]
+            axis = obj[:2]
             order = robot.world.object.rotational_symmetry
             res = align_closed_loop(
                 predict,

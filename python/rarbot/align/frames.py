@@ -24,7 +24,7 @@ def poses_from_labels(labels: np.ndarray) -> np.ndarray:
 
 
 def relative_labels(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """d^E(p -> q) row-wise (evaluate.displacement_in_ee, vectorised)."""
+    """d^E(p -> q) row-wise (d^E of geometry.h; evaluate.displacement_in_ee is its one-pose form)."""
     c, s = np.cos(p[:, 3]), np.sin(p[:, 3])
     dx, dy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
     return np.column_stack(

@@ -78,8 +78,7 @@ def symmetric_labels(labels: np.ndarray, axis_in_b: np.ndarray, order: int) -> n
     if order == NONE or len(labels) == 0:
         return labels.copy()
     p = poses_from_labels(labels)
-    b = nearest_equivalent(p, np.zeros(4), axis_in_b, order)
-    return relative_labels(p, b)
+    return symmetric_relative_labels(p, np.zeros_like(p), axis_in_b, order)
 
 
 def symmetric_relative_labels(
@@ -108,18 +107,15 @@ def demo_symmetry(demo, where: str) -> tuple[int, np.ndarray | None]:
             f"{where}: attribute '{C.ATTRS_PLACEMENT}': expected [x, y, yaw] of the object "
             f"(where its symmetry axis is, as rotational_symmetry is {order}), got {placement!r}"
         )
-    b = np.asarray(demo.bottleneck_pose, float)
-    c, s = np.cos(b[3]), np.sin(b[3])
-    dx, dy = float(placement[0]) - b[0], float(placement[1]) - b[1]
-    return order, np.array([c * dx + s * dy, -s * dx + c * dy])
+    b = np.asarray(demo.bottleneck_pose, float)[None]
+    origin = np.array([[float(placement[0]), float(placement[1]), 0.0, 0.0]])
+    return order, relative_labels(b, origin)[0, :2]
 
 
 def symmetric_error(
     final: np.ndarray, bottleneck: np.ndarray, axis_world: np.ndarray | None, order: int
 ) -> np.ndarray:
     """d^E(final -> the equivalent of b^W nearest to it), world poses [4] -> [4]."""
-    if order == NONE or axis_world is None:
-        b = np.asarray(bottleneck, float)[None]
-    else:
-        b = nearest_equivalent(final, bottleneck, axis_world, order)
-    return relative_labels(np.atleast_2d(np.asarray(final, float)), b)[0]
+    p = np.atleast_2d(np.asarray(final, float))
+    q = np.atleast_2d(np.asarray(bottleneck, float))
+    return symmetric_relative_labels(p, q, axis_world, NONE if axis_world is None else order)[0]
