@@ -191,6 +191,15 @@ void BindSim(py::module_& m) {
       .def_readwrite("shadows", &WorldConfig::shadows)
       .def_readwrite("offsamples", &WorldConfig::offsamples)
       .def_readwrite("shadow_size", &WorldConfig::shadow_size);
+  m.def(
+      "wrist_camera_position",
+      [](const Pose4& ee, const WorldConfig& config) {
+        return Eigen::Vector3d(sim::WristCameraPosition(ee, config));
+      },
+      py::arg("ee"), py::arg("config") = WorldConfig{},
+      "World position [3] of the wrist camera with the end-effector at `ee` (its offset in E "
+      "taken through the pose; wrist_camera_position(Pose4(0, 0, 0, 0)) is the camera in the "
+      "end-effector's yaw frame).");
 
   py::class_<sim::ObjectPlacement>(m, "ObjectPlacement",
                                    "Object frame on the table: (x, y) and yaw theta.")

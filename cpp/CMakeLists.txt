@@ -4,7 +4,7 @@
 include(RarbotComponent)
 
 rarbot_component(geometry DEPS Eigen3::Eigen)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of buffer files and model artefacts (libssl-dev)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of buffer files (buffer) and model artefacts (models); libssl-dev
 rarbot_component(buffer DEPS rarbot_geometry rarbot::hdf5 nlohmann_json::nlohmann_json OpenSSL::Crypto)
 rarbot_component(robot DEPS rarbot_geometry)
 if(RARBOT_WITH_SIM)
@@ -13,7 +13,6 @@ if(RARBOT_WITH_SIM)
   rarbot_component(sim DEPS rarbot_robot rarbot_buffer mujoco::mujoco OpenGL::OpenGL
                         rarbot::opencv ${CMAKE_DL_LIBS})
 endif()
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of model artefacts (libssl-dev)
 rarbot_component(models DEPS rarbot_geometry rarbot::torch nlohmann_json::nlohmann_json OpenSSL::Crypto)
 # The runtime's core (index, servo loop, safety, records) needs only geometry; its adapters to the
 # TorchScript models and the memory buffer compile when those components exist (RARBOT_HAS_*).

@@ -359,6 +359,8 @@ class WorldConfig:
     shadow_size: int
     def __init__(self) -> None: ...
 
+def wrist_camera_position(ee: Pose4, config: WorldConfig = ...) -> npt.NDArray[np.float64]: ...
+
 class ObjectPlacement:
     x: float
     y: float

@@ -49,8 +49,7 @@ def mug_views():
     world = _core.World(_core.Catalog.procedural(0).get("mug_train_0"), cfg)
     world.reset(3)
     renderer = _core.Renderer(world)
-    T = np.asarray(end_effector_to_se3(Pose4(0, 0, 0, 0)))
-    camera_xy = (T[:3, :3] @ np.asarray(cfg.wrist_camera_offset) + T[:3, 3])[:2]
+    camera_xy = np.asarray(_core.wrist_camera_position(Pose4(0, 0, 0, 0), cfg))[:2]
     b = np.asarray(bottleneck_world_pose(world).to_numpy())
     p = b + np.array([0.01, -0.015, 0.03, 0.2])
 
@@ -116,9 +115,13 @@ def test_bad_camera_attribute_and_config_are_named():
         AlignConfig.from_dict({"augment": {"camera_turn": 2}})
 
 
-def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path):
-    """Camera turns and symmetric targets through train_alignment (tiny synthetic buffer whose
-    demonstrations carry the attributes the simulator's collection writes)."""
+@pytest.mark.parametrize(
+    "more", [{}, {"lateral_scale": 1.0, "recolour": 0.5}], ids=["turns", "turns+stretch+recolour"]
+)
+def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more):
+    """Camera turns (and lateral stretches, recolouring) with symmetric targets through
+    train_alignment (tiny synthetic buffer whose demonstrations carry the attributes the
+    simulator's collection writes)."""
     from rarbot import constants as C
     from rarbot.align.config import AlignConfig
     from rarbot.align.synthetic import synthetic_demonstration
@@ -145,6 +148,7 @@ def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path):
                 "camera_turn": 1.0,
                 "background_swap": 0.5,
                 "max_shift_px": 0,
+                **more,
             },
             "data": {"goal_swap_fraction": 0.3, "goal_swap_radius_m": 0.2},
             "model": {

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from rarbot.align.backbones import build_backbone, map_lukemelas_to_timm
+from rarbot.align.backbones import build_backbone
 from rarbot.align.config import AlignConfig
 from rarbot.align.export import example_inputs, script_network
 from rarbot.align.model import build_network
+from rarbot.weights.efficientnet_lite0 import map_lukemelas_to_timm
 
 SIZE = 32
 ERR = (RuntimeError, torch.jit.Error)  # TorchScript raises torch.jit.Error

@@ -9,12 +9,18 @@
 # - camera turn: half the live images turned about the optical axis, relabelled exactly (no
 #   close-up view showed the object far from its bottleneck yaw, so a mug ended with its handle
 #   on the wrong side);
+# - recolour: half the pairs get one random colour map (channel permutation and gains) on the
+#   object pixels of live and goal alike. Each training class has one object, painted one way,
+#   so the network had learned the paint: intra-class success in closed loop 0.23 without,
+#   0.56 with (eval-align, 75 trials); held-out-object open-loop median 39 mm / 16 deg -> 17 mm / 4 deg;
+# - no lateral stretch (augment.lateral_scale, exact, checked against renders): measured with and
+#   without recolour, it gave no gain (intra 0.21 alone, 0.44 with recolour);
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
 #   when the coarse prediction is within 3 cm, where Algorithm 2 decides success (5 mm);
 # - cosine LR over a wall-clock budget: the epochs end by time_budget_s whatever the load, so
-#   40 epochs end first here: 680 s of epochs, 11.5 min for `train-align` in all on 2 cores.
+#   40 epochs end first here: 620-680 s of epochs, 11.5 min for `train-align` in all on 2 cores.
 name: align_compact
 image_size: 128
 model:
@@ -29,6 +35,7 @@ augment:
   enabled: true
   background_swap: 0.5
   camera_turn: 0.5
+  recolour: 0.5
   max_shift_px: 0
 data:
   goal_swap_fraction: 0.3

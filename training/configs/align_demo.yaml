@@ -8,6 +8,10 @@
 # - goal swap: pairs of nearby observations down to 0 mm (collected pairs start at ~12 mm);
 # - no camera turns (see align_compact.yaml): in 12 epochs they cost more than they give
 #   (make-demo protocol success 0.63 / 0.27 / 0.12 with them, 0.98 / 0.49 / 0.18 without);
+# - recolour: half the pairs get one random colour map (channel permutation and gains) on the
+#   object pixels of live and goal alike: each training class has one object, painted one way,
+#   and without it the network learns the paint (protocol success 0.97 / 0.65 / 0.30 with it,
+#   0.98-0.99 / 0.49-0.51 / 0.18-0.20 without; 1.00 / 0.57 / 0.28 with the lateral stretch too);
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
@@ -27,6 +31,7 @@ model:
 augment:
   enabled: true
   background_swap: 0.5
+  recolour: 0.5
   max_shift_px: 0
 data:
   goal_swap_fraction: 0.3

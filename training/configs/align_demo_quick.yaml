@@ -23,6 +23,7 @@ model:
 augment:
   enabled: true
   background_swap: 0.5
+  recolour: 0.5
   max_shift_px: 0
 data:
   goal_swap_fraction: 0.3

@@ -51,8 +51,7 @@ constexpr double kBottleneckAbove = 0.15;  // b^O: end-effector this far above t
 // object's grasp parameters, not from b^O. A held object stays out of view either way (it hangs
 // under the fingers, 7 cm off the camera's axis, a few cm below it).
 Pose4 CameraAbove(double x, double y, double z, double yaw) {
-  const Vec3 v = EndEffectorToSE3({0, 0, 0, yaw}).rotation() * WorldConfig{}.wrist_camera_offset;
-  return {x - v.x(), y - v.y(), z, yaw};
+  return EndEffectorWithCameraAbove(x, y, z, yaw);
 }
 
 struct ClassInfo {

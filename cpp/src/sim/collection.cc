@@ -49,8 +49,7 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
   // information about the way back to b^W; it only adds label noise to alignment and
   // distractors to retrieval. The test protocol's start pose (70 cm above the table centre, which
   // sees the whole table) is inside this region.
-  const Vec3& o = world.config().wrist_camera_offset;
-  const Vec3 cam_b = EndEffectorToSE3(b) * o;
+  const Vec3 cam_b = WristCameraPosition(b, world.config());
   const double tan_half = std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
   std::vector<Pose4> out;
   out.reserve(count);
@@ -63,7 +62,7 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
     } else {
       const double z = rng.Uniform(z_lo, z_hi);
       const double yaw = WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range));
-      const Vec3 off = EndEffectorToSE3({0, 0, 0, yaw}).rotation() * o;  // E -> camera, world
+      const Vec3 off = WristCameraPosition({0, 0, 0, yaw}, world.config());  // E -> camera
       // Camera height above the objects' mid-height (~5 cm): where the view is narrowest.
       const double h = std::max(z + off.z() - th - 0.05, 0.02);
       const double r = h * tan_half * s.far_view_fraction * std::sqrt(rng.Uniform(0, 1));
@@ -169,7 +168,7 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   demo.dt = rec.trajectory.dt;
   // Where the camera is relative to the yaw frame: training turns live images about the optical
   // axis (rarbot.align.augment), which moves the end-effector around the camera.
-  const Vec3 camera = EndEffectorToSE3({0, 0, 0, 0}) * world->config().wrist_camera_offset;
+  const Vec3 camera = WristCameraPosition({0, 0, 0, 0}, world->config());
   nlohmann::json attrs = {
       {std::string(schema::kAttrsPlacement), {placement.x, placement.y, placement.theta}},
       {std::string(schema::kAttrsRotationalSymmetry), object.rotational_symmetry},

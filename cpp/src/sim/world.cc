@@ -12,7 +12,25 @@
 #include <stdexcept>
 
 namespace rarbot::sim {
+
+Vec3 WristCameraPosition(const Pose4& ee, const WorldConfig& config) {
+  return EndEffectorToSE3(ee) * config.wrist_camera_offset;
+}
+
+Pose4 EndEffectorWithCameraAbove(double x, double y, double z, double yaw,
+                                 const WorldConfig& config) {
+  const Vec3 v = WristCameraPosition({0, 0, 0, yaw}, config);
+  return {x - v.x(), y - v.y(), z, yaw};
+}
+
 namespace {
+
+// Start pose: yaw 0, the wrist camera start_height above the table centre.
+Pose4 StartPoseFor(const WorldConfig& c) {
+  Pose4 p = EndEffectorWithCameraAbove(0, 0, 0, 0, c);
+  p.z = c.table_height + c.start_height - WristCameraPosition({0, 0, 0, 0}, c).z();
+  return p;
+}
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -99,10 +117,8 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
   const int offh = std::max(c.wrist_camera.height, c.third_person_camera.height);
   const double half_open = g.max_opening / 2;
   const double pad_half_thick = 0.006;
-  // Start pose: the wrist camera (offset o in E) over the table centre. With the gripper down
-  // at yaw 0, R_WE = diag(1, -1, -1), so the camera is at E + (o_x, -o_y, -o_z).
-  const Vec3& o = c.wrist_camera_offset;
-  const double start_x = -o.x(), start_y = o.y(), start_z = th + c.start_height + o.z();
+  const Pose4 start = StartPoseFor(c);
+  const Vec3& o = c.wrist_camera_offset;  // in E, the gripper body's frame (camera and mount)
   const Vec3 third_pos(0.75, -0.75, th + 0.65);
   const Vec3 third_target(0, 0, th + 0.08);
 
@@ -181,7 +197,7 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
 
   // Mocap target and the free gripper welded to it (same initial pose, so the weld's
   // reference relative pose is the identity).
-  const std::string start_pos = Vec(start_x, start_y, start_z);
+  const std::string start_pos = Vec(start.x, start.y, start.z);
   const std::string down_quat = "0 1 0 0";  // rotation by pi about x: gripper points down
   x << "    <body name=\"gripper_target\" mocap=\"true\" pos=\"" << start_pos << "\" quat=\""
     << down_quat << "\"/>\n"
@@ -523,10 +539,7 @@ double World::FingerSpeed() const {
   return std::max(std::abs(data_->qvel[model_->jnt_dofadr[left_joint_]]),
                   std::abs(data_->qvel[model_->jnt_dofadr[right_joint_]]));
 }
-Pose4 World::StartPose() const {
-  const Vec3& o = config_.wrist_camera_offset;
-  return {-o.x(), o.y(), config_.table_height + config_.start_height + o.z(), 0.0};
-}
+Pose4 World::StartPose() const { return StartPoseFor(config_); }
 
 SE3 World::CameraPose(const std::string& camera) const {
   const int c = CameraId(camera);

@@ -32,11 +32,8 @@ def turn_images(
     rgb: torch.Tensor, depth: torch.Tensor, alpha: torch.Tensor, table: torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """The views after turning the camera by alpha [B] (rad) about its optical axis: rgb
-    [B,H,W,3] (uint8 or float 0..255) and depth [B,H,W] turned about the image centre. The
-    corners that come from outside the old view are filled as table: depth `table` [B] (the
-    table is a plane at constant depth under a downward camera), colour mirrored from inside
-    (background swap may repaint them); NaN table depths leave the filled corners at the
-    nearest pixel's depth."""
+    [B,H,W,3] (uint8 or float 0..255) and depth [B,H,W] turned about the image centre (see
+    _warp for the corners that come from outside the old view)."""
     b, h, w = depth.shape
     a = IMAGE_TURN_PER_CAMERA_TURN * alpha.to(torch.float32)
     c, s = torch.cos(a), torch.sin(a)
@@ -44,6 +41,31 @@ def turn_images(
     # affine_grid maps output to input coordinates (x right, y down, in [-1, 1]); square pixels
     theta[:, 0, 0], theta[:, 0, 1] = c, -s * h / w
     theta[:, 1, 0], theta[:, 1, 1] = s * w / h, c
+    return _warp(rgb, depth, theta, table)
+
+
+def zoom_images(
+    rgb: torch.Tensor, depth: torch.Tensor, scale: torch.Tensor, table: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The views of a world stretched horizontally by scale [B] (frames.stretch_laterally):
+    images magnified by scale about the centre (the principal point), depth values unchanged
+    (a downward camera measures depth vertically); see _warp for what comes from outside."""
+    b = depth.shape[0]
+    theta = torch.zeros(b, 2, 3)
+    inv = 1.0 / scale.to(torch.float32)
+    theta[:, 0, 0], theta[:, 1, 1] = inv, inv
+    return _warp(rgb, depth, theta, table)
+
+
+def _warp(
+    rgb: torch.Tensor, depth: torch.Tensor, theta: torch.Tensor, table: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """rgb and depth resampled through the affine map theta [B,2,3] (output -> input, in
+    affine_grid's coordinates). Pixels from outside the old view are filled as table: depth
+    `table` [B] (the table is a plane at constant depth under a downward camera), colour
+    mirrored from inside (background swap may repaint them); NaN table depths leave them at the
+    nearest pixel's depth."""
+    b, h, w = depth.shape
     grid = F.affine_grid(theta, (b, 1, h, w), align_corners=False)
     x = rgb.permute(0, 3, 1, 2).float()
     out_rgb = F.grid_sample(x, grid, "bilinear", "reflection", align_corners=False)
@@ -59,6 +81,42 @@ def random_turns(n: int, prob: float, gen: torch.Generator) -> torch.Tensor:
     """Angle per image: uniform in [-pi, pi) with probability prob, else 0."""
     turn = torch.rand(n, generator=gen) < prob
     return torch.where(turn, (torch.rand(n, generator=gen) * 2 - 1) * math.pi, torch.zeros(n))
+
+
+def random_scales(n: int, prob: float, max_scale: float, gen: torch.Generator) -> torch.Tensor:
+    """Scale per pair: log-uniform in [1/max_scale, max_scale] with probability prob, else 1."""
+    on = torch.rand(n, generator=gen) < prob
+    k = torch.exp((torch.rand(n, generator=gen) * 2 - 1) * math.log(max_scale))
+    return torch.where(on, k, torch.ones(n))
+
+
+def recolour_objects(
+    rgb_live: torch.Tensor,
+    mask_live: torch.Tensor,
+    rgb_goal: torch.Tensor,
+    mask_goal: torch.Tensor,
+    prob: float,
+    gen: torch.Generator,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """With probability prob per pair, the object pixels (masks [B,H,W], True = object) of live
+    and goal get the same random colour map: a permutation of the RGB channels and a gain per
+    channel in [0.6, 1.4]. Under white light a diffuse surface's colour is its albedo times the
+    shading, channel by channel, so this is another paint on the same shape, seen the same way
+    in both images (a different colour in the two would be a different object)."""
+    b = rgb_live.shape[0]
+    on = torch.rand(b, generator=gen) < prob
+    if not bool(on.any()):
+        return rgb_live, rgb_goal
+    perm = torch.argsort(torch.rand(b, 3, generator=gen), dim=1)
+    gain = 0.6 + 0.8 * torch.rand(b, 1, 1, 3, generator=gen)
+
+    def paint(rgb, mask):
+        x = rgb.float()
+        mapped = (torch.gather(x, 3, perm.view(b, 1, 1, 3).expand_as(x)) * gain).clamp(0, 255)
+        use = (mask & on.view(-1, 1, 1)).unsqueeze(-1)
+        return _like(torch.where(use, mapped, x), rgb)
+
+    return paint(rgb_live, mask_live), paint(rgb_goal, mask_goal)
 
 
 def background_mask(depth: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
@@ -133,12 +191,22 @@ def _like(x: torch.Tensor, ref: torch.Tensor) -> torch.Tensor:
 def augment_batch(inputs, table_live, table_goal, cfg, gen: torch.Generator):
     """(rgb_live, depth_live, rgb_goal, depth_goal) -> augmented copy (labels unchanged).
 
-    Background swap on live and goal independently, colour jitter and depth noise on the live
+    One object recolouring of live and goal together, background swap on live and goal
+    independently, colour jitter and depth noise on the live
     image, and one random shift of live and goal together (a shift of one image alone would move
     the apparent camera by a few millimetres and corrupt the label at the precision that matters).
     """
     a = cfg.augment
     rl, dl, rg, dg = inputs
+    if a.recolour > 0:
+        rl, rg = recolour_objects(
+            rl,
+            ~background_mask(dl, table_live),
+            rg,
+            ~background_mask(dg, table_goal),
+            a.recolour,
+            gen,
+        )
     if a.background_swap > 0:
         rl, dl = background_swap(rl, dl, table_live, a.background_swap, gen)
         rg, dg = background_swap(rg, dg, table_goal, a.background_swap, gen)

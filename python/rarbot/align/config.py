@@ -61,6 +61,20 @@ class AugmentConfig:
     # view when the camera looks straight down): close-ups of the object at any yaw error.
     # Needs the demonstration's wrist_camera_in_yaw_frame attribute (sim collection writes it)
     camera_turn: float = 0.0
+    # probability that a pair (live and goal) shows the world stretched horizontally by a
+    # log-uniform factor in [1/max_lateral_scale, max_lateral_scale]: both images magnified
+    # about their centres, depth unchanged, the label recomputed for the stretched camera
+    # positions (frames.stretch_laterally). Objects of the same height, wider or narrower:
+    # intra-class objects differ in size by up to ~40%. Needs wrist_camera_in_yaw_frame like
+    # camera_turn. Measured on align_compact.yaml: no gain on intra-class objects (0.21 alone,
+    # 0.44 with recolour against 0.56 for recolour alone), so the configs leave it off
+    lateral_scale: float = 0.0
+    max_lateral_scale: float = 1.3
+    # probability that the object pixels of a pair get one random colour map (channel
+    # permutation and gains, augment.recolour_objects) in both images: intra-class objects are
+    # painted differently from the training object of their class, and without it the network
+    # learns the paint (closed-loop intra-class success 0.23 -> 0.56 on align_compact.yaml)
+    recolour: float = 0.0
 
 
 @dataclass
@@ -145,6 +159,15 @@ class AlignConfig:
         if not 0.0 <= self.augment.camera_turn <= 1.0:
             raise ValueError(
                 f"augment.camera_turn: expected a probability in [0, 1], got {self.augment.camera_turn}"
+            )
+        for key in ("lateral_scale", "recolour"):
+            v = getattr(self.augment, key)
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(f"augment.{key}: expected a probability in [0, 1], got {v}")
+        if not 1.0 <= self.augment.max_lateral_scale <= 2.0:
+            raise ValueError(
+                "augment.max_lateral_scale: expected in [1, 2] (images magnified or shrunk at "
+                f"most this much), got {self.augment.max_lateral_scale}"
             )
         if self.train.small_weight_scale_m < 0:
             raise ValueError("train.small_weight_scale_m: expected >= 0")

@@ -37,12 +37,28 @@ def turn_about_camera(p: np.ndarray, alpha: np.ndarray, camera_xy: np.ndarray) -
     camera_xy ([2] or [N,2], in the end-effector's yaw frame): the camera stays where it is,
     the end-effector swings around it."""
     p = np.asarray(p, float)
-    cam = np.broadcast_to(np.asarray(camera_xy, float), (len(p), 2))
-
-    def rotate(th, v):
-        c, s = np.cos(th), np.sin(th)
-        return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]])
-
     th = p[:, 3] + alpha
-    xy = p[:, :2] + rotate(p[:, 3], cam) - rotate(th, cam)
+    turned = np.column_stack([np.zeros((len(p), 3)), th])  # the camera's offset at the new yaw
+    xy = camera_positions(p, camera_xy) - camera_positions(turned, camera_xy)
     return np.column_stack([xy, p[:, 2], wrap_angle(th)])
+
+
+def camera_positions(p: np.ndarray, camera_xy: np.ndarray) -> np.ndarray:
+    """(x, y) [N,2] of a camera at camera_xy (in the end-effector's yaw frame) for poses p [N,4]."""
+    cam = np.broadcast_to(np.asarray(camera_xy, float), (len(p), 2))
+    c, s = np.cos(p[:, 3]), np.sin(p[:, 3])
+    return p[:, :2] + np.column_stack(
+        [c * cam[:, 0] - s * cam[:, 1], s * cam[:, 0] + c * cam[:, 1]]
+    )
+
+
+def stretch_laterally(p: np.ndarray, scale: np.ndarray, camera_xy: np.ndarray) -> np.ndarray:
+    """Poses p [N,4] after the world is stretched horizontally by scale [N] about the vertical
+    axis through the origin, the arm moved so that a downward camera at camera_xy (yaw frame)
+    sees the stretched world from the stretched camera position: heights and yaws are kept,
+    the camera's (x, y) is multiplied by scale and the end-effector follows it."""
+    p = np.asarray(p, float)
+    k = np.broadcast_to(np.asarray(scale, float), (len(p),))[:, None]
+    cam = camera_positions(p, camera_xy)
+    xy = p[:, :2] + (k - 1.0) * cam
+    return np.column_stack([xy, p[:, 2:]])

@@ -17,11 +17,17 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from rarbot.align import dataset as D
-from rarbot.align.augment import augment_batch, random_turns, turn_images
+from rarbot.align.augment import (
+    augment_batch,
+    random_scales,
+    random_turns,
+    turn_images,
+    zoom_images,
+)
 from rarbot.align.checkpoint import CHECKPOINT_NAME, save_checkpoint
 from rarbot.align.config import AlignConfig
 from rarbot.align.features_cache import cache_key, demo_features
-from rarbot.align.frames import poses_from_labels, turn_about_camera
+from rarbot.align.frames import poses_from_labels, stretch_laterally, turn_about_camera
 from rarbot.align.goal_swap import GoalSwapSampler
 from rarbot.align.model import build_network
 from rarbot.align.symmetry import symmetric_relative_labels
@@ -237,31 +243,49 @@ def train_alignment(
         )
         t_live = torch.tensor(tg0 - live_z, dtype=torch.float32)
         t_goal = torch.tensor(tg0 - goal_z, dtype=torch.float32)
-        if cfg.augment.enabled and cfg.augment.camera_turn > 0:
+        a = cfg.augment
+        if a.enabled and (a.camera_turn > 0 or a.lateral_scale > 0):
             lab = lab.copy()
-            rl, dl = camera_turns(demo_i, live_j, goal_j, lab, rl, dl, t_live)
+            rl, dl, rg, dg = camera_moves(
+                demo_i, live_j, goal_j, lab, (rl, dl, rg, dg), t_live, t_goal
+            )
         target = torch.tensor(stats.encode(lab), dtype=torch.float32)
         return (rl, dl, rg, dg), target, lab, t_live, t_goal
 
-    def camera_turns(demo_i, live_j, goal_j, lab, rl, dl, t_live):
-        """Turns a random share of the live images about the optical axis (augment.camera_turn)
-        and relabels those rows in place in lab for the pose the turn implies."""
-        alpha = random_turns(len(demo_i), cfg.augment.camera_turn, gen).numpy().astype(np.float64)
-        rows = [k for k in np.nonzero(alpha)[0] if demos[demo_i[k]].camera_xy is not None]
+    def camera_moves(demo_i, live_j, goal_j, lab, images, t_live, t_goal):
+        """Camera turns (augment.camera_turn: the live image turned about the optical axis) and
+        lateral stretches (augment.lateral_scale: live and goal magnified together) of random
+        rows, relabelled in place in lab for the poses they imply. Both keep the camera looking
+        down, so they commute; rows of demonstrations without wrist_camera_in_yaw_frame are
+        left as they are."""
+        a = cfg.augment
+        n = len(demo_i)
+        alpha = random_turns(n, a.camera_turn, gen).numpy().astype(np.float64)
+        scale = random_scales(n, a.lateral_scale, a.max_lateral_scale, gen).numpy()
+        scale = scale.astype(np.float64)
+        moved = (alpha != 0) | (scale != 1)
+        rows = [k for k in np.nonzero(moved)[0] if demos[demo_i[k]].camera_xy is not None]
         if not rows:
-            return rl, dl
+            return images
         for k in rows:
             d = demos[demo_i[k]]
             p = turn_about_camera(
                 poses_from_labels(d.labels[live_j[k]][None]), alpha[k : k + 1], d.camera_xy
             )
             q = np.zeros((1, 4)) if goal_j[k] < 0 else poses_from_labels(d.labels[goal_j[k]][None])
-            lab[k] = symmetric_relative_labels(p, q, d.axis_in_b, d.symmetry)[0]
+            p, q = (stretch_laterally(x, scale[k : k + 1], d.camera_xy) for x in (p, q))
+            axis = None if d.axis_in_b is None else scale[k] * np.asarray(d.axis_in_b)
+            lab[k] = symmetric_relative_labels(p, q, axis, d.symmetry)[0]
+        rl, dl, rg, dg = (x.clone() for x in images)
         idx_t = torch.as_tensor(rows)
-        r2, d2 = turn_images(rl[idx_t], dl[idx_t], torch.from_numpy(alpha[rows]), t_live[idx_t])
-        rl, dl = rl.clone(), dl.clone()
-        rl[idx_t], dl[idx_t] = r2, d2
-        return rl, dl
+        turned = [k for k in rows if alpha[k] != 0]
+        if turned:
+            i = torch.as_tensor(turned)
+            rl[i], dl[i] = turn_images(rl[i], dl[i], torch.from_numpy(alpha[turned]), t_live[i])
+        k_t = torch.from_numpy(scale[rows]).float()
+        rl[idx_t], dl[idx_t] = zoom_images(rl[idx_t], dl[idx_t], k_t, t_live[idx_t])
+        rg[idx_t], dg[idx_t] = zoom_images(rg[idx_t], dg[idx_t], k_t, t_goal[idx_t])
+        return rl, dl, rg, dg
 
     def loss_weights(lab: np.ndarray) -> torch.Tensor | None:
         s = cfg.train.small_weight_scale_m

@@ -51,6 +51,25 @@ TEST(World, StartPoseIs70cmAboveTheTableGripperDown) {
   EXPECT_NEAR(world.GripperOpening(), world.config().gripper.max_opening, 2e-3);
 }
 
+TEST(World, WristCameraPositionIsWhereTheRenderedCameraIs) {
+  World world(TestBox());
+  world.Reset(1);
+  for (const Pose4 ee :
+       {Pose4{0.05, -0.02, 0.3, 0.0}, Pose4{-0.1, 0.04, 0.25, 2.1}, Pose4{0.02, 0.1, 0.4, -1.2}}) {
+    world.TeleportGripper(EndEffectorToSE3(ee));
+    world.Kinematics();  // the camera frame, as the renderer updates it
+    const Vec3 rendered = world.CameraPose(kWristCamera).translation();
+    EXPECT_LT((WristCameraPosition(ee, world.config()) - rendered).norm(), 1e-6) << ee.theta;
+    const Pose4 above = EndEffectorWithCameraAbove(0.03, -0.04, ee.z, ee.theta, world.config());
+    world.TeleportGripper(EndEffectorToSE3(above));
+    world.Kinematics();
+    const Vec3 cam = world.CameraPose(kWristCamera).translation();
+    EXPECT_NEAR(cam.x(), 0.03, 1e-6);
+    EXPECT_NEAR(cam.y(), -0.04, 1e-6);
+    EXPECT_NEAR(above.theta, ee.theta, 1e-12);
+  }
+}
+
 TEST(World, ResetIsReproducibleAndWithinRanges) {
   World a(TestBox()), b(TestBox());
   const ObjectPlacement pa = a.Reset(42), pb = b.Reset(42);

@@ -96,6 +96,16 @@ struct WorldConfig {
   int shadow_size = 1024;  // shadow map size when shadows are on
 };
 
+// Where the wrist camera is in the world with the end-effector at `ee`: the offset o of
+// `config` taken through E (yaw `ee.theta`, gripper pointing down). The one place the offset's
+// rotation is written; catalog bottlenecks, collection poses, the start pose and the
+// wrist_camera_in_yaw_frame attribute all ask here.
+Vec3 WristCameraPosition(const Pose4& ee, const WorldConfig& config = {});
+
+// The end-effector pose at height z and yaw `yaw` whose wrist camera is straight above (x, y).
+Pose4 EndEffectorWithCameraAbove(double x, double y, double z, double yaw,
+                                 const WorldConfig& config = {});
+
 // A 4-DoF object placement on the table: object frame origin (x, y, table_height), yaw theta.
 struct ObjectPlacement {
   double x = 0, y = 0, theta = 0;
