@@ -92,6 +92,7 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("stop_translation_m", &AlignConfig::stop_translation_m)
       .def_readwrite("stop_rotation_rad", &AlignConfig::stop_rotation_rad)
       .def_readwrite("max_iterations", &AlignConfig::max_iterations)
+      .def_readwrite("rotation_settle_iterations", &AlignConfig::rotation_settle_iterations)
       .def_readwrite("time_limit_s", &AlignConfig::time_limit_s)
       .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration);
 

@@ -107,6 +107,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-iterations", config.align.max_iterations,
                  "alignment iterations before giving up");
   app.add_option("--gain", config.align.gain, "fraction of each predicted displacement executed");
+  app.add_option("--rotation-settle", config.align.rotation_settle_iterations,
+                 "stop after this many iterations in a row within the translation threshold, "
+                 "whatever the predicted rotation (0: both thresholds required)");
   app.add_option("--time-limit", config.align.time_limit_s, "alignment time limit (s)");
   app.add_option("--threads", threads, "LibTorch intra-op threads (0: default)");
   std::string index_kind = "exact";

@@ -219,6 +219,7 @@ class AlignConfig:
     max_step_rad: float
     stop_translation_m: float
     stop_rotation_rad: float
+    rotation_settle_iterations: int
     max_iterations: int
     time_limit_s: float
     retrieve_every_iteration: bool

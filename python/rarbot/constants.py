@@ -80,6 +80,9 @@ ALIGN_GAIN = 0.7  # fraction of each predicted displacement executed (servo_loop
 ALIGN_MAX_STEP_M = 0.05  # per-step clipping of the translation (servo_loop.h)
 ALIGN_MAX_STEP_RAD = 0.35  # per-step clipping of the rotation (servo_loop.h)
 ALIGN_STOP_ROTATION_RAD = 0.0349  # 2 degrees
+# stop after this many iterations in a row within ALIGN_STOP_TRANSLATION_M whatever the
+# rotation (servo_loop.h: a rotation the image cannot show must not block convergence)
+ALIGN_ROTATION_SETTLE_ITERATIONS = 3
 CONTROL_RATE_HZ = 20.0
 
 # ---- model artefacts (models/<name>/manifest.json) ----

@@ -48,6 +48,24 @@ def test_closed_loop_converges_with_a_noisy_oracle_and_fails_with_a_bad_one():
         align_closed_loop(lambda *a: np.full(4, np.nan), env, goal[0], goal[1], b)
 
 
+def test_an_unobservable_rotation_stops_after_the_settle_iterations():
+    """A can's yaw cannot be seen: a network that predicts a constant 2.5 degrees would block
+    the 2 degree stop forever; like the C++ loop, the eval stops after `settle` iterations in a
+    row within 5 mm."""
+    b = np.array([0.5, 0.0, 0.1, 0.2])
+
+    def can(env):
+        return lambda *a: np.r_[displacement_in_ee(env.p, b)[:3], np.radians(2.5)]
+
+    env = SyntheticAlignEnv(b, b + np.r_[0.02, -0.01, 0.01, 0.0], size=16)
+    goal = env._render(np.zeros(4), 16, 0)
+    strict = align_closed_loop(can(env), env, goal[0], goal[1], b, settle=0)
+    assert strict.iterations == 30
+    env = SyntheticAlignEnv(b, b + np.r_[0.02, -0.01, 0.01, 0.0], size=16)
+    settled = align_closed_loop(can(env), env, goal[0], goal[1], b)
+    assert settled.iterations < 30 and settled.trans_mm < 5
+
+
 @pytest.mark.slow
 def test_sim_adapter_converges_with_an_oracle():
     """SimAlignEnv drives the real SimRobot: an oracle predictor (80% of the true d^E) reaches

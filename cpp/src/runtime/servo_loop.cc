@@ -27,6 +27,8 @@ void ValidateAlignConfig(const AlignConfig& c) {
   check(c.stop_translation_m > 0, "stop_translation_m", c.stop_translation_m, "> 0");
   check(c.stop_rotation_rad > 0, "stop_rotation_rad", c.stop_rotation_rad, "> 0");
   check(c.max_iterations >= 1, "max_iterations", c.max_iterations, ">= 1");
+  check(c.rotation_settle_iterations >= 0, "rotation_settle_iterations",
+        c.rotation_settle_iterations, ">= 0");
   check(c.time_limit_s > 0, "time_limit_s", c.time_limit_s, "> 0");
 }
 
@@ -55,6 +57,7 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
   if (Status s = ReadRobotClock(robot, start); !s.ok()) return s;
   int demo = -1;
   float similarity = 0.0f;
+  int translated_in_a_row = 0;  // iterations in a row within stop_translation_m
   for (int it = 0; it < config_.max_iterations; ++it) {
     if (InterruptRequested())
       return Status::Fail(Outcome::kInterrupted,
@@ -136,9 +139,12 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
       record.iterations.push_back(ir);
       return s;
     }
-    const bool converged =
-        std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < config_.stop_translation_m &&
-        std::abs(d.theta) < config_.stop_rotation_rad;
+    const bool translated =
+        std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < config_.stop_translation_m;
+    translated_in_a_row = translated ? translated_in_a_row + 1 : 0;
+    const bool settled = config_.rotation_settle_iterations > 0 &&
+                         translated_in_a_row >= config_.rotation_settle_iterations;
+    const bool converged = translated && (std::abs(d.theta) < config_.stop_rotation_rad || settled);
     Pose4 step = ClipStep(
         {config_.gain * d.x, config_.gain * d.y, config_.gain * d.z, config_.gain * d.theta},
         config_.max_step_m, config_.max_step_rad);

@@ -88,6 +88,7 @@ def align_closed_loop(
     max_iterations: int = 30,
     stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
     stop_rad: float = C.ALIGN_STOP_ROTATION_RAD,
+    settle: int = C.ALIGN_ROTATION_SETTLE_ITERATIONS,
     gain: float = C.ALIGN_GAIN,
     max_step_m: float = C.ALIGN_MAX_STEP_M,
     max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
@@ -96,11 +97,13 @@ def align_closed_loop(
 ) -> TrialResult:
     """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
     safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation
-    to max_step_rad; stops once the prediction is within stop_m AND stop_rad (after making
-    that last move), or after max_iterations. The error is measured to the equivalent of the
+    to max_step_rad; stops once the prediction is within stop_m AND stop_rad, or within stop_m
+    for `settle` iterations in a row (0: never), after making that last move; or after
+    max_iterations. The error is measured to the equivalent of the
     bottleneck nearest to the final pose (rarbot.align.symmetry; object axis `axis` (x, y) in
     the world), which is the bottleneck itself when symmetry is 1."""
     it = 0
+    translated_in_a_row = 0
     while it < max_iterations:
         rgb, depth = env.observe()
         d = predict(rgb, depth, goal_rgb, goal_depth)
@@ -113,7 +116,10 @@ def align_closed_loop(
         step[3] = float(np.clip(step[3], -max_step_rad, max_step_rad))
         env.move_to(apply_displacement(env.pose(), step))
         it += 1
-        if np.linalg.norm(d[:3]) < stop_m and abs(d[3]) < stop_rad:
+        translated = bool(np.linalg.norm(d[:3]) < stop_m)
+        translated_in_a_row = translated_in_a_row + 1 if translated else 0
+        settled = settle > 0 and translated_in_a_row >= settle
+        if translated and (abs(d[3]) < stop_rad or settled):
             break
     final = env.pose()
     raw = displacement_in_ee(final, bottleneck)

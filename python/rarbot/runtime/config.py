@@ -14,6 +14,7 @@ class AlignSettings:
     max_step_rad: float = C.ALIGN_MAX_STEP_RAD
     stop_translation_m: float = C.ALIGN_STOP_TRANSLATION_M
     stop_rotation_rad: float = C.ALIGN_STOP_ROTATION_RAD
+    rotation_settle_iterations: int = C.ALIGN_ROTATION_SETTLE_ITERATIONS
     max_iterations: int = 30
     time_limit_s: float = 60.0
     retrieve_every_iteration: bool = True  # Algorithm 2; False retrieves once

@@ -76,6 +76,28 @@ TEST(ServoLoop, MaxIterationsWhenTheRobotDoesNotMoveEnough) {
   EXPECT_EQ(f.record.iterations.size(), 5u);
 }
 
+TEST(ServoLoop, AnUnobservableRotationStopsAfterTheSettleIterations) {
+  Fixture f;
+  f.aligner.unobservable_theta = 0.044;  // 2.5 degrees, over the 2 degree threshold, forever
+  AlignConfig strict;
+  strict.rotation_settle_iterations = 0;
+  ServoLoop blocked(f.encoder, *f.memory.index, f.memory.demos, f.aligner, strict, {});
+  EXPECT_EQ(blocked.Run(f.robot, f.record).outcome, Outcome::kAlignMaxIterations);
+
+  Fixture g;
+  g.aligner.unobservable_theta = 0.044;
+  AlignConfig c;  // the default settles after 3 iterations in a row within 5 mm
+  ASSERT_EQ(c.rotation_settle_iterations, 3);
+  ServoLoop loop(g.encoder, *g.memory.index, g.memory.demos, g.aligner, c, {});
+  ASSERT_EQ(loop.Run(g.robot, g.record).outcome, Outcome::kAligned);
+  EXPECT_LT(Distance(g.robot.pose, g.memory.demos[0].bottleneck_pose), 5e-3);
+  int within = 0;  // iterations whose prediction was within the translation threshold
+  for (const auto& it : g.record.iterations)
+    if (it.predicted.Translation().norm() < c.stop_translation_m) ++within;
+  EXPECT_EQ(within, 3);
+  EXPECT_LT(g.record.iterations.size(), 30u);
+}
+
 TEST(ServoLoop, TimeLimit) {
   Fixture f;
   f.robot.execution_gain = 0.0;  // never gets there
@@ -166,6 +188,10 @@ TEST(ServoLoop, RejectsBadConfig) {
   Fixture f;
   AlignConfig c;
   c.gain = 0;
+  EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}),
+               std::invalid_argument);
+  c = {};
+  c.rotation_settle_iterations = -1;
   EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}),
                std::invalid_argument);
   OneHotEncoder wrong_dim(4);

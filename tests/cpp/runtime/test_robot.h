@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -91,10 +92,13 @@ class AnalyticAligner : public AlignmentPredictor {
  public:
   double scale = 1.0;  // a mis-calibrated network: predicts scale * d
   bool emit_nan = false;
+  // A yaw the image cannot show (a can turned about its axis): the predicted rotation is this
+  // constant, whatever the pose.
+  std::optional<double> unobservable_theta;
   Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) override {
     if (emit_nan) return {std::nan(""), 0, 0, 0};
     Pose4 d = DisplacementInEndEffector(DecodePose(live), DecodePose(goal));
-    return {scale * d.x, scale * d.y, scale * d.z, scale * d.theta};
+    return {scale * d.x, scale * d.y, scale * d.z, unobservable_theta.value_or(scale * d.theta)};
   }
   int ImageHeight() const override { return kSize; }
   int ImageWidth() const override { return kSize; }

@@ -1,6 +1,7 @@
 // The alignment phase of Algorithm 2: observe, retrieve, predict d = f(o_live, o_b), execute a
 // clipped, gain-scaled d through Robot::move_by, until ||d_xyz|| < gamma and |d_theta| under a
-// threshold, or a limit is hit (each ending in a named Outcome).
+// threshold (or ||d_xyz|| < gamma for rotation_settle_iterations in a row), or a limit is hit
+// (each ending in a named Outcome).
 #pragma once
 
 #include <span>
@@ -24,6 +25,13 @@ struct AlignConfig {
   double max_step_rad = 0.35;         // per-step clipping of the rotation
   double stop_translation_m = 5e-3;   // gamma of Algorithm 2
   double stop_rotation_rad = 0.0349;  // 2 degrees
+  // After this many iterations in a row with ||d_xyz|| < stop_translation_m, stop whatever
+  // |d_theta| (0: never; both thresholds required). Each of them turned the arm by gain * d_theta,
+  // so a rotation the image shows has been corrected; one it cannot show (a can turned about its
+  // axis, where the prediction stays at the network's small bias) blocked convergence until
+  // max_iterations: 45 of 350 episodes of a make-demo run, cans among them, with a constant
+  // 2.5 degree prediction.
+  int rotation_settle_iterations = 3;
   int max_iterations = 30;
   double time_limit_s = 60.0;  // on the robot's clock (Robot::now(): simulated time in sim)
   bool retrieve_every_iteration = true;  // Algorithm 2 retrieves every iteration; false: once
