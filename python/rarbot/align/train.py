@@ -276,15 +276,20 @@ def train_alignment(
             p, q = (stretch_laterally(x, scale[k : k + 1], d.camera_xy) for x in (p, q))
             axis = None if d.axis_in_b is None else scale[k] * np.asarray(d.axis_in_b)
             lab[k] = symmetric_relative_labels(p, q, axis, d.symmetry)[0]
-        rl, dl, rg, dg = (x.clone() for x in images)
-        idx_t = torch.as_tensor(rows)
+        rl, dl, rg, dg = images
+        rl, dl = rl.clone(), dl.clone()
         turned = [k for k in rows if alpha[k] != 0]
         if turned:
             i = torch.as_tensor(turned)
             rl[i], dl[i] = turn_images(rl[i], dl[i], torch.from_numpy(alpha[turned]), t_live[i])
-        k_t = torch.from_numpy(scale[rows]).float()
-        rl[idx_t], dl[idx_t] = zoom_images(rl[idx_t], dl[idx_t], k_t, t_live[idx_t])
-        rg[idx_t], dg[idx_t] = zoom_images(rg[idx_t], dg[idx_t], k_t, t_goal[idx_t])
+        # only the stretched rows are resampled (a zoom by 1 is the identity, at a cost)
+        stretched = [k for k in rows if scale[k] != 1]
+        if stretched:
+            i = torch.as_tensor(stretched)
+            k_t = torch.from_numpy(scale[stretched]).float()
+            rg, dg = rg.clone(), dg.clone()
+            rl[i], dl[i] = zoom_images(rl[i], dl[i], k_t, t_live[i])
+            rg[i], dg[i] = zoom_images(rg[i], dg[i], k_t, t_goal[i])
         return rl, dl, rg, dg
 
     def loss_weights(lab: np.ndarray) -> torch.Tensor | None:
