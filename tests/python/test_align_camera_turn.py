@@ -116,10 +116,17 @@ def test_bad_camera_attribute_and_config_are_named():
 
 
 @pytest.mark.parametrize(
-    "more", [{}, {"lateral_scale": 1.0, "recolour": 0.5}], ids=["turns", "turns+stretch+recolour"]
+    "more, model_more",
+    [
+        ({}, {}),
+        ({"lateral_scale": 1.0, "recolour": 0.5}, {}),
+        ({"reverse_pairs": 0.5, "recolour": 0.5}, {"reverse_average": True}),
+        ({"recolour": 0.5}, {"reverse_average": True, "camera_frame": True}),
+    ],
+    ids=["turns", "turns+stretch+recolour", "turns+reversed", "turns+camera-frame"],
 )
-def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more):
-    """Camera turns (and lateral stretches, recolouring) with symmetric targets through
+def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more, model_more):
+    """Camera turns (and lateral stretches, recolouring, reversed pairs) with symmetric targets through
     train_alignment (tiny synthetic buffer whose demonstrations carry the attributes the
     simulator's collection writes)."""
     from rarbot import constants as C
@@ -156,6 +163,7 @@ def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more):
                 "compact_channels": [8],
                 "hidden": [16],
                 "input_size": 16,
+                **model_more,
             },
             "train": {"epochs": 2, "batch_size": 8},
         }
@@ -163,3 +171,10 @@ def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more):
     res = train_alignment(tmp_path / "buf", cfg, tmp_path / "t", progress=False)
     assert len(res.metrics["history"]) == 2
     assert np.isfinite(res.metrics["history"][-1]["train_loss"])
+    if model_more.get("reverse_average"):  # the export runs every pair both ways
+        from rarbot.align.export import load_exported
+
+        module, _ = load_exported(res.out_dir)
+        assert bool(module.reverse_average)
+        if model_more.get("camera_frame"):  # the buffer's camera offset, stored in the module
+            assert np.allclose(module.camera_xy.numpy(), [0.0, -0.07])

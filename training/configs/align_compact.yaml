@@ -15,6 +15,15 @@
 #   0.56 with (eval-align, 75 trials); held-out-object open-loop median 39 mm / 16 deg -> 17 mm / 4 deg;
 # - no lateral stretch (augment.lateral_scale, exact, checked against renders): measured with and
 #   without recolour, it gave no gain (intra 0.21 alone, 0.44 with recolour);
+# - reverse_average: the exported module runs each pair both ways and returns the halfway
+#   transform between f(live, goal) and f(goal, live)^-1. That is exactly antisymmetric, so the
+#   bias a network has for two views of one pose cancels. Closed loop (eval-align), the same
+#   weights without and with it: 0.57 / 0.56 -> 0.77 / 0.67 (training / intra-class objects).
+#   Measured with it, no gain: background swap on 0.9 of the images instead of 0.5 (0.80 / 0.67);
+#   with that, reversed training pairs too (augment.reverse_pairs 0.5: 0.67 / 0.71), and those
+#   with 128 px input (0.57 / 0.57 in 23 epochs); camera-frame targets (model.camera_frame:
+#   0.67 / 0.60). Deployed with another object's bottleneck image as goal (make demo), the
+#   reversal measured worse on intra-class objects (see align_demo.yaml, which leaves it off);
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used
@@ -31,6 +40,7 @@ model:
   dropout: 0.1
   fine_radius_m: 0.05
   fine_switch_m: 0.03
+  reverse_average: true
 augment:
   enabled: true
   background_swap: 0.5

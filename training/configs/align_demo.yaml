@@ -12,6 +12,11 @@
 #   object pixels of live and goal alike: each training class has one object, painted one way,
 #   and without it the network learns the paint (protocol success 0.97 / 0.65 / 0.30 with it,
 #   0.98-0.99 / 0.49-0.51 / 0.18-0.20 without; 1.00 / 0.57 / 0.28 with the lateral stretch too);
+# - no reverse_average (align_compact.yaml has it): deployed, the goal image is the retrieved
+#   training object's, and run reversed the unseen live object lands in the goal slot, where
+#   training never put one. The same network without and with it, two protocol seeds:
+#   0.99 / 0.69 / 0.32 -> 0.97 / 0.60 / 0.34 and 1.00 / 0.67 / 0.35 -> 0.99 / 0.61 / 0.34 (the
+#   screw-bottle's unscrew 6-7/10 -> 1-2/10), though eval-align (own bottleneck image) gains;
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used

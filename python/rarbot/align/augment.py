@@ -22,6 +22,7 @@ import torch
 import torch.nn.functional as F
 
 from rarbot.align.dataset import TABLE_TOLERANCE_M
+from rarbot.align.frames import poses_from_labels
 
 # The image turns the opposite way to the camera's yaw: a downward-looking camera sees the world
 # mirrored relative to the view from above (checked against renders: test_align_camera_turn.py).
@@ -117,6 +118,25 @@ def recolour_objects(
         return _like(torch.where(use, mapped, x), rgb)
 
     return paint(rgb_live, mask_live), paint(rgb_goal, mask_goal)
+
+
+def reverse_pairs(images, labels, table_live, table_goal, prob: float, gen: torch.Generator):
+    """Rows of a batch, each with probability prob, given the other way round: the goal image as
+    live and the live image as goal, labelled with the inverse displacement (the live pose seen
+    from the goal's, frames.poses_from_labels), table depths swapped with them. images: (rgb_live,
+    depth_live, rgb_goal, depth_goal); labels [B,4] numpy (not modified). Returns the seven."""
+    rl, dl, rg, dg = images
+    flip = torch.rand(len(labels), generator=gen) < prob
+    if not bool(flip.any()):
+        return rl, dl, rg, dg, labels, table_live, table_goal
+    f4, f3 = flip.view(-1, 1, 1, 1), flip.view(-1, 1, 1)
+    rl, rg = torch.where(f4, rg, rl), torch.where(f4, rl, rg)
+    dl, dg = torch.where(f3, dg, dl), torch.where(f3, dl, dg)
+    tl, tg = torch.where(flip, table_goal, table_live), torch.where(flip, table_live, table_goal)
+    labels = labels.copy()
+    rows = flip.numpy()
+    labels[rows] = poses_from_labels(labels[rows])
+    return rl, dl, rg, dg, labels, tl, tg
 
 
 def background_mask(depth: torch.Tensor, table: torch.Tensor) -> torch.Tensor:

@@ -12,7 +12,7 @@ from rarbot.align.model import build_network
 
 CHECKPOINT_FORMAT = "rarbot.align.checkpoint"
 CHECKPOINT_NAME = "checkpoint.pt"
-OPTIONAL_BUFFERS = ("fine_mean", "fine_std")
+OPTIONAL_BUFFERS = ("fine_mean", "fine_std", "camera_xy")
 
 
 def save_checkpoint(
@@ -50,7 +50,8 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, AlignConfig, dic
         warnings.simplefilter("ignore")  # weights are restored from the bundle just below
         net, _ = build_network(cfg, skip_weights=True)
     missing, unexpected = net.load_state_dict(bundle["state_dict"], strict=False)
-    # checkpoints from before the coarse + fine option have no fine statistics (unused there)
+    # checkpoints from before the coarse + fine option have no fine statistics, from before
+    # camera_frame no camera offset (unused there)
     missing = [k for k in missing if k not in OPTIONAL_BUFFERS]
     if missing or unexpected:
         raise ValueError(

@@ -44,6 +44,22 @@ class ModelConfig:
     # is below fine_switch_m; None = one head
     fine_radius_m: float | None = None
     fine_switch_m: float = 0.03
+    # the exported module also runs the pair reversed and returns the halfway transform between
+    # f(live, goal) and f(goal, live)^-1 (model.average_with_reversed): a network whose
+    # prediction for two views of one pose is not zero has a bias that this cancels exactly
+    # (closed loop, align_compact.yaml, same weights: 0.57 / 0.56 -> 0.77 / 0.67 on
+    # training / intra-class objects given their own bottleneck images). With another object's
+    # bottleneck image as goal, as in deployment, it measured worse (make-demo intra-class
+    # 0.69 -> 0.60): the unseen object lands in the goal slot, where training never put one.
+    reverse_average: bool = False
+    # compact-cnn and frozen: the heads are trained on the wrist camera's displacement in its own
+    # frame (frames.end_effector_to_camera) and the module returns the end-effector's. With the
+    # camera 7 cm from the end-effector, an uncertain turn is an uncertain end-effector
+    # translation too (a mug's handle: 30 degrees -> 36 mm), but not an uncertain camera one.
+    # Needs the demonstrations' wrist_camera_in_yaw_frame, one offset for all of them.
+    # Measured on align_compact.yaml: symmetric objects more precise, turns less, mugs still
+    # failing (0.67 / 0.60 against 0.77 / 0.67 without), so the configs leave it off.
+    camera_frame: bool = False
 
 
 @dataclass
@@ -75,6 +91,12 @@ class AugmentConfig:
     # painted differently from the training object of their class, and without it the network
     # learns the paint (closed-loop intra-class success 0.23 -> 0.56 on align_compact.yaml)
     recolour: float = 0.0
+    # probability that a training pair is given reversed: the goal image as live, the live one
+    # as goal, labelled with the inverse displacement (frames.poses_from_labels). What
+    # model.reverse_average feeds the network then is a pair of the kind it was trained on.
+    # Measured with background swap 0.9 on align_compact.yaml: no gain (0.67 / 0.71 against
+    # 0.80 / 0.67 without), so the configs leave it off
+    reverse_pairs: float = 0.0
 
 
 @dataclass
@@ -160,7 +182,7 @@ class AlignConfig:
             raise ValueError(
                 f"augment.camera_turn: expected a probability in [0, 1], got {self.augment.camera_turn}"
             )
-        for key in ("lateral_scale", "recolour"):
+        for key in ("lateral_scale", "recolour", "reverse_pairs"):
             v = getattr(self.augment, key)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"augment.{key}: expected a probability in [0, 1], got {v}")

@@ -273,6 +273,26 @@ def make_splits(
     )
 
 
+def common_camera_xy(demos: list[AlignDemo]) -> np.ndarray:
+    """The one wrist-camera offset (x, y) of all demonstrations (model.camera_frame needs it)."""
+    if not demos:
+        raise AlignDataError("no demonstrations: expected at least one")
+    first = demos[0].camera_xy
+    for d in demos:
+        if d.camera_xy is None:
+            raise AlignDataError(
+                f"demonstration {d.name!r}: model.camera_frame needs the attribute "
+                f"'{C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME}'; expected [x, y, z] in metres"
+            )
+        if not np.allclose(d.camera_xy, first, atol=1e-6):
+            raise AlignDataError(
+                f"demonstration {d.name!r}: attribute '{C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME}' "
+                f"(x, y) = {list(d.camera_xy)}; expected the same offset as {demos[0].name!r}, "
+                f"{list(first)} (model.camera_frame: one camera for all)"
+            )
+    return np.asarray(first, float)
+
+
 def gather_labels(demos: list[AlignDemo], rows: np.ndarray) -> np.ndarray:
     """The training targets of the pairs (labels towards the nearest equivalent bottleneck)."""
     return np.stack([demos[i].targets[j] for i, j in rows]) if len(rows) else np.zeros((0, 4))

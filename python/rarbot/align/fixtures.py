@@ -3,7 +3,7 @@ raw inputs and the outputs Python computed for them, eager and TorchScript.
 
     python -m rarbot.align.fixtures OUT_DIR
 
-writes OUT_DIR/{alignment, trained, encoder}/ (model.ts, manifest.json) and, per model,
+writes OUT_DIR/{alignment, reversed, trained, encoder}/ (model.ts, manifest.json) and, per model,
 inputs/outputs as raw little-endian files: <model>_rgb_live.u8, <model>_depth_live.f32, ...,
 <model>_eager.f32, <model>_ts.f32, and a summary OUT_DIR/fixtures.json (shapes, max errors).
 """
@@ -87,6 +87,21 @@ def main(argv: list[str]) -> int:
     net.label_std.copy_(torch.tensor([0.02, 0.03, 0.04, 0.3]))
     net.eval()
     _alignment_case(out, "alignment", net, cfg, info, summary)
+
+    # 1b) the same kind of network run both ways (model.reverse_average) and predicting in the
+    # camera's frame (model.camera_frame), the cos(theta) output raised so that it turns
+    # identical views by well under 90 degrees, as a trained one does
+    rcfg = AlignConfig.from_dict(cfg.to_dict() | {"name": "fixture-reversed"})
+    rcfg.model.reverse_average = True
+    rcfg.model.camera_frame = True
+    rnet, rinfo = build_network(rcfg)
+    rnet.camera_xy.copy_(torch.tensor([0.01, -0.07]))
+    rnet.label_mean.copy_(torch.tensor([0.01, -0.02, 0.03, 0.0]))
+    rnet.label_std.copy_(torch.tensor([0.2, 0.3, 0.4, 1.0]))
+    with torch.no_grad():
+        rnet.head[-1].bias[4] += 3.0
+    rnet.eval()
+    _alignment_case(out, "reversed", rnet, rcfg, rinfo, summary)
 
     # 2) trained for 2 epochs on a tiny synthetic buffer, end to end through train_alignment
     from rarbot.align.synthetic import write_synthetic_buffer

@@ -62,3 +62,16 @@ def stretch_laterally(p: np.ndarray, scale: np.ndarray, camera_xy: np.ndarray) -
     cam = camera_positions(p, camera_xy)
     xy = p[:, :2] + (k - 1.0) * cam
     return np.column_stack([xy, p[:, 2:]])
+
+
+def end_effector_to_camera(d: np.ndarray, camera_xy: np.ndarray) -> np.ndarray:
+    """d^E [N,4] -> the same move seen by a downward camera at camera_xy ([2], yaw frame): the
+    camera's displacement in its own frame, d^C = C^-1 d^E C with C the camera offset. Heights
+    and turns are the same; (x, y) loses the swing (I - R(theta)) c that turning the
+    end-effector gives the camera."""
+    d = np.array(d, dtype=float)
+    c = np.asarray(camera_xy, float)
+    cs, sn = np.cos(d[:, 3]), np.sin(d[:, 3])
+    d[:, 0] -= c[0] - (cs * c[0] - sn * c[1])
+    d[:, 1] -= c[1] - (sn * c[0] + cs * c[1])
+    return d

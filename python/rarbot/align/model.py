@@ -19,6 +19,12 @@ theta: the network predicts (sin theta, cos theta) and the module returns atan2 
 is no discontinuity at +-pi (collected starts can be yawed by more than 90 degrees from b^W);
 x, y, z are normalised with training-set mean and std. The heads have NUM_OUTPUTS = 5 raw outputs
 (x, y, z normalised, sin, cos); forward() returns the 4 physical values.
+
+camera_frame (ModelConfig): the heads predict the wrist camera's displacement in its own frame
+and forward() converts it to the end-effector's (camera_to_end_effector, offset camera_xy).
+
+reverse_average (ModelConfig): forward() runs every pair both ways in one batch and returns
+average_with_reversed of the two, an exactly antisymmetric f (f(goal, live) = f(live, goal)^-1).
 """
 
 from __future__ import annotations
@@ -54,6 +60,57 @@ def decode(y: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tens
     xyz = y[:, :3] * std[:3] + mean[:3]
     theta = torch.atan2(y[:, 3], y[:, 4])
     return torch.cat([xyz, theta.unsqueeze(1)], dim=1)
+
+
+def inverse_displacement(d: torch.Tensor) -> torch.Tensor:
+    """d^E(p -> q) [B,4] -> d^E(q -> p): theta -> -theta, xyz -> -R_z(-theta) xyz (the torch twin
+    of frames.poses_from_labels)."""
+    th = -d[:, 3]
+    c, s = torch.cos(th), torch.sin(th)
+    x = -(c * d[:, 0] - s * d[:, 1])
+    y = -(s * d[:, 0] + c * d[:, 1])
+    return torch.stack([x, y, -d[:, 2], th], dim=1)
+
+
+def compose_displacements(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """a then b [B,4] (b expressed in a's end frame): the 4-DoF transform a * b."""
+    c, s = torch.cos(a[:, 3]), torch.sin(a[:, 3])
+    x = a[:, 0] + c * b[:, 0] - s * b[:, 1]
+    y = a[:, 1] + s * b[:, 0] + c * b[:, 1]
+    th = a[:, 3] + b[:, 3]
+    th = torch.atan2(torch.sin(th), torch.cos(th))
+    return torch.stack([x, y, a[:, 2] + b[:, 2], th], dim=1)
+
+
+def halfway_displacement(m: torch.Tensor) -> torch.Tensor:
+    """The square root h of m [B,4] (h * h = m): half the turn (|angle| <= pi / 2), half the
+    height, and the (x, y) that turned by half the angle and added to itself makes m's."""
+    half = 0.5 * torch.atan2(torch.sin(m[:, 3]), torch.cos(m[:, 3]))
+    c, s = torch.cos(half), torch.sin(half)
+    det = 2.0 + 2.0 * c  # det(I + R(half)) >= 2 for |half| <= pi / 2
+    x = ((1.0 + c) * m[:, 0] + s * m[:, 1]) / det
+    y = (-s * m[:, 0] + (1.0 + c) * m[:, 1]) / det
+    return torch.stack([x, y, 0.5 * m[:, 2], half], dim=1)
+
+
+def camera_to_end_effector(d: torch.Tensor, camera_xy: torch.Tensor) -> torch.Tensor:
+    """The camera's displacement d^C [B,4] (frames.end_effector_to_camera) -> d^E = C d^C C^-1:
+    (x, y) gains (I - R(theta)) c, the swing of the end-effector around its camera."""
+    c, s = torch.cos(d[:, 3]), torch.sin(d[:, 3])
+    x = d[:, 0] + camera_xy[0] - (c * camera_xy[0] - s * camera_xy[1])
+    y = d[:, 1] + camera_xy[1] - (s * camera_xy[0] + c * camera_xy[1])
+    return torch.stack([x, y, d[:, 2], d[:, 3]], dim=1)
+
+
+def average_with_reversed(forward: torch.Tensor, reversed_: torch.Tensor) -> torch.Tensor:
+    """The geometric mean of A = f(live, goal) [B,4] and the inverse of B = f(goal, live) [B,4]:
+    A * sqrt(A^-1 * B^-1), halfway between the two estimates of the same transform. It is exactly
+    antisymmetric (swapping live and goal gives the inverse), so two identical images give
+    exactly zero whatever the network (when it turns them by less than 90 degrees; a plain mean
+    would leave (I - R(-theta)) t / 2)."""
+    a_inv = inverse_displacement(forward)
+    gap = compose_displacements(a_inv, inverse_displacement(reversed_))
+    return compose_displacements(forward, halfway_displacement(gap))
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int, dropout: float) -> nn.Sequential:
@@ -135,6 +192,12 @@ class AlignmentModule(nn.Module):
     def __init__(self, image_size: int):
         super().__init__()
         self.image_size = image_size
+        # ModelConfig.reverse_average: forward() also runs each pair reversed (one batch of 2B)
+        self.reverse_average = False
+        # ModelConfig.camera_frame: the heads predict the camera's displacement, forward()
+        # returns the end-effector's (to_end_effector); camera_xy is set by training
+        self.camera_frame = False
+        self.register_buffer("camera_xy", torch.zeros(2))
         self.register_buffer("label_mean", torch.zeros(4))
         self.register_buffer("label_std", torch.ones(4))
 
@@ -156,9 +219,29 @@ class AlignmentModule(nn.Module):
     ) -> torch.Tensor:
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
-        return self.decode_outputs(
-            self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
+        if not self.reverse_average:
+            return self.to_end_effector(
+                self.decode_outputs(
+                    self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
+                )
+            )
+        b = rgb_live.size(0)
+        both = self.decode_outputs(
+            self.forward_normalised(
+                torch.cat([rgb_live, rgb_goal]),
+                torch.cat([depth_live, depth_goal]),
+                torch.cat([rgb_goal, rgb_live]),
+                torch.cat([depth_goal, depth_live]),
+            )
         )
+        # conjugation by the camera offset commutes with the halfway mean: either frame works
+        return self.to_end_effector(average_with_reversed(both[:b], both[b:]))
+
+    def to_end_effector(self, d: torch.Tensor) -> torch.Tensor:
+        """Decoded predictions [B,4] -> d^E (the identity unless camera_frame)."""
+        if self.camera_frame:
+            return camera_to_end_effector(d, self.camera_xy)
+        return d
 
     def decode_outputs(self, y: torch.Tensor) -> torch.Tensor:
         """Raw outputs of forward_normalised -> d^E [B,4] in metres and radians."""
@@ -266,6 +349,13 @@ class CompactAlignmentNetwork(AlignmentModule):
 
 def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
     """AlignConfig -> (network, info dict with backbone name, weights hash/path, weights_random)."""
+    net, info = _build_network(cfg, seed, skip_weights)
+    net.reverse_average = bool(cfg.model.reverse_average)
+    net.camera_frame = bool(cfg.model.camera_frame)
+    return net, info
+
+
+def _build_network(cfg, seed: int | None, skip_weights: bool):
     from rarbot.align.backbones import build_backbone
 
     m = cfg.model

@@ -21,15 +21,21 @@ from rarbot.align.augment import (
     augment_batch,
     random_scales,
     random_turns,
+    reverse_pairs,
     turn_images,
     zoom_images,
 )
 from rarbot.align.checkpoint import CHECKPOINT_NAME, save_checkpoint
 from rarbot.align.config import AlignConfig
 from rarbot.align.features_cache import cache_key, demo_features
-from rarbot.align.frames import poses_from_labels, stretch_laterally, turn_about_camera
+from rarbot.align.frames import (
+    end_effector_to_camera,
+    poses_from_labels,
+    stretch_laterally,
+    turn_about_camera,
+)
 from rarbot.align.goal_swap import GoalSwapSampler
-from rarbot.align.model import build_network
+from rarbot.align.model import average_with_reversed, build_network
 from rarbot.align.symmetry import symmetric_relative_labels
 
 METRICS_NAME = "metrics.json"
@@ -127,8 +133,20 @@ def train_alignment(
     idx.splits[TRAIN_SAMPLE] = idx[D.SPLIT_TRAIN][
         np.sort(sample_rng.choice(n_tr, size=min(n_tr, 2000), replace=False))
     ]
-    stats = D.LabelStats.fit(D.gather_labels(demos, idx[D.SPLIT_TRAIN]))
+    if cfg.model.camera_frame:  # the heads learn the camera's displacement (ModelConfig)
+        camera = D.common_camera_xy(demos)
+
+        def to_net(lab: np.ndarray) -> np.ndarray:
+            return end_effector_to_camera(lab, camera)
+    else:
+        camera = np.zeros(2)
+
+        def to_net(lab: np.ndarray) -> np.ndarray:
+            return lab
+
+    stats = D.LabelStats.fit(to_net(D.gather_labels(demos, idx[D.SPLIT_TRAIN])))
     net, info = build_network(cfg)
+    net.camera_xy.copy_(torch.tensor(camera, dtype=torch.float32))
     if info["weights_random"]:
         warnings.warn(
             f"training {cfg.name!r} on RANDOM frozen features ({cfg.model.backbone} without weights)",
@@ -147,7 +165,9 @@ def train_alignment(
         w = cfg.train.fine_rotation_weight
         fine_columns = torch.tensor([1.0, 1.0, 1.0, w, w])
     y = {
-        k: torch.tensor(stats.encode(D.gather_labels(demos, v)).reshape(-1, 5), dtype=torch.float32)
+        k: torch.tensor(
+            stats.encode(to_net(D.gather_labels(demos, v))).reshape(-1, 5), dtype=torch.float32
+        )
         for k, v in idx.splits.items()
     }
 
@@ -249,6 +269,12 @@ def train_alignment(
             rl, dl, rg, dg = camera_moves(
                 demo_i, live_j, goal_j, lab, (rl, dl, rg, dg), t_live, t_goal
             )
+        if a.enabled and a.reverse_pairs > 0:
+            # after camera_moves, so that a turned view can be the goal too
+            rl, dl, rg, dg, lab, t_live, t_goal = reverse_pairs(
+                (rl, dl, rg, dg), lab, t_live, t_goal, a.reverse_pairs, gen
+            )
+        lab = to_net(lab)  # relabelled in the end-effector frame above, trained in the net's
         target = torch.tensor(stats.encode(lab), dtype=torch.float32)
         return (rl, dl, rg, dg), target, lab, t_live, t_goal
 
@@ -304,12 +330,15 @@ def train_alignment(
         return net.head(*inputs) if frozen else net.forward_normalised(*inputs)
 
     @torch.no_grad()
-    def predict(split: str) -> np.ndarray:
+    def predict(split: str, reverse: bool = False) -> np.ndarray:
+        """Raw outputs for the pairs of a split (reverse: each pair's goal as live, live as goal)."""
         model.eval()
         n = len(idx[split])
-        outs = [
-            forward(batch_inputs(split, np.arange(s, min(n, s + 256)))) for s in range(0, n, 256)
-        ]
+        outs = []
+        for s in range(0, n, 256):
+            inputs = batch_inputs(split, np.arange(s, min(n, s + 256)))
+            half = len(inputs) // 2
+            outs.append(forward(inputs[half:] + inputs[:half] if reverse else inputs))
         return torch.cat(outs).numpy() if outs else np.zeros((0, 10 if fine else 5), np.float32)
 
     def loss_and_physical(split: str) -> tuple[float | None, dict]:
@@ -319,8 +348,12 @@ def train_alignment(
         out = torch.from_numpy(predict(split))
         loss = float(F.mse_loss(out[:, :5], y[split]))
         with torch.no_grad():
-            pred = net.decode_outputs(out).double().numpy()  # coarse / fine as exported
-        return loss, D.error_summary(pred, D.gather_labels(demos, idx[split]))
+            pred = net.decode_outputs(out)  # coarse / fine as exported
+            if net.reverse_average:
+                back = net.decode_outputs(torch.from_numpy(predict(split, reverse=True)))
+                pred = average_with_reversed(pred, back)
+            pred = net.to_end_effector(pred)
+        return loss, D.error_summary(pred.double().numpy(), D.gather_labels(demos, idx[split]))
 
     def physical(split: str) -> dict:
         return loss_and_physical(split)[1]

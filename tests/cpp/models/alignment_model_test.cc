@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "python_fixtures.h"
+#include "rarbot/geometry.h"
 
 namespace rarbot {
 namespace {
@@ -60,6 +61,26 @@ TEST(AlignmentModel, TrainedExportedModelLoadsAndAgrees) {
   EXPECT_EQ(model.manifest().kind, "alignment");
   EXPECT_EQ(model.manifest().backbone, "compact-cnn");
   EXPECT_FALSE(model.manifest().weights_random);
+}
+
+TEST(AlignmentModel, ReverseAveragedModelAgreesAndIsAntisymmetric) {
+  // model.reverse_average (every pair run both ways) and model.camera_frame (the camera offset
+  // conjugated in), both inside TorchScript
+  ExpectParity("reversed");
+  auto model = AlignmentModel::Load(testing::ModelFixtures() / "reversed");
+  const RgbdImage live = FixtureImage("reversed", "live", 0);
+  const RgbdImage goal = FixtureImage("reversed", "goal", 0);
+  const Pose4 d = model.Predict(live, goal);
+  ASSERT_GT(d.Translation().norm(), 1e-3);  // a displacement worth inverting
+  // f(goal, live) = f(live, goal)^-1: the live pose seen from the goal's
+  const Pose4 back = model.Predict(goal, live);
+  const Pose4 inverse = DisplacementInEndEffector(d, Pose4{});
+  EXPECT_NEAR(back.x, inverse.x, 1e-5);
+  EXPECT_NEAR(back.y, inverse.y, 1e-5);
+  EXPECT_NEAR(back.z, inverse.z, 1e-5);
+  EXPECT_NEAR(back.theta, inverse.theta, 1e-5);
+  // two identical views: exactly no displacement, whatever the weights
+  EXPECT_LT(model.Predict(live, live).ToVector().cwiseAbs().maxCoeff(), 1e-6);
 }
 
 TEST(AlignmentModel, RejectsBadInput) {

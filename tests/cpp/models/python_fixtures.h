@@ -21,8 +21,9 @@ inline std::filesystem::path ModelFixtures() {
     namespace fs = std::filesystem;
     const fs::path src = SourceDir();
     std::uint64_t key = 1469598103934665603ULL;
-    for (const char* f : {"fixtures.py", "model.py", "export.py", "train.py", "dataset.py",
-                          "config.py", "backbones.py", "checkpoint.py", "synthetic.py"}) {
+    for (const char* f :
+         {"fixtures.py", "model.py", "export.py", "train.py", "dataset.py", "config.py",
+          "backbones.py", "checkpoint.py", "synthetic.py", "augment.py", "frames.py"}) {
       std::error_code ec;
       const auto t = fs::last_write_time(src / "python/rarbot/align" / f, ec);
       const auto n = ec ? 0 : static_cast<std::uint64_t>(t.time_since_epoch().count());
