@@ -6,30 +6,14 @@ import numpy as np
 import pytest
 import torch
 
+from align_helpers import SIZE, tiny
 from rarbot.align.backbones import build_backbone
 from rarbot.align.config import AlignConfig
 from rarbot.align.export import example_inputs, script_network
 from rarbot.align.model import build_network
 from rarbot.weights.efficientnet_lite0 import map_lukemelas_to_timm
 
-SIZE = 32
 ERR = (RuntimeError, torch.jit.Error)  # TorchScript raises torch.jit.Error
-
-
-def tiny(backbone, **model):
-    return AlignConfig.from_dict(
-        {
-            "image_size": SIZE,
-            "model": {
-                "backbone": backbone,
-                "hidden": [16],
-                "compact_channels": [8, 8],
-                "feature_pool": 1,
-                "depth_size": 4,
-                **model,
-            },
-        }
-    )
 
 
 @pytest.mark.parametrize("backbone", ["compact-cnn", "resnet18-frozen"])

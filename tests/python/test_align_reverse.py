@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from align_helpers import SIZE, tiny
 from rarbot.align.augment import reverse_pairs
 from rarbot.align.config import AlignConfig
 from rarbot.align.export import example_inputs, script_network
@@ -18,8 +19,6 @@ from rarbot.align.model import (
     halfway_displacement,
     inverse_displacement,
 )
-
-SIZE = 32
 
 
 def random_displacements(n, seed, max_turn=np.pi):
@@ -54,23 +53,6 @@ def test_average_with_reversed_is_antisymmetric_and_zero_for_identical_views():
     assert torch.allclose(mid[:, 2] - a[:, 2], back[:, 2] - mid[:, 2], atol=1e-12)
 
 
-def tiny(backbone, reverse_average, **model):
-    return AlignConfig.from_dict(
-        {
-            "image_size": SIZE,
-            "model": {
-                "backbone": backbone,
-                "hidden": [16],
-                "compact_channels": [8, 8],
-                "feature_pool": 1,
-                "depth_size": 4,
-                "reverse_average": reverse_average,
-                **model,
-            },
-        }
-    )
-
-
 @pytest.mark.parametrize(
     "backbone, model",
     [
@@ -82,8 +64,8 @@ def tiny(backbone, reverse_average, **model):
 def test_reverse_averaged_module_is_antisymmetric_in_torchscript(backbone, model):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the frozen backbone has random features here
-        net, _ = build_network(tiny(backbone, True, **model))
-        plain_net, _ = build_network(tiny(backbone, False, **model))
+        net, _ = build_network(tiny(backbone, reverse_average=True, **model))
+        plain_net, _ = build_network(tiny(backbone, reverse_average=False, **model))
     net.label_mean.copy_(torch.tensor([0.01, 0.02, -0.01, 0.0]))
     net.label_std.copy_(torch.tensor([0.05, 0.05, 0.05, 1.0]))
     with torch.no_grad():  # cos(theta) up: turns of well under 90 degrees, as a trained net's
