@@ -70,8 +70,6 @@ def end_effector_to_camera(d: np.ndarray, camera_xy: np.ndarray) -> np.ndarray:
     and turns are the same; (x, y) loses the swing (I - R(theta)) c that turning the
     end-effector gives the camera."""
     d = np.array(d, dtype=float)
-    c = np.asarray(camera_xy, float)
-    cs, sn = np.cos(d[:, 3]), np.sin(d[:, 3])
-    d[:, 0] -= c[0] - (cs * c[0] - sn * c[1])
-    d[:, 1] -= c[1] - (sn * c[0] + cs * c[1])
+    turn = np.column_stack([np.zeros((len(d), 3)), d[:, 3]])  # R(theta) c, as in turn_about_camera
+    d[:, :2] -= np.asarray(camera_xy, float) - camera_positions(turn, camera_xy)
     return d

@@ -21,7 +21,7 @@ x, y, z are normalised with training-set mean and std. The heads have NUM_OUTPUT
 (x, y, z normalised, sin, cos); forward() returns the 4 physical values.
 
 camera_frame (ModelConfig): the heads predict the wrist camera's displacement in its own frame
-and forward() converts it to the end-effector's (camera_to_end_effector, offset camera_xy).
+and forward() converts it to the end-effector's (displacement(), offset camera_xy).
 
 reverse_average (ModelConfig): forward() runs every pair both ways in one batch and returns
 average_with_reversed of the two, an exactly antisymmetric f (f(goal, live) = f(live, goal)^-1).
@@ -195,7 +195,7 @@ class AlignmentModule(nn.Module):
         # ModelConfig.reverse_average: forward() also runs each pair reversed (one batch of 2B)
         self.reverse_average = False
         # ModelConfig.camera_frame: the heads predict the camera's displacement, forward()
-        # returns the end-effector's (to_end_effector); camera_xy is set by training
+        # returns the end-effector's (displacement()); camera_xy is set by training
         self.camera_frame = False
         self.register_buffer("camera_xy", torch.zeros(2))
         self.register_buffer("label_mean", torch.zeros(4))
@@ -220,27 +220,28 @@ class AlignmentModule(nn.Module):
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         if not self.reverse_average:
-            return self.to_end_effector(
-                self.decode_outputs(
-                    self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal)
-                )
+            return self.displacement(
+                self.forward_normalised(rgb_live, depth_live, rgb_goal, depth_goal), None
             )
         b = rgb_live.size(0)
-        both = self.decode_outputs(
-            self.forward_normalised(
-                torch.cat([rgb_live, rgb_goal]),
-                torch.cat([depth_live, depth_goal]),
-                torch.cat([rgb_goal, rgb_live]),
-                torch.cat([depth_goal, depth_live]),
-            )
+        both = self.forward_normalised(
+            torch.cat([rgb_live, rgb_goal]),
+            torch.cat([depth_live, depth_goal]),
+            torch.cat([rgb_goal, rgb_live]),
+            torch.cat([depth_goal, depth_live]),
         )
-        # conjugation by the camera offset commutes with the halfway mean: either frame works
-        return self.to_end_effector(average_with_reversed(both[:b], both[b:]))
+        return self.displacement(both[:b], both[b:])
 
-    def to_end_effector(self, d: torch.Tensor) -> torch.Tensor:
-        """Decoded predictions [B,4] -> d^E (the identity unless camera_frame)."""
+    def displacement(self, y: torch.Tensor, y_reversed: torch.Tensor | None) -> torch.Tensor:
+        """Raw outputs of forward_normalised [B,*] (and of the reversed pairs, with
+        reverse_average) -> d^E [B,4] as forward() returns it; training's validation uses it too.
+        Conjugation by the camera offset commutes with the halfway mean, so the mean is taken in
+        the heads' frame and converted once."""
+        d = self.decode_outputs(y)
+        if y_reversed is not None:
+            d = average_with_reversed(d, self.decode_outputs(y_reversed))
         if self.camera_frame:
-            return camera_to_end_effector(d, self.camera_xy)
+            d = camera_to_end_effector(d, self.camera_xy)
         return d
 
     def decode_outputs(self, y: torch.Tensor) -> torch.Tensor:

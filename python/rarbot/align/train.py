@@ -35,7 +35,7 @@ from rarbot.align.frames import (
     turn_about_camera,
 )
 from rarbot.align.goal_swap import GoalSwapSampler
-from rarbot.align.model import average_with_reversed, build_network
+from rarbot.align.model import build_network
 from rarbot.align.symmetry import symmetric_relative_labels
 
 METRICS_NAME = "metrics.json"
@@ -133,20 +133,16 @@ def train_alignment(
     idx.splits[TRAIN_SAMPLE] = idx[D.SPLIT_TRAIN][
         np.sort(sample_rng.choice(n_tr, size=min(n_tr, 2000), replace=False))
     ]
-    if cfg.model.camera_frame:  # the heads learn the camera's displacement (ModelConfig)
-        camera = D.common_camera_xy(demos)
+    # model.camera_frame: the heads learn the camera's displacement (labels here are d^E)
+    camera = D.common_camera_xy(demos) if cfg.model.camera_frame else None
 
-        def to_net(lab: np.ndarray) -> np.ndarray:
-            return end_effector_to_camera(lab, camera)
-    else:
-        camera = np.zeros(2)
-
-        def to_net(lab: np.ndarray) -> np.ndarray:
-            return lab
+    def to_net(lab: np.ndarray) -> np.ndarray:
+        return lab if camera is None else end_effector_to_camera(lab, camera)
 
     stats = D.LabelStats.fit(to_net(D.gather_labels(demos, idx[D.SPLIT_TRAIN])))
     net, info = build_network(cfg)
-    net.camera_xy.copy_(torch.tensor(camera, dtype=torch.float32))
+    if camera is not None:
+        net.camera_xy.copy_(torch.tensor(camera, dtype=torch.float32))
     if info["weights_random"]:
         warnings.warn(
             f"training {cfg.name!r} on RANDOM frozen features ({cfg.model.backbone} without weights)",
@@ -347,12 +343,9 @@ def train_alignment(
             return None, {"n": 0}
         out = torch.from_numpy(predict(split))
         loss = float(F.mse_loss(out[:, :5], y[split]))
+        back = torch.from_numpy(predict(split, reverse=True)) if net.reverse_average else None
         with torch.no_grad():
-            pred = net.decode_outputs(out)  # coarse / fine as exported
-            if net.reverse_average:
-                back = net.decode_outputs(torch.from_numpy(predict(split, reverse=True)))
-                pred = average_with_reversed(pred, back)
-            pred = net.to_end_effector(pred)
+            pred = net.displacement(out, back)  # coarse / fine, reversal, frame: as exported
         return loss, D.error_summary(pred.double().numpy(), D.gather_labels(demos, idx[split]))
 
     def physical(split: str) -> dict:
