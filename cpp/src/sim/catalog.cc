@@ -41,18 +41,16 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kFingerLength = 0.05;     // world.h GripperConfig::finger_length
 constexpr double kBottleneckAbove = 0.15;  // b^O: end-effector this far above the grasp pose
 
-// b^O for a target point of the object: the end-effector placed so that the WRIST CAMERA, which
-// sits beside the finger line (WorldConfig::wrist_camera_offset, 7 cm), is straight above the
-// point. With the fingers above it instead, the object sat at the image edge at the bottleneck
-// (7 cm off-axis 15-20 cm above it, against a 21 degree half field of view), and most
-// near-bottleneck observations, the ones that decide alignment precision, saw it only in part.
-// A human demonstrator would choose a bottleneck from which the object is in view. The
-// demonstration then begins with a sideways move of the offset: the expert plans from the
-// object's grasp parameters, not from b^O. A held object stays out of view either way (it hangs
-// under the fingers, 7 cm off the camera's axis, a few cm below it).
-Pose4 CameraAbove(double x, double y, double z, double yaw) {
-  return EndEffectorWithCameraAbove(x, y, z, yaw);
-}
+// b^O for a target point of the object (EndEffectorWithCameraAbove, world.h): the end-effector
+// placed so that the WRIST CAMERA, which sits beside the finger line
+// (WorldConfig::wrist_camera_offset, 7 cm), is straight above the point. With the fingers above it
+// instead, the object sat at the image edge at the bottleneck (7 cm off-axis 15-20 cm above it,
+// against a 21 degree half field of view), and most near-bottleneck observations, the ones that
+// decide alignment precision, saw it only in part. A human demonstrator would choose a bottleneck
+// from which the object is in view. The demonstration then begins with a sideways move of the
+// offset: the expert plans from the object's grasp parameters, not from b^O. A held object stays
+// out of view either way (it hangs under the fingers, 7 cm off the camera's axis, a few cm below
+// it).
 
 struct ClassInfo {
   std::string name;
@@ -138,7 +136,7 @@ void SetGrasp(ObjectSpec& s, double x, double y, double z_tip, double yaw, doubl
   s.params["grasp_yaw"] = yaw;
   s.params["grasp_width"] = width;
   s.bottleneck_in_object =
-      CameraAbove(x, y, s.params["grasp_z"] + kFingerLength + kBottleneckAbove, yaw);
+      EndEffectorWithCameraAbove(x, y, s.params["grasp_z"] + kFingerLength + kBottleneckAbove, yaw);
 }
 
 // The held cup of a pour, with its particles (top-level free spheres placed in the cup's frame).
@@ -217,7 +215,7 @@ void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open) 
   s.params["grasp_z"] = rim_z;
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 0;
-  s.bottleneck_in_object = CameraAbove(0, 0, rim_z + 0.30, 0);
+  s.bottleneck_in_object = EndEffectorWithCameraAbove(0, 0, rim_z + 0.30, 0);
 }
 
 // ---------------- shape generators: one per class ----------------
@@ -364,7 +362,8 @@ void MakeBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["grasp_z"] = top - (c_h - c_top);
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 2 * (c_in + c_t);
-  s.bottleneck_in_object = CameraAbove(0, 0, top + 0.003 + kFingerLength + kBottleneckAbove, 0);
+  s.bottleneck_in_object =
+      EndEffectorWithCameraAbove(0, 0, top + 0.003 + kFingerLength + kBottleneckAbove, 0);
 }
 
 void MakeScrewBottle(ObjectSpec& s, Rng& rng, Builder& b) {
@@ -446,7 +445,7 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["grasp_width"] = 2 * sh_x;
   // Above the slot with the slice's bottom 2 cm above the top.
   s.bottleneck_in_object =
-      CameraAbove(0, 0, H + 0.02 + 2 * sh_z - 0.025 + kFingerLength + 0.12, kPi / 2);
+      EndEffectorWithCameraAbove(0, 0, H + 0.02 + 2 * sh_z - 0.025 + kFingerLength + 0.12, kPi / 2);
 }
 
 void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {
