@@ -104,6 +104,9 @@ def test_config_rejects_unknown_keys_and_backbones(tmp_path):
     p.write_text("train: {epochz: 3}\n")
     with pytest.raises(ValueError, match="unknown keys"):
         AlignConfig.load(p)
+    p.write_text("train: {precision: fp16}\n")
+    with pytest.raises(ValueError, match='c.yaml.*train.precision: expected "fp32" or "bf16"'):
+        AlignConfig.load(p)
 
 
 def test_head_input_scaling_is_per_group_not_per_dimension():
@@ -141,6 +144,26 @@ def test_coarse_fine_compact_cnn_scripts_and_switches_to_the_fine_head():
         d = ts.decode_outputs(y)
     assert abs(float(d[0, 0]) - 0.002) < 1e-6  # near: the fine head
     assert abs(float(d[1, 0]) - 0.3) < 1e-6  # far: the coarse head
+
+
+def test_patch_stem_embeds_full_resolution_patches_and_scripts():
+    """model.patch_stem k: the first block is a k x k stride-k conv on the full input, so the
+    blocks after it see the grid of an input k / 2 times smaller; every pixel counts."""
+    net, _ = build_network(tiny("compact-cnn", patch_stem=4))
+    stem = net.conv[0]
+    assert stem.kernel_size == (4, 4) and stem.stride == (4, 4)
+    net.eval()
+    ts = script_network(net)
+    x = example_inputs(SIZE, batch=2)
+    with torch.no_grad():
+        a, b = net(*x), ts(*x)
+        f = net.conv(net.stack(*x))
+    assert a.shape == (2, 4) and float((a - b).abs().max()) <= 1e-5
+    assert f.shape[-2:] == (SIZE // 8, SIZE // 8)  # 32 -> 8 (stem) -> 4 (one 3x3 stride-2 block)
+    with pytest.raises(ValueError, match="model.patch_stem: expected 0 or a k >= 2 that divides"):
+        tiny("compact-cnn", patch_stem=3).validate()
+    with pytest.raises(ValueError, match="model.patch_stem: only the compact-cnn"):
+        tiny("resnet18-frozen", patch_stem=4).validate()
 
 
 def test_pooled_input_matches_full_resolution_preprocessing():

@@ -105,6 +105,34 @@ def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
     assert np.isfinite(res.metrics["val_pose"]["trans_mm_median"])
 
 
+@pytest.mark.slow
+def test_bf16_training_learns_as_fp32_does_and_exports_float32(buffer, tmp_path):
+    """train.precision bf16: the training steps autocast to bfloat16, the weights, the
+    validation metrics and the export stay float32, and it learns as the fp32 run does."""
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.train import train_alignment
+
+    runs = {}
+    for precision in ("fp32", "bf16"):
+        cfg = AlignConfig.from_dict(
+            {
+                "name": precision,
+                "image_size": SIZE,
+                "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+                "train": {"epochs": 6, "batch_size": 16, "patience": 100, "precision": precision},
+            }
+        )
+        runs[precision] = train_alignment(buffer, cfg, tmp_path / precision, progress=False)
+    loss = {k: [h["val_pose_loss"] for h in r.metrics["history"]] for k, r in runs.items()}
+    assert loss["bf16"][-1] < 0.7 * loss["bf16"][0]  # it learns
+    assert loss["bf16"][-1] < 1.5 * loss["fp32"][-1]  # about as well as fp32
+    module, man = load_exported(tmp_path / "bf16")
+    assert man["config"]["train"]["precision"] == "bf16"
+    assert all(p.dtype == torch.float32 for p in module.parameters())
+    x = [torch.zeros((1, SIZE, SIZE, 3), dtype=torch.uint8), torch.full((1, SIZE, SIZE), 0.3)]
+    assert module(x[0], x[1], x[0], x[1]).dtype == torch.float32
+
+
 def test_manifest_that_does_not_match_the_artefact(tmp_path):
     from rarbot.align.config import AlignConfig
     from rarbot.align.export import export_network

@@ -24,6 +24,10 @@
 #   with 128 px input (0.57 / 0.57 in 23 epochs); camera-frame targets (model.camera_frame:
 #   0.67 / 0.60). Deployed with another object's bottleneck image as goal (make demo), the
 #   reversal measured worse on intra-class objects (see align_demo.yaml, which leaves it off);
+# - measured, no gain: train.precision bf16 with 100 epochs (77 fit the budget instead of 40;
+#   validation loss 0.024 instead of 0.038): 0.70 / 0.67, and over 10 trials per object
+#   0.79 / 0.69 against this config's 0.77 / 0.71; with a 128 px input through a 4x4 patch stem
+#   (model.patch_stem, 27 epochs fit): 0.70 / 0.56;
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used

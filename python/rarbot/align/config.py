@@ -39,6 +39,13 @@ class ModelConfig:
     # compact-cnn: the stacked input is average-pooled to input_size x input_size inside the
     # model (None: image_size); the exported contract still takes image_size images.
     input_size: int | None = None
+    # compact-cnn: 0 = the first block is a 3x3 stride-2 conv like the others; k > 0 = a k x k
+    # stride-k conv (a learned patch embedding). With input_size 128 and k = 4 the blocks after
+    # it see the same 32 x 32 grid as a 64 px input's, at about the same network cost, but from
+    # every pixel instead of an average-pooled image (a mug's handle is 6 x 2.5 px at 64 px).
+    # The 128 px data pipeline (augmentation, stacking) doubles the epoch, though: measured on
+    # align_compact.yaml with bf16, 27 epochs in the budget, 0.70 / 0.56 (mugs still 0 / 12).
+    patch_stem: int = 0
     # compact-cnn coarse + fine: a second head trained on the pairs with ||d_xyz|| < fine_radius_m
     # (normalised with their statistics), used in the exported module when the coarse prediction
     # is below fine_switch_m; None = one head
@@ -134,6 +141,14 @@ class TrainConfig:
     # wall-clock seconds for the epochs (None: no limit): the cosine LR runs on the larger of the
     # step and the time fraction, so a loaded machine gets fewer steps, not a cut-off schedule
     time_budget_s: float | None = None
+    # "fp32" or "bf16": the training steps' forward pass autocast to bfloat16 (weights, optimiser
+    # and loss stay float32, the per-epoch validation is autocast too; the final metrics and the
+    # exported module are float32). A step of align_compact.yaml's network runs 1.7x as fast on
+    # this machine's AVX512-BF16 cores (python -m rarbot.bench.align_train_bench), an epoch
+    # 1.4x (the data pipeline is not autocast); without native bfloat16 it is emulated and
+    # slower (train_alignment warns). Measured on align_compact.yaml: 77 epochs instead of 40
+    # in the budget, validation loss 0.024 instead of 0.038, closed loop the same within noise.
+    precision: str = "fp32"
     # weight of the fine head's (sin, cos) errors: in its units (xyz / 2.5 cm) a 5 mm error costs
     # 0.04 and a 2 degree one 0.0012, so without a weight the fine head neglects the rotation
     fine_rotation_weight: float = 1.0
@@ -160,6 +175,15 @@ class AlignConfig:
                 f"model.input_size: expected 16 <= input_size <= image_size ({self.image_size}), "
                 f"got {self.model.input_size}"
             )
+        if self.model.patch_stem:
+            size = self.model.input_size or self.image_size
+            if self.model.backbone != "compact-cnn":
+                raise ValueError("model.patch_stem: only the compact-cnn has a stem")
+            if self.model.patch_stem < 2 or size % self.model.patch_stem:
+                raise ValueError(
+                    "model.patch_stem: expected 0 or a k >= 2 that divides the input size "
+                    f"({size}), got {self.model.patch_stem}"
+                )
         if self.model.fine_radius_m is not None:
             if self.model.backbone != "compact-cnn":
                 raise ValueError("model.fine_radius_m: only the compact-cnn has a fine head")
@@ -168,6 +192,10 @@ class AlignConfig:
                     "model.fine_switch_m: expected 0 < fine_switch_m <= fine_radius_m "
                     f"({self.model.fine_radius_m}), got {self.model.fine_switch_m}"
                 )
+        if self.train.precision not in ("fp32", "bf16"):
+            raise ValueError(
+                f'train.precision: expected "fp32" or "bf16", got {self.train.precision!r}'
+            )
         if self.train.num_threads < 1:
             raise ValueError("train.num_threads: expected >= 1")
         if not 0.0 <= self.data.goal_swap_fraction <= 1.0:

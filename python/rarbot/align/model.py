@@ -267,7 +267,8 @@ class FrozenAlignmentNetwork(AlignmentModule):
 
 class CompactAlignmentNetwork(AlignmentModule):
     """Early fusion: live + goal RGB-D stacked (8 channels), average-pooled to input_size inside
-    the module (cost), stride-2 conv blocks, flattened map -> MLP."""
+    the module (cost), stride-2 conv blocks (the first optionally a patch_stem x patch_stem
+    stride-patch_stem conv), flattened map -> MLP."""
 
     def __init__(
         self,
@@ -277,22 +278,23 @@ class CompactAlignmentNetwork(AlignmentModule):
         dropout: float,
         input_size: int | None = None,
         fine_switch_m: float = 0.0,
+        patch_stem: int = 0,
     ):
         super().__init__(image_size)
         self.input_size = image_size if input_size is None else int(input_size)
         layers: list[nn.Module] = []
         c = 8
-        for ch in channels:
-            layers += [
-                nn.Conv2d(c, ch, 3, stride=2, padding=1),
-                nn.BatchNorm2d(ch),
-                nn.ReLU(inplace=True),
-            ]
+        side = self.input_size
+        for i, ch in enumerate(channels):
+            if i == 0 and patch_stem:  # a learned patch embedding (ModelConfig.patch_stem)
+                conv = nn.Conv2d(c, ch, patch_stem, stride=patch_stem)
+                side = side // patch_stem
+            else:
+                conv = nn.Conv2d(c, ch, 3, stride=2, padding=1)
+                side = (side + 1) // 2
+            layers += [conv, nn.BatchNorm2d(ch), nn.ReLU(inplace=True)]
             c = ch
         self.conv = nn.Sequential(*layers)
-        side = self.input_size
-        for _ in channels:
-            side = (side + 1) // 2
         self.head = mlp(c * side * side, hidden, NUM_OUTPUTS, dropout)
         # coarse + fine: a second head on the same features, normalised with the statistics of
         # the pairs near b, used when the coarse prediction is within fine_switch_m of b
@@ -319,7 +321,9 @@ class CompactAlignmentNetwork(AlignmentModule):
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
         x = torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
-        if self.input_size != self.image_size:
+        # training passes images pre-pooled to input_size (dataset.pooled_demo); a pool to the
+        # same size is the identity but costs ~7 ms a batch of 64 on 2 cores
+        if x.size(-1) != self.input_size or x.size(-2) != self.input_size:
             x = F.adaptive_avg_pool2d(x, self.input_size)
         return x
 
@@ -370,6 +374,7 @@ def _build_network(cfg, seed: int | None, skip_weights: bool):
             m.dropout,
             m.input_size,
             m.fine_switch_m if m.fine_radius_m else 0.0,
+            m.patch_stem,
         )
         return net, {
             "backbone": m.backbone,

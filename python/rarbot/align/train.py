@@ -326,24 +326,34 @@ def train_alignment(
         return net.head(*inputs) if frozen else net.forward_normalised(*inputs)
 
     @torch.no_grad()
-    def predict(split: str, reverse: bool = False) -> np.ndarray:
-        """Raw outputs for the pairs of a split (reverse: each pair's goal as live, live as goal)."""
+    def predict(split: str, reverse: bool = False, low: bool = False) -> np.ndarray:
+        """Raw outputs for the pairs of a split (reverse: each pair's goal as live, live as goal;
+        low: autocast to bfloat16, the per-epoch validation under train.precision bf16)."""
         model.eval()
         n = len(idx[split])
         outs = []
         for s in range(0, n, 256):
             inputs = batch_inputs(split, np.arange(s, min(n, s + 256)))
             half = len(inputs) // 2
-            outs.append(forward(inputs[half:] + inputs[:half] if reverse else inputs))
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
+                out = forward(inputs[half:] + inputs[:half] if reverse else inputs)
+            outs.append(out.float())
         return torch.cat(outs).numpy() if outs else np.zeros((0, 10 if fine else 5), np.float32)
 
-    def loss_and_physical(split: str) -> tuple[float | None, dict]:
-        """One pass over a split: (normalised MSE, error summary in mm / degrees)."""
+    def loss_and_physical(
+        split: str, errors: bool = True, low: bool = False
+    ) -> tuple[float | None, dict]:
+        """One pass over a split: (normalised MSE, error summary in mm / degrees; {} when not
+        `errors`, which saves the reversed pass of reverse_average). low: see predict."""
         if len(idx[split]) == 0:
             return None, {"n": 0}
-        out = torch.from_numpy(predict(split))
+        out = torch.from_numpy(predict(split, low=low))
         loss = float(F.mse_loss(out[:, :5], y[split]))
-        back = torch.from_numpy(predict(split, reverse=True)) if net.reverse_average else None
+        if not errors:
+            return loss, {}
+        back = (
+            torch.from_numpy(predict(split, reverse=True, low=low)) if net.reverse_average else None
+        )
         with torch.no_grad():
             pred = net.displacement(out, back)  # coarse / fine, reversal, frame: as exported
         return loss, D.error_summary(pred.double().numpy(), D.gather_labels(demos, idx[split]))
@@ -365,6 +375,14 @@ def train_alignment(
             f = max(f, (time.time() - t_train) / budget)
         return min(f, 1.0)
 
+    bf16 = cfg.train.precision == "bf16"
+    if bf16 and not torch.ops.mkldnn._is_mkldnn_bf16_supported():
+        warnings.warn(
+            f"{cfg.name}: train.precision bf16 on a CPU without native bfloat16: emulated, slower "
+            "than fp32",
+            UserWarning,
+            stacklevel=2,
+        )
     gen = torch.Generator().manual_seed(cfg.train.seed)
     val_split = D.SPLIT_VAL_POSE if len(idx[D.SPLIT_VAL_POSE]) else D.SPLIT_TRAIN
     best, best_state, bad, history = float("inf"), None, 0, []
@@ -390,7 +408,9 @@ def train_alignment(
                 weights = loss_weights(lab)
                 if cfg.augment.enabled:
                     inputs = augment_batch(inputs, t_live, t_goal, cfg, gen)
-            raw = forward(inputs)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                raw = forward(inputs)
+            raw = raw.float()
             err = (raw[:, :5] - target).pow(2).mean(1)
             loss = err.mean() if weights is None else (err * weights).mean()
             if fine:
@@ -410,13 +430,13 @@ def train_alignment(
             seen += len(sel)
             if budget and progress_fraction() >= 1.0:
                 break
-        vl, ph = loss_and_physical(val_split)
+        vl, ph = loss_and_physical(val_split, low=bf16)
         history.append(
             {
                 "epoch": epoch + 1,
                 "train_loss": total / max(seen, 1),
                 "val_pose_loss": vl,
-                "val_object_loss": loss_and_physical(D.SPLIT_VAL_OBJECT)[0],
+                "val_object_loss": loss_and_physical(D.SPLIT_VAL_OBJECT, False, bf16)[0],
                 "lr": opt.param_groups[0]["lr"],
                 "seconds": round(time.time() - t0, 1),
                 "val_pose_trans_mm": ph.get("trans_mm_median"),
