@@ -115,6 +115,61 @@ def test_bad_camera_attribute_and_config_are_named():
         AlignConfig.from_dict({"augment": {"camera_turn": 2}})
 
 
+def symmetric_buffer(path, symmetries):
+    """A tiny synthetic buffer (two training demonstrations, then intra-class ones) whose
+    demonstrations carry the attributes the simulator's collection writes, with these
+    rotational symmetries."""
+    from rarbot import constants as C
+    from rarbot.align.synthetic import synthetic_demonstration
+    from rarbot.buffer import MemoryBuffer
+
+    buf = MemoryBuffer.create(path)
+    for i, order in enumerate(symmetries):
+        d = synthetic_demonstration(i, 24, 32, "train" if i < 2 else "intra")
+        d.attributes.update(
+            {
+                C.ATTRS_ROTATIONAL_SYMMETRY: order,
+                C.ATTRS_PLACEMENT: [0.5, 0.07, 0.3],
+                C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME: [0.0, -0.07, 0.0],
+            }
+        )
+        buf.append(d)
+    return path
+
+
+def test_free_symmetric_yaw_leaves_the_turn_outputs_of_symmetric_objects_untrained(tmp_path):
+    """train.free_symmetric_yaw: pairs of continuously symmetric objects carry no (sin, cos)
+    loss. Trained on such objects only (no weight decay), the weights of the head's sin and cos
+    outputs stay at their initial values while those of x, y, z move."""
+    from rarbot.align.checkpoint import CHECKPOINT_NAME, load_checkpoint
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.model import build_network
+    from rarbot.align.train import train_alignment
+
+    d = {
+        "name": "free",
+        "image_size": 32,
+        "model": {
+            "backbone": "compact-cnn",
+            "compact_channels": [8],
+            "hidden": [16],
+            "input_size": 16,
+            "camera_frame": True,
+        },
+        "train": {"epochs": 1, "batch_size": 8, "weight_decay": 0.0, "free_symmetric_yaw": True},
+    }
+    symmetric_buffer(tmp_path / "buf", [0, 0, 0])
+    res = train_alignment(tmp_path / "buf", AlignConfig.from_dict(d), tmp_path / "m", False)
+    trained = load_checkpoint(res.out_dir / CHECKPOINT_NAME)[0].head[-1]
+    initial = build_network(AlignConfig.from_dict(d))[0].head[-1]
+    for p, p0 in ((trained.weight, initial.weight), (trained.bias, initial.bias)):
+        assert torch.equal(p[3:], p0[3:])  # sin, cos: no gradient
+        assert not torch.equal(p[:3], p0[:3])  # x, y, z: trained
+    d["model"]["camera_frame"] = False
+    with pytest.raises(ValueError, match="train.free_symmetric_yaw: needs model.camera_frame"):
+        AlignConfig.from_dict(d).validate()
+
+
 @pytest.mark.parametrize(
     "more, model_more",
     [
@@ -129,23 +184,10 @@ def test_training_with_camera_turns_on_a_symmetric_buffer(tmp_path, more, model_
     """Camera turns (and lateral stretches, recolouring, reversed pairs) with symmetric targets through
     train_alignment (tiny synthetic buffer whose demonstrations carry the attributes the
     simulator's collection writes)."""
-    from rarbot import constants as C
     from rarbot.align.config import AlignConfig
-    from rarbot.align.synthetic import synthetic_demonstration
     from rarbot.align.train import train_alignment
-    from rarbot.buffer import MemoryBuffer
 
-    buf = MemoryBuffer.create(tmp_path / "buf")
-    for i in range(3):
-        d = synthetic_demonstration(i, 24, 32, "train" if i < 2 else "intra")
-        d.attributes.update(
-            {
-                C.ATTRS_ROTATIONAL_SYMMETRY: 0 if i == 0 else 1,
-                C.ATTRS_PLACEMENT: [0.5, 0.07, 0.3],
-                C.ATTRS_WRIST_CAMERA_IN_YAW_FRAME: [0.0, -0.07, 0.0],
-            }
-        )
-        buf.append(d)
+    symmetric_buffer(tmp_path / "buf", [0, 1, 1])
     cfg = AlignConfig.from_dict(
         {
             "name": "t",

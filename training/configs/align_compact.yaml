@@ -29,7 +29,8 @@
 #   0.79 / 0.69 against this config's 0.77 / 0.71; with a 128 px input through a 4x4 patch stem
 #   (model.patch_stem, 27 epochs fit): 0.70 / 0.56; train.fine_rotation_weight 10 (10 trials):
 #   0.69 / 0.62; the lateral-stretch networks re-exported with the reversal (10 trials):
-#   0.72 / 0.63 and 0.81 / 0.54;
+#   0.72 / 0.63 and 0.81 / 0.54; camera_frame + train.free_symmetric_yaw (10 trials):
+#   0.67 / 0.65;
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used

@@ -149,6 +149,15 @@ class TrainConfig:
     # slower (train_alignment warns). Measured on align_compact.yaml: 77 epochs instead of 40
     # in the budget, validation loss 0.024 instead of 0.038, closed loop the same within noise.
     precision: str = "fp32"
+    # no (sin, cos) loss on the pairs of continuously symmetric objects (rotational_symmetry 0:
+    # cans, cups, bowls, bottles). Their yaw label is a convention (0: the nearest equivalent
+    # bottleneck), not something the images show, and it teaches "a round vessel needs no turn",
+    # which a mug, a round vessel whose handle alone shows its yaw, has to overcome. Needs
+    # model.camera_frame: with the camera above the object's axis at the bottleneck, the
+    # camera's (x, y, z) target is the same whatever turn is chosen, the end-effector's is not.
+    # Measured on align_compact.yaml + camera_frame (10 trials per object): 0.67 / 0.65, mugs
+    # 0 of 40, turned in place still seen on one side only; off in the configs.
+    free_symmetric_yaw: bool = False
     # weight of the fine head's (sin, cos) errors: in its units (xyz / 2.5 cm) a 5 mm error costs
     # 0.04 and a 2 degree one 0.0012, so without a weight the fine head neglects the rotation
     fine_rotation_weight: float = 1.0
@@ -195,6 +204,11 @@ class AlignConfig:
         if self.train.precision not in ("fp32", "bf16"):
             raise ValueError(
                 f'train.precision: expected "fp32" or "bf16", got {self.train.precision!r}'
+            )
+        if self.train.free_symmetric_yaw and not self.model.camera_frame:
+            raise ValueError(
+                "train.free_symmetric_yaw: needs model.camera_frame: true (the end-effector's "
+                "(x, y) target depends on the turn that is left free)"
             )
         if self.train.num_threads < 1:
             raise ValueError("train.num_threads: expected >= 1")

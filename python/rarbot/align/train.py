@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from tqdm import tqdm
 
 from rarbot.align import dataset as D
@@ -272,7 +271,7 @@ def train_alignment(
             )
         lab = to_net(lab)  # relabelled in the end-effector frame above, trained in the net's
         target = torch.tensor(stats.encode(lab), dtype=torch.float32)
-        return (rl, dl, rg, dg), target, lab, t_live, t_goal
+        return (rl, dl, rg, dg), target, lab, t_live, t_goal, demo_i
 
     def camera_moves(demo_i, live_j, goal_j, lab, images, t_live, t_goal):
         """Camera turns (augment.camera_turn: the live image turned about the optical axis) and
@@ -348,7 +347,9 @@ def train_alignment(
         if len(idx[split]) == 0:
             return None, {"n": 0}
         out = torch.from_numpy(predict(split, low=low))
-        loss = float(F.mse_loss(out[:, :5], y[split]))
+        columns = yaw_columns(idx[split][:, 0])  # the training loss's free_symmetric_yaw mask
+        sq = (out[:, :5] - y[split]).pow(2)
+        loss = float((sq if columns is None else sq * columns).mean())
         if not errors:
             return loss, {}
         back = (
@@ -374,6 +375,17 @@ def train_alignment(
         if budget:
             f = max(f, (time.time() - t_train) / budget)
         return min(f, 1.0)
+
+    # train.free_symmetric_yaw: no (sin, cos) loss on the pairs of continuously symmetric objects
+    continuous = torch.tensor([d.symmetry == 0 for d in demos])
+
+    def yaw_columns(demo_i: np.ndarray) -> torch.Tensor | None:
+        if not cfg.train.free_symmetric_yaw:
+            return None
+        free = continuous[torch.as_tensor(demo_i)]
+        columns = torch.ones(len(demo_i), 5)
+        columns[free, 3:] = 0.0
+        return columns
 
     bf16 = cfg.train.precision == "bf16"
     if bf16 and not torch.ops.mkldnn._is_mkldnn_bf16_supported():
@@ -403,15 +415,18 @@ def train_alignment(
             if frozen:
                 inputs, target = batch_inputs(D.SPLIT_TRAIN, sel), y[D.SPLIT_TRAIN][sel]
                 weights = loss_weights(labels_train[sel])
+                demo_i = idx[D.SPLIT_TRAIN][sel][:, 0]
             else:
-                inputs, target, lab, t_live, t_goal = compact_train_batch(sel)
+                inputs, target, lab, t_live, t_goal, demo_i = compact_train_batch(sel)
                 weights = loss_weights(lab)
                 if cfg.augment.enabled:
                     inputs = augment_batch(inputs, t_live, t_goal, cfg, gen)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 raw = forward(inputs)
             raw = raw.float()
-            err = (raw[:, :5] - target).pow(2).mean(1)
+            columns = yaw_columns(demo_i)  # [B,5] or None
+            sq = (raw[:, :5] - target).pow(2)
+            err = (sq if columns is None else sq * columns).mean(1)
             loss = err.mean() if weights is None else (err * weights).mean()
             if fine:
                 lab_b = labels_train[sel] if frozen else lab
@@ -419,6 +434,8 @@ def train_alignment(
                 if near.any():
                     ft = torch.tensor(fine_stats.encode(lab_b[near]), dtype=torch.float32)
                     fe = (raw[torch.from_numpy(near), 5:] - ft).pow(2) * fine_columns
+                    if columns is not None:
+                        fe = fe * columns[torch.from_numpy(near)]
                     loss = loss + fe.mean(1).sum() / len(sel)
             for group in opt.param_groups:
                 group["lr"] = cfg.train.lr * 0.5 * (1 + np.cos(np.pi * progress_fraction()))
