@@ -107,8 +107,9 @@ def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
 
 @pytest.mark.slow
 def test_bf16_training_learns_as_fp32_does_and_exports_float32(buffer, tmp_path):
-    """train.precision bf16: the training steps autocast to bfloat16, the weights, the
-    validation metrics and the export stay float32, and it learns as the fp32 run does."""
+    """train.precision bf16: the training steps (and the per-epoch validation) autocast to
+    bfloat16, the weights, the final metrics and the export stay float32, and it learns as the
+    fp32 run does."""
     from rarbot.align.config import AlignConfig
     from rarbot.align.train import train_alignment
 

@@ -49,6 +49,17 @@ class TrainResult:
     manifest: Path | None
 
 
+def bf16_autocast(enabled: bool):
+    """train.precision bf16: the context the training steps' forward pass runs in (a no-op when
+    not enabled); rarbot.bench.align_train_bench times the same."""
+    return torch.autocast("cpu", dtype=torch.bfloat16, enabled=enabled)
+
+
+def native_bf16() -> bool:
+    """Whether this CPU runs bfloat16 natively (oneDNN); without it bf16 is emulated, slower."""
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
 def _frozen_arrays(feats, rows):
     goal = np.stack([feats[i][0] for i, _ in rows])
     live = np.stack([feats[i][1][j] for i, j in rows])
@@ -334,7 +345,7 @@ def train_alignment(
         for s in range(0, n, 256):
             inputs = batch_inputs(split, np.arange(s, min(n, s + 256)))
             half = len(inputs) // 2
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
+            with bf16_autocast(low):
                 out = forward(inputs[half:] + inputs[:half] if reverse else inputs)
             outs.append(out.float())
         return torch.cat(outs).numpy() if outs else np.zeros((0, 10 if fine else 5), np.float32)
@@ -388,7 +399,7 @@ def train_alignment(
         return columns
 
     bf16 = cfg.train.precision == "bf16"
-    if bf16 and not torch.ops.mkldnn._is_mkldnn_bf16_supported():
+    if bf16 and not native_bf16():
         warnings.warn(
             f"{cfg.name}: train.precision bf16 on a CPU without native bfloat16: emulated, slower "
             "than fp32",
@@ -421,7 +432,7 @@ def train_alignment(
                 weights = loss_weights(lab)
                 if cfg.augment.enabled:
                     inputs = augment_batch(inputs, t_live, t_goal, cfg, gen)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            with bf16_autocast(bf16):
                 raw = forward(inputs)
             raw = raw.float()
             columns = yaw_columns(demo_i)  # [B,5] or None

@@ -4,7 +4,7 @@ One step = forward, MSE, backward and AdamW on a batch of stacked live + goal RG
 the network's input size (the images are pre-pooled in training). The reference is the float32
 step measured in the same run (train.precision fp32); bf16 is train.precision bf16, the forward
 autocast to bfloat16. Rounds alternate between the two and the medians are reported, since the
-machines are shared and noisy. Without native bfloat16 (torch.ops.mkldnn) it is emulated, and
+machines are shared and noisy. Without native bfloat16 (train.native_bf16) it is emulated, and
 the ratio says so."""
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import torch
 
 from rarbot.align.config import AlignConfig
 from rarbot.align.model import build_network
+from rarbot.align.train import bf16_autocast, native_bf16
 
 DEFAULT_CONFIG = "training/configs/align_compact.yaml"
 
@@ -32,7 +33,7 @@ def make_step(cfg: AlignConfig, batch: int, bf16: bool):
     x = torch.randn(batch, 8, size, size)
 
     def step() -> None:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        with bf16_autocast(bf16):
             y = net.forward_stacked(x)
         loss = y.float().pow(2).mean()
         opt.zero_grad(set_to_none=True)
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         for k, fn in steps.items():
             times[k].append(_seconds(fn, args.steps))
     ms = {k: 1000 * statistics.median(v) for k, v in times.items()}
-    native = bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    native = native_bf16()
     print(
         f"{cfg.name}: batch {batch} at {cfg.model.input_size or cfg.image_size} px, "
         f"{torch.get_num_threads()} threads, native bfloat16: {native}"
