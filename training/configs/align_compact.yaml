@@ -31,6 +31,9 @@
 #   0.69 / 0.62; the lateral-stretch networks re-exported with the reversal (10 trials):
 #   0.72 / 0.63 and 0.81 / 0.54; camera_frame + train.free_symmetric_yaw (10 trials):
 #   0.67 / 0.65;
+# - on the current catalog (slice out of view, toaster and mug bottlenecks moved), retrained,
+#   10 trials: 0.71 / 0.60; with augment.reverse_pairs 0.5, which restores the turn the
+#   reversal halves near the bottleneck (README), 0.75 / 0.60: no gain, left off;
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used

@@ -48,9 +48,10 @@ constexpr double kBottleneckAbove = 0.15;  // b^O: end-effector this far above t
 // against a 21 degree half field of view), and most near-bottleneck observations, the ones that
 // decide alignment precision, saw it only in part. A human demonstrator would choose a bottleneck
 // from which the object is in view. The demonstration then begins with a sideways move of the
-// offset: the expert plans from the object's grasp parameters, not from b^O. A held object stays
-// out of view either way (it hangs under the fingers, 7 cm off the camera's axis, a few cm below
-// it).
+// offset: the expert plans from the object's grasp parameters, not from b^O. A held object must
+// stay out of the view (it hangs under the fingers, 7 cm off the camera's axis, a few cm below
+// it; catalog_test.cc checks every one): it moves with the camera, so whatever of the object it
+// hides is hidden in every observation.
 
 struct ClassInfo {
   std::string name;
@@ -203,7 +204,16 @@ void PourCup(ObjectSpec& s, Rng& rng) {
   s.mjcf_world = w;
 }
 
-void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open) {
+// The pour bottleneck: the wrist camera this far above the container's rim. 30 cm puts a pan
+// (up to 22 cm across with its handle) in view; a mug, 10-12 cm across with its handle, is
+// brought closer so that the handle, the one cue to its turn, is not a few pixels of the
+// alignment network's 64 px input. At 20 cm the held cup's bottom (8.5 cm below the
+// end-effector) still clears the rim by 11.5 cm, and by 6.5 cm at the collection's lowest poses.
+constexpr double kPourBottleneckAbove = 0.30;
+constexpr double kMugPourBottleneckAbove = 0.20;
+
+void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open,
+                   double bottleneck_above = kPourBottleneckAbove) {
   s.params["rim_z"] = rim_z;
   s.params["inner_radius_bottom"] = r_bottom;
   s.params["opening_radius"] = r_open;
@@ -215,7 +225,7 @@ void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open) 
   s.params["grasp_z"] = rim_z;
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 0;
-  s.bottleneck_in_object = EndEffectorWithCameraAbove(0, 0, rim_z + 0.30, 0);
+  s.bottleneck_in_object = EndEffectorWithCameraAbove(0, 0, rim_z + bottleneck_above, 0);
 }
 
 // ---------------- shape generators: one per class ----------------
@@ -299,7 +309,7 @@ void MakeMug(ObjectSpec& s, Rng& rng, Builder& b) {
         Density(900));
   b.Box("handle_grip", Vec3(0.005, hw, 0.275 * h + 0.005), Vec3(hx + 0.020, 0, 0.525 * h), "", m,
         Density(900));
-  SetPourTarget(s, h, r_in, r_in);
+  SetPourTarget(s, h, r_in, r_in, kMugPourBottleneckAbove);
 }
 
 void MakeBowl(ObjectSpec& s, Rng& rng, Builder& b) {
@@ -435,17 +445,26 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
             Density(300));
   s.held_body = h.body();
   s.mjcf_assets += h.assets();
-  // Fingertips 2.5 cm below the slice's top.
-  s.held_in_gripper = {0, 0, -kFingerLength + 0.025 - 2 * sh_z, 0};
+  // Fingertips 2.5 cm below the slice's top, the pads (2.4 cm wide) 1.6 cm from the slice's
+  // end on the camera's side: the slice hangs away from the camera, which is at -y of the yaw
+  // frame that held_in_gripper is in (+y_E). Held by its middle it reached to 2 cm of the
+  // camera's axis and covered the top quarter of the wrist view at the bottleneck, and with it
+  // one end of the toaster, in every observation.
+  const double off_centre = sh_y - 0.016;
+  s.held_in_gripper = {0, off_centre, -kFingerLength + 0.025 - 2 * sh_z, 0};
   s.params["slice_height"] = 2 * sh_z;
-  s.params["grasp_x"] = 0;
+  // The end-effector where the slice's centre is over the slot's: +y of the yaw frame is -x of
+  // the toaster at grasp yaw pi/2.
+  s.params["grasp_x"] = off_centre;
   s.params["grasp_y"] = 0;
   s.params["grasp_z"] = H + 0.01;
   s.params["grasp_yaw"] = kPi / 2;
   s.params["grasp_width"] = 2 * sh_x;
-  // Above the slot with the slice's bottom 2 cm above the top.
-  s.bottleneck_in_object =
-      EndEffectorWithCameraAbove(0, 0, H + 0.02 + 2 * sh_z - 0.025 + kFingerLength + 0.12, kPi / 2);
+  // The camera above the slot's centre, 32 cm above the top: the toaster's whole length (up to
+  // 20 cm) in the view with 2.3 cm to spare at each end (the view is 25 cm across there); at
+  // 26-28 cm, where it was, its ends touched the image's edges. The slice's bottom is then
+  // 18-20 cm above the top.
+  s.bottleneck_in_object = EndEffectorWithCameraAbove(0, 0, H + 0.32, kPi / 2);
 }
 
 void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {

@@ -102,7 +102,9 @@ class AugmentConfig:
     # as goal, labelled with the inverse displacement (frames.poses_from_labels). What
     # model.reverse_average feeds the network then is a pair of the kind it was trained on.
     # Measured with background swap 0.9 on align_compact.yaml: no gain (0.67 / 0.71 against
-    # 0.80 / 0.67 without), so the configs leave it off
+    # 0.80 / 0.67 without); with 0.5 of the images swapped, 10 trials per object: 0.75 / 0.60
+    # against 0.71 / 0.60 (it does restore the turn the reversal halves near the bottleneck,
+    # but not success), so the configs leave it off
     reverse_pairs: float = 0.0
 
 

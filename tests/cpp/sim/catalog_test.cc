@@ -95,7 +95,8 @@ TEST(Catalog, EveryObjectCompilesAndRestsStably) {
       const SE3 Y = YawFrameToSE3(w.EePose());
       const Vec3 rel = Y.inverse() * w.BodyPose(kHeldBody).translation();
       EXPECT_NEAR(rel.z(), o.held_in_gripper.z, 0.005) << "held object slipped";
-      EXPECT_NEAR(rel.x(), 0, 0.004);
+      EXPECT_NEAR(rel.x(), o.held_in_gripper.x, 0.004);
+      EXPECT_NEAR(rel.y(), o.held_in_gripper.y, 0.004) << "held object slid along the pads";
     }
     if (o.task == "pour") {
       const SE3 H = w.BodyPose(kHeldBody);
@@ -174,6 +175,43 @@ TEST(Catalog, DeclaredSymmetryIsWhatTheWristCameraSees) {
       EXPECT_LT(same, 0.0025) << o.name << " is not symmetric under a turn of " << angle;
     }
   }
+}
+
+// A held object moves with the camera, so whatever of the object it hides at the bottleneck
+// is hidden in every observation near it: it must stay out of the wrist view there. Measured by
+// rendering the bottleneck view with the held object in the gripper and with it moved away.
+TEST(Catalog, HeldObjectIsOutOfTheWristViewAtTheBottleneck) {
+  const Catalog c = Catalog::Procedural(0);
+  int checked = 0;
+  for (const auto& o : c.objects()) {
+    if (o.held_body.empty()) continue;
+    SCOPED_TRACE(o.name);
+    WorldConfig cfg;
+    cfg.settle_time = 0.02;  // geometry only
+    World w(o, cfg);
+    w.Reset(9);
+    Renderer r(w);
+    // Carried rigidly to b^W, as collection carries it (the pads hold it after the reset).
+    const int held_body = w.BodyId(kHeldBody);
+    const SE3 held_in_gripper = w.GripperPose().inverse() * w.BodyPose(kHeldBody);
+    const SE3 T_WB = EndEffectorToSE3(BottleneckInWorld(w));
+    w.TeleportGripper(T_WB);
+    w.SetFloatingBodyPose(held_body, T_WB * held_in_gripper);
+    w.Kinematics();
+    const RgbdImage held = r.RenderWrist(w);
+    SE3 away = SE3::Identity();
+    away.translation() = Vec3(5.0, 5.0, 0.5);  // far outside the camera's view
+    w.SetFloatingBodyPose(held_body, away);
+    w.Kinematics();
+    const RgbdImage gone = r.RenderWrist(w);
+    size_t hidden = 0;
+    for (size_t i = 0; i < held.depth.size(); ++i)
+      hidden += std::abs(held.depth[i] - gone.depth[i]) > 0.005f;
+    EXPECT_EQ(hidden, 0u) << o.name << ": the held object covers " << hidden << " of "
+                          << held.depth.size() << " wrist pixels at the bottleneck";
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);  // every pour target, bottle and toaster of the catalog
 }
 
 TEST(Catalog, LoadsUserObjects) {
