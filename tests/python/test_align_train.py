@@ -106,13 +106,16 @@ def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
 
 
 @pytest.mark.slow
-def test_bf16_training_learns_as_fp32_does_and_exports_float32(buffer, tmp_path):
+def test_bf16_training_learns_as_fp32_does_and_exports_float32(buffer, tmp_path, monkeypatch):
     """train.precision bf16: the training steps (and the per-epoch validation) autocast to
     bfloat16, the weights, the final metrics and the export stay float32, and it learns as the
-    fp32 run does."""
+    fp32 run does. Run as if the CPU had native bfloat16, so that the autocast path is tested
+    on every machine (emulated where it has not: slower, the same numbers)."""
+    from rarbot.align import train as train_module
     from rarbot.align.config import AlignConfig
     from rarbot.align.train import train_alignment
 
+    monkeypatch.setattr(train_module, "native_bf16", lambda: True)
     runs = {}
     for precision in ("fp32", "bf16"):
         cfg = AlignConfig.from_dict(
@@ -129,9 +132,43 @@ def test_bf16_training_learns_as_fp32_does_and_exports_float32(buffer, tmp_path)
     assert loss["bf16"][-1] < 1.5 * loss["fp32"][-1]  # about as well as fp32
     module, man = load_exported(tmp_path / "bf16")
     assert man["config"]["train"]["precision"] == "bf16"
+    assert runs["bf16"].metrics["precision"] == "bf16"
+    assert runs["fp32"].metrics["precision"] == "fp32"
     assert all(p.dtype == torch.float32 for p in module.parameters())
     x = [torch.zeros((1, SIZE, SIZE, 3), dtype=torch.uint8), torch.full((1, SIZE, SIZE), 0.3)]
     assert module(x[0], x[1], x[0], x[1]).dtype == torch.float32
+
+
+def test_bf16_without_native_bfloat16_trains_in_fp32_and_says_so(buffer, tmp_path, monkeypatch):
+    """Emulated bfloat16 is ~16x slower per step than fp32 (rarbot.bench.align_train_bench), so
+    on a CPU without it train.precision bf16 warns and trains in fp32, and the metrics and the
+    manifest record the precision that ran: the same weights as an fp32 run of the same config."""
+    from rarbot.align import train as train_module
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.train import train_alignment
+
+    monkeypatch.setattr(train_module, "native_bf16", lambda: False)
+    runs = {}
+    for precision in ("fp32", "bf16"):
+        cfg = AlignConfig.from_dict(
+            {
+                "name": "emulated",
+                "image_size": SIZE,
+                "model": {"backbone": "compact-cnn", "compact_channels": [8], "hidden": [16]},
+                "train": {"epochs": 2, "batch_size": 16, "patience": 100, "precision": precision},
+            }
+        )
+        if precision == "bf16":
+            with pytest.warns(UserWarning, match="no native bfloat16.*training in fp32"):
+                runs[precision] = train_alignment(buffer, cfg, tmp_path / precision, progress=False)
+        else:
+            runs[precision] = train_alignment(buffer, cfg, tmp_path / precision, progress=False)
+    assert runs["bf16"].metrics["precision"] == "fp32"
+    _, man = load_exported(tmp_path / "bf16")
+    assert man["config"]["train"]["precision"] == "bf16"  # what was asked
+    assert man["metrics"]["precision"] == "fp32"  # what ran
+    h = {k: [e["train_loss"] for e in r.metrics["history"]] for k, r in runs.items()}
+    np.testing.assert_allclose(h["bf16"], h["fp32"], rtol=1e-4)
 
 
 def test_manifest_that_does_not_match_the_artefact(tmp_path):

@@ -400,12 +400,17 @@ def train_alignment(
 
     bf16 = cfg.train.precision == "bf16"
     if bf16 and not native_bf16():
+        # Emulated bfloat16 measured 16x slower per step than fp32 (1,132 against 70 ms on an
+        # AMD EPYC without AVX512-BF16, rarbot.bench.align_train_bench), so a run on a time
+        # budget would fit a sixteenth of its epochs. bf16 is a speed setting (fp32 is what it
+        # approximates): train in fp32 and say so; metrics record the precision that ran.
         warnings.warn(
-            f"{cfg.name}: train.precision bf16 on a CPU without native bfloat16: emulated, slower "
-            "than fp32",
+            f"{cfg.name}: train.precision bf16, but this CPU has no native bfloat16 (emulated, "
+            "about 16x slower per step than fp32): training in fp32",
             UserWarning,
             stacklevel=2,
         )
+        bf16 = False
     gen = torch.Generator().manual_seed(cfg.train.seed)
     val_split = D.SPLIT_VAL_POSE if len(idx[D.SPLIT_VAL_POSE]) else D.SPLIT_TRAIN
     best, best_state, bad, history = float("inf"), None, 0, []
@@ -493,6 +498,7 @@ def train_alignment(
         "weights_hash": info["weights_hash"],
         "config_hash": cfg.hash(),
         "epochs_run": len(history),
+        "precision": "bf16" if bf16 else "fp32",  # what ran (train.precision is what was asked)
         "best_val_loss": best,
         "train_seconds": round(time.time() - t0, 2),
         "pairs": {k: v for k, v in idx.sizes().items() if k != TRAIN_SAMPLE},
@@ -520,6 +526,7 @@ def train_alignment(
                 "val_pose",
                 "val_object",
                 "epochs_run",
+                "precision",
                 "train_seconds",
                 "weights_random",
             )
