@@ -448,8 +448,8 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   // Fingertips 2.5 cm below the slice's top, the pads (2.4 cm wide) 1.6 cm from the slice's
   // end on the camera's side: the slice hangs away from the camera, which is at -y of the yaw
   // frame that held_in_gripper is in (+y_E). Held by its middle it reached to 2 cm of the
-  // camera's axis and covered the top quarter of the wrist view at the bottleneck, and with it
-  // one end of the toaster, in every observation.
+  // camera's axis and covered 5-6% of the wrist view at the bottleneck, and with it one end of
+  // the toaster, in every observation.
   const double off_centre = sh_y - 0.016;
   s.held_in_gripper = {0, off_centre, -kFingerLength + 0.025 - 2 * sh_z, 0};
   s.params["slice_height"] = 2 * sh_z;
