@@ -148,9 +148,9 @@ def test_bf16_without_native_bfloat16_trains_in_fp32_and_says_so(buffer, tmp_pat
     from rarbot.align.train import train_alignment
 
     monkeypatch.setattr(train_module, "native_bf16", lambda: False)
-    runs = {}
-    for precision in ("fp32", "bf16"):
-        cfg = AlignConfig.from_dict(
+
+    def config(precision):
+        return AlignConfig.from_dict(
             {
                 "name": "emulated",
                 "image_size": SIZE,
@@ -158,11 +158,10 @@ def test_bf16_without_native_bfloat16_trains_in_fp32_and_says_so(buffer, tmp_pat
                 "train": {"epochs": 2, "batch_size": 16, "patience": 100, "precision": precision},
             }
         )
-        if precision == "bf16":
-            with pytest.warns(UserWarning, match="no native bfloat16.*training in fp32"):
-                runs[precision] = train_alignment(buffer, cfg, tmp_path / precision, progress=False)
-        else:
-            runs[precision] = train_alignment(buffer, cfg, tmp_path / precision, progress=False)
+
+    runs = {"fp32": train_alignment(buffer, config("fp32"), tmp_path / "fp32", progress=False)}
+    with pytest.warns(UserWarning, match="no native bfloat16.*training in fp32"):
+        runs["bf16"] = train_alignment(buffer, config("bf16"), tmp_path / "bf16", progress=False)
     assert runs["bf16"].metrics["precision"] == "fp32"
     _, man = load_exported(tmp_path / "bf16")
     assert man["config"]["train"]["precision"] == "bf16"  # what was asked

@@ -149,8 +149,9 @@ class TrainConfig:
     # this machine's AVX512-BF16 cores (python -m rarbot.bench.align_train_bench), an epoch
     # 1.4x (the data pipeline is not autocast); without native bfloat16 it would be emulated,
     # 16x slower per step (an AMD EPYC without AVX512-BF16), so train_alignment warns and trains
-    # in fp32 (metrics "precision": what ran). Measured on align_compact.yaml: 77 epochs instead of 40
-    # in the budget, validation loss 0.024 instead of 0.038, closed loop the same within noise.
+    # in fp32 (metrics "precision": what ran). Measured on align_compact.yaml: 77 epochs
+    # instead of 40 in the budget, validation loss 0.024 instead of 0.038, closed loop the same
+    # within noise.
     precision: str = "fp32"
     # no (sin, cos) loss on the pairs of continuously symmetric objects (rotational_symmetry 0:
     # cans, cups, bowls, bottles). Their yaw label is a convention (0: the nearest equivalent

@@ -196,13 +196,11 @@ TEST(Catalog, HeldObjectIsOutOfTheWristViewAtTheBottleneck) {
     const SE3 held_in_gripper = w.GripperPose().inverse() * w.BodyPose(kHeldBody);
     const SE3 T_WB = EndEffectorToSE3(BottleneckInWorld(w));
     w.TeleportGripper(T_WB);
-    w.SetFloatingBodyPose(held_body, T_WB * held_in_gripper);
-    w.Kinematics();
+    w.SetFloatingBodyPose(held_body, T_WB * held_in_gripper);  // runs mj_kinematics
     const RgbdImage held = r.RenderWrist(w);
     SE3 away = SE3::Identity();
     away.translation() = Vec3(5.0, 5.0, 0.5);  // far outside the camera's view
     w.SetFloatingBodyPose(held_body, away);
-    w.Kinematics();
     const RgbdImage gone = r.RenderWrist(w);
     size_t hidden = 0;
     for (size_t i = 0; i < held.depth.size(); ++i)
