@@ -84,6 +84,56 @@ py::tuple Search(ExactCosineIndex& index, const py::array& query, int k) {
 }  // namespace
 
 void BindRuntime(py::module_& m) {
+  py::class_<RegistrationConfig>(
+      m, "RegistrationConfig",
+      "Fine alignment by image registration after the network's stop (ECC on depth + the "
+      "object's grey level; registration.h): camera model, steps, trust limits, ECC settings.")
+      .def(py::init<>())
+      .def_readwrite("enabled", &RegistrationConfig::enabled)
+      .def_readwrite("fovy_deg", &RegistrationConfig::fovy_deg)
+      .def_readwrite("camera_x_m", &RegistrationConfig::camera_x_m)
+      .def_readwrite("camera_y_m", &RegistrationConfig::camera_y_m)
+      .def_readwrite("max_iterations", &RegistrationConfig::max_iterations)
+      .def_readwrite("gain", &RegistrationConfig::gain)
+      .def_readwrite("stop_translation_m", &RegistrationConfig::stop_translation_m)
+      .def_readwrite("stop_rotation_rad", &RegistrationConfig::stop_rotation_rad)
+      .def_readwrite("min_correlation", &RegistrationConfig::min_correlation)
+      .def_readwrite("max_translation_m", &RegistrationConfig::max_translation_m)
+      .def_readwrite("max_rotation_rad", &RegistrationConfig::max_rotation_rad)
+      .def_readwrite("pyramid_levels", &RegistrationConfig::pyramid_levels)
+      .def_readwrite("ecc_iterations", &RegistrationConfig::ecc_iterations)
+      .def_readwrite("ecc_epsilon", &RegistrationConfig::ecc_epsilon)
+      .def_readwrite("gaussian_filter_size", &RegistrationConfig::gaussian_filter_size)
+      .def_readwrite("grey_weight", &RegistrationConfig::grey_weight);
+
+  py::class_<Registration>(m, "Registration", "The result of register_to_goal.")
+      .def_readonly("ok", &Registration::ok)
+      .def_readonly("displacement", &Registration::displacement)
+      .def_readonly("correlation", &Registration::correlation)
+      .def_readonly("reason", &Registration::reason)
+      .def("__repr__", [](const Registration& r) {
+        return "Registration(ok=" + std::string(r.ok ? "True" : "False") +
+               ", displacement=" + ToString(r.displacement) +
+               ", correlation=" + std::to_string(r.correlation) + ", reason='" + r.reason + "')";
+      });
+
+  m.def(
+      "register_to_goal",
+      [](const RgbdImage& live, const RgbdImage& goal, const RegistrationConfig& config,
+         bool rotate) {
+        try {
+          py::gil_scoped_release release;
+          return RegisterToGoal(live, goal, config, rotate);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("live"), py::arg("goal"), py::arg("config") = RegistrationConfig{},
+      py::arg("rotate") = true,
+      "d^E from the live view to the goal view by ECC registration (rotate=False: translation "
+      "only, for continuously symmetric objects). ValueError for images of different or "
+      "invalid sizes or an invalid config.");
+
   py::class_<AlignConfig>(m, "AlignConfig", "Alignment phase of Algorithm 2 (servo loop) settings.")
       .def(py::init<>())
       .def_readwrite("gain", &AlignConfig::gain)
@@ -94,7 +144,8 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("max_iterations", &AlignConfig::max_iterations)
       .def_readwrite("rotation_settle_iterations", &AlignConfig::rotation_settle_iterations)
       .def_readwrite("time_limit_s", &AlignConfig::time_limit_s)
-      .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration);
+      .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration)
+      .def_readwrite("refine", &AlignConfig::refine);
 
   py::class_<SafetyLimits>(m, "SafetyLimits",
                            "Workspace box, speed/acceleration limits and watchdog of the runtime.")

@@ -18,7 +18,8 @@ rarbot_component(models DEPS rarbot_geometry rarbot::torch nlohmann_json::nlohma
 # TorchScript models and the memory buffer compile when those components exist (RARBOT_HAS_*).
 rarbot_component(runtime DEPS $<TARGET_NAME_IF_EXISTS:rarbot_models> $<TARGET_NAME_IF_EXISTS:rarbot_buffer>
                               $<TARGET_NAME_IF_EXISTS:rarbot_robot> $<TARGET_NAME_IF_EXISTS:rarbot_geometry>
-                              Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+                              Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+                              rarbot::opencv)
 # Optional approximate retrieval index (Debian libfaiss-dev: a static library needing OpenMP and
 # BLAS); without it the runtime has the exact index only and says so when FAISS is asked for.
 option(RARBOT_WITH_FAISS "Build the FAISS retrieval index when libfaiss-dev is installed" ON)

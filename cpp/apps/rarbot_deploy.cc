@@ -111,6 +111,16 @@ int main(int argc, char** argv) {
                  "stop after this many iterations in a row within the translation threshold, "
                  "whatever the predicted rotation (0: both thresholds required)");
   app.add_option("--time-limit", config.align.time_limit_s, "alignment time limit (s)");
+  app.add_flag("--refine", config.align.refine.enabled,
+               "after the network's stop, refine by registering the live view to the bottleneck "
+               "image (ECC; the camera model of --fovy / --camera-xy)");
+  app.add_option("--fovy", config.align.refine.fovy_deg,
+                 "refinement: the wrist camera's vertical field of view (degrees)");
+  std::vector<double> camera_xy{config.align.refine.camera_x_m, config.align.refine.camera_y_m};
+  app.add_option("--camera-xy", camera_xy,
+                 "refinement: the wrist camera's optical centre in the end-effector's yaw frame "
+                 "(x y, metres)")
+      ->expected(2);
   app.add_option("--threads", threads, "LibTorch intra-op threads (0: default)");
   std::string index_kind = "exact";
   app.add_option(
@@ -126,6 +136,8 @@ int main(int argc, char** argv) {
   app.add_option("--workspace-margin", workspace_margin,
                  "workspace box margin around the table (m)");
   CLI11_PARSE(app, argc, argv);
+  config.align.refine.camera_x_m = camera_xy[0];
+  config.align.refine.camera_y_m = camera_xy[1];
   config.align.retrieve_every_iteration = retrieve == "every";
   config.index.kind = IndexKindFromName(index_kind);
 

@@ -213,6 +213,44 @@ class EncoderModel:
 # runtime (bindings/runtime.cc): Algorithm 2 in C++; episodes run with the GIL released.
 # ---------------------------------------------------------------------------------------------
 
+class RegistrationConfig:
+    """Fine alignment by image registration (cpp/include/rarbot/runtime/registration.h)."""
+
+    enabled: bool
+    fovy_deg: float
+    camera_x_m: float
+    camera_y_m: float
+    max_iterations: int
+    gain: float
+    stop_translation_m: float
+    stop_rotation_rad: float
+    min_correlation: float
+    max_translation_m: float
+    max_rotation_rad: float
+    pyramid_levels: int
+    ecc_iterations: int
+    ecc_epsilon: float
+    gaussian_filter_size: int
+    grey_weight: float
+    def __init__(self) -> None: ...
+
+class Registration:
+    @property
+    def ok(self) -> bool: ...
+    @property
+    def displacement(self) -> Pose4: ...
+    @property
+    def correlation(self) -> float: ...
+    @property
+    def reason(self) -> str: ...
+
+def register_to_goal(
+    live: RgbdImage,
+    goal: RgbdImage,
+    config: RegistrationConfig = ...,
+    rotate: bool = True,
+) -> Registration: ...
+
 class AlignConfig:
     gain: float
     max_step_m: float
@@ -223,6 +261,7 @@ class AlignConfig:
     max_iterations: int
     time_limit_s: float
     retrieve_every_iteration: bool
+    refine: RegistrationConfig
     def __init__(self) -> None: ...
 
 class SafetyLimits:

@@ -41,6 +41,8 @@ class DemoConfig:
     encoder: str = "imagenet_effnet_lite0"
     encoder_steps: int = 400
     deploy_binary: Path = Path("build/cpp/cpp/apps/rarbot-deploy")
+    # rarbot-deploy --refine: image registration after the network's stop (AlignConfig.refine)
+    refine: bool = False
     force: bool = False
     workers: int = 2  # rarbot-deploy processes, one per core
     # None: every object of the split (collect) / of the protocol (deploy)
@@ -72,6 +74,8 @@ class DemoConfig:
             cfg.encoder = args.encoder
         if getattr(args, "test_objects", ""):
             cfg.test_objects = args.test_objects
+        if getattr(args, "refine", None) is not None:
+            cfg.refine = args.refine
         return cfg
 
 
@@ -94,6 +98,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="",
         help="deploy on: protocol (default; the paper's 35 objects), split:all (all 45), "
         "split:NAME, or comma-separated object names",
+    )
+    parser.add_argument(
+        "--refine",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="deploy with registration refinement after the network's stop (default: "
+        f"{'on' if DemoConfig.refine else 'off'})",
     )
     parser.add_argument(
         "--encoder",
@@ -254,6 +265,7 @@ def deploy_in_parallel(
             str(part),
             "--records",
             str(results.with_name(f"episodes.part{k}.jsonl")),
+            *(["--refine"] if cfg.refine else []),
         ]
         print(f"\n[demo] deploy worker {k}: {shlex.join(argv)}", flush=True)
         procs.append(subprocess.Popen(argv))

@@ -87,3 +87,46 @@ def test_sim_adapter_converges_with_an_oracle():
     assert np.linalg.norm(displacement_in_ee(env.pose(), b)[:3]) > 0.2
     res = align_closed_loop(lambda *a: 0.8 * displacement_in_ee(env.pose(), b), env, rgb, depth, b)
     assert res.success and res.iterations >= 2 and not env.failures
+
+
+@pytest.mark.slow
+def test_registration_refinement_corrects_an_under_turning_network_in_sim():
+    """The trained networks read a small turn near the bottleneck at about half its size, so
+    the loop stops 2-5 degrees off. With refine, the runtime's own registration
+    (rarbot._core.register_to_goal) takes the arm the rest of the way; the trial keeps the
+    network's error where it had stopped."""
+    from rarbot import _core
+
+    if _core is None or not hasattr(_core, "World"):
+        pytest.skip("rarbot._core built without the simulator")
+    from rarbot.align.evaluate import SimAlignEnv
+    from rarbot.sim.world import bottleneck_world_pose, make_robot
+
+    results = {}
+    for refine in (False, True):
+        try:
+            robot = make_robot("toaster_train_0", 1000)
+        except (ValueError, RuntimeError, OSError) as exc:
+            pytest.skip(f"simulator unavailable: {exc}")
+        b = np.asarray(bottleneck_world_pose(robot.world).to_numpy())
+        env = SimAlignEnv(robot)
+        start = env.pose()
+        env.move_to(b)
+        goal_rgb, goal_depth = env.observe()
+        env.move_to(apply_displacement(b, np.r_[0.02, -0.01, 0.02, np.radians(15)]))
+
+        def under_turning(*_, env=env, b=b):
+            d = displacement_in_ee(env.pose(), b)
+            return np.r_[d[:3], 0.4 * d[3]]
+
+        config = _core.RegistrationConfig()
+        config.enabled = refine
+        results[refine] = align_closed_loop(
+            under_turning, env, goal_rgb, goal_depth, b, symmetry=2, axis=b[:2], refine=config
+        )
+        assert not env.failures and np.linalg.norm(start[:3] - b[:3]) > 0.2
+    plain, refined = results[False], results[True]
+    assert not plain.success and plain.rot_deg > 2 and plain.refine_steps == 0
+    assert refined.network_rot_deg == pytest.approx(plain.rot_deg, abs=0.5)
+    assert refined.success and refined.rot_deg < 0.5 and refined.trans_mm < 2
+    assert refined.refine_steps >= 1 and refined.refinement.startswith("converged")

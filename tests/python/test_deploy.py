@@ -83,6 +83,19 @@ def test_deploy_one_sim_episode(tmp_path):
     assert record["align_robot_s"] > 0 and record["align_s"] > 0
 
 
+@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
+def test_deploy_takes_the_refinement_flags_and_checks_them(tmp_path):
+    make_artefacts(tmp_path)
+    out = tmp_path / "results.json"
+    ok = run_deploy(
+        tmp_path, "--out", str(out), "--refine", "--fovy", "42", "--camera-xy", "0", "-0.07"
+    )
+    assert ok.returncode == 0, ok.stderr + ok.stdout
+    assert len(json.loads(out.read_text())["episodes"]) == 1
+    bad = run_deploy(tmp_path, "--refine", "--fovy", "0")
+    assert bad.returncode != 0 and "RegistrationConfig.fovy_deg" in bad.stderr + bad.stdout
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
 @pytest.mark.skipif(

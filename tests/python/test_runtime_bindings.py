@@ -251,4 +251,23 @@ def test_python_defaults_are_the_cpp_defaults():
         for name, value in vars(py).items():
             if value is None:
                 continue
+            if name == "refine":  # a switch on the C++ side's RegistrationConfig
+                assert core.refine.enabled is value
+                continue
             assert getattr(core, name) == pytest.approx(value), name
+    settings = RuntimeSettings()
+    settings.align.refine = True
+    assert settings.to_core().align.refine.enabled is True
+
+
+def test_register_to_goal_checks_its_images_and_distrusts_a_view_without_structure():
+    table = _core.RgbdImage(np.full((64, 64, 3), 128, np.uint8), np.full((64, 64), 0.3, np.float32))
+    small = _core.RgbdImage(np.full((32, 32, 3), 128, np.uint8), np.full((32, 32), 0.3, np.float32))
+    with pytest.raises(ValueError, match="live image 64x64 and goal image 32x32 differ"):
+        _core.register_to_goal(table, small)
+    config = _core.RegistrationConfig()
+    config.gaussian_filter_size = 4
+    with pytest.raises(ValueError, match="RegistrationConfig.gaussian_filter_size"):
+        _core.register_to_goal(table, table, config)
+    r = _core.register_to_goal(table, table)  # a flat table: nothing to register
+    assert not r.ok and r.reason

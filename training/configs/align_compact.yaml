@@ -34,6 +34,9 @@
 # - on the current catalog (slice out of view, toaster and mug bottlenecks moved), retrained,
 #   10 trials: 0.71 / 0.60; with augment.reverse_pairs 0.5, which restores the turn the
 #   reversal halves near the bottleneck (README), 0.75 / 0.60: no gain, left off;
+# - with the runtime's registration refinement after the network's stop (eval-align --refine,
+#   AlignConfig::refine), two retrainings on the current catalog, 10 trials: 0.98 / 0.84 and
+#   0.94 / 0.89, against 0.67 / 0.58 and 0.69 / 0.61 for the network alone on the same trials;
 # - symmetric objects (catalog's rotational_symmetry, recorded per demonstration) are labelled
 #   with the nearest equivalent bottleneck, always (not a setting: it is what the labels mean);
 # - coarse + fine heads: the fine head (labels within 5 cm, normalised to that range) is used

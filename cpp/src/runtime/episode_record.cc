@@ -31,6 +31,8 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
                    {"similarity", it.similarity},
                    {"predicted", PoseJson(it.predicted)},
                    {"commanded", PoseJson(it.commanded)},
+                   {"registration", it.registration},
+                   {"correlation", it.correlation},
                    {"timings_ms",
                     {{"encode", it.encode_ms},
                      {"retrieve", it.retrieve_ms},
@@ -49,6 +51,7 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
             {"similarity", r.similarity}}},
           {"iterations", std::move(its)},
           {"aligned", r.aligned},
+          {"refinement", r.refinement},
           {"replay_steps", r.replay_steps},
           {"align_s", r.align_s},
           {"replay_s", r.replay_s},
@@ -85,6 +88,8 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
     ir.similarity = Field(it, "similarity").get<float>();
     ir.predicted = PoseFrom(Field(it, "predicted"), "predicted");
     ir.commanded = PoseFrom(Field(it, "commanded"), "commanded");
+    ir.registration = it.value("registration", false);  // added within schema 1
+    ir.correlation = it.value("correlation", 0.0);
     const auto& t = Field(it, "timings_ms");
     ir.encode_ms = Field(t, "encode").get<double>();
     ir.retrieve_ms = Field(t, "retrieve").get<double>();
@@ -93,6 +98,7 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
     r.iterations.push_back(ir);
   }
   r.aligned = Field(j, "aligned").get<bool>();
+  r.refinement = j.value("refinement", std::string());
   r.replay_steps = Field(j, "replay_steps").get<int>();
   r.align_s = Field(j, "align_s").get<double>();
   r.replay_s = Field(j, "replay_s").get<double>();

@@ -6,7 +6,10 @@
 #include "rarbot/runtime/runtime.h"
 
 #if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
+#include <nlohmann/json.hpp>
+
 #include "rarbot/buffer.h"
+#include "rarbot/buffer_schema.h"
 #include "rarbot/models/alignment_model.h"
 #include "rarbot/models/encoder_model.h"
 #define RARBOT_RUNTIME_HAS_LOADERS 1
@@ -86,6 +89,16 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
     demo.trajectory.dt = d.dt;
     demo.trajectory.twist = d.traj_twist;
     demo.trajectory.gripper = d.traj_gripper;
+    // attributes_json was validated as a JSON object when the demonstration was read
+    const auto attrs = nlohmann::json::parse(d.attributes_json);
+    const auto sym = attrs.find(std::string(schema::kAttrsRotationalSymmetry));
+    if (sym != attrs.end()) {
+      if (!sym->is_number_integer() || sym->get<int>() < 0)
+        throw std::invalid_argument(buffer_dir.string() + "/" + name + ": attribute " +
+                                    std::string(schema::kAttrsRotationalSymmetry) + " is " +
+                                    sym->dump() + " (expected an integer >= 0)");
+      demo.rotational_symmetry = sym->get<int>();
+    }
     if (m.demos.empty()) {
       m.image_height = d.height();
       m.image_width = d.width();

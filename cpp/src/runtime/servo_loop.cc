@@ -13,6 +13,16 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+// The robot's observation; a driver that throws becomes kRobotFailure.
+Status Observe(Robot& robot, RgbdImage& live) {
+  try {
+    live = robot.observe();
+  } catch (const std::exception& e) {
+    return Status::Fail(Outcome::kRobotFailure, std::string("observe() threw: ") + e.what());
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 void ValidateAlignConfig(const AlignConfig& c) {
@@ -30,6 +40,7 @@ void ValidateAlignConfig(const AlignConfig& c) {
   check(c.rotation_settle_iterations >= 0, "rotation_settle_iterations",
         c.rotation_settle_iterations, ">= 0");
   check(c.time_limit_s > 0, "time_limit_s", c.time_limit_s, "> 0");
+  ValidateRegistrationConfig(c.refine);
 }
 
 ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
@@ -73,11 +84,7 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
     ir.iteration = it;
     const auto t0 = Clock::now();
     RgbdImage live;
-    try {
-      live = robot.observe();
-    } catch (const std::exception& e) {
-      return Status::Fail(Outcome::kRobotFailure, std::string("observe() threw: ") + e.what());
-    }
+    if (Status s = Observe(robot, live); !s.ok()) return s;
     if (live.height != aligner_.ImageHeight() || live.width != aligner_.ImageWidth() ||
         live.rgb.size() != static_cast<std::size_t>(live.height) * live.width * 3 ||
         live.depth.size() != static_cast<std::size_t>(live.height) * live.width) {
@@ -149,36 +156,114 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
         {config_.gain * d.x, config_.gain * d.y, config_.gain * d.z, config_.gain * d.theta},
         config_.max_step_m, config_.max_step_rad);
     ir.commanded = step;
-    try {
-      const Pose4 here = robot.ee_pose();
-      if (Status s = CheckFinite(here, "robot ee_pose"); !s.ok()) {
-        record.iterations.push_back(ir);
-        return Status::Fail(Outcome::kRobotFailure, s.detail);
-      }
-      if (Status s = CheckWorkspace(limits_, ApplyDisplacement(here, step).Translation(),
-                                    "alignment target");
-          !s.ok()) {
-        record.iterations.push_back(ir);
-        return s;
-      }
-      const MoveResult r = robot.move_by(step);
-      const auto t4 = Clock::now();
-      ir.command_ms = Ms(t3, t4);
-      record.iterations.push_back(ir);
-      if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "move_by failed: " + r.reason);
-      double robot_t1 = 0.0;
-      if (Status s = ReadRobotClock(robot, robot_t1); !s.ok()) return s;
-      if (Status s = CheckWatchdog(limits_, robot_t1 - robot_t0, "alignment iteration"); !s.ok())
-        return s;
-    } catch (const std::exception& e) {
-      record.iterations.push_back(ir);
-      return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());
+    if (Status s = Execute(robot, step, robot_t0, ir, record); !s.ok()) return s;
+    if (converged) {
+      if (!config_.refine.enabled) return Status::Ok(Outcome::kAligned);
+      return Refine(robot, demo, it + 1, start, record);
     }
-    if (converged) return Status::Ok(Outcome::kAligned);
   }
   return Status::Fail(Outcome::kAlignMaxIterations,
                       "alignment did not converge within max_iterations = " +
                           std::to_string(config_.max_iterations));
+}
+
+Status ServoLoop::Execute(Robot& robot, const Pose4& step, double robot_t0, IterationRecord& ir,
+                          EpisodeRecord& record) {
+  const auto t3 = Clock::now();
+  try {
+    const Pose4 here = robot.ee_pose();
+    if (Status s = CheckFinite(here, "robot ee_pose"); !s.ok()) {
+      record.iterations.push_back(ir);
+      return Status::Fail(Outcome::kRobotFailure, s.detail);
+    }
+    if (Status s = CheckWorkspace(limits_, ApplyDisplacement(here, step).Translation(),
+                                  "alignment target");
+        !s.ok()) {
+      record.iterations.push_back(ir);
+      return s;
+    }
+    const MoveResult r = robot.move_by(step);
+    ir.command_ms = Ms(t3, Clock::now());
+    record.iterations.push_back(ir);
+    if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "move_by failed: " + r.reason);
+    double robot_t1 = 0.0;
+    if (Status s = ReadRobotClock(robot, robot_t1); !s.ok()) return s;
+    return CheckWatchdog(limits_, robot_t1 - robot_t0, "alignment iteration");
+  } catch (const std::exception& e) {
+    record.iterations.push_back(ir);
+    return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());
+  }
+}
+
+Status ServoLoop::Refine(Robot& robot, int demo, int first_iteration, double start,
+                         EpisodeRecord& record) {
+  const RegistrationConfig& rc = config_.refine;
+  const Demo& d = demos_[static_cast<std::size_t>(demo)];
+  const bool rotate = d.rotational_symmetry != 0;
+  Pose4 moved;  // the refinement's steps so far, in the yaw frame where the network stopped
+  for (int k = 0; k < rc.max_iterations; ++k) {
+    const int it = first_iteration + k;
+    if (it >= config_.max_iterations) {
+      record.refinement = "stopped at max_iterations";
+      return Status::Ok(Outcome::kAligned);
+    }
+    if (InterruptRequested())
+      return Status::Fail(Outcome::kInterrupted,
+                          "interrupted during refinement, iteration " + std::to_string(it));
+    double robot_t0 = 0.0;
+    if (Status s = ReadRobotClock(robot, robot_t0); !s.ok()) return s;
+    if (robot_t0 - start > config_.time_limit_s) {
+      record.refinement = "stopped at time_limit_s";
+      return Status::Ok(Outcome::kAligned);
+    }
+    IterationRecord ir;
+    ir.iteration = it;
+    ir.demo = demo;
+    ir.similarity = record.similarity;
+    ir.registration = true;
+    const auto t0 = Clock::now();
+    RgbdImage live;
+    if (Status s = Observe(robot, live); !s.ok()) return s;
+    Registration reg;
+    try {
+      reg = RegisterToGoal(live, d.bottleneck, rc, rotate);
+    } catch (const std::exception& e) {  // sizes were checked by the network's iterations
+      return Status::Fail(Outcome::kObservationInvalid,
+                          std::string("registration refused the observation: ") + e.what());
+    }
+    ir.align_ms = Ms(t0, Clock::now());
+    ir.correlation = reg.correlation;
+    if (!reg.ok) {  // not trusted: the network's pose stands
+      record.refinement =
+          "registration not trusted at step " + std::to_string(k) + ": " + reg.reason;
+      return Status::Ok(Outcome::kAligned);
+    }
+    ir.predicted = reg.displacement;
+    const Pose4& r = reg.displacement;
+    if (r.Translation().norm() < rc.stop_translation_m &&
+        std::abs(r.theta) < rc.stop_rotation_rad) {
+      record.iterations.push_back(ir);  // observed and registered, nothing to execute
+      record.refinement = "converged after " + std::to_string(k) + " steps";
+      return Status::Ok(Outcome::kAligned);
+    }
+    ir.commanded = ClipStep({rc.gain * r.x, rc.gain * r.y, rc.gain * r.z, rc.gain * r.theta},
+                            config_.max_step_m, config_.max_step_rad);
+    // The trust limits bound the whole refinement too: step by step, a registration locked on
+    // the wrong part of an object (a mug's body, its handle elsewhere) would walk away.
+    const Pose4 next = ApplyDisplacement(moved, ir.commanded);
+    if (next.Translation().norm() > rc.max_translation_m ||
+        std::abs(next.theta) > rc.max_rotation_rad) {
+      record.iterations.push_back(ir);
+      record.refinement = "stopped at step " + std::to_string(k) +
+                          ": the refinement would leave max_translation_m / max_rotation_rad of "
+                          "where the network stopped";
+      return Status::Ok(Outcome::kAligned);
+    }
+    if (Status s = Execute(robot, ir.commanded, robot_t0, ir, record); !s.ok()) return s;
+    moved = next;
+  }
+  record.refinement = "stopped at refine.max_iterations";
+  return Status::Ok(Outcome::kAligned);
 }
 
 }  // namespace rarbot::runtime

@@ -58,6 +58,12 @@ class TrialResult:
     success: bool  # within 5 mm and 2 degrees of it
     raw_trans_mm: float = float("nan")  # to b^W itself, whatever the object's symmetry
     raw_rot_deg: float = float("nan")
+    # with registration refinement: how many steps it executed, how it ended, and the error
+    # where the network had stopped (the same trial without the refinement)
+    refine_steps: int = 0
+    refinement: str = ""
+    network_trans_mm: float = float("nan")
+    network_rot_deg: float = float("nan")
 
 
 Predictor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
@@ -94,6 +100,7 @@ def align_closed_loop(
     max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
     symmetry: int = 1,
     axis: np.ndarray | None = None,
+    refine=None,
 ) -> TrialResult:
     """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
     safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation
@@ -101,39 +108,115 @@ def align_closed_loop(
     for `settle` iterations in a row (0: never), after making that last move; or after
     max_iterations. The error is measured to the equivalent of the
     bottleneck nearest to the final pose (rarbot.align.symmetry; object axis `axis` (x, y) in
-    the world), which is the bottleneck itself when symmetry is 1."""
+    the world), which is the bottleneck itself when symmetry is 1.
+
+    `refine`: a rarbot._core.RegistrationConfig; when enabled, after the network's stop (not
+    after max_iterations), registration steps as the C++ ServoLoop::Refine takes them
+    (refine_by_registration), within the same max_iterations."""
     it = 0
     translated_in_a_row = 0
+    converged = False
     while it < max_iterations:
         rgb, depth = env.observe()
         d = predict(rgb, depth, goal_rgb, goal_depth)
         if not np.all(np.isfinite(d)):
             raise ValueError(f"alignment network returned non-finite displacement {d}")
-        step = gain * np.asarray(d, dtype=np.float64)
-        n = float(np.linalg.norm(step[:3]))
-        if n > max_step_m:
-            step[:3] *= max_step_m / n
-        step[3] = float(np.clip(step[3], -max_step_rad, max_step_rad))
+        step = clip_step(gain * np.asarray(d, dtype=np.float64), max_step_m, max_step_rad)
         env.move_to(apply_displacement(env.pose(), step))
         it += 1
         translated = bool(np.linalg.norm(d[:3]) < stop_m)
         translated_in_a_row = translated_in_a_row + 1 if translated else 0
         settled = settle > 0 and translated_in_a_row >= settle
         if translated and (abs(d[3]) < stop_rad or settled):
+            converged = True
             break
+    network_err = symmetric_error(env.pose(), bottleneck, axis, symmetry)
+    steps, how = 0, ""
+    if refine is not None and refine.enabled and converged:
+        steps, how = refine_by_registration(
+            env,
+            goal_rgb,
+            goal_depth,
+            refine,
+            symmetry != 0,
+            max_iterations - it,
+            max_step_m,
+            max_step_rad,
+        )
     final = env.pose()
     raw = displacement_in_ee(final, bottleneck)
     err = symmetric_error(final, bottleneck, axis, symmetry)
     t = float(np.linalg.norm(err[:3]) * 1000)
     r = float(abs(np.degrees(err[3])))
     return TrialResult(
-        it,
+        it + steps,
         t,
         r,
         within_bar(t, r),
         float(np.linalg.norm(raw[:3]) * 1000),
         float(abs(np.degrees(raw[3]))),
+        steps,
+        how,
+        float(np.linalg.norm(network_err[:3]) * 1000),
+        float(abs(np.degrees(network_err[3]))),
     )
+
+
+def clip_step(step: np.ndarray, max_step_m: float, max_step_rad: float) -> np.ndarray:
+    """ClipStep (safety.cc): the translation scaled down to max_step_m, the turn clipped."""
+    step = np.array(step, dtype=np.float64)
+    n = float(np.linalg.norm(step[:3]))
+    if n > max_step_m:
+        step[:3] *= max_step_m / n
+    step[3] = float(np.clip(step[3], -max_step_rad, max_step_rad))
+    return step
+
+
+def refine_by_registration(
+    env: AlignEnv,
+    goal_rgb: np.ndarray,
+    goal_depth: np.ndarray,
+    config,
+    rotate: bool,
+    budget: int,
+    max_step_m: float = C.ALIGN_MAX_STEP_M,
+    max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
+) -> tuple[int, str]:
+    """The C++ ServoLoop::Refine on `env`: register the live view to the goal
+    (rarbot._core.register_to_goal, the runtime's own code), execute gain * d, until the
+    registration is within its stop thresholds, is not trusted (the pose stays), would take the
+    arm beyond the trust limits of where the network stopped, or config.max_iterations /
+    `budget` steps. Returns (steps executed, how it ended)."""
+    from rarbot import _core
+
+    goal = _core.RgbdImage(goal_rgb, goal_depth)
+    moved = np.zeros(4)  # the steps so far, in the yaw frame where the network stopped
+    for k in range(config.max_iterations):
+        if k >= budget:
+            return k, "stopped at max_iterations"
+        rgb, depth = env.observe()
+        reg = _core.register_to_goal(_core.RgbdImage(rgb, depth), goal, config, rotate)
+        if not reg.ok:
+            return k, f"registration not trusted at step {k}: {reg.reason}"
+        d = np.asarray(reg.displacement.to_numpy(), dtype=np.float64)
+        if (
+            np.linalg.norm(d[:3]) < config.stop_translation_m
+            and abs(d[3]) < config.stop_rotation_rad
+        ):
+            return k, f"converged after {k} steps"
+        step = clip_step(config.gain * d, max_step_m, max_step_rad)
+        nxt = apply_displacement(moved, step)
+        if (
+            np.linalg.norm(nxt[:3]) > config.max_translation_m
+            or abs(nxt[3]) > config.max_rotation_rad
+        ):
+            return k, (
+                f"stopped at step {k}: the refinement would leave max_translation_m / "
+                "max_rotation_rad of where the network stopped"
+            )
+        env.move_to(apply_displacement(env.pose(), step))
+        moved = nxt
+    return config.max_iterations, "stopped at refine.max_iterations"
 
 
 def summarise(results: list[TrialResult]) -> dict:
@@ -157,6 +240,11 @@ def summarise(results: list[TrialResult]) -> dict:
             np.mean([within_bar(x.raw_trans_mm, x.raw_rot_deg) for x in results])
         ),
         "raw_trans_mm_median": float(np.nanmedian([x.raw_trans_mm for x in results])),
+        # the same trials where the network stopped, before any registration refinement
+        "network_success_rate": float(
+            np.mean([within_bar(x.network_trans_mm, x.network_rot_deg) for x in results])
+        ),
+        "refine_steps_mean": float(np.mean([x.refine_steps for x in results])),
     }
 
 
@@ -227,19 +315,26 @@ def evaluate_in_sim(
     max_iterations: int = 30,
     progress: bool = True,
     objects: tuple[str, ...] | None = None,
+    refine: bool = False,
+    refine_config=None,
 ) -> dict:
     """Algorithm 2 with the demonstration's own bottleneck observation o_b: for each demonstration
     of the buffer in `splits`, `trials` fresh object placements (seeds unseen in collection), the
     arm starting at the world's start pose (70 cm above the table). `objects`: only the
-    demonstrations of these object ids or classes (None: all)."""
+    demonstrations of these object ids or classes (None: all). `refine`: registration
+    refinement after the network's stop, with `refine_config` (a rarbot._core.RegistrationConfig;
+    None: the runtime's default)."""
     from tqdm import tqdm
 
+    from rarbot import _core
     from rarbot.align.export import load_exported
     from rarbot.buffer import MemoryBuffer
     from rarbot.sim.world import bottleneck_world_pose, make_robot
 
     module, manifest = load_exported(model_dir)
     predict = torchscript_predictor(module)
+    refine_config = refine_config or _core.RegistrationConfig()
+    refine_config.enabled = refine
     buf = MemoryBuffer.open(buffer)
     per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}
     per_object: dict[str, list[TrialResult]] = {}
@@ -277,6 +372,7 @@ def evaluate_in_sim(
                 max_iterations,
                 symmetry=order,
                 axis=axis,
+                refine=refine_config,
             )
             per_split[e.split].append(res)
             per_object.setdefault(e.object_id, []).append(res)
@@ -286,8 +382,13 @@ def evaluate_in_sim(
                     "split": e.split,
                     "seed": seed + k,
                     "symmetry": int(order),
-                    **{f: round(float(v), 3) for f, v in vars(res).items() if f != "success"},
+                    **{
+                        f: round(float(v), 3)
+                        for f, v in vars(res).items()
+                        if f not in ("success", "refinement")
+                    },
                     "success": bool(res.success),
+                    "refinement": res.refinement,
                 }
             )
             bar.update(1)
@@ -297,6 +398,7 @@ def evaluate_in_sim(
         "backbone": manifest.get("backbone"),
         "weights_random": manifest.get("weights_random"),
         "trials_per_demo": trials,
+        "refine": bool(refine),
     }
     for s, res in per_split.items():
         if res:

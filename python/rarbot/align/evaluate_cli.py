@@ -22,6 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--objects", nargs="*", default=None, help="only these object ids or classes (default: all)"
     )
     parser.add_argument(
+        "--refine",
+        action="store_true",
+        help="after the network's stop, refine by image registration (the runtime's "
+        "AlignConfig.refine); the summary also gives the network's own success on the same trials",
+    )
+    parser.add_argument(
         "--out", help="write the summary JSON here (and the error plot next to it, as .png)"
     )
 
@@ -37,6 +43,7 @@ def main(args: argparse.Namespace) -> int:
         args.seed,
         args.max_iterations,
         objects=tuple(args.objects) if args.objects else None,
+        refine=args.refine,
     )
     text = json.dumps(res, indent=2)
     print(json.dumps({k: v for k, v in res.items() if k != "trials"}, indent=2))

@@ -11,7 +11,9 @@ from rarbot import constants as C
 
 def plot_closed_loop(result: dict, path: str | Path) -> None:
     """Three panels per split: the CDF of the final translation and rotation errors (to the
-    nearest equivalent bottleneck), with the 5 mm / 2 degree bar marked, and the iterations."""
+    nearest equivalent bottleneck), with the 5 mm / 2 degree bar marked, and the iterations.
+    With the registration refinement (result["refine"]), dashed in the same colour: the same
+    trials where the network had stopped."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -24,9 +26,23 @@ def plot_closed_loop(result: dict, path: str | Path) -> None:
         rows = [t for t in trials if t["split"] == split]
         rate = np.mean([t["success"] for t in rows])
         label = f"{split} ({len(rows)} trials, {100 * rate:.0f}% within 5 mm & 2°)"
+        refined = bool(result.get("refine")) and all("network_trans_mm" in t for t in rows)
+        if refined:
+            net = np.mean([t["network_trans_mm"] < 5 and t["network_rot_deg"] < 2 for t in rows])
+            label = f"{split} + registration ({len(rows)} trials, {100 * rate:.0f}% within bar)"
         for a, key in ((ax[0], "trans_mm"), (ax[1], "rot_deg")):
             v = np.sort([max(t[key], 1e-2) for t in rows])
-            a.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=label)
+            (line,) = a.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=label)
+            if refined:
+                w = np.sort([max(t[f"network_{key}"], 1e-2) for t in rows])
+                a.step(
+                    w,
+                    np.arange(1, len(w) + 1) / len(w),
+                    where="post",
+                    ls="--",
+                    color=line.get_color(),
+                    label=f"{split}, network alone ({100 * net:.0f}%)",
+                )
         ax[2].hist(
             [t["iterations"] for t in rows], bins=np.arange(0.5, 32.5, 1), alpha=0.5, label=split
         )

@@ -18,6 +18,9 @@ class AlignSettings:
     max_iterations: int = 30
     time_limit_s: float = 60.0
     retrieve_every_iteration: bool = True  # Algorithm 2; False retrieves once
+    # after the network's stop, refine by image registration (rarbot._core.RegistrationConfig,
+    # the runtime's defaults: the simulator's wrist camera)
+    refine: bool = False
 
 
 @dataclass
@@ -64,7 +67,12 @@ class RuntimeSettings:
         cfg = _core.RuntimeConfig()
         align = _core.AlignConfig()
         for name, value in vars(self.align).items():
-            setattr(align, name, value)
+            if name == "refine":
+                refine = align.refine
+                refine.enabled = value
+                align.refine = refine
+            else:
+                setattr(align, name, value)
         safety = _core.SafetyLimits()
         for name, value in vars(self.safety).items():
             if name.startswith("workspace_"):

@@ -30,7 +30,10 @@ EpisodeRecord Sample() {
   it.command_ms = 10.0;
   r.iterations = {it, it};
   r.iterations[1].iteration = 1;
+  r.iterations[1].registration = true;  // a refinement step
+  r.iterations[1].correlation = 0.93;
   r.aligned = true;
+  r.refinement = "converged after 1 steps";
   r.replay_steps = 40;
   r.align_s = 0.5;
   r.replay_s = 2.0;
@@ -83,6 +86,24 @@ TEST(EpisodeRecord, JsonLinesRoundTrip) {
   EXPECT_EQ(records[0].iterations[1].predicted, Sample().iterations[1].predicted);
   EXPECT_EQ(records[0].iterations[0].command_ms, 10.0);
   EXPECT_EQ(records[0].seed, 42u);
+  EXPECT_FALSE(records[0].iterations[0].registration);
+  EXPECT_TRUE(records[0].iterations[1].registration);
+  EXPECT_EQ(records[0].iterations[1].correlation, 0.93);
+  EXPECT_EQ(records[0].refinement, "converged after 1 steps");
+}
+
+TEST(EpisodeRecord, RecordsWithoutTheRefinementFieldsReadAsNotRefined) {
+  // written before the registration refinement existed (same schema version)
+  nlohmann::json j = ToJson(Sample());
+  j.erase("refinement");
+  for (auto& it : j["iterations"]) {
+    it.erase("registration");
+    it.erase("correlation");
+  }
+  const EpisodeRecord r = EpisodeRecordFromJson(j);
+  EXPECT_TRUE(r.refinement.empty());
+  EXPECT_FALSE(r.iterations[1].registration);
+  EXPECT_EQ(r.iterations[1].correlation, 0.0);
 }
 
 TEST(EpisodeRecord, BadLinesNameTheFileLineAndField) {

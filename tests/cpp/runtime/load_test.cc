@@ -38,6 +38,10 @@ class RuntimeLoad : public ::testing::Test {
       demo.split = "train";
       demo.bottleneck_pose = d.bottleneck_pose;
       demo.bottleneck = d.bottleneck;
+      // the collection's rotational_symmetry attribute: 2, 0, then absent (read as 1)
+      const int k = static_cast<int>(&d - src.demos.data());
+      if (k < 2)
+        demo.attributes_json = "{\"rotational_symmetry\": " + std::to_string(2 - 2 * k) + "}";
       std::vector<float> obs_features;
       for (int i = 0; i < 2; ++i) {
         const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y,
@@ -100,6 +104,15 @@ TEST_F(RuntimeLoad, EndToEndOnTheKinematicRobot) {
                   .norm(),
               0.05);
   }
+}
+
+TEST_F(RuntimeLoad, EachDemoCarriesItsRotationalSymmetry) {
+  const auto encoder = LoadEncoder(Paths().encoder_model);
+  const Memory m = LoadMemory(Paths().buffer, encoder->EncoderName(), encoder->WeightsHash());
+  ASSERT_EQ(m.demos.size(), 3u);
+  EXPECT_EQ(m.demos[0].rotational_symmetry, 2);
+  EXPECT_EQ(m.demos[1].rotational_symmetry, 0);  // the refinement then translates only
+  EXPECT_EQ(m.demos[2].rotational_symmetry, 1);
 }
 
 TEST_F(RuntimeLoad, MissingFeaturesForTheEncoderAreAnError) {

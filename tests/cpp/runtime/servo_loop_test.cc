@@ -4,6 +4,12 @@
 
 #include "test_robot.h"
 
+#if defined(RARBOT_HAS_sim)
+#include "rarbot/sim/catalog.h"
+#include "rarbot/sim/demonstrator.h"
+#include "rarbot/sim/sim_robot.h"
+#endif
+
 namespace rarbot::runtime {
 namespace {
 
@@ -11,6 +17,8 @@ using testing::AnalyticAligner;
 using testing::KinematicRobot;
 using testing::MakeMemory;
 using testing::OneHotEncoder;
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
 struct Fixture {
   Memory memory = MakeMemory(3);
@@ -194,10 +202,108 @@ TEST(ServoLoop, RejectsBadConfig) {
   c.rotation_settle_iterations = -1;
   EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}),
                std::invalid_argument);
+  c = {};
+  c.refine.min_correlation = 1.5;
+  EXPECT_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}),
+               std::invalid_argument);
   OneHotEncoder wrong_dim(4);
   EXPECT_THROW(ServoLoop(wrong_dim, *f.memory.index, f.memory.demos, f.aligner, {}, {}),
                std::invalid_argument);
 }
+
+#if defined(RARBOT_HAS_sim)
+
+// The failure mode of the trained networks near the bottleneck (README): the turn is read at
+// 0.4 of its size, the translation well. Knows the true pose, reads nothing from the image.
+class UnderTurningAligner : public AlignmentPredictor {
+ public:
+  UnderTurningAligner(Robot& robot, Pose4 b, int size) : robot_(robot), b_(b), size_(size) {}
+  Pose4 Predict(const RgbdImage&, const RgbdImage&) override {
+    Pose4 d = DisplacementInEndEffector(robot_.ee_pose(), b_);
+    d.theta *= 0.4;
+    return d;
+  }
+  int ImageHeight() const override { return size_; }
+  int ImageWidth() const override { return size_; }
+  std::string Name() const override { return "under-turning"; }
+
+ private:
+  Robot& robot_;
+  Pose4 b_;
+  int size_;
+};
+
+class ConstantEncoder : public Encoder {
+ public:
+  int Dim() const override { return 1; }
+  void Encode(const RgbdImage&, std::span<float> out) override { out[0] = 1.0f; }
+  int ImageHeight() const override { return 128; }
+  int ImageWidth() const override { return 128; }
+  std::string EncoderName() const override { return "constant"; }
+  std::string WeightsHash() const override { return "0123456789abcdef"; }
+};
+
+// The simulated arm over the training mug, starting 12 degrees and 2 cm off its bottleneck.
+struct SimFixture {
+  std::shared_ptr<sim::World> world;
+  std::unique_ptr<sim::SimRobot> robot;
+  std::vector<Demo> demos;
+  std::unique_ptr<ExactCosineIndex> index;
+  Pose4 b;
+  SimFixture() {
+    world = std::make_shared<sim::World>(sim::Catalog::Procedural(0).Get("mug_train_0"));
+    world->Reset(3);
+    robot = std::make_unique<sim::SimRobot>(world);
+    b = sim::BottleneckInWorld(*world);
+    Demo demo;
+    demo.name = "demo_00000";
+    demo.bottleneck_pose = b;
+    EXPECT_TRUE(robot->move_to(b).ok);
+    demo.bottleneck = robot->observe();
+    demos.push_back(demo);
+    RowMajorMatrixXf features(1, 1);
+    features(0, 0) = 1.0f;
+    index = std::make_unique<ExactCosineIndex>(std::move(features), std::vector<int>{0});
+    EXPECT_TRUE(robot->move_to(ApplyDisplacement(b, {0.015, -0.01, 0.01, 12.0 * kDegree})).ok);
+  }
+  Pose4 Left() { return DisplacementInEndEffector(robot->ee_pose(), b); }
+};
+
+TEST(ServoLoop, RegistrationRefinesTheTurnTheNetworkUnderReads) {
+  for (const bool refine : {false, true}) {
+    SCOPED_TRACE(refine ? "refined" : "network only");
+    SimFixture f;
+    ConstantEncoder encoder;
+    UnderTurningAligner aligner(*f.robot, f.b, 128);
+    AlignConfig c;
+    c.refine.enabled = refine;
+    ServoLoop loop(encoder, *f.index, f.demos, aligner, c, {});
+    EpisodeRecord record;
+    const Status s = loop.Run(*f.robot, record);
+    ASSERT_EQ(s.outcome, Outcome::kAligned) << s.detail;
+    const Pose4 left = f.Left();
+    int registered = 0;
+    for (const auto& it : record.iterations) registered += it.registration;
+    if (!refine) {
+      // the 0.4 read stops the loop with |theta| > 2 degrees left: what the bar counts as failed
+      EXPECT_GT(std::abs(left.theta), 2.0 * kDegree) << ToString(left);
+      EXPECT_EQ(registered, 0);
+      EXPECT_TRUE(record.refinement.empty());
+      continue;
+    }
+    EXPECT_LT(std::abs(left.theta), 0.5 * kDegree) << ToString(left);
+    EXPECT_LT(left.Translation().norm(), 2e-3) << ToString(left);
+    EXPECT_GE(registered, 1);
+    EXPECT_NE(record.refinement.find("converged"), std::string::npos) << record.refinement;
+    for (const auto& it : record.iterations) {
+      if (it.registration) {
+        EXPECT_GT(it.correlation, 0.5);
+      }
+    }
+  }
+}
+
+#endif  // RARBOT_HAS_sim
 
 }  // namespace
 }  // namespace rarbot::runtime

@@ -21,8 +21,10 @@ struct IterationRecord {
   int iteration = 0;
   int demo = -1;  // retrieved demonstration (index into the memory)
   float similarity = 0.0f;
-  Pose4 predicted;  // d^E from the alignment network
+  Pose4 predicted;  // d^E from the alignment network (from the registration when registration)
   Pose4 commanded;  // after gain and per-step clipping
+  bool registration = false;  // a refinement step (AlignConfig::refine), not the network's
+  double correlation = 0.0;   // the registration's ECC correlation (registration steps only)
   double encode_ms = 0, retrieve_ms = 0, align_ms = 0, command_ms = 0;
 };
 
@@ -36,9 +38,10 @@ struct EpisodeRecord {
   float similarity = 0.0f;
   std::vector<IterationRecord> iterations;
   bool aligned = false;
-  int replay_steps = 0;   // twists actually sent
-  double align_s = 0.0;   // wall time
-  double replay_s = 0.0;  // wall time
+  std::string refinement;  // how the registration refinement ended ("" when it did not run)
+  int replay_steps = 0;    // twists actually sent
+  double align_s = 0.0;    // wall time
+  double replay_s = 0.0;   // wall time
   // The same phases on the robot's clock (Robot::now(): simulated time in sim); their ratio to
   // the wall times is how much slower than real time the robot ran.
   double align_robot_s = 0.0;

@@ -27,6 +27,9 @@ struct Demo {
   std::string split;
   Pose4 bottleneck_pose;  // b^W at recording time (for records only; alignment is visual)
   RgbdImage bottleneck;   // o_b
+  // The object's rotational symmetry (buffer attribute rotational_symmetry; 1 when absent):
+  // 0 (looks the same turned by any angle) makes the registration refinement translate only.
+  int rotational_symmetry = 1;
   DemoTrajectory trajectory;
 };
 

@@ -1,7 +1,7 @@
 // The alignment phase of Algorithm 2: observe, retrieve, predict d = f(o_live, o_b), execute a
 // clipped, gain-scaled d through Robot::move_by, until ||d_xyz|| < gamma and |d_theta| under a
 // threshold (or ||d_xyz|| < gamma for rotation_settle_iterations in a row), or a limit is hit
-// (each ending in a named Outcome).
+// (each ending in a named Outcome); then, when asked, image registration refines the pose.
 #pragma once
 
 #include <span>
@@ -11,6 +11,7 @@
 #include "rarbot/runtime/episode_record.h"
 #include "rarbot/runtime/interfaces.h"
 #include "rarbot/runtime/memory.h"
+#include "rarbot/runtime/registration.h"
 #include "rarbot/runtime/safety.h"
 
 namespace rarbot::runtime {
@@ -35,6 +36,11 @@ struct AlignConfig {
   int max_iterations = 30;
   double time_limit_s = 60.0;  // on the robot's clock (Robot::now(): simulated time in sim)
   bool retrieve_every_iteration = true;  // Algorithm 2 retrieves every iteration; false: once
+  // After the network's stop, refine by registering the live view to the bottleneck image
+  // (registration.h; off unless refine.enabled). Its steps count toward max_iterations and the
+  // time limit; a registration that is not trusted ends the refinement where the network left
+  // the arm, still kAligned.
+  RegistrationConfig refine;
 };
 
 // Throws std::invalid_argument naming the field.
@@ -54,6 +60,12 @@ class ServoLoop {
   const AlignConfig& config() const { return config_; }
 
  private:
+  // Checks and executes one step (workspace, move_by, watchdog); appends ir to the record.
+  Status Execute(Robot& robot, const Pose4& step, double robot_t0, IterationRecord& ir,
+                 EpisodeRecord& record);
+  // The registration steps after the network's stop, on demonstration `demo`'s bottleneck.
+  Status Refine(Robot& robot, int demo, int first_iteration, double start, EpisodeRecord& record);
+
   Encoder& encoder_;
   FeatureIndex& index_;
   const std::vector<Demo>& demos_;
