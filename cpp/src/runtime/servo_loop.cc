@@ -233,7 +233,8 @@ Status ServoLoop::Refine(Robot& robot, int demo, int first_iteration, double sta
     }
     ir.align_ms = Ms(t0, Clock::now());
     ir.correlation = reg.correlation;
-    if (!reg.ok) {  // not trusted: the network's pose stands
+    if (!reg.ok) {                      // not trusted: the network's pose stands
+      record.iterations.push_back(ir);  // observed and registered, nothing executed
       record.refinement =
           "registration not trusted at step " + std::to_string(k) + ": " + reg.reason;
       return Status::Ok(Outcome::kAligned);
@@ -253,6 +254,7 @@ Status ServoLoop::Refine(Robot& robot, int demo, int first_iteration, double sta
     const Pose4 next = ApplyDisplacement(moved, ir.commanded);
     if (next.Translation().norm() > rc.max_translation_m ||
         std::abs(next.theta) > rc.max_rotation_rad) {
+      ir.commanded = {};  // not executed
       record.iterations.push_back(ir);
       record.refinement = "stopped at step " + std::to_string(k) +
                           ": the refinement would leave max_translation_m / max_rotation_rad of "

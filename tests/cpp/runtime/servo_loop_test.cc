@@ -300,6 +300,9 @@ TEST(ServoLoop, RegistrationRefinesTheTurnTheNetworkUnderReads) {
         EXPECT_GT(it.correlation, 0.5);
       }
     }
+    // the last record is the registration that found nothing left to do: nothing commanded
+    ASSERT_TRUE(record.iterations.back().registration);
+    EXPECT_EQ(record.iterations.back().commanded, Pose4{});
   }
 }
 
