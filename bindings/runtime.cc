@@ -131,8 +131,8 @@ void BindRuntime(py::module_& m) {
       py::arg("live"), py::arg("goal"), py::arg("config") = RegistrationConfig{},
       py::arg("rotate") = true,
       "d^E from the live view to the goal view by ECC registration (rotate=False: translation "
-      "only, for continuously symmetric objects). ValueError for images of different or "
-      "invalid sizes or an invalid config.");
+      "only, for continuously symmetric objects). ValueError for images of different sizes, "
+      "images that are not observations (check_observation) or an invalid config.");
 
   py::class_<AlignConfig>(m, "AlignConfig", "Alignment phase of Algorithm 2 (servo loop) settings.")
       .def(py::init<>())

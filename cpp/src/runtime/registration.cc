@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "rarbot/robot.h"
+
 namespace rarbot::runtime {
 namespace {
 
@@ -21,21 +23,14 @@ constexpr int kMinObjectPixels = 20;
 constexpr int kMinPyramidSide = 16;
 
 // The table's depth: the most common one, in 1 mm bins (the table fills most of the view and is
-// perpendicular to the optical axis, so its depth is one value). NaN when no depth is finite.
+// perpendicular to the optical axis, so its depth is one value). `depth` is finite and non-empty.
 float TableDepth(const std::vector<float>& depth) {
-  float lo = std::numeric_limits<float>::infinity();
-  float hi = -lo;
-  for (float d : depth)
-    if (std::isfinite(d)) {
-      lo = std::min(lo, d);
-      hi = std::max(hi, d);
-    }
-  if (!(lo <= hi)) return std::numeric_limits<float>::quiet_NaN();
+  const auto [lo_it, hi_it] = std::minmax_element(depth.begin(), depth.end());
+  const float lo = *lo_it, hi = *hi_it;
   const std::size_t bins =
       std::min<std::size_t>(static_cast<std::size_t>((hi - lo) / kBinM) + 1, std::size_t{1} << 20);
   std::vector<int> count(bins, 0);
-  for (float d : depth)
-    if (std::isfinite(d)) ++count[std::min(bins - 1, static_cast<std::size_t>((d - lo) / kBinM))];
+  for (float d : depth) ++count[std::min(bins - 1, static_cast<std::size_t>((d - lo) / kBinM))];
   const auto best = std::max_element(count.begin(), count.end()) - count.begin();
   return lo + (static_cast<float>(best) + 0.5f) * kBinM;
 }
@@ -45,7 +40,7 @@ float TableDepth(const std::vector<float>& depth) {
 float ObjectDepth(const std::vector<float>& depth, float table) {
   std::vector<float> object;
   for (float d : depth)
-    if (std::isfinite(d) && d < table - kObjectDepthM) object.push_back(d);
+    if (d < table - kObjectDepthM) object.push_back(d);
   if (static_cast<int>(object.size()) < kMinObjectPixels) return table;
   auto mid = object.begin() + static_cast<std::ptrdiff_t>(object.size() / 2);
   std::nth_element(object.begin(), mid, object.end());
@@ -63,8 +58,8 @@ cv::Mat Fused(const RgbdImage& im, float table, double grey_weight) {
     const std::uint8_t* g = grey.ptr<std::uint8_t>(r);
     float* o = out.ptr<float>(r);
     for (int c = 0; c < im.width; ++c) {
-      float d = im.depth[static_cast<std::size_t>(r) * im.width + c];
-      d = std::isfinite(d) ? std::min(d, table + kAboveTableM) : table;  // no depth: no shape
+      const float d =
+          std::min(im.depth[static_cast<std::size_t>(r) * im.width + c], table + kAboveTableM);
       const float height = std::clamp((table - d) / kHeightScaleM, -0.1f, 1.0f);
       const bool object = d < table - kAboveTableM;
       o[c] = height + (object ? static_cast<float>(grey_weight) * g[c] / 255.0f : 0.0f);
@@ -89,16 +84,6 @@ Registration Fail(std::string reason, double correlation = 0.0) {
   r.reason = std::move(reason);
   r.correlation = correlation;
   return r;
-}
-
-void CheckImage(const RgbdImage& im, const char* what) {
-  const auto n = static_cast<std::size_t>(im.height) * static_cast<std::size_t>(im.width);
-  if (im.height <= 0 || im.width <= 0 || im.rgb.size() != 3 * n || im.depth.size() != n)
-    throw std::invalid_argument(std::string("RegisterToGoal: ") + what + " image is " +
-                                std::to_string(im.height) + "x" + std::to_string(im.width) +
-                                " with " + std::to_string(im.rgb.size()) + " rgb bytes and " +
-                                std::to_string(im.depth.size()) +
-                                " depth values (expected height*width*3 and height*width)");
 }
 
 }  // namespace
@@ -133,8 +118,8 @@ void ValidateRegistrationConfig(const RegistrationConfig& c) {
 Registration RegisterToGoal(const RgbdImage& live, const RgbdImage& goal,
                             const RegistrationConfig& config, bool rotate) {
   ValidateRegistrationConfig(config);
-  CheckImage(live, "live");
-  CheckImage(goal, "goal");
+  CheckObservation(live, "RegisterToGoal: live image");  // finite depths >= 0 from here on
+  CheckObservation(goal, "RegisterToGoal: goal image");
   if (live.height != goal.height || live.width != goal.width)
     throw std::invalid_argument("RegisterToGoal: live image " + std::to_string(live.height) + "x" +
                                 std::to_string(live.width) + " and goal image " +
@@ -148,7 +133,6 @@ Registration RegisterToGoal(const RgbdImage& live, const RgbdImage& goal,
         " images are too small for pyramid_levels = " + std::to_string(config.pyramid_levels) +
         " (expected >= " + std::to_string(kMinPyramidSide) + " px at the coarsest)");
   const float table = TableDepth(goal.depth);
-  if (!std::isfinite(table)) return Fail("the goal image has no finite depth");
   const cv::Mat live_f = Fused(live, table, config.grey_weight);
   const cv::Mat goal_f = Fused(goal, table, config.grey_weight);
 
@@ -200,7 +184,8 @@ Registration RegisterToGoal(const RgbdImage& live, const RgbdImage& goal,
   const Eigen::Vector2d d_xy = o - R * o - R * St * (Z / f);
 
   // d_z: the goal's depth minus the live depth resampled at the goal's pixels (a vertical camera
-  // motion shifts every depth by it), the median over the pixels both see.
+  // motion shifts every depth by it), the median over the pixels both see (NaN: outside the live
+  // view).
   const cv::Mat live_depth(h, w, CV_32F, const_cast<float*>(live.depth.data()));
   cv::Mat resampled;
   cv::warpAffine(live_depth, resampled, warp, live_depth.size(),
@@ -211,11 +196,11 @@ Registration RegisterToGoal(const RgbdImage& live, const RgbdImage& goal,
   for (int r = 0; r < h; ++r) {
     const float* l = resampled.ptr<float>(r);
     for (int col = 0; col < w; ++col) {
-      const float g = goal.depth[static_cast<std::size_t>(r) * w + col];
-      if (std::isfinite(g) && std::isfinite(l[col])) dz.push_back(g - l[col]);
+      if (std::isfinite(l[col]))
+        dz.push_back(goal.depth[static_cast<std::size_t>(r) * w + col] - l[col]);
     }
   }
-  if (dz.empty()) return Fail("the registered views share no pixel with finite depth", cc);
+  if (dz.empty()) return Fail("the registered views share no pixel", cc);
   auto mid = dz.begin() + static_cast<std::ptrdiff_t>(dz.size() / 2);
   std::nth_element(dz.begin(), mid, dz.end());
 

@@ -227,7 +227,7 @@ Status ServoLoop::Refine(Robot& robot, int demo, int first_iteration, double sta
     Registration reg;
     try {
       reg = RegisterToGoal(live, d.bottleneck, rc, rotate);
-    } catch (const std::exception& e) {  // sizes were checked by the network's iterations
+    } catch (const std::exception& e) {  // not an observation (CheckObservation)
       return Status::Fail(Outcome::kObservationInvalid,
                           std::string("registration refused the observation: ") + e.what());
     }

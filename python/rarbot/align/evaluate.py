@@ -316,14 +316,12 @@ def evaluate_in_sim(
     progress: bool = True,
     objects: tuple[str, ...] | None = None,
     refine: bool = False,
-    refine_config=None,
 ) -> dict:
     """Algorithm 2 with the demonstration's own bottleneck observation o_b: for each demonstration
     of the buffer in `splits`, `trials` fresh object placements (seeds unseen in collection), the
     arm starting at the world's start pose (70 cm above the table). `objects`: only the
     demonstrations of these object ids or classes (None: all). `refine`: registration
-    refinement after the network's stop, with `refine_config` (a rarbot._core.RegistrationConfig;
-    None: the runtime's default)."""
+    refinement after the network's stop, with the runtime's default RegistrationConfig."""
     from tqdm import tqdm
 
     from rarbot import _core
@@ -333,7 +331,7 @@ def evaluate_in_sim(
 
     module, manifest = load_exported(model_dir)
     predict = torchscript_predictor(module)
-    refine_config = refine_config or _core.RegistrationConfig()
+    refine_config = _core.RegistrationConfig()  # the runtime's defaults
     refine_config.enabled = refine
     buf = MemoryBuffer.open(buffer)
     per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}

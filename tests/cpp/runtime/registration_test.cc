@@ -39,6 +39,9 @@ TEST(Registration, RejectsImagesOfDifferentSizes) {
   RgbdImage broken = FlatTable(64);
   broken.depth.pop_back();
   EXPECT_THROW(RegisterToGoal(broken, FlatTable(64), {}), std::invalid_argument);
+  RgbdImage hole = FlatTable(64);
+  hole.depth[5] = std::nanf("");  // not an observation (CheckObservation)
+  EXPECT_THROW(RegisterToGoal(FlatTable(64), hole, {}), std::invalid_argument);
 }
 
 TEST(Registration, RejectsBadConfigNamingTheField) {

@@ -63,7 +63,8 @@ struct Registration {
 // translation only: for an object that looks the same turned by any angle (rotational symmetry 0),
 // whose turn no image can show. ok is false, with the reason, when ECC does not converge, the
 // correlation is under min_correlation, or the displacement is outside max_translation_m /
-// max_rotation_rad. Throws std::invalid_argument for images of different or invalid sizes.
+// max_rotation_rad. Throws std::invalid_argument for images of different sizes, and for images
+// that are not observations (CheckObservation: buffer sizes, finite depths >= 0).
 Registration RegisterToGoal(const RgbdImage& live, const RgbdImage& goal,
                             const RegistrationConfig& config, bool rotate = true);
 
