@@ -11,7 +11,7 @@ CMAKE := .venv/bin/cmake
 CPP_SOURCES := $(shell find cpp bindings cmake tests/cpp -type f \( -name '*.cc' -o -name '*.h' -o -name 'CMakeLists.txt' -o -name '*.cmake' \) 2>/dev/null) CMakeLists.txt
 export CMAKE_BUILD_PARALLEL_LEVEL := $(JOBS)
 
-.PHONY: help setup system venv build install test test-cpp test-python test-sanitize bench demo demo-quick lint format clean
+.PHONY: help setup system venv build install test test-cpp test-python test-sanitize robot-build bench demo demo-quick lint format clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | column -t -s $$'\t'
@@ -57,6 +57,12 @@ test-sanitize: venv  ## gtests under AddressSanitizer + UBSan (build/asan)
 	# chunk checksums. That one test runs in the normal build only.
 	cd build/asan && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS) --timeout 900 -E 'RandomCorruptionNeverCrashes' 
+
+robot-build: venv  ## rarbot-deploy for a robot's computer: no MuJoCo, GL or Python (build/robot), checked
+	$(CMAKE) -S . -B build/robot -G Ninja -DCMAKE_BUILD_TYPE=Release -DRARBOT_WITH_SIM=OFF \
+	  -DRARBOT_WITH_PYTHON=OFF -DRARBOT_BUILD_TESTS=OFF -DRARBOT_BUILD_BENCHMARKS=OFF
+	$(CMAKE) --build build/robot -j $(JOBS) --target rarbot-deploy
+	bash scripts/check_robot_only.sh build/robot/cpp/apps/rarbot-deploy
 
 bench: build install  ## benchmarks: printed figures with same-run reference ratios
 	$(PY) -m rarbot.bench --build-dir $(BUILD)

@@ -10,6 +10,7 @@ namespace rarbot::bindings {
 void BindGeometry(pybind11::module_& m);
 void BindBuffer(pybind11::module_& m);
 void BindRobot(pybind11::module_& m);
+void BindRobotGrpc(pybind11::module_& m);
 void BindSim(pybind11::module_& m);
 void BindModels(pybind11::module_& m);
 void BindRuntime(pybind11::module_& m);

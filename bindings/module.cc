@@ -15,6 +15,9 @@ PYBIND11_MODULE(_core, m) {
 #if defined(RARBOT_HAS_robot) && __has_include("robot.cc")
   rarbot::bindings::BindRobot(m);
 #endif
+#if defined(RARBOT_HAS_robot_grpc) && __has_include("robot_grpc.cc")
+  rarbot::bindings::BindRobotGrpc(m);
+#endif
 #if defined(RARBOT_HAS_sim) && __has_include("sim.cc")
   rarbot::bindings::BindSim(m);
 #endif

@@ -12,6 +12,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <exception>
 #include <memory>
 #include <optional>
@@ -30,8 +32,32 @@ namespace {
 // the void methods), Call() acquires the GIL itself, so C++ may call from any thread, with or
 // without the GIL; it differs only in turning a wrong return type (a forgotten `return`, a
 // tuple for a Pose4) into a TypeError that names the method and the expected type.
-class PyRobot : public Robot, public py::trampoline_self_life_support {
+class PyRobot : public Robot, public EpisodeControl, public py::trampoline_self_life_support {
  public:
+  void connect() override {
+    if (CallIfOverridden<py::object>("connect", "None")) return;
+  }
+  void disconnect() override {
+    if (CallIfOverridden<py::object>("disconnect", "None")) return;
+  }
+  RobotInfo info() override {
+    if (auto r = CallIfOverridden<RobotInfo>("info", "rarbot._core.RobotInfo")) return *r;
+    return Robot::info();
+  }
+  // A Python simulator offers episode control by defining reset_episode and judge_episode.
+  EpisodeControl* episode_control() override {
+    py::gil_scoped_acquire gil;
+    const auto* self = static_cast<const Robot*>(this);
+    return py::get_override(self, "reset_episode") && py::get_override(self, "judge_episode")
+               ? this
+               : nullptr;
+  }
+  void ResetEpisode(std::uint64_t seed) override {
+    CallIfOverridden<py::object>("reset_episode", "None", seed);
+  }
+  TaskOutcome JudgeEpisode(bool settle, double settle_s) override {
+    return Call<TaskOutcome>("judge_episode", "rarbot._core.TaskOutcome", settle, settle_s);
+  }
   RgbdImage observe() override {
     RgbdImage image = Call<RgbdImage>("observe", "rarbot._core.RgbdImage");
     CheckObservation(image, "Robot.observe() of the Python driver");  // no GIL needed
@@ -212,9 +238,123 @@ struct RobotHolderForTest {
   std::shared_ptr<Robot> robot;
 };
 
+std::string Repr(const CameraModel& c) {
+  auto f = [](double v) { return std::string(py::repr(py::float_(v))); };
+  return "CameraModel(height=" + std::to_string(c.height) + ", width=" + std::to_string(c.width) +
+         ", fx=" + f(c.fx) + ", fy=" + f(c.fy) + ", cx=" + f(c.cx) + ", cy=" + f(c.cy) +
+         ", offset_x_m=" + f(c.offset_x_m) + ", offset_y_m=" + f(c.offset_y_m) + ")";
+}
+
+EpisodeControl& ControlOf(Robot& robot) {
+  EpisodeControl* control = robot.episode_control();
+  if (!control)
+    throw py::value_error("this robot (driver '" + robot.info().driver +
+                          "') has no episode control: only a simulator resets and judges "
+                          "episodes");
+  return *control;
+}
+
+std::optional<std::array<double, 3>> ToTuple(const std::optional<Vec3>& v) {
+  if (!v) return std::nullopt;
+  return std::array<double, 3>{v->x(), v->y(), v->z()};
+}
+
+std::optional<Vec3> FromTuple(const std::optional<std::array<double, 3>>& v) {
+  if (!v) return std::nullopt;
+  return Vec3((*v)[0], (*v)[1], (*v)[2]);
+}
+
+void BindRobotInfo(py::module_& m) {
+  py::class_<CameraModel>(m, "CameraModel",
+                          "Pinhole model of the wrist camera at the delivered image size (pixels) "
+                          "and its optical centre in the end-effector yaw frame (metres).")
+      .def(py::init<>())
+      .def(py::init([](int height, int width, double fx, double fy, double cx, double cy,
+                       double offset_x_m, double offset_y_m) {
+             CameraModel c{height, width, fx, fy, cx, cy, offset_x_m, offset_y_m};
+             try {
+               ValidateCameraModel(c, "CameraModel");
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+             return c;
+           }),
+           py::arg("height"), py::arg("width"), py::arg("fx"), py::arg("fy"), py::arg("cx"),
+           py::arg("cy"), py::arg("offset_x_m") = 0.0, py::arg("offset_y_m") = 0.0)
+      .def_static("from_fovy", &CameraModel::FromFovy, py::arg("height"), py::arg("width"),
+                  py::arg("fovy_deg"), py::arg("offset_x_m") = 0.0, py::arg("offset_y_m") = 0.0)
+      .def_readwrite("height", &CameraModel::height)
+      .def_readwrite("width", &CameraModel::width)
+      .def_readwrite("fx", &CameraModel::fx)
+      .def_readwrite("fy", &CameraModel::fy)
+      .def_readwrite("cx", &CameraModel::cx)
+      .def_readwrite("cy", &CameraModel::cy)
+      .def_readwrite("offset_x_m", &CameraModel::offset_x_m)
+      .def_readwrite("offset_y_m", &CameraModel::offset_y_m)
+      .def_property_readonly("fovy_deg", &CameraModel::FovyDeg)
+      .def("__eq__",
+           [](const CameraModel& a, const CameraModel& b) {
+             return a.height == b.height && a.width == b.width && a.fx == b.fx && a.fy == b.fy &&
+                    a.cx == b.cx && a.cy == b.cy && a.offset_x_m == b.offset_x_m &&
+                    a.offset_y_m == b.offset_y_m;
+           })
+      .def("__repr__", [](const CameraModel& c) { return Repr(c); });
+
+  py::class_<RobotInfo>(m, "RobotInfo", "A driver's self-description (what it observes, accepts).")
+      .def(py::init<>())
+      .def_readwrite("driver", &RobotInfo::driver)
+      .def_readwrite("image_height", &RobotInfo::image_height)
+      .def_readwrite("image_width", &RobotInfo::image_width)
+      .def_readwrite("camera", &RobotInfo::camera, "CameraModel, or None when unknown")
+      .def_readwrite("depth_unit_m", &RobotInfo::depth_unit_m)
+      .def_property(
+          "workspace_min", [](const RobotInfo& i) { return ToTuple(i.workspace_min); },
+          [](RobotInfo& i, const std::optional<std::array<double, 3>>& v) {
+            i.workspace_min = FromTuple(v);
+          },
+          "(x, y, z) metres, or None")
+      .def_property(
+          "workspace_max", [](const RobotInfo& i) { return ToTuple(i.workspace_max); },
+          [](RobotInfo& i, const std::optional<std::array<double, 3>>& v) {
+            i.workspace_max = FromTuple(v);
+          },
+          "(x, y, z) metres, or None")
+      .def_readwrite("max_linear_speed", &RobotInfo::max_linear_speed)
+      .def_readwrite("max_angular_speed", &RobotInfo::max_angular_speed)
+      .def_readwrite("max_linear_accel", &RobotInfo::max_linear_accel)
+      .def_readwrite("capabilities", &RobotInfo::capabilities)
+      .def("has", &RobotInfo::Has, py::arg("capability"))
+      .def("__repr__", [](const RobotInfo& i) {
+        return "RobotInfo(driver=" + std::string(py::repr(py::str(i.driver))) +
+               ", image=" + std::to_string(i.image_height) + "x" + std::to_string(i.image_width) +
+               ", camera=" + (i.camera ? Repr(*i.camera) : std::string("None")) + ")";
+      });
+
+  py::class_<TaskOutcome>(m, "TaskOutcome", "A simulated task's verdict.")
+      .def(py::init([](bool success, double progress, std::string detail, std::string object,
+                       std::string split, std::string task) {
+             return TaskOutcome{success,           progress,         std::move(detail),
+                                std::move(object), std::move(split), std::move(task)};
+           }),
+           py::arg("success") = false, py::arg("progress") = 0.0, py::arg("detail") = "",
+           py::arg("object") = "", py::arg("split") = "", py::arg("task") = "")
+      .def_readwrite("success", &TaskOutcome::success)
+      .def_readwrite("progress", &TaskOutcome::progress)
+      .def_readwrite("detail", &TaskOutcome::detail)
+      .def_readwrite("object", &TaskOutcome::object)
+      .def_readwrite("split", &TaskOutcome::split)
+      .def_readwrite("task", &TaskOutcome::task)
+      .def("__repr__", [](const TaskOutcome& t) {
+        return std::string("TaskOutcome(success=") + (t.success ? "True" : "False") +
+               ", object=" + std::string(py::repr(py::str(t.object))) +
+               ", detail=" + std::string(py::repr(py::str(t.detail))) + ")";
+      });
+}
+
 }  // namespace
 
 void BindRobot(py::module_& m) {
+  BindRobotInfo(m);
   py::class_<CameraIntrinsics>(m, "CameraIntrinsics", "Pinhole intrinsics of the wrist camera.")
       .def(py::init([](int height, int width, double fovy_deg) {
              if (height <= 0 || width <= 0) {
@@ -272,12 +412,19 @@ void BindRobot(py::module_& m) {
            py::arg("ok") = true, py::arg("reason") = "")
       .def_static("success", &MoveResult::Ok)
       .def_static("failure", &MoveResult::Fail, py::arg("reason"))
+      .def_static("timeout", &MoveResult::Timeout, py::arg("reason"),
+                  "A call that did not return within its deadline (ends the episode watchdog).")
       .def_readwrite("ok", &MoveResult::ok)
       .def_readwrite("reason", &MoveResult::reason)
+      .def_readwrite("timed_out", &MoveResult::timed_out)
+      .def_readwrite("executed_pose", &MoveResult::executed_pose,
+                     "Pose4 the driver actually commanded after its own clipping, or None")
+      .def_readwrite("executed_twist", &MoveResult::executed_twist,
+                     "Twist the driver actually commanded after its own clipping, or None")
       .def("__bool__", [](const MoveResult& r) { return r.ok; })
       .def("__eq__", [](const MoveResult& a,
                         const MoveResult& b) { return a.ok == b.ok && a.reason == b.reason; })
-      .def("__repr__", &Repr);
+      .def("__repr__", [](const MoveResult& r) { return Repr(r); });
 
   m.def("validate_pose4", &ValidatePose4, py::arg("pose"), py::arg("what"),
         "MoveResult.success() when every field is finite, else a failure naming `what`.");
@@ -310,7 +457,48 @@ void BindRobot(py::module_& m) {
            "Stops all motion now; never raises.")
       .def("now", &Robot::now, py::call_guard<py::gil_scoped_release>(),
            "The robot's clock in seconds (watchdog and time limits): wall time unless a driver "
-           "overrides it (a simulator returns simulated time).");
+           "overrides it (a simulator returns simulated time).")
+      .def("connect", &Robot::connect, py::call_guard<py::gil_scoped_release>(),
+           "Opens the connection to the arm (a no-op for drivers ready when built).")
+      .def("disconnect", &Robot::disconnect, py::call_guard<py::gil_scoped_release>())
+      .def("info", &Robot::info, py::call_guard<py::gil_scoped_release>(),
+           "RobotInfo: what the driver observes and accepts.")
+      .def("__enter__",
+           [](const std::shared_ptr<Robot>& self) {
+             {
+               py::gil_scoped_release release;
+               self->connect();
+             }
+             return self;
+           })
+      .def("__exit__",
+           [](Robot& self, const py::object&, const py::object&, const py::object&) {
+             py::gil_scoped_release release;
+             self.stop();
+             self.disconnect();
+           })
+      .def("has_episode_control",
+           [](Robot& r) {
+             py::gil_scoped_release release;
+             return r.episode_control() != nullptr;
+           })
+      .def(
+          "reset_episode",
+          [](Robot& r, std::uint64_t seed) {
+            EpisodeControl& c = ControlOf(r);
+            py::gil_scoped_release release;
+            c.ResetEpisode(seed);
+          },
+          py::arg("seed"), "A simulator's new episode: the scene placed from `seed`.")
+      .def(
+          "judge_episode",
+          [](Robot& r, bool settle, double settle_s) {
+            EpisodeControl& c = ControlOf(r);
+            py::gil_scoped_release release;
+            return c.JudgeEpisode(settle, settle_s);
+          },
+          py::arg("settle") = true, py::arg("settle_s") = 2.5,
+          "A simulator's task verdict (TaskOutcome), after settle_s of physics when settle.");
 
   m.def("_drive_robot_for_test", &DriveRobotWithoutGil, py::arg("robot"), py::arg("n"),
         py::arg("in_thread") = true,

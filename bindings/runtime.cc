@@ -3,7 +3,8 @@
 // Python robot driver re-acquires it inside its overrides through the Robot trampoline).
 #include "rarbot/runtime/runtime.h"
 #if defined(RARBOT_HAS_sim)
-#include "rarbot/runtime/sim_episode.h"
+#include "rarbot/runtime/image_fit.h"
+#include "rarbot/runtime/judged_episode.h"
 #endif
 
 #include <pybind11/numpy.h>
@@ -12,6 +13,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "bindings.h"
@@ -246,25 +248,21 @@ void BindRuntime(py::module_& m) {
           py::arg("robot"), py::arg("episode") = 0,
           "Runs one episode (GIL released) and returns its record as a dict (the JSON-lines "
           "schema).")
-#if defined(RARBOT_HAS_sim)
       .def(
-          "run_sim_episode",
-          [](Runtime& rt, sim::SimRobot& robot, int episode, double settle_s,
-             double workspace_margin) {
+          "run_judged_episode",
+          [](Runtime& rt, Robot& robot, int episode, std::uint64_t seed, double settle_s) {
             EpisodeRecord record;
             {
               py::gil_scoped_release release;
-              RunSimEpisode(rt, robot, episode, record, {settle_s, workspace_margin});
+              rt.SetSafetyLimits(LimitsForRobot(rt.config().safety, robot.info()));
+              record = RunJudgedEpisode(rt, robot, episode, seed, {settle_s});
             }
             return JsonToPython(ToJson(record));
           },
-          py::arg("robot"), py::arg("episode") = 0, py::arg("settle_s") = 2.5,
-          py::arg("workspace_margin") = 0.05,
-          "One episode on a SimRobot whose world was just reset: the workspace box from the world, "
-          "the "
-          "catalog's task predicate monitored (record['extra']['task_success'], task_progress, "
-          "task_detail).")
-#endif
+          py::arg("robot"), py::arg("episode") = 0, py::arg("seed") = 0, py::arg("settle_s") = 2.5,
+          "One benchmark episode on any robot (GIL released): the workspace box from "
+          "robot.info(); with episode control (a simulator) the scene reset from `seed` and the "
+          "task's verdict in record['extra'] (task_success, task_progress, task_detail).")
       .def("set_safety_limits", &Runtime::SetSafetyLimits, py::arg("limits"))
       .def_property_readonly("num_demos",
                              [](const Runtime& rt) { return rt.memory().demos.size(); })
@@ -278,6 +276,22 @@ void BindRuntime(py::module_& m) {
         return out;
       });
 
+  m.def(
+      "fit_observation",
+      [](const RgbdImage& image, const std::optional<CameraModel>& camera, int height, int width) {
+        FittedObservation fit;
+        try {
+          py::gil_scoped_release release;
+          fit = FitObservation(image, camera, height, width);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        return py::make_tuple(fit.image, fit.camera);
+      },
+      py::arg("image"), py::arg("camera"), py::arg("height"), py::arg("width"),
+      "A driver's RGB-D image at the model's size: centre-cropped to its aspect ratio, RGB "
+      "resized by area, depth by nearest neighbour; returns (image, camera model at that size "
+      "or None).");
   m.def("request_interrupt", &RequestInterrupt, "Asks running episodes to stop (as SIGINT does).");
   m.def("clear_interrupt", &ClearInterrupt);
   m.def("interrupt_requested", &InterruptRequested);

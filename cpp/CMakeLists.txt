@@ -6,7 +6,15 @@ include(RarbotComponent)
 rarbot_component(geometry DEPS Eigen3::Eigen)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # sha256 of buffer files (buffer) and model artefacts (models); libssl-dev
 rarbot_component(buffer DEPS rarbot_geometry rarbot::hdf5 nlohmann_json::nlohmann_json OpenSSL::Crypto)
-rarbot_component(robot DEPS rarbot_geometry)
+# The plugin loader (plugin_loader.cc) dlopens drivers and checks their JSON config.
+rarbot_component(robot DEPS rarbot_geometry nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# The gRPC robot bridge (proto/rarbot/robot/v1/robot.proto): generated C++ in its own library
+# (no project warnings on generated code), the client in rarbot_robot_grpc. Debian
+# libgrpc++-dev, protobuf-compiler-grpc.
+if(RARBOT_WITH_GRPC)
+  include(RarbotProto)
+  rarbot_component(robot_grpc DEPS rarbot_robot rarbot_robot_proto)
+endif()
 if(RARBOT_WITH_SIM)
   # libEGL / libOSMesa are dlopened by the renderer (headers only here): linking libEGL makes
   # MuJoCo 2.2.2 load EGL's GL entry points even for an OSMesa context (see renderer.cc).
@@ -20,23 +28,23 @@ rarbot_component(runtime DEPS $<TARGET_NAME_IF_EXISTS:rarbot_models> $<TARGET_NA
                               $<TARGET_NAME_IF_EXISTS:rarbot_robot> $<TARGET_NAME_IF_EXISTS:rarbot_geometry>
                               Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
                               rarbot::opencv)
-# Optional approximate retrieval index (Debian libfaiss-dev: a static library needing OpenMP and
-# BLAS); without it the runtime has the exact index only and says so when FAISS is asked for.
-option(RARBOT_WITH_FAISS "Build the FAISS retrieval index when libfaiss-dev is installed" ON)
+# Approximate retrieval index (Debian libfaiss-dev, installed by the set-up: a static library
+# needing OpenMP and BLAS). Required unless -DRARBOT_WITH_FAISS=OFF, so that a machine without it
+# fails at configure time instead of silently building (and testing) the exact index only.
+option(RARBOT_WITH_FAISS "Build the FAISS retrieval index (libfaiss-dev)" ON)
 if(RARBOT_WITH_FAISS AND TARGET rarbot_runtime)
-  find_package(OpenMP QUIET COMPONENTS CXX)
-  if(TARGET OpenMP::OpenMP_CXX)
-    find_package(faiss CONFIG QUIET)
-  endif()
-  if(TARGET faiss)
-    target_link_libraries(rarbot_runtime PUBLIC faiss)
-    target_compile_definitions(rarbot_runtime PUBLIC RARBOT_HAS_faiss=1)
-    message(STATUS "rarbot: FAISS found: approximate retrieval index enabled")
-  else()
-    message(STATUS "rarbot: FAISS not found (apt-get install libfaiss-dev): exact index only")
-  endif()
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
+  find_package(faiss CONFIG REQUIRED)
+  target_link_libraries(rarbot_runtime PUBLIC faiss)
+  target_compile_definitions(rarbot_runtime PUBLIC RARBOT_HAS_faiss=1)
 endif()
 
+# Robot driver plugins: the simulated arm as the reference plugin (librarbot_sim_robot.so), for
+# rarbot-deploy --robot plugin:... and the tests (not part of the Python wheel).
+if(TARGET rarbot_sim AND (RARBOT_BUILD_APPS OR RARBOT_BUILD_TESTS)
+   AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/plugins/CMakeLists.txt")
+  add_subdirectory(plugins)
+endif()
 if(RARBOT_BUILD_APPS)
   add_subdirectory(apps)
 endif()

@@ -12,6 +12,7 @@ PACKAGES=(
   clang-format ffmpeg ccache
   libcli11-dev
   libfaiss-dev libopenblas0-pthread
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

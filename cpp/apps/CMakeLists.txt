@@ -1,11 +1,14 @@
-# Binaries. Each app is cpp/apps/<name>.cc and is built only when the components it needs exist.
-# rarbot-deploy parses its flags with CLI11 (Debian libcli11-dev, header-only).
-find_package(CLI11 CONFIG QUIET)
-if(TARGET rarbot_runtime AND TARGET rarbot_sim AND TARGET CLI11::CLI11 AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/rarbot_deploy.cc")
-  add_executable(rarbot-deploy rarbot_deploy.cc)
-  target_link_libraries(rarbot-deploy PRIVATE rarbot_runtime rarbot_sim CLI11::CLI11 rarbot_project_options)
+# Binaries. rarbot-deploy needs the runtime (LibTorch, HDF5, OpenCV) and drives the simulator in
+# process when it is built (RARBOT_WITH_SIM), an arm over gRPC when that is built
+# (RARBOT_WITH_GRPC) and driver plugins always; the robot-only build (no MuJoCo, no GL, no
+# Python) is RARBOT_WITH_SIM=OFF. Flags are parsed with CLI11 (Debian libcli11-dev).
+find_package(CLI11 CONFIG REQUIRED)
+if(TARGET rarbot_runtime)
+  add_executable(rarbot-deploy rarbot_deploy.cc deploy/robots.cc deploy/results.cc)
+  target_include_directories(rarbot-deploy PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(rarbot-deploy PRIVATE rarbot_runtime rarbot_robot CLI11::CLI11
+                        $<TARGET_NAME_IF_EXISTS:rarbot_sim> $<TARGET_NAME_IF_EXISTS:rarbot_robot_grpc>
+                        rarbot_project_options)
   set_target_properties(rarbot-deploy PROPERTIES BUILD_RPATH "${RARBOT_TORCH_LIBDIR}" INSTALL_RPATH "${RARBOT_TORCH_LIBDIR}")
   install(TARGETS rarbot-deploy RUNTIME DESTINATION bin)
-elseif(TARGET rarbot_runtime AND TARGET rarbot_sim)
-  message(STATUS "rarbot: CLI11 not found (apt-get install libcli11-dev): rarbot-deploy is not built")
 endif()

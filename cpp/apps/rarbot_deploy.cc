@@ -1,81 +1,68 @@
 // rarbot-deploy: Algorithm 2 (Retrieve -> Align -> Replay) on a robot, C++ only (LibTorch runs
-// the TorchScript exports; no Python at run time). With --robot sim it runs the paper's
-// evaluation protocol on the simulated catalog: N episodes per object, a progress line per
-// episode, a summary by split and task, a results JSON and the per-episode JSON-lines records.
+// the TorchScript exports; no Python at run time). The robot is the simulator in process
+// (--robot sim: the paper's evaluation protocol on the simulated catalog, N episodes per
+// object), an arm served by `rarbot robot serve` (--robot grpc://HOST:PORT) or a driver plugin
+// (--robot plugin:PATH.so). A progress line per episode, a summary by split and task, a results
+// JSON and the per-episode JSON-lines records.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "deploy/results.h"
+#include "deploy/robots.h"
 #include "rarbot/runtime/episode_record.h"
+#include "rarbot/runtime/judged_episode.h"
 #include "rarbot/runtime/runtime.h"
 #include "rarbot/runtime/safety.h"
-#include "rarbot/runtime/sim_episode.h"
-#include "rarbot/sim/catalog.h"
-#include "rarbot/sim/renderer.h"
-#include "rarbot/sim/sim_robot.h"
-#include "rarbot/sim/tasks.h"
+
+#if defined(RARBOT_HAS_sim)
 #include "rarbot/sim/video.h"
-#include "rarbot/sim/world.h"
+#endif
 
 namespace {
 
 using namespace rarbot;
 using namespace rarbot::runtime;
 
-std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog,
-                                           const std::string& selection) {
-  std::vector<sim::ObjectSpec> out;
-  std::stringstream ss(selection);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item.empty()) continue;
-    if (item.rfind("split:", 0) == 0) {
-      const std::string split = item.substr(6);
-      if (split == "all") {
-        for (const auto& o : catalog.objects()) out.push_back(o);
-      } else {
-        sim::CheckSplit(split);
-        for (const auto& o : catalog.Split(split)) out.push_back(o);
-      }
-    } else {
-      if (!catalog.Contains(item)) {
-        std::string names;
-        for (const auto& n : catalog.Names()) names += (names.empty() ? "" : ", ") + n;
-        throw std::invalid_argument("--objects: unknown object '" + item +
-                                    "' (expected one of: " + names + ")");
-      }
-      out.push_back(catalog.Get(item));
+// The driver's camera model for the registration refinement; refuses --refine without one,
+// naming the options that give it, instead of assuming the simulator's lens.
+void CameraForRefinement(const RobotInfo& info, bool fovy_given, bool camera_xy_given,
+                         RuntimeConfig& config) {
+  if (!config.align.refine.enabled) return;
+  if (info.camera) {
+    if (!fovy_given) config.align.refine.fovy_deg = info.camera->FovyDeg();
+    if (!camera_xy_given) {
+      config.align.refine.camera_x_m = info.camera->offset_x_m;
+      config.align.refine.camera_y_m = info.camera->offset_y_m;
     }
+    return;
   }
-  if (out.empty()) throw std::invalid_argument("--objects '" + selection + "' selects no object");
-  return out;
+  if (!fovy_given || !camera_xy_given)
+    throw std::invalid_argument("--refine needs the wrist camera's model, and driver '" +
+                                info.driver +
+                                "' states none: pass --fovy and --camera-xy (or run without "
+                                "--refine)");
 }
-
-struct Tally {
-  int episodes = 0, success = 0;
-  void Add(bool ok) { ++episodes, success += ok; }
-  double Rate() const { return episodes ? double(success) / episodes : 0.0; }
-};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"rarbot-deploy: retrieval, alignment and replay on a robot (Algorithm 2)"};
   RuntimePaths paths;
-  std::string robot_kind = "sim", objects = "split:all", retrieve = "every";
+  deploy::RobotOptions robot_options;
+  std::string retrieve = "every";
   std::string out_path, records_path, video_dir;
-  int episodes = 10, threads = 0, max_objects = 0;
-  std::uint64_t seed = 0, catalog_seed = 0;
+  int episodes = 10, threads = 0;
+  std::uint64_t seed = 0;
   RuntimeConfig config;
-  double workspace_margin = 0.05, settle_s = 2.5;
+  double settle_s = 2.5;
+  std::vector<double> workspace;
   app.add_option("--buffer", paths.buffer, "memory buffer directory")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -87,14 +74,24 @@ int main(int argc, char** argv) {
                  "encoder model directory (manifest.json + model.ts)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  app.add_option("--robot", robot_kind, "robot driver")->check(CLI::IsMember({"sim"}));
-  app.add_option("--objects", objects,
-                 "comma-separated object names or split:all|train|intra|inter");
-  app.add_option("--max-objects", max_objects, "use only the first N selected objects (0: all)")
+  app.add_option("--robot", robot_options.url,
+                 "robot: sim (the simulator in process), grpc://HOST:PORT (an arm served by "
+                 "`rarbot robot serve`) or plugin:PATH.so (a driver library)");
+  app.add_option("--robot-config", robot_options.robot_config,
+                 "plugin:PATH.so: JSON file handed to the plugin's rarbot_robot_create")
+      ->check(CLI::ExistingFile);
+  app.add_option("--workspace", workspace,
+                 "workspace box of the end-effector, world frame: xmin ymin zmin xmax ymax zmax "
+                 "(m); required for a robot whose driver states none")
+      ->expected(6);
+  app.add_option("--objects", robot_options.objects,
+                 "--robot sim: comma-separated object names or split:all|train|intra|inter");
+  app.add_option("--max-objects", robot_options.max_objects,
+                 "--robot sim: use only the first N selected objects (0: all)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--episodes", episodes, "episodes per object")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "base seed of the object placements");
-  app.add_option("--catalog-seed", catalog_seed,
+  app.add_option("--catalog-seed", robot_options.catalog_seed,
                  "seed of the procedural catalog (must match the buffer's)");
   app.add_option("--video", video_dir,
                  "record [wrist RGB | wrist depth | third-person] at 30 fps of simulated time: "
@@ -114,13 +111,16 @@ int main(int argc, char** argv) {
   app.add_flag("--refine", config.align.refine.enabled,
                "after the network's stop, refine by registering the live view to the bottleneck "
                "image (ECC; the camera model of --fovy / --camera-xy)");
-  app.add_option("--fovy", config.align.refine.fovy_deg,
-                 "refinement: the wrist camera's vertical field of view (degrees)");
+  CLI::Option* fovy_option =
+      app.add_option("--fovy", config.align.refine.fovy_deg,
+                     "refinement: the wrist camera's vertical field of view (degrees; default: "
+                     "the driver's camera model)");
   std::vector<double> camera_xy{config.align.refine.camera_x_m, config.align.refine.camera_y_m};
-  app.add_option("--camera-xy", camera_xy,
-                 "refinement: the wrist camera's optical centre in the end-effector's yaw frame "
-                 "(x y, metres)")
-      ->expected(2);
+  CLI::Option* camera_xy_option =
+      app.add_option("--camera-xy", camera_xy,
+                     "refinement: the wrist camera's optical centre in the end-effector's yaw "
+                     "frame (x y, metres; default: the driver's camera model)")
+          ->expected(2);
   app.add_option("--threads", threads, "LibTorch intra-op threads (0: default)");
   std::string index_kind = "exact";
   app.add_option(
@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
                  "faiss-ivf: inverted lists visited per query");
   app.add_option("--settle", settle_s,
                  "physics seconds after a completed episode before judging the task");
-  app.add_option("--workspace-margin", workspace_margin,
-                 "workspace box margin around the table (m)");
+  app.add_option("--workspace-margin", robot_options.workspace_margin,
+                 "--robot sim: workspace box margin around the table (m)");
   CLI11_PARSE(app, argc, argv);
   config.align.refine.camera_x_m = camera_xy[0];
   config.align.refine.camera_y_m = camera_xy[1];
@@ -143,17 +143,16 @@ int main(int argc, char** argv) {
 
   try {
     config.intra_op_threads = threads;
+    const std::vector<std::function<deploy::OpenedRobot()>> openers =
+        deploy::RobotOpeners(robot_options);
     std::unique_ptr<Runtime> runtime = Runtime::Load(paths, config);
     std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s, index %s), alignment %s\n",
                 runtime->memory().demos.size(), runtime->memory().index->Size(),
                 runtime->encoder().EncoderName().c_str(), runtime->memory().index->Kind().c_str(),
                 runtime->aligner().Name().c_str());
-    const sim::Catalog catalog = sim::Catalog::Procedural(catalog_seed);
-    std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, objects);
-    if (max_objects > 0 && static_cast<int>(selected.size()) > max_objects)
-      selected.resize(static_cast<std::size_t>(max_objects));
     std::unique_ptr<EpisodeRecordWriter> writer;
     if (!records_path.empty()) writer = std::make_unique<EpisodeRecordWriter>(records_path);
+#if defined(RARBOT_HAS_sim)
     const std::string video_ext = std::filesystem::path(video_dir).extension().string();
     const bool one_video = video_ext == ".mp4" || video_ext == ".avi";
     std::unique_ptr<sim::VideoRecorder> run_video;  // --video PATH.mp4: the whole run
@@ -162,112 +161,131 @@ int main(int argc, char** argv) {
     } else if (!video_dir.empty()) {
       std::filesystem::create_directories(video_dir);
     }
-    InstallSigintHandler();
+#else
+    if (!video_dir.empty())
+      throw std::invalid_argument("--video: this rarbot-deploy was built without the simulator");
+#endif
+    InstallSigintHandler();  // SIGINT and SIGTERM: the arm stops now, the run ends after it
 
-    std::map<std::string, Tally> by_split, by_task, by_object;
-    std::map<std::string, std::string> object_split, object_task;
-    std::map<std::string, int> reasons;
-    nlohmann::json results = nlohmann::json::array();
+    deploy::Results results;
+    std::string lost;  // why the run stopped early (a robot that can no longer be reached)
     int index = 0;
-    const int total = episodes * static_cast<int>(selected.size());
-    for (const sim::ObjectSpec& spec : selected) {
-      if (InterruptRequested()) break;
-      auto world = std::make_shared<sim::World>(spec);
-      auto renderer = std::make_shared<sim::Renderer>(*world);
-      sim::SimRobot sim_robot(world, renderer);
-      object_split[spec.name] = spec.split;
-      object_task[spec.name] = spec.task;
+    int total = episodes * static_cast<int>(openers.size());
+    for (const auto& open : openers) {
+      if (InterruptRequested() || !lost.empty()) break;
+      deploy::OpenedRobot opened = open();
+      Robot& robot = *opened.robot;
+      const RobotInfo info = robot.info();
+      if (!robot.episode_control() && openers.size() == 1) total = episodes;
+      // The workspace box: --workspace, else the driver's; a real arm without one is refused.
+      SafetyLimits limits = LimitsForRobot(runtime->config().safety, info);
+      if (!workspace.empty()) {
+        limits.workspace_min = Vec3(workspace[0], workspace[1], workspace[2]);
+        limits.workspace_max = Vec3(workspace[3], workspace[4], workspace[5]);
+      } else if (!(info.workspace_min && info.workspace_max)) {
+        throw std::invalid_argument("robot " + opened.label + " (driver '" + info.driver +
+                                    "') states no workspace box: pass --workspace xmin ymin zmin "
+                                    "xmax ymax zmax (metres, world frame)");
+      }
+      // Blocking alignment moves run at the driver's own speed: it must not exceed the runtime's.
+      if (info.max_linear_speed > limits.max_linear_speed ||
+          info.max_angular_speed > limits.max_angular_speed)
+        throw std::invalid_argument(
+            "robot " + opened.label + " moves at up to " + std::to_string(info.max_linear_speed) +
+            " m/s, " + std::to_string(info.max_angular_speed) +
+            " rad/s: above the runtime's limits (SafetyLimits.max_linear_speed " +
+            std::to_string(limits.max_linear_speed) + " m/s, max_angular_speed " +
+            std::to_string(limits.max_angular_speed) + " rad/s); lower the driver's speed");
+      runtime->SetSafetyLimits(limits);
+      RuntimeConfig robot_config = runtime->config();
+      CameraForRefinement(info, fovy_option->count() > 0, camera_xy_option->count() > 0,
+                          robot_config);
+      runtime->SetAlignConfig(robot_config.align);  // the refinement's camera: this driver's
+      robot.connect();
       for (int e = 0; e < episodes && !InterruptRequested(); ++e, ++index) {
         const std::uint64_t episode_seed = seed + 1000003ULL * static_cast<std::uint64_t>(index);
-        world->Reset(episode_seed);
+#if defined(RARBOT_HAS_sim)
         std::unique_ptr<sim::VideoRecorder> episode_video;
-        if (!video_dir.empty() && !one_video)
+        if (!video_dir.empty() && !one_video && opened.sim)
           episode_video = std::make_unique<sim::VideoRecorder>(
-              std::filesystem::path(video_dir) / (spec.name + "_" + std::to_string(e) + ".mp4"));
+              std::filesystem::path(video_dir) / (opened.label + "_" + std::to_string(e) + ".mp4"));
         sim::VideoRecorder* video = one_video ? run_video.get() : episode_video.get();
+        struct ClearCallback {  // the callback refers to this episode's video
+          sim::SimRobot* robot;
+          ~ClearCallback() {
+            if (robot) robot->SetStepCallback({}, 1);
+          }
+        } clear{video ? opened.sim : nullptr};
+        if (video && opened.sim) {
+          sim::SimRobot& s = *opened.sim;
+          const int period = std::max(
+              1, static_cast<int>(std::lround(1.0 / (sim::VideoConfig{}.fps * s.world().dt()))));
+          s.ResetEpisode(episode_seed);  // so the first frame shows this episode's scene
+          video->Capture(s.world(), s.renderer());
+          s.SetStepCallback([video, &s] { video->Capture(s.world(), s.renderer()); }, period);
+        }
+#endif
         const auto t0 = std::chrono::steady_clock::now();
-        EpisodeRecord record;
-        SimEpisodeOptions sim_options;
-        sim_options.settle_s = settle_s;
-        sim_options.workspace_margin = workspace_margin;
-        const sim::TaskStatus task =
-            RunSimEpisode(*runtime, sim_robot, index, record, sim_options, video);
+        EpisodeRecord record = RunJudgedEpisode(*runtime, robot, index, episode_seed, {settle_s});
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+#if defined(RARBOT_HAS_sim)
         if (episode_video) episode_video->Close();
-        record.object = spec.name;
-        record.seed = episode_seed;
-        const bool success = task.success;  // the catalog's physical predicate decides
-        by_split[spec.split].Add(success);
-        by_task[spec.task].Add(success);
-        by_object[spec.name].Add(success);
-        ++reasons[std::string(OutcomeName(record.outcome))];
+#endif
+        if (record.object.empty()) record.object = opened.label;
+        const bool success = EpisodeSucceeded(record);  // the simulator's predicate when judged
+        results.Add(record, success, secs);
         if (writer) writer->Write(record);
-        results.push_back({{"episode", index},
-                           {"object", spec.name},
-                           {"split", spec.split},
-                           {"task", spec.task},
-                           {"seed", episode_seed},
-                           {"success", success},
-                           {"outcome", OutcomeName(record.outcome)},
-                           {"reason", record.detail},
-                           {"task_detail", task.detail},
-                           {"retrieved", record.demo_object},
-                           {"similarity", record.similarity},
-                           {"iterations", record.iterations.size()},
-                           {"seconds", secs}});
+        const std::string task_detail = record.extra.contains("task_detail")
+                                            ? record.extra["task_detail"].get<std::string>()
+                                            : std::string();
         std::printf(
             "[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu its  %.1f s  %s  %s%s%s\n",
-            index + 1, total, spec.name.c_str(), spec.split.c_str(), spec.task.c_str(),
-            success ? "SUCCESS" : "FAIL   ", record.demo_object.c_str(), record.similarity,
-            record.iterations.size(), secs, std::string(OutcomeName(record.outcome)).c_str(),
-            task.detail.c_str(), record.detail.empty() ? "" : "; ", record.detail.c_str());
+            index + 1, total, record.object.c_str(),
+            record.extra.value("split", std::string("-")).c_str(),
+            record.extra.value("task", std::string("-")).c_str(), success ? "SUCCESS" : "FAIL   ",
+            record.demo_object.c_str(), record.similarity, record.iterations.size(), secs,
+            std::string(OutcomeName(record.outcome)).c_str(), task_detail.c_str(),
+            record.detail.empty() ? "" : "; ", record.detail.c_str());
         std::fflush(stdout);
+        if (lost = deploy::ConnectionError(robot); !lost.empty()) {
+          std::fprintf(stderr, "rarbot-deploy: robot %s lost, run stopped: %s\n",
+                       opened.label.c_str(), lost.c_str());
+          ++index;
+          break;
+        }
+      }
+      robot.stop();
+      try {
+        robot.disconnect();
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "rarbot-deploy: disconnect from %s: %s\n", opened.label.c_str(),
+                     e.what());
       }
     }
-    std::printf("\n%-12s %-14s %8s %8s\n", "group", "name", "episodes", "success");
-    for (const auto& [name, t] : by_split)
-      std::printf("%-12s %-14s %8d %7.1f%%\n", "split", name.c_str(), t.episodes, 100 * t.Rate());
-    for (const auto& [name, t] : by_task)
-      std::printf("%-12s %-14s %8d %7.1f%%\n", "task", name.c_str(), t.episodes, 100 * t.Rate());
-    std::printf("outcomes:");
-    for (const auto& [name, n] : reasons) std::printf(" %s=%d", name.c_str(), n);
-    std::printf("\n");
+    results.PrintSummary();
+#if defined(RARBOT_HAS_sim)
     if (run_video) {
       run_video->Close();
       std::printf("video: %s (%d frames)\n", video_dir.c_str(), run_video->frames());
     } else if (!video_dir.empty()) {
       std::printf("videos: %s/\n", video_dir.c_str());
     }
+#endif
     if (!out_path.empty()) {
-      nlohmann::json summary = {{"by_split", nlohmann::json::object()},
-                                {"by_task", nlohmann::json::object()},
-                                {"by_object", nlohmann::json::object()},
-                                {"outcomes", reasons}};
-      for (const auto& [n, t] : by_split)
-        summary["by_split"][n] = {
-            {"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
-      for (const auto& [n, t] : by_task)
-        summary["by_task"][n] = {
-            {"episodes", t.episodes}, {"success", t.success}, {"rate", t.Rate()}};
-      for (const auto& [n, t] : by_object)
-        summary["by_object"][n] = {{"episodes", t.episodes},
-                                   {"success", t.success},
-                                   {"rate", t.Rate()},
-                                   {"split", object_split[n]},
-                                   {"task", object_task[n]}};
-      const nlohmann::json doc = {{"format", "rarbot.results"},
-                                  {"method", "rar"},
-                                  {"buffer", paths.buffer.string()},
-                                  {"align_model", paths.alignment_model.string()},
-                                  {"encoder_model", paths.encoder_model.string()},
-                                  {"episodes_per_object", episodes},
-                                  {"seed", seed},
-                                  {"summary", summary},
-                                  {"episodes", results}};
-      std::ofstream(out_path) << doc.dump(2) << "\n";
+      deploy::WriteJsonAtomically(out_path,
+                                  results.Document({{"format", "rarbot.results"},
+                                                    {"method", "rar"},
+                                                    {"robot", robot_options.url},
+                                                    {"buffer", paths.buffer.string()},
+                                                    {"align_model", paths.alignment_model.string()},
+                                                    {"encoder_model", paths.encoder_model.string()},
+                                                    {"episodes_per_object", episodes},
+                                                    {"seed", seed},
+                                                    {"stopped", lost}}));
     }
     RestoreSigintHandler();
+    if (!lost.empty()) return 3;
     return InterruptRequested() ? 130 : 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rarbot-deploy: error: %s\n", e.what());

@@ -116,9 +116,76 @@ class MoveResult:
 def validate_pose4(pose: Pose4, what: str) -> MoveResult: ...
 def check_observation(image: RgbdImage, source: str) -> None: ...
 
+class CameraModel:
+    """Pinhole model at the delivered image size (pixels); optical centre in the yaw frame (m)."""
+
+    height: int
+    width: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    offset_x_m: float
+    offset_y_m: float
+    @overload
+    def __init__(self) -> None: ...
+    @overload
+    def __init__(
+        self,
+        height: int,
+        width: int,
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        offset_x_m: float = 0.0,
+        offset_y_m: float = 0.0,
+    ) -> None: ...
+    @staticmethod
+    def from_fovy(
+        height: int, width: int, fovy_deg: float, offset_x_m: float = 0.0, offset_y_m: float = 0.0
+    ) -> CameraModel: ...
+    @property
+    def fovy_deg(self) -> float: ...
+
+class RobotInfo:
+    """A driver's self-description."""
+
+    driver: str
+    image_height: int
+    image_width: int
+    camera: CameraModel | None
+    depth_unit_m: float
+    workspace_min: tuple[float, float, float] | None
+    workspace_max: tuple[float, float, float] | None
+    max_linear_speed: float
+    max_angular_speed: float
+    max_linear_accel: float
+    capabilities: list[str]
+    def __init__(self) -> None: ...
+    def has(self, capability: str) -> bool: ...
+
+class TaskOutcome:
+    success: bool
+    progress: float
+    detail: str
+    object: str
+    split: str
+    task: str
+    def __init__(
+        self,
+        success: bool = False,
+        progress: float = 0.0,
+        detail: str = "",
+        object: str = "",
+        split: str = "",
+        task: str = "",
+    ) -> None: ...
+
 class Robot:
     """Abstract driver; subclass in Python (call super().__init__()) and implement every method
-    but move_by, which defaults to move_to(apply_displacement(ee_pose(), d))."""
+    but move_by, which defaults to move_to(apply_displacement(ee_pose(), d)). connect,
+    disconnect and info are optional; a simulator adds reset_episode and judge_episode."""
 
     def __init__(self) -> None: ...
     def observe(self) -> RgbdImage: ...
@@ -131,7 +198,39 @@ class Robot:
     def now(self) -> float:
         """The robot's clock (s) for the watchdog and time limits; override in a simulator."""
         ...
+    def connect(self) -> None: ...
+    def disconnect(self) -> None: ...
+    def info(self) -> RobotInfo: ...
+    def __enter__(self) -> Robot: ...
+    def __exit__(self, *args: object) -> None: ...
+    def has_episode_control(self) -> bool: ...
+    def reset_episode(self, seed: int) -> None: ...
+    def judge_episode(self, settle: bool = True, settle_s: float = 2.5) -> TaskOutcome: ...
 
+class GrpcRobotOptions:
+    connect_timeout_s: float
+    query_deadline_s: float
+    observe_deadline_s: float
+    motion_deadline_s: float
+    twist_margin_s: float
+    episode_deadline_s: float
+    heartbeat_ms: int
+    max_message_bytes: int
+    def __init__(self) -> None: ...
+
+class GrpcRobot(Robot):
+    """A robot served by `rarbot robot serve` (rarbot.robot.v1 over gRPC)."""
+
+    def __init__(self, address: str, options: GrpcRobotOptions = ...) -> None: ...
+    @property
+    def address(self) -> str: ...
+    @property
+    def connection_error(self) -> str: ...
+    @property
+    def heartbeats(self) -> int: ...
+    def stream_twists(self, twists: list[Twist], dt: float) -> tuple[MoveResult, int]: ...
+
+def grpc_address_from_url(url: str) -> str: ...
 def _drive_robot_for_test(robot: Robot, n: int, in_thread: bool = True) -> dict[str, object]: ...
 
 class _RobotHolderForTest:
@@ -315,15 +414,14 @@ class Runtime:
         config: RuntimeConfig = ...,
     ) -> Runtime: ...
     def run_episode(self, robot: Robot, episode: int = 0) -> dict: ...
-    def run_sim_episode(
-        self,
-        robot: SimRobot,
-        episode: int = 0,
-        settle_s: float = 2.5,
-        workspace_margin: float = 0.05,
+    def run_judged_episode(
+        self, robot: Robot, episode: int = 0, seed: int = 0, settle_s: float = 2.5
     ) -> dict: ...
     def set_safety_limits(self, limits: SafetyLimits) -> None: ...
 
+def fit_observation(
+    image: RgbdImage, camera: CameraModel | None, height: int, width: int
+) -> tuple[RgbdImage, CameraModel | None]: ...
 def request_interrupt() -> None: ...
 def clear_interrupt() -> None: ...
 def interrupt_requested() -> bool: ...

@@ -22,6 +22,7 @@ VERBS: dict[str, str] = {
     "collect": "rarbot.sim.collect",
     "eval": "rarbot.eval.cli",
     "buffer-info": "rarbot.buffer.cli",
+    "robot": "rarbot.robots.cli",
 }
 
 

@@ -77,10 +77,7 @@ def test_sim_adapter_converges_with_an_oracle():
     from rarbot.align.evaluate import SimAlignEnv
     from rarbot.sim.world import bottleneck_world_pose, make_robot
 
-    try:
-        robot = make_robot("mug_train_0", 1000)
-    except (ValueError, RuntimeError, OSError) as exc:  # the simulator's own set-up, not alignment
-        pytest.skip(f"simulator unavailable: {exc}")
+    robot = make_robot("mug_train_0", 1000)  # a catalog or MuJoCo regression fails here
     b = np.asarray(bottleneck_world_pose(robot.world).to_numpy())
     env = SimAlignEnv(robot)
     rgb, depth = env.observe()
@@ -104,10 +101,7 @@ def test_registration_refinement_corrects_an_under_turning_network_in_sim():
 
     results = {}
     for refine in (False, True):
-        try:
-            robot = make_robot("toaster_train_0", 1000)
-        except (ValueError, RuntimeError, OSError) as exc:
-            pytest.skip(f"simulator unavailable: {exc}")
+        robot = make_robot("toaster_train_0", 1000)
         b = np.asarray(bottleneck_world_pose(robot.world).to_numpy())
         env = SimAlignEnv(robot)
         start = env.pose()

@@ -33,6 +33,17 @@ def _check(path: Path, before: dict[str, str]) -> dict[str, str]:
     return now
 
 
+# Kills that must land inside a write (a new temporary left behind) for the test to count: a
+# kill between writes proves nothing about a torn write. Trials are repeated until that many
+# landed, at most MAX_TRIALS times (each trial is one child and up to 0.4 s).
+KILLS_MID_WRITE = 3
+MAX_TRIALS = 40
+
+
+def _temporaries(path: Path) -> set[str]:
+    return {p.name for p in path.iterdir() if p.name.startswith(C.BUFFER_TMP_PREFIX)}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["python", "cpp"])
 def test_kill_mid_append(tmp_path, kind):
@@ -41,10 +52,11 @@ def test_kill_mid_append(tmp_path, kind):
     MemoryBuffer.create(tmp_path)
     rng = random.Random(1234)
     seen: dict[str, str] = {}
-    kills_mid_write = 0
-    for trial in range(4):
+    kills_mid_write = trials = 0
+    while trials < MAX_TRIALS and (trials < 4 or kills_mid_write < KILLS_MID_WRITE):
+        before = _temporaries(tmp_path)
         child = subprocess.Popen(
-            [sys.executable, str(APPENDER), str(tmp_path), str(1000 * trial), kind],
+            [sys.executable, str(APPENDER), str(tmp_path), str(1000 * trials), kind],
             stdout=subprocess.PIPE,
             text=True,
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
@@ -53,9 +65,12 @@ def test_kill_mid_append(tmp_path, kind):
         time.sleep(rng.uniform(0.0, 0.4))
         child.send_signal(signal.SIGKILL)
         child.wait(10)
-        kills_mid_write += any(p.name.startswith(C.BUFFER_TMP_PREFIX) for p in tmp_path.iterdir())
+        trials += 1
+        kills_mid_write += bool(_temporaries(tmp_path) - before)  # this kill tore a write
         seen = _check(tmp_path, seen)
+    assert kills_mid_write >= KILLS_MID_WRITE, (
+        f"only {kills_mid_write} of {trials} kills landed inside a write"
+    )
     assert len(seen) > 0  # the writer did commit demonstrations between kills
     # a temporary left by a kill is ignored and the buffer stays appendable
     assert MemoryBuffer.open(tmp_path).append(demo(99999)).startswith("demo_")
-    print(f"{len(seen)} demos committed, {kills_mid_write} kills left a temporary file")

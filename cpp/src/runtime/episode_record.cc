@@ -26,18 +26,20 @@ const nlohmann::json& Field(const nlohmann::json& j, const char* name) {
 nlohmann::json ToJson(const EpisodeRecord& r) {
   nlohmann::json its = nlohmann::json::array();
   for (const auto& it : r.iterations) {
-    its.push_back({{"iteration", it.iteration},
-                   {"demo", it.demo},
-                   {"similarity", it.similarity},
-                   {"predicted", PoseJson(it.predicted)},
-                   {"commanded", PoseJson(it.commanded)},
-                   {"registration", it.registration},
-                   {"correlation", it.correlation},
-                   {"timings_ms",
-                    {{"encode", it.encode_ms},
-                     {"retrieve", it.retrieve_ms},
-                     {"align", it.align_ms},
-                     {"command", it.command_ms}}}});
+    nlohmann::json one = {{"iteration", it.iteration},
+                          {"demo", it.demo},
+                          {"similarity", it.similarity},
+                          {"predicted", PoseJson(it.predicted)},
+                          {"commanded", PoseJson(it.commanded)},
+                          {"registration", it.registration},
+                          {"correlation", it.correlation},
+                          {"timings_ms",
+                           {{"encode", it.encode_ms},
+                            {"retrieve", it.retrieve_ms},
+                            {"align", it.align_ms},
+                            {"command", it.command_ms}}}};
+    if (it.executed) one["executed"] = PoseJson(*it.executed);
+    its.push_back(std::move(one));
   }
   return {{"format", kEpisodeRecordFormat},
           {"schema_version", kEpisodeRecordSchemaVersion},
@@ -53,6 +55,8 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
           {"aligned", r.aligned},
           {"refinement", r.refinement},
           {"replay_steps", r.replay_steps},
+          {"replay_clipped_steps", r.replay_clipped_steps},
+          {"replay_max_clip", r.replay_max_clip},
           {"align_s", r.align_s},
           {"replay_s", r.replay_s},
           {"align_robot_s", r.align_robot_s},
@@ -90,6 +94,7 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
     ir.commanded = PoseFrom(Field(it, "commanded"), "commanded");
     ir.registration = it.value("registration", false);  // added within schema 1
     ir.correlation = it.value("correlation", 0.0);
+    if (it.contains("executed")) ir.executed = PoseFrom(it["executed"], "executed");
     const auto& t = Field(it, "timings_ms");
     ir.encode_ms = Field(t, "encode").get<double>();
     ir.retrieve_ms = Field(t, "retrieve").get<double>();
@@ -100,6 +105,8 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
   r.aligned = Field(j, "aligned").get<bool>();
   r.refinement = j.value("refinement", std::string());
   r.replay_steps = Field(j, "replay_steps").get<int>();
+  r.replay_clipped_steps = j.value("replay_clipped_steps", 0);  // added within schema 1
+  r.replay_max_clip = j.value("replay_max_clip", 0.0);
   r.align_s = Field(j, "align_s").get<double>();
   r.replay_s = Field(j, "replay_s").get<double>();
   // Added within schema 1; records written before them read as 0.

@@ -1,5 +1,6 @@
 #include "rarbot/runtime/replay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -8,6 +9,8 @@ namespace rarbot::runtime {
 Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limits,
               EpisodeRecord& record) {
   record.replay_steps = 0;
+  record.replay_clipped_steps = 0;
+  record.replay_max_clip = 0.0;
   if (traj.twist.empty())
     return Status::Fail(Outcome::kEmptyTrajectory,
                         "the retrieved demonstration has no trajectory steps");
@@ -38,12 +41,22 @@ Status Replay(Robot& robot, const DemoTrajectory& traj, const SafetyLimits& limi
         robot.set_gripper(gripper);
       }
       const MoveResult r = robot.apply_twist(twist, traj.dt);
+      if (r.timed_out)
+        return at(Status::Fail(Outcome::kWatchdog, "apply_twist timed out: " + r.reason));
       if (!r.ok) return at(Status::Fail(Outcome::kRobotFailure, "apply_twist failed: " + r.reason));
       ++record.replay_steps;
+      if (r.executed_twist) {
+        const double clip = (r.executed_twist->ToVector() - twist.ToVector()).cwiseAbs().maxCoeff();
+        if (clip > 1e-9) ++record.replay_clipped_steps;
+        record.replay_max_clip = std::max(record.replay_max_clip, clip);
+      }
       if (Status s = ReadRobotClock(robot, t1); !s.ok()) return at(s);
       if (Status s = CheckWatchdog(limits, t1 - t0, "replay step"); !s.ok()) return at(s);
       previous = twist;
     }
+  } catch (const RobotCallTimeout& e) {  // ee_pose or set_gripper past its deadline
+    return Status::Fail(Outcome::kWatchdog,
+                        std::string("robot call timed out during replay: ") + e.what());
   } catch (const std::exception& e) {
     return Status::Fail(Outcome::kRobotFailure,
                         std::string("robot threw during replay: ") + e.what());

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,7 @@ void ValidateRuntimeConfig(const RuntimeConfig& c) {
   ValidateAlignConfig(c.align);
   ValidateLimits(c.safety);
   ValidateIndexConfig(c.index);
+  ValidateCallDeadlines(c.deadlines);
 }
 
 void CheckAgreement(const Encoder& encoder, const AlignmentPredictor& aligner,
@@ -74,14 +76,28 @@ void Runtime::SetSafetyLimits(const SafetyLimits& limits) {
                                       config_.align, config_.safety);
 }
 
-EpisodeRecord Runtime::RunEpisode(Robot& robot, int episode) {
+void Runtime::SetAlignConfig(const AlignConfig& align) {
+  ValidateAlignConfig(align);
+  config_.align = align;
+  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
+                                      config_.align, config_.safety);
+}
+
+EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode) {
   using Clock = std::chrono::steady_clock;
+  // Every driver call of the episode under a deadline, on one worker thread.
+  std::optional<GuardedRobot> guard;
+  if (config_.guard_calls) guard.emplace(driver, config_.deadlines);
+  Robot& robot = guard ? static_cast<Robot&>(*guard) : driver;
   // Installed for this episode only if nobody (e.g. rarbot-deploy, for its whole run) did already.
   const bool installed =
       config_.handle_sigint && !SigintHandlerInstalled() && InstallSigintHandler();
   EpisodeRecord record;
   record.episode = episode;
   auto finish = [&](Status s) {
+    // A call that hung ends the episode as a watchdog stop, whatever the phase made of it.
+    if (guard && guard->lost() && s.outcome != Outcome::kWatchdog)
+      s = Status::Fail(Outcome::kWatchdog, guard->lost_reason() + " (" + s.detail + ")");
     record.outcome = s.outcome;
     record.detail = std::move(s.detail);
     if (record.outcome != Outcome::kSuccess) StopQuietly(robot);

@@ -19,9 +19,12 @@ std::string Fmt(const char* fmt, double a, double b = 0, double c = 0, double d 
 
 std::atomic<bool> g_interrupt{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
-struct sigaction g_previous {};
+// The handlers that were active before InstallSigintHandler, for SIGINT and SIGTERM.
+struct sigaction g_previous_int {};
+struct sigaction g_previous_term {};
 std::atomic<bool> g_installed{false};
 
+// SIGINT (Ctrl-C) and SIGTERM (kill, a supervisor stopping the process) alike.
 extern "C" void OnSigint(int) { g_interrupt.store(true, std::memory_order_relaxed); }
 
 }  // namespace
@@ -115,6 +118,8 @@ Status CheckWatchdog(const SafetyLimits& l, double elapsed_s, const char* what) 
 Status ReadRobotClock(Robot& robot, double& t) {
   try {
     t = robot.now();
+  } catch (const RobotCallTimeout& e) {
+    return Status::Fail(Outcome::kWatchdog, std::string("robot now() timed out: ") + e.what());
   } catch (const std::exception& e) {
     return Status::Fail(Outcome::kRobotFailure, std::string("robot now() threw: ") + e.what());
   }
@@ -141,7 +146,12 @@ bool InstallSigintHandler() {
   sa.sa_handler = OnSigint;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;
-  if (sigaction(SIGINT, &sa, &g_previous) != 0) {
+  if (sigaction(SIGINT, &sa, &g_previous_int) != 0) {
+    g_installed.store(false);
+    return false;
+  }
+  if (sigaction(SIGTERM, &sa, &g_previous_term) != 0) {
+    sigaction(SIGINT, &g_previous_int, nullptr);
     g_installed.store(false);
     return false;
   }
@@ -152,7 +162,8 @@ bool SigintHandlerInstalled() { return g_installed.load(); }
 
 void RestoreSigintHandler() {
   if (!g_installed.exchange(false)) return;
-  sigaction(SIGINT, &g_previous, nullptr);
+  sigaction(SIGINT, &g_previous_int, nullptr);
+  sigaction(SIGTERM, &g_previous_term, nullptr);
 }
 
 bool InterruptRequested() { return g_interrupt.load(std::memory_order_relaxed); }

@@ -13,10 +13,20 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// The robot's observation; a driver that throws becomes kRobotFailure.
+// The robot's observation, checked like every observation the runtime takes (CheckObservation:
+// consistent sizes, finite depth >= 0). An image that fails the check, or that the driver itself
+// refuses as invalid (std::invalid_argument: a remote image with NaN depth), becomes
+// kObservationInvalid; a driver that throws otherwise kRobotFailure; one past its deadline
+// (the call guard) kWatchdog.
 Status Observe(Robot& robot, RgbdImage& live) {
   try {
     live = robot.observe();
+    CheckObservation(live, "robot observe()");
+  } catch (const RobotCallTimeout& e) {
+    return Status::Fail(Outcome::kWatchdog, std::string("observe() timed out: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    return Status::Fail(Outcome::kObservationInvalid,
+                        std::string("invalid observation: ") + e.what());
   } catch (const std::exception& e) {
     return Status::Fail(Outcome::kRobotFailure, std::string("observe() threw: ") + e.what());
   }
@@ -184,11 +194,16 @@ Status ServoLoop::Execute(Robot& robot, const Pose4& step, double robot_t0, Iter
     }
     const MoveResult r = robot.move_by(step);
     ir.command_ms = Ms(t3, Clock::now());
+    ir.executed = r.executed_pose;
     record.iterations.push_back(ir);
+    if (r.timed_out) return Status::Fail(Outcome::kWatchdog, "move_by timed out: " + r.reason);
     if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "move_by failed: " + r.reason);
     double robot_t1 = 0.0;
     if (Status s = ReadRobotClock(robot, robot_t1); !s.ok()) return s;
     return CheckWatchdog(limits_, robot_t1 - robot_t0, "alignment iteration");
+  } catch (const RobotCallTimeout& e) {  // ee_pose past its deadline
+    record.iterations.push_back(ir);
+    return Status::Fail(Outcome::kWatchdog, std::string("robot call timed out: ") + e.what());
   } catch (const std::exception& e) {
     record.iterations.push_back(ir);
     return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());

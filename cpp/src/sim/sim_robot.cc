@@ -67,7 +67,55 @@ void SimRobot::Hold() { world_->SetMocapPose(world_->GripperPose()); }
 MoveResult SimRobot::move_to(const Pose4& target_world) {
   if (MoveResult valid = ValidatePose4(target_world, "SimRobot::move_to target"); !valid.ok)
     return valid;
-  return MoveToSE3(EndEffectorToSE3(target_world));
+  MoveResult r = MoveToSE3(EndEffectorToSE3(target_world));
+  Monitor();
+  return r;
+}
+
+void SimRobot::Monitor() {
+  if (monitor_) monitor_->Update(*world_);
+}
+
+RobotInfo SimRobot::info() {
+  RobotInfo info;
+  info.driver = "sim";
+  const WorldConfig& wc = world_->config();
+  info.image_height = wc.wrist_camera.height;
+  info.image_width = wc.wrist_camera.width;
+  // The camera's optical centre in the yaw frame: its offset in E turned by the gripper-down
+  // flip (E = Y * GripperDown), the convention of WristCameraPosition.
+  const Vec3 in_yaw = GripperDown() * wc.wrist_camera_offset;
+  info.camera = CameraModel::FromFovy(wc.wrist_camera.height, wc.wrist_camera.width,
+                                      wc.wrist_camera.fovy_deg, in_yaw.x(), in_yaw.y());
+  const auto box = world_->Workspace(config_.workspace_margin);
+  info.workspace_min = box.min();
+  info.workspace_max = box.max();
+  info.max_linear_speed = config_.max_linear_speed;
+  info.max_angular_speed = config_.max_angular_speed;
+  info.capabilities = {"gripper", "episode_control"};
+  return info;
+}
+
+void SimRobot::ResetEpisode(std::uint64_t seed) {
+  world_->Reset(seed);
+  monitor_ = std::make_unique<TaskMonitor>(*world_);
+}
+
+TaskOutcome SimRobot::JudgeEpisode(bool settle, double settle_s) {
+  if (!monitor_)
+    throw std::logic_error("sim::SimRobot::JudgeEpisode: no episode (call ResetEpisode first)");
+  if (settle) {
+    // Physics in 50 ms slices, the monitor updated after each: a grasp must hold its time.
+    const int per_update = std::max(1, static_cast<int>(0.05 / world_->dt()));
+    for (double t = 0; t < settle_s; t += per_update * world_->dt()) {
+      Wait(per_update * world_->dt());
+      monitor_->Update(*world_);
+    }
+  }
+  monitor_->Update(*world_);
+  const TaskStatus status = monitor_->Status();
+  const ObjectSpec& spec = world_->object();
+  return {status.success, status.progress, status.detail, spec.name, spec.split, spec.task};
 }
 
 MoveResult SimRobot::MoveToSE3(const SE3& target) {
@@ -142,6 +190,12 @@ MoveResult SimRobot::WaitSettled(const SE3& target, double timeout, unsigned gen
 }
 
 MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
+  MoveResult r = StepTwist(twist_ee, dt);
+  Monitor();
+  return r;
+}
+
+MoveResult SimRobot::StepTwist(const Twist& twist_ee, double dt) {
   if (!twist_ee.ToVector().allFinite()) return MoveResult::Fail("apply_twist: twist is not finite");
   if (!(dt >= 0))
     return MoveResult::Fail("apply_twist: dt must be >= 0, got " + std::to_string(dt));

@@ -66,16 +66,15 @@ def run_protocol(
         index = 0
         for spec in specs:
             world = _core.World(spec)
-            robot = _core.SimRobot(world)
+            robot_config = _core.SimRobotConfig()
+            robot_config.workspace_margin = config.workspace_margin
+            robot = _core.SimRobot(world, config=robot_config)
             for _ in range(config.episodes):
                 seed = config.seed + 1000003 * index
-                world.reset(seed)
-                # C++: the workspace box from the world, the catalog's physical task predicate
-                # monitored after every command and after a settle period (paper protocol).
-                record = runtime.run_sim_episode(
-                    robot, index, settle_s=config.settle_s, workspace_margin=config.workspace_margin
-                )
-                record["seed"] = seed
+                # C++: the scene reset from the seed, the workspace box from the robot, the
+                # catalog's physical task predicate monitored after every command and after a
+                # settle period (paper protocol).
+                record = runtime.run_judged_episode(robot, index, seed, settle_s=config.settle_s)
                 success = bool(record["extra"]["task_success"])
                 if records:
                     records.write(json.dumps(record) + "\n")

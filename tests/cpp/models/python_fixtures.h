@@ -1,14 +1,18 @@
 // Model artefacts produced once by Python (python -m rarbot.align.fixtures) and shared by every
 // test process of rarbot_models_tests: ctest runs each test in its own process, so the fixtures
-// live in a directory keyed by the generating sources' timestamps, guarded by flock.
+// live in a directory keyed by the content of every Python source that can generate them (the
+// whole rarbot package: a timestamp changes with a checkout, content only with an edit), guarded
+// by flock.
 #pragma once
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -20,17 +24,22 @@ inline std::filesystem::path ModelFixtures() {
   static const std::filesystem::path dir = [] {
     namespace fs = std::filesystem;
     const fs::path src = SourceDir();
+    // FNV-1a over the relative path and bytes of every .py file, in path order.
+    std::vector<fs::path> inputs;
+    for (const auto& e : fs::recursive_directory_iterator(src / "python/rarbot"))
+      if (e.is_regular_file() && e.path().extension() == ".py") inputs.push_back(e.path());
+    std::sort(inputs.begin(), inputs.end());
     std::uint64_t key = 1469598103934665603ULL;
-    for (const char* f :
-         {"fixtures.py", "model.py", "export.py", "train.py", "dataset.py", "config.py",
-          "backbones.py", "checkpoint.py", "synthetic.py", "augment.py", "frames.py"}) {
-      std::error_code ec;
-      const auto t = fs::last_write_time(src / "python/rarbot/align" / f, ec);
-      const auto n = ec ? 0 : static_cast<std::uint64_t>(t.time_since_epoch().count());
-      key = (key ^ n) * 1099511628211ULL;
+    auto mix = [&key](const std::string& bytes) {
+      for (unsigned char c : bytes) key = (key ^ c) * 1099511628211ULL;
+    };
+    for (const fs::path& f : inputs) {
+      mix(fs::relative(f, src).string());
+      std::ifstream in(f, std::ios::binary);
+      mix(std::string(std::istreambuf_iterator<char>(in), {}));
     }
-    const fs::path out = fs::temp_directory_path() /
-                         ("rarbot-models-fixtures-" + std::to_string(key % 1000000007ULL));
+    const fs::path out =
+        fs::temp_directory_path() / ("rarbot-models-fixtures-" + std::to_string(key));
     const std::string cmd =
         "flock '" + out.string() + ".lock' sh -c \"test -f '" + (out / "fixtures.json").string() +
         "' || PYTHONPATH='" + (src / "python").string() + "' '" + PythonExecutable() +

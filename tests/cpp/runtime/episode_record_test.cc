@@ -92,6 +92,28 @@ TEST(EpisodeRecord, JsonLinesRoundTrip) {
   EXPECT_EQ(records[0].refinement, "converged after 1 steps");
 }
 
+// What the driver executed after its own clipping is stored beside what the runtime asked for,
+// and only when the driver says (the field is absent otherwise).
+TEST(EpisodeRecord, DriverExecutedCommandsRoundTrip) {
+  EpisodeRecord r = Sample();
+  r.iterations[0].executed = Pose4{0.004, -0.01, 0.015, 0.05};
+  r.replay_clipped_steps = 3;
+  r.replay_max_clip = 0.02;
+  const nlohmann::json j = ToJson(r);
+  EXPECT_TRUE(j["iterations"][0].contains("executed"));
+  EXPECT_FALSE(j["iterations"][1].contains("executed"));
+  const EpisodeRecord back = EpisodeRecordFromJson(j);
+  ASSERT_TRUE(back.iterations[0].executed.has_value());
+  EXPECT_EQ(*back.iterations[0].executed, *r.iterations[0].executed);
+  EXPECT_FALSE(back.iterations[1].executed.has_value());
+  EXPECT_EQ(back.replay_clipped_steps, 3);
+  EXPECT_EQ(back.replay_max_clip, 0.02);
+  nlohmann::json old = j;  // written before these fields existed (same schema version)
+  old.erase("replay_clipped_steps");
+  old.erase("replay_max_clip");
+  EXPECT_EQ(EpisodeRecordFromJson(old).replay_clipped_steps, 0);
+}
+
 TEST(EpisodeRecord, RecordsWithoutTheRefinementFieldsReadAsNotRefined) {
   // written before the registration refinement existed (same schema version)
   nlohmann::json j = ToJson(Sample());

@@ -154,10 +154,13 @@ TEST_F(FaissIndexTest, BadParametersAreClearErrors) {
   EXPECT_NE(ErrorOf([&] { index.SetEfSearch(0); }).find("hnsw_ef_search = 0"), std::string::npos);
 }
 
+#if !defined(RARBOT_HAS_faiss)
+// Only in a build configured with -DRARBOT_WITH_FAISS=OFF: the index says FAISS is absent.
 TEST(FaissIndexUnavailable, ConstructionSaysSo) {
-  if (FaissAvailable()) GTEST_SKIP() << "this build has FAISS";
+  EXPECT_FALSE(FaissAvailable());
   EXPECT_THROW(FaissIndex(RandomFeatures(10, 4, 1), RowDemo(10)), std::runtime_error);
 }
+#endif
 
 }  // namespace
 }  // namespace rarbot::runtime

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "test_robot.h"
 
 namespace rarbot::runtime {
@@ -24,6 +26,37 @@ TEST(Replay, StreamsEveryTwistAndGripperChangesOnly) {
             (std::vector<double>{0.0, 1.0}));  // 0 0 0 1 1 1 -> two commands
   // The gripper points down: +z in the end-effector frame is world -z.
   EXPECT_LT(robot.pose.z, start.z);
+}
+
+// A driver that clips the demonstration's twists (its own speed limit) says so, and the record
+// counts the clipped steps and the largest clip.
+TEST(Replay, DriverClippingIsRecorded) {
+  Memory m = MakeMemory(1, 6);
+  class ClippingRobot : public KinematicRobot {
+    MoveResult apply_twist(const Twist& twist, double dt) override {
+      MoveResult r = KinematicRobot::apply_twist(twist, dt);
+      Twist executed = twist;
+      if (executed.v.norm() > 0.004) executed.v *= 0.004 / executed.v.norm();
+      r.executed_twist = executed;
+      return r;
+    }
+  } robot;
+  EpisodeRecord record;
+  ASSERT_TRUE(Replay(robot, m.demos[0].trajectory, {}, record).ok());
+  int expected = 0;
+  double largest = 0;
+  for (const Twist& t : m.demos[0].trajectory.twist) {
+    if (t.v.norm() > 0.004) {
+      ++expected;
+      largest = std::max(largest, (t.v - t.v * (0.004 / t.v.norm())).cwiseAbs().maxCoeff());
+    }
+  }
+  ASSERT_GT(expected, 0);
+  EXPECT_EQ(record.replay_clipped_steps, expected);
+  EXPECT_NEAR(record.replay_max_clip, largest, 1e-12);
+  KinematicRobot plain;  // a driver that says nothing: nothing recorded
+  ASSERT_TRUE(Replay(plain, m.demos[0].trajectory, {}, record).ok());
+  EXPECT_EQ(record.replay_clipped_steps, 0);
 }
 
 TEST(Replay, SpeedLimitStopsBeforeSending) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "test_robot.h"
 
 #if defined(RARBOT_HAS_sim)
@@ -190,6 +192,27 @@ TEST(ServoLoop, WrongObservationSize) {
   } robot;
   ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
   EXPECT_EQ(loop.Run(robot, f.record).outcome, Outcome::kObservationInvalid);
+}
+
+// A C++ driver's NaN depth (or one a remote driver's client refuses) is an invalid observation,
+// never a model error: the runtime checks every image it takes.
+TEST(ServoLoop, NanDepthIsAnInvalidObservation) {
+  Fixture f;
+  class NanCamera : public testing::KinematicRobot {
+    RgbdImage observe() override {
+      RgbdImage image = testing::KinematicRobot::observe();
+      image.depth[5] = std::nanf("");
+      return image;
+    }
+  } robot;
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  const Status s = loop.Run(robot, f.record);
+  EXPECT_EQ(s.outcome, Outcome::kObservationInvalid);
+  EXPECT_NE(s.detail.find("depth[0, 5]"), std::string::npos) << s.detail;
+  class RefusingCamera : public testing::KinematicRobot {
+    RgbdImage observe() override { throw std::invalid_argument("remote depth holds 3 bytes"); }
+  } refusing;
+  EXPECT_EQ(loop.Run(refusing, f.record).outcome, Outcome::kObservationInvalid);
 }
 
 TEST(ServoLoop, RejectsBadConfig) {

@@ -110,11 +110,11 @@ TEST(Renderer, SameSeedGivesSameFirstObservationBytes) {
 }
 
 // Renders one wrist frame with DefaultGlBackend() into $RARBOT_RENDER_DUMP (rgb bytes then
-// float depths). Skipped unless that variable is set: EglAndOsmesaAgree runs it in child
-// processes, because MuJoCo's GL function table is process-wide (one back-end per process).
-TEST(Renderer, DumpFrameForBackendComparison) {
+// float depths). A helper, not a test: EglAndOsmesaAgree runs it in child processes (MuJoCo's GL
+// function table is process-wide: one back-end per process), so it is DISABLED_ for ctest.
+TEST(Renderer, DISABLED_DumpFrameForBackendComparison) {
   const char* dump = std::getenv("RARBOT_RENDER_DUMP");
-  if (!dump) GTEST_SKIP() << "helper of EglAndOsmesaAgree";
+  ASSERT_NE(dump, nullptr) << "RARBOT_RENDER_DUMP names the output file";
   World world(testing::TestBox());
   world.Reset(5);
   RgbdImage im;
@@ -137,7 +137,8 @@ RgbdImage FrameFromChild(const std::string& backend, const std::filesystem::path
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string cmd =
       "RARBOT_GL=" + backend + " RARBOT_RENDER_DUMP=" + file.string() + " '" + self +
-      "' --gtest_filter=Renderer.DumpFrameForBackendComparison > /dev/null 2>&1";
+      "' --gtest_also_run_disabled_tests"
+      " --gtest_filter=Renderer.DISABLED_DumpFrameForBackendComparison > /dev/null 2>&1";
   if (rarbot::testing::RunCommand(cmd) != 0) {
     std::ifstream err(file.string() + ".err");
     std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());

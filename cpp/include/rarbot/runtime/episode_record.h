@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct IterationRecord {
   float similarity = 0.0f;
   Pose4 predicted;  // d^E from the alignment network (from the registration when registration)
   Pose4 commanded;  // after gain and per-step clipping
+  // What the driver says it executed after its own clipping (MoveResult::executed_pose: the
+  // world target of the move), when it says.
+  std::optional<Pose4> executed;
   bool registration = false;  // a refinement step (AlignConfig::refine), not the network's
   double correlation = 0.0;   // the registration's ECC correlation (registration steps only)
   double encode_ms = 0, retrieve_ms = 0, align_ms = 0, command_ms = 0;
@@ -40,8 +44,12 @@ struct EpisodeRecord {
   bool aligned = false;
   std::string refinement;  // how the registration refinement ended ("" when it did not run)
   int replay_steps = 0;    // twists actually sent
-  double align_s = 0.0;    // wall time
-  double replay_s = 0.0;   // wall time
+  // Replayed twists the driver says it clipped (MoveResult::executed_twist differs from the
+  // demonstration's by more than 1e-9), and the largest difference (m/s or rad/s).
+  int replay_clipped_steps = 0;
+  double replay_max_clip = 0.0;
+  double align_s = 0.0;   // wall time
+  double replay_s = 0.0;  // wall time
   // The same phases on the robot's clock (Robot::now(): simulated time in sim); their ratio to
   // the wall times is how much slower than real time the robot ran.
   double align_robot_s = 0.0;

@@ -8,6 +8,7 @@
 
 #include "rarbot/robot.h"
 #include "rarbot/runtime/episode_record.h"
+#include "rarbot/runtime/guarded_robot.h"
 #include "rarbot/runtime/index_config.h"
 #include "rarbot/runtime/interfaces.h"
 #include "rarbot/runtime/memory.h"
@@ -21,8 +22,12 @@ struct RuntimeConfig {
   SafetyLimits safety;
   IndexConfig index;          // the retrieval index Load builds (exact, or FAISS when built)
   bool replay = true;         // false: stop after alignment (for alignment-only evaluation)
-  bool handle_sigint = true;  // install the SIGINT handler for the duration of an episode
+  bool handle_sigint = true;  // install the SIGINT / SIGTERM handler for an episode's duration
   int intra_op_threads = 0;   // LibTorch intra-op threads for the loaded models (0: default)
+  // Run every robot call of an episode under a deadline (GuardedRobot): a driver call that
+  // hangs stops the arm and ends the episode kWatchdog, naming the method.
+  bool guard_calls = true;
+  CallDeadlines deadlines;
 };
 
 // Throws std::invalid_argument naming the field.
@@ -55,6 +60,8 @@ class Runtime {
 
   // Replaces the safety limits (e.g. the workspace box of the current scene); validated.
   void SetSafetyLimits(const SafetyLimits& limits);
+  // Replaces the alignment settings (e.g. the refinement's camera model from the driver).
+  void SetAlignConfig(const AlignConfig& align);
 
   const Memory& memory() const { return memory_; }
   const RuntimeConfig& config() const { return config_; }

@@ -42,19 +42,22 @@ Status CheckTwist(const SafetyLimits& limits, const Twist& twist, const Twist& p
 // kWatchdog when elapsed_s exceeds the watchdog period.
 Status CheckWatchdog(const SafetyLimits& limits, double elapsed_s, const char* what);
 // t = robot.now() (the clock the watchdog and time limits measure); kRobotFailure when the
-// driver's clock throws or is not finite.
+// driver's clock throws or is not finite, kWatchdog when it is past its deadline
+// (RobotCallTimeout from the call guard).
 Status ReadRobotClock(Robot& robot, double& t);
 
 // Per-step clipping of a move_by displacement: the translation is scaled down to at most
 // max_step_m (direction kept), the rotation clamped to +-max_step_rad.
 Pose4 ClipStep(const Pose4& d, double max_step_m, double max_step_rad);
 
-// ---- interrupt: SIGINT sets a lock-free atomic flag, the loops poll it every step ----
-// Installs the SIGINT handler (idempotent); returns false if sigaction failed.
+// ---- interrupt: SIGINT / SIGTERM set a lock-free atomic flag, the loops poll it every step
+// and the call guard (guarded_robot.h) while a driver call blocks ----
+// Installs the handler for SIGINT and SIGTERM (idempotent; the name predates SIGTERM); returns
+// false if sigaction failed (then neither is installed).
 bool InstallSigintHandler();
 // Whether the handler is installed (by anyone: an outer caller keeps it across episodes).
 bool SigintHandlerInstalled();
-// Restores the handler that was active before InstallSigintHandler.
+// Restores the SIGINT and SIGTERM handlers that were active before InstallSigintHandler.
 void RestoreSigintHandler();
 bool InterruptRequested();
 void RequestInterrupt();  // async-signal-safe

@@ -14,6 +14,7 @@
 
 #include "rarbot/robot.h"
 #include "rarbot/sim/renderer.h"
+#include "rarbot/sim/tasks.h"
 #include "rarbot/sim/world.h"
 
 namespace rarbot::sim {
@@ -33,7 +34,11 @@ struct SimRobotConfig {
   double gripper_settle_speed = 2e-3;  // m/s of the finger joints
 };
 
-class SimRobot : public Robot {
+// Also the simulator's EpisodeControl: ResetEpisode places the object from a seed and starts a
+// TaskMonitor, which every motion command then updates; JudgeEpisode lets physics settle and
+// returns the catalog's task predicate. The same object serves in process, as the reference
+// plugin and behind the gRPC bridge, so the three are judged by one predicate.
+class SimRobot : public Robot, public EpisodeControl {
  public:
   SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer,
            SimRobotConfig config = {});
@@ -49,6 +54,12 @@ class SimRobot : public Robot {
   // Simulated time (World::time()): the runtime's watchdog and time limits then measure the
   // simulation, not how fast this machine runs it.
   double now() override;
+  // driver "sim": the wrist camera's size and pinhole model, the workspace box (the table's
+  // with config.workspace_margin), the speed limits, capabilities gripper + episode_control.
+  RobotInfo info() override;
+  EpisodeControl* episode_control() override { return this; }
+  void ResetEpisode(std::uint64_t seed) override;
+  TaskOutcome JudgeEpisode(bool settle, double settle_s) override;
 
   // Calls `callback` every `period_steps` physics steps that a command of this robot takes
   // (e.g. to record a video at a frame rate: period = 1 / (fps * dt)); an empty callback
@@ -74,6 +85,10 @@ class SimRobot : public Robot {
   MoveResult WaitSettled(const SE3& target, double timeout, unsigned generation);
   void Hold();
   void Step();  // one physics step, plus the step callback when due
+  void Monitor();
+  MoveResult StepTwist(const Twist& twist_ee,
+                       double dt);  // apply_twist without the monitor  // the task monitor's update
+                                    // after a command, when an episode runs
 
   std::shared_ptr<World> world_;
   std::shared_ptr<Renderer> renderer_;
@@ -83,6 +98,7 @@ class SimRobot : public Robot {
   std::function<void()> step_callback_;
   int callback_period_ = 1;
   long long steps_ = 0;
+  std::unique_ptr<TaskMonitor> monitor_;  // from ResetEpisode on
 };
 
 }  // namespace rarbot::sim

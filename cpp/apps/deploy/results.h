@@ -1,0 +1,41 @@
+// rarbot-deploy's results: tallies by split, task and object, the per-episode table and the
+// results JSON (written atomically: a temporary file renamed over the target, checked).
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "rarbot/runtime/episode_record.h"
+
+namespace rarbot::deploy {
+
+struct Tally {
+  int episodes = 0, success = 0;
+  void Add(bool ok) { ++episodes, success += ok; }
+  double Rate() const { return episodes ? double(success) / episodes : 0.0; }
+};
+
+class Results {
+ public:
+  // One finished episode: its record (object, extra.split / extra.task when a simulator judged
+  // it), whether it succeeded and its wall time.
+  void Add(const runtime::EpisodeRecord& record, bool success, double seconds);
+  void PrintSummary() const;
+  // The results JSON document: `header` fields, then summary and episodes.
+  nlohmann::json Document(nlohmann::json header) const;
+  int episodes() const { return static_cast<int>(episodes_.size()); }
+
+ private:
+  std::map<std::string, Tally> by_split_, by_task_, by_object_;
+  std::map<std::string, std::string> object_split_, object_task_;
+  std::map<std::string, int> outcomes_;
+  nlohmann::json episodes_ = nlohmann::json::array();
+};
+
+// Writes `doc` to `path` through `path`.tmp + rename; throws std::runtime_error naming the path
+// when it cannot be written (so a bad --out fails loudly instead of losing the run).
+void WriteJsonAtomically(const std::filesystem::path& path, const nlohmann::json& doc);
+
+}  // namespace rarbot::deploy

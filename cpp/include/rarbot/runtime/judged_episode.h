@@ -1,0 +1,33 @@
+// One benchmark episode on any robot: the scene reset from a seed when the robot has episode
+// control (a simulator: in process, a plugin or behind the gRPC bridge), Algorithm 2, then the
+// simulator's own task verdict. A real arm has no episode control: its episodes are judged by
+// the runtime's outcome alone and a person resets the scene.
+#pragma once
+
+#include <cstdint>
+
+#include "rarbot/robot.h"
+#include "rarbot/runtime/episode_record.h"
+#include "rarbot/runtime/runtime.h"
+
+namespace rarbot::runtime {
+
+struct JudgedEpisodeOptions {
+  double settle_s = 2.5;  // physics after a completed episode (a grasp needs its hold time)
+};
+
+// The runtime's safety limits with the workspace box of the driver (RobotInfo), when it has one.
+SafetyLimits LimitsForRobot(const SafetyLimits& base, const RobotInfo& info);
+
+// Runs one episode. With episode control, record.extra holds task_success, task_progress,
+// task_detail, split and task, and record.object the simulator's object; a reset or verdict
+// that fails (a remote simulator gone) ends the episode kRobotFailure, naming the call. Never
+// throws for robot failures.
+EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std::uint64_t seed,
+                               const JudgedEpisodeOptions& options = {});
+
+// Whether the record's episode succeeded: the simulator's verdict when there is one, else the
+// runtime's outcome (aligned and replayed).
+bool EpisodeSucceeded(const EpisodeRecord& record);
+
+}  // namespace rarbot::runtime
