@@ -255,7 +255,9 @@ void BindRuntime(py::module_& m) {
             {
               py::gil_scoped_release release;
               rt.SetSafetyLimits(LimitsForRobot(rt.config().safety, robot.info()));
-              record = RunJudgedEpisode(rt, robot, episode, seed, {settle_s});
+              JudgedEpisodeOptions options;
+              options.settle_s = settle_s;
+              record = RunJudgedEpisode(rt, robot, episode, seed, options);
             }
             return JsonToPython(ToJson(record));
           },

@@ -170,13 +170,12 @@ int main(int argc, char** argv) {
     deploy::Results results;
     std::string lost;  // why the run stopped early (a robot that can no longer be reached)
     int index = 0;
-    int total = episodes * static_cast<int>(openers.size());
+    const int total = episodes * static_cast<int>(openers.size());
     for (const auto& open : openers) {
       if (InterruptRequested() || !lost.empty()) break;
       deploy::OpenedRobot opened = open();
       Robot& robot = *opened.robot;
       const RobotInfo info = robot.info();
-      if (!robot.episode_control() && openers.size() == 1) total = episodes;
       // The workspace box: --workspace, else the driver's; a real arm without one is refused.
       SafetyLimits limits = LimitsForRobot(runtime->config().safety, info);
       if (!workspace.empty()) {
@@ -204,6 +203,8 @@ int main(int argc, char** argv) {
       robot.connect();
       for (int e = 0; e < episodes && !InterruptRequested(); ++e, ++index) {
         const std::uint64_t episode_seed = seed + 1000003ULL * static_cast<std::uint64_t>(index);
+        JudgedEpisodeOptions episode_options;
+        episode_options.settle_s = settle_s;
 #if defined(RARBOT_HAS_sim)
         std::unique_ptr<sim::VideoRecorder> episode_video;
         if (!video_dir.empty() && !one_video && opened.sim)
@@ -217,16 +218,18 @@ int main(int argc, char** argv) {
           }
         } clear{video ? opened.sim : nullptr};
         if (video && opened.sim) {
-          sim::SimRobot& s = *opened.sim;
-          const int period = std::max(
-              1, static_cast<int>(std::lround(1.0 / (sim::VideoConfig{}.fps * s.world().dt()))));
-          s.ResetEpisode(episode_seed);  // so the first frame shows this episode's scene
-          video->Capture(s.world(), s.renderer());
-          s.SetStepCallback([video, &s] { video->Capture(s.world(), s.renderer()); }, period);
+          // Right after the episode's reset: its first frame, then one per video period.
+          episode_options.after_reset = [video, &s = *opened.sim] {
+            const int period = std::max(
+                1, static_cast<int>(std::lround(1.0 / (sim::VideoConfig{}.fps * s.world().dt()))));
+            video->Capture(s.world(), s.renderer());
+            s.SetStepCallback([video, &s] { video->Capture(s.world(), s.renderer()); }, period);
+          };
         }
 #endif
         const auto t0 = std::chrono::steady_clock::now();
-        EpisodeRecord record = RunJudgedEpisode(*runtime, robot, index, episode_seed, {settle_s});
+        EpisodeRecord record =
+            RunJudgedEpisode(*runtime, robot, index, episode_seed, episode_options);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #if defined(RARBOT_HAS_sim)

@@ -33,17 +33,24 @@ def make_artefacts(tmp_path: Path) -> None:
     make_deploy_artefacts(tmp_path, SIZE, "mug_00")
 
 
+def artefact_args(tmp_path: Path) -> list[str]:
+    """rarbot-deploy's memory and model flags for the artefacts under tmp_path."""
+    return [
+        "--buffer",
+        str(tmp_path / "buffer"),
+        "--align-model",
+        str(tmp_path / "align"),
+        "--encoder-model",
+        str(tmp_path / "encoder"),
+    ]
+
+
 def run_deploy(tmp_path: Path, *extra: str) -> subprocess.CompletedProcess:
     """One episode on the first training object (3 alignment iterations at most)."""
     return subprocess.run(
         [
             str(deploy_binary()),
-            "--buffer",
-            str(tmp_path / "buffer"),
-            "--align-model",
-            str(tmp_path / "align"),
-            "--encoder-model",
-            str(tmp_path / "encoder"),
+            *artefact_args(tmp_path),
             "--objects",
             "split:train",
             "--max-objects",

@@ -22,7 +22,7 @@ import pytest
 
 from deploy_artefacts import make_deploy_artefacts
 from rarbot import _core
-from test_deploy import deploy_binary
+from test_deploy import artefact_args, deploy_binary
 
 ROOT = Path(__file__).resolve().parents[2]
 OBJECT = "mug_train_0"
@@ -91,12 +91,7 @@ def deploy(tmp_path: Path, robot: list[str], name: str, *extra: str, timeout=300
     proc = subprocess.run(
         [
             str(deploy_binary()),
-            "--buffer",
-            str(tmp_path / "buffer"),
-            "--align-model",
-            str(tmp_path / "align"),
-            "--encoder-model",
-            str(tmp_path / "encoder"),
+            *artefact_args(tmp_path),
             "--out",
             str(out),
             "--records",
@@ -181,12 +176,7 @@ def test_server_killed_mid_run_ends_the_run_with_robot_failure_and_keeps_the_rec
         deploy_proc = subprocess.Popen(
             [
                 str(deploy_binary()),
-                "--buffer",
-                str(tmp_path / "buffer"),
-                "--align-model",
-                str(tmp_path / "align"),
-                "--encoder-model",
-                str(tmp_path / "encoder"),
+                *artefact_args(tmp_path),
                 "--robot",
                 f"grpc://{address}",
                 "--episodes",

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from deploy_artefacts import make_deploy_artefacts
-from test_deploy import deploy_binary
+from test_deploy import artefact_args, deploy_binary
 from test_robot_bridge import OBJECT, comparable, sim_plugin
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,12 +30,7 @@ def test_robot_only_binary_drives_the_plugin_arm_like_the_simulator_in_process(t
     config = tmp_path / "plugin.json"
     config.write_text(json.dumps({"object": OBJECT}))
     common = [
-        "--buffer",
-        str(tmp_path / "buffer"),
-        "--align-model",
-        str(tmp_path / "align"),
-        "--encoder-model",
-        str(tmp_path / "encoder"),
+        *artefact_args(tmp_path),
         "--episodes",
         "2",
         "--max-iterations",

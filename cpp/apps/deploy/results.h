@@ -25,7 +25,6 @@ class Results {
   void PrintSummary() const;
   // The results JSON document: `header` fields, then summary and episodes.
   nlohmann::json Document(nlohmann::json header) const;
-  int episodes() const { return static_cast<int>(episodes_.size()); }
 
  private:
   std::map<std::string, Tally> by_split_, by_task_, by_object_;

@@ -182,49 +182,48 @@ void GrpcRobot::HeartbeatLoop() {
   }
 }
 
-namespace {
-
-// The failure text of a call, and whether it was late or lost the connection.
-struct CallError {
-  std::string text;
-  bool timed_out = false;
-  bool unavailable = false;
-};
-
-CallError Describe(const std::string& address, const char* method, const grpc::Status& s) {
-  return {"gRPC Robot." + std::string(method) + " to " + address + " failed: " + StatusText(s),
-          s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED,
-          s.error_code() == grpc::StatusCode::UNAVAILABLE};
+template <typename Reply>
+std::optional<GrpcRobot::CallFailure> GrpcRobot::Failure(const char* method,
+                                                         const grpc::Status& status,
+                                                         const Reply& reply) {
+  if (!status.ok()) {
+    CallFailure f{
+        "gRPC Robot." + std::string(method) + " to " + address_ + " failed: " + StatusText(status),
+        status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED};
+    if (status.error_code() == grpc::StatusCode::UNAVAILABLE) NoteTransportFailure(f.text);
+    return f;
+  }
+  const auto& v = reply.version();
+  if (v.major() == kRobotProtocolMajor) return std::nullopt;
+  return CallFailure{"gRPC robot at " + address_ + " speaks rarbot.robot protocol " +
+                     std::to_string(v.major()) + "." + std::to_string(v.minor()) + " (reply to " +
+                     method + "), this client speaks " + std::to_string(kRobotProtocolMajor) + "." +
+                     std::to_string(kRobotProtocolMinor) + ": major versions differ"};
 }
 
-// Empty when the reply's version is ours, else the refusal naming both.
-template <typename Reply>
-std::string VersionMismatch(const std::string& address, const char* method, const Reply& reply) {
-  const auto& v = reply.version();
-  if (v.major() == kRobotProtocolMajor) return {};
-  return "gRPC robot at " + address + " speaks rarbot.robot protocol " + std::to_string(v.major()) +
-         "." + std::to_string(v.minor()) + " (reply to " + method + "), this client speaks " +
-         std::to_string(kRobotProtocolMajor) + "." + std::to_string(kRobotProtocolMinor) +
-         ": major versions differ";
+namespace {
+
+// A failed query throws; a late one throws RobotCallTimeout so the runtime ends the episode as a
+// watchdog stop.
+[[noreturn]] void ThrowQueryFailure(const std::string& text, bool timed_out) {
+  if (timed_out) throw RobotCallTimeout(text);
+  throw std::runtime_error(text);
+}
+
+// A failed motion is a refusal; a late one a timeout (the runtime's watchdog stop).
+MoveResult MotionFailure(const std::string& text, bool timed_out) {
+  return timed_out ? MoveResult::Timeout(text) : MoveResult::Fail(text);
 }
 
 }  // namespace
 
-// Queries throw; a late query throws RobotCallTimeout so the runtime ends the episode as a
-// watchdog stop.
-#define RARBOT_GRPC_QUERY(method, request, reply, deadline)                       \
-  do {                                                                            \
-    grpc::ClientContext context;                                                  \
-    Deadline(context, deadline);                                                  \
-    const grpc::Status status = stubs_->robot->method(&context, request, &reply); \
-    if (!status.ok()) {                                                           \
-      const CallError e = Describe(address_, #method, status);                    \
-      if (e.unavailable) NoteTransportFailure(e.text);                            \
-      if (e.timed_out) throw RobotCallTimeout(e.text);                            \
-      throw std::runtime_error(e.text);                                           \
-    }                                                                             \
-    if (std::string v = VersionMismatch(address_, #method, reply); !v.empty())    \
-      throw std::runtime_error(v);                                                \
+// One unary query: its deadline, then Failure() (throws on failure).
+#define RARBOT_GRPC_QUERY(method, request, reply, deadline)                                 \
+  do {                                                                                      \
+    grpc::ClientContext context;                                                            \
+    Deadline(context, deadline);                                                            \
+    if (auto f = Failure(#method, stubs_->robot->method(&context, request, &reply), reply)) \
+      ThrowQueryFailure(f->text, f->timed_out);                                             \
   } while (0)
 
 RobotInfo GrpcRobot::info() {
@@ -316,21 +315,15 @@ void GrpcRobot::set_gripper(double command) {
 
 #undef RARBOT_GRPC_QUERY
 
-// Motions return failures: a refused, failed, late or unreachable call, named.
-#define RARBOT_GRPC_MOTION(method, request, deadline)                              \
-  do {                                                                             \
-    grpc::ClientContext context;                                                   \
-    Deadline(context, deadline);                                                   \
-    pb::MoveReply reply;                                                           \
-    const grpc::Status status = stubs_->robot->method(&context, request, &reply);  \
-    if (!status.ok()) {                                                            \
-      const CallError e = Describe(address_, #method, status);                     \
-      if (e.unavailable) NoteTransportFailure(e.text);                             \
-      return e.timed_out ? MoveResult::Timeout(e.text) : MoveResult::Fail(e.text); \
-    }                                                                              \
-    if (std::string v = VersionMismatch(address_, #method, reply); !v.empty())     \
-      return MoveResult::Fail(v);                                                  \
-    return FromProto(reply.result());                                              \
+// One unary motion: its deadline, then Failure() (a failed or late call is a MoveResult).
+#define RARBOT_GRPC_MOTION(method, request, deadline)                                       \
+  do {                                                                                      \
+    grpc::ClientContext context;                                                            \
+    Deadline(context, deadline);                                                            \
+    pb::MoveReply reply;                                                                    \
+    if (auto f = Failure(#method, stubs_->robot->method(&context, request, &reply), reply)) \
+      return MotionFailure(f->text, f->timed_out);                                          \
+    return FromProto(reply.result());                                                       \
   } while (0)
 
 MoveResult GrpcRobot::move_to(const Pose4& target_world) {
@@ -369,7 +362,8 @@ void GrpcRobot::stop() {
     pb::Empty request;
     pb::StatusReply reply;
     const grpc::Status status = stubs_->robot->Stop(&context, request, &reply);
-    if (!status.ok()) NoteTransportFailure(Describe(address_, "Stop", status).text);
+    // Any failed Stop counts as the arm lost (the server's dead-man is then what stops it).
+    if (!status.ok()) NoteTransportFailure(Failure("Stop", status, reply)->text);
   } catch (...) {  // stop() never throws: the server's dead-man stops an arm it cannot reach
   }
 }
@@ -387,14 +381,8 @@ MoveResult GrpcRobot::StreamTwists(const std::vector<Twist>& twists, double dt, 
     if (!writer->Write(request)) break;  // the server ended the stream (a failure): see Finish
   }
   writer->WritesDone();
-  const grpc::Status status = writer->Finish();
-  if (!status.ok()) {
-    const CallError e = Describe(address_, "StreamTwists", status);
-    if (e.unavailable) NoteTransportFailure(e.text);
-    return e.timed_out ? MoveResult::Timeout(e.text) : MoveResult::Fail(e.text);
-  }
-  if (std::string v = VersionMismatch(address_, "StreamTwists", reply); !v.empty())
-    return MoveResult::Fail(v);
+  if (auto f = Failure("StreamTwists", writer->Finish(), reply))
+    return MotionFailure(f->text, f->timed_out);
   if (applied) *applied = reply.applied();
   return FromProto(reply.result());
 }
@@ -405,14 +393,8 @@ void GrpcRobot::ResetEpisode(std::uint64_t seed) {
   pb::ResetRequest request;
   request.set_seed(seed);
   pb::StatusReply reply;
-  const grpc::Status status = stubs_->sim->Reset(&context, request, &reply);
-  if (!status.ok()) {
-    const CallError e = Describe(address_, "SimControl.Reset", status);
-    if (e.unavailable) NoteTransportFailure(e.text);
-    throw std::runtime_error(e.text);
-  }
-  if (std::string v = VersionMismatch(address_, "SimControl.Reset", reply); !v.empty())
-    throw std::runtime_error(v);
+  if (auto f = Failure("SimControl.Reset", stubs_->sim->Reset(&context, request, &reply), reply))
+    throw std::runtime_error(f->text);
 }
 
 TaskOutcome GrpcRobot::JudgeEpisode(bool settle, double settle_s) {
@@ -422,14 +404,9 @@ TaskOutcome GrpcRobot::JudgeEpisode(bool settle, double settle_s) {
   request.set_settle(settle);
   request.set_settle_s(settle_s);
   pb::TaskOutcomeReply reply;
-  const grpc::Status status = stubs_->sim->TaskOutcome(&context, request, &reply);
-  if (!status.ok()) {
-    const CallError e = Describe(address_, "SimControl.TaskOutcome", status);
-    if (e.unavailable) NoteTransportFailure(e.text);
-    throw std::runtime_error(e.text);
-  }
-  if (std::string v = VersionMismatch(address_, "SimControl.TaskOutcome", reply); !v.empty())
-    throw std::runtime_error(v);
+  if (auto f = Failure("SimControl.TaskOutcome",
+                       stubs_->sim->TaskOutcome(&context, request, &reply), reply))
+    throw std::runtime_error(f->text);
   return {reply.success(), reply.progress(), reply.detail(),
           reply.object(),  reply.split(),    reply.task()};
 }

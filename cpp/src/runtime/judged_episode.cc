@@ -17,25 +17,27 @@ SafetyLimits LimitsForRobot(const SafetyLimits& base, const RobotInfo& info) {
 EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std::uint64_t seed,
                                const JudgedEpisodeOptions& options) {
   EpisodeControl* control = robot.episode_control();
-  auto failed = [&](const char* call, const std::exception& e) {
-    EpisodeRecord record;
-    record.episode = episode;
-    record.seed = seed;
+  // A reset or verdict that throws (a remote simulator gone): the episode failed, the arm stops.
+  auto fail = [&robot](EpisodeRecord& record, const char* call, const std::exception& e) {
     record.outcome = Outcome::kRobotFailure;
     record.detail = std::string(call) + " failed: " + e.what();
     try {
       robot.stop();
     } catch (...) {  // stop() must never throw; the episode already failed
     }
-    return record;
   };
   if (control) {
     try {
       control->ResetEpisode(seed);
     } catch (const std::exception& e) {
-      return failed("episode reset", e);
+      EpisodeRecord record;
+      record.episode = episode;
+      record.seed = seed;
+      fail(record, "episode reset", e);
+      return record;
     }
   }
+  if (options.after_reset) options.after_reset();
   EpisodeRecord record = runtime.RunEpisode(robot, episode);
   record.seed = seed;
   if (!control) return record;
@@ -49,9 +51,7 @@ EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std:
     record.extra["split"] = task.split;
     record.extra["task"] = task.task;
   } catch (const std::exception& e) {
-    EpisodeRecord lost = failed("task verdict", e);
-    record.outcome = lost.outcome;
-    record.detail = lost.detail;
+    fail(record, "task verdict", e);
   }
   return record;
 }

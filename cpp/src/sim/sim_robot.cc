@@ -82,9 +82,9 @@ RobotInfo SimRobot::info() {
   const WorldConfig& wc = world_->config();
   info.image_height = wc.wrist_camera.height;
   info.image_width = wc.wrist_camera.width;
-  // The camera's optical centre in the yaw frame: its offset in E turned by the gripper-down
-  // flip (E = Y * GripperDown), the convention of WristCameraPosition.
-  const Vec3 in_yaw = GripperDown() * wc.wrist_camera_offset;
+  // The camera's optical centre in the yaw frame (the end-effector at the origin, yaw 0), as the
+  // wrist_camera_in_yaw_frame attribute of collection records it.
+  const Vec3 in_yaw = WristCameraPosition({0, 0, 0, 0}, wc);
   info.camera = CameraModel::FromFovy(wc.wrist_camera.height, wc.wrist_camera.width,
                                       wc.wrist_camera.fovy_deg, in_yaw.x(), in_yaw.y());
   const auto box = world_->Workspace(config_.workspace_margin);

@@ -12,12 +12,17 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
 #include <vector>
 
 #include "rarbot/robot.h"
+
+namespace grpc {
+class Status;
+}  // namespace grpc
 
 namespace rarbot {
 
@@ -81,8 +86,18 @@ class GrpcRobot final : public Robot, public EpisodeControl {
 
  private:
   struct Stubs;
+  struct CallFailure {
+    std::string text;  // the method, the address and the gRPC status or version mismatch
+    bool timed_out = false;
+  };
   void HeartbeatLoop();
   void NoteTransportFailure(const std::string& why);
+  // Empty when the call succeeded; otherwise its failure, named: the gRPC status, or a reply of
+  // another major protocol version. A server found unreachable is noted (connection_error()).
+  // Every call goes through here, so all report and record failures alike.
+  template <typename Reply>
+  std::optional<CallFailure> Failure(const char* method, const grpc::Status& status,
+                                     const Reply& reply);
 
   std::string address_;
   GrpcRobotOptions options_;

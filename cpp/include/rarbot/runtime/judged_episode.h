@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 
 #include "rarbot/robot.h"
 #include "rarbot/runtime/episode_record.h"
@@ -14,6 +15,9 @@ namespace rarbot::runtime {
 
 struct JudgedEpisodeOptions {
   double settle_s = 2.5;  // physics after a completed episode (a grasp needs its hold time)
+  // Called before the episode's first command, after the scene's reset when the robot has
+  // episode control (e.g. a video's first frame); not called when the reset fails.
+  std::function<void()> after_reset;
 };
 
 // The runtime's safety limits with the workspace box of the driver (RobotInfo), when it has one.
