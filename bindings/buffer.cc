@@ -238,6 +238,17 @@ void BindBuffer(py::module_& m) {
           },
           py::arg("demo"), py::arg("gzip_level") = 0, py::arg("checksum") = true,
           "Appends a rarbot.buffer.Demonstration; returns its name.")
+      .def(
+          "replace",
+          [](MemoryBuffer& b, const std::string& name, py::handle demo, int gzip_level,
+             bool checksum) {
+            Demonstration d = DemoFromPython(demo);
+            py::gil_scoped_release release;
+            return b.Replace(name, d, WriteOptions{gzip_level, checksum});
+          },
+          py::arg("name"), py::arg("demo"), py::arg("gzip_level") = 0, py::arg("checksum") = true,
+          "Replaces demonstration `name` (its manifest place kept, its features dropped) by a "
+          "rarbot.buffer.Demonstration in one manifest write; returns the new name.")
       .def("names", &MemoryBuffer::Names)
       .def_property_readonly("entries",
                              [](const MemoryBuffer& b) {

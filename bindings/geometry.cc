@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/operators.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +14,7 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
+#include "rarbot/collection_poses.h"
 
 namespace py = pybind11;
 
@@ -225,6 +227,11 @@ void BindTwist(py::module_& m) {
 
 }  // namespace
 
+py::array_t<double> Se3ToNumpy(const SE3& T) { return ToNumpy(T); }
+SE3 Se3FromNumpy(const py::handle& obj, const std::string& where) {
+  return SE3FromNumpy(obj, where);
+}
+
 void BindGeometry(py::module_& m) {
   BindPose4(m);
   BindTwist(m);
@@ -294,6 +301,49 @@ void BindGeometry(py::module_& m) {
       },
       py::arg("from_T"), py::arg("to_T"), py::arg("dt"),
       "The constant end-effector-frame twist that moves from_T to to_T in dt seconds.");
+
+  py::class_<PoseSampler>(m, "PoseSampler",
+                          "Algorithm 1's pose distribution around a bottleneck (metres, radians).")
+      .def(py::init<>())
+      .def_readwrite("near_fraction", &PoseSampler::near_fraction)
+      .def_readwrite("near_sigma_xy", &PoseSampler::near_sigma_xy)
+      .def_readwrite("near_sigma_z", &PoseSampler::near_sigma_z)
+      .def_readwrite("near_sigma_theta", &PoseSampler::near_sigma_theta)
+      .def_readwrite("far_yaw_range", &PoseSampler::far_yaw_range)
+      .def_readwrite("min_height_above_bottleneck", &PoseSampler::min_height_above_bottleneck)
+      .def_readwrite("max_height", &PoseSampler::max_height)
+      .def_readwrite("table_margin", &PoseSampler::table_margin)
+      .def_readwrite("far_view_fraction", &PoseSampler::far_view_fraction);
+  py::class_<SamplingRegion>(m, "SamplingRegion",
+                             "Where collection poses may go: the end-effector box and the camera "
+                             "geometry that keeps the bottleneck in view.")
+      .def(py::init<>())
+      .def_readwrite("x_min", &SamplingRegion::x_min)
+      .def_readwrite("x_max", &SamplingRegion::x_max)
+      .def_readwrite("y_min", &SamplingRegion::y_min)
+      .def_readwrite("y_max", &SamplingRegion::y_max)
+      .def_readwrite("z_max", &SamplingRegion::z_max)
+      .def_property(
+          "camera_in_yaw_frame",
+          [](const SamplingRegion& r) { return ToNumpy(r.camera_in_yaw_frame); },
+          [](SamplingRegion& r, const py::object& v) {
+            r.camera_in_yaw_frame = Vec3FromNumpy(v, "SamplingRegion.camera_in_yaw_frame");
+          })
+      .def_readwrite("tan_half_fovy", &SamplingRegion::tan_half_fovy)
+      .def_readwrite("view_surface_z", &SamplingRegion::view_surface_z);
+  m.def(
+      "sample_collection_poses",
+      [](const SamplingRegion& region, const Pose4& bottleneck, int count, std::uint64_t seed,
+         const PoseSampler& sampler) {
+        try {
+          return SampleCollectionPoses(region, bottleneck, count, seed, sampler);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("region"), py::arg("bottleneck"), py::arg("count"), py::arg("seed") = 0,
+      py::arg("sampler") = PoseSampler{},
+      "Algorithm 1's visited poses around `bottleneck` (list of Pose4, deterministic from seed).");
 }
 
 }  // namespace rarbot::bindings

@@ -10,9 +10,11 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <exception>
 #include <memory>
@@ -22,6 +24,7 @@
 
 #include "bindings.h"
 #include "numpy_checks.h"
+#include "rarbot/plugin_robot.h"
 
 namespace py = pybind11;
 
@@ -32,7 +35,10 @@ namespace {
 // the void methods), Call() acquires the GIL itself, so C++ may call from any thread, with or
 // without the GIL; it differs only in turning a wrong return type (a forgotten `return`, a
 // tuple for a Pose4) into a TypeError that names the method and the expected type.
-class PyRobot : public Robot, public EpisodeControl, public py::trampoline_self_life_support {
+class PyRobot : public Robot,
+                public EpisodeControl,
+                public TeachControl,
+                public py::trampoline_self_life_support {
  public:
   void connect() override {
     if (CallIfOverridden<py::object>("connect", "None")) return;
@@ -51,6 +57,24 @@ class PyRobot : public Robot, public EpisodeControl, public py::trampoline_self_
     return py::get_override(self, "reset_episode") && py::get_override(self, "judge_episode")
                ? this
                : nullptr;
+  }
+  // A Python driver offers teach mode by defining set_teach_mode and read_teach.
+  TeachControl* teach_control() override {
+    py::gil_scoped_acquire gil;
+    const auto* self = static_cast<const Robot*>(this);
+    return py::get_override(self, "set_teach_mode") && py::get_override(self, "read_teach")
+               ? this
+               : nullptr;
+  }
+  void SetTeachMode(bool on) override {
+    CallIfOverridden<py::object>("set_teach_mode", "None", on);
+  }
+  bool TeachMode() override {
+    if (auto r = CallIfOverridden<bool>("teach_mode", "bool")) return *r;
+    return false;
+  }
+  TeachSample ReadTeach() override {
+    return Call<TeachSample>("read_teach", "rarbot._core.TeachSample");
   }
   void ResetEpisode(std::uint64_t seed) override {
     CallIfOverridden<py::object>("reset_episode", "None", seed);
@@ -254,6 +278,15 @@ EpisodeControl& ControlOf(Robot& robot) {
   return *control;
 }
 
+TeachControl& TeachOf(Robot& robot) {
+  TeachControl* control = robot.teach_control();
+  if (!control)
+    throw py::value_error("this robot (driver '" + robot.info().driver +
+                          "') has no teach mode (capability 'teach_mode' missing): teach on a "
+                          "driver that lets a person guide the arm");
+  return *control;
+}
+
 std::optional<std::array<double, 3>> ToTuple(const std::optional<Vec3>& v) {
   if (!v) return std::nullopt;
   return std::array<double, 3>{v->x(), v->y(), v->z()};
@@ -328,6 +361,36 @@ void BindRobotInfo(py::module_& m) {
         return "RobotInfo(driver=" + std::string(py::repr(py::str(i.driver))) +
                ", image=" + std::to_string(i.image_height) + "x" + std::to_string(i.image_width) +
                ", camera=" + (i.camera ? Repr(*i.camera) : std::string("None")) + ")";
+      });
+
+  py::class_<TeachSample>(m, "TeachSample",
+                          "One reading of an arm in teach mode: pose (4x4 T_WE, world), gripper "
+                          "command, robot time, confirm button.")
+      .def(py::init([](const py::object& pose, double gripper, double robot_time_s, bool button) {
+             TeachSample t;
+             t.pose_world = Se3FromNumpy(pose, "TeachSample: pose");
+             if (!std::isfinite(gripper) || gripper < 0 || gripper > 1)
+               throw py::value_error("TeachSample: gripper: expected a command in [0, 1], got " +
+                                     std::to_string(gripper));
+             if (!std::isfinite(robot_time_s))
+               throw py::value_error("TeachSample: robot_time_s: expected a finite time");
+             t.gripper = gripper;
+             t.robot_time_s = robot_time_s;
+             t.button = button;
+             return t;
+           }),
+           py::arg("pose"), py::arg("gripper") = 0.0, py::arg("robot_time_s") = 0.0,
+           py::arg("button") = false)
+      .def_property_readonly("pose", [](const TeachSample& t) { return Se3ToNumpy(t.pose_world); })
+      .def_readonly("gripper", &TeachSample::gripper)
+      .def_readonly("robot_time_s", &TeachSample::robot_time_s)
+      .def_readonly("button", &TeachSample::button)
+      .def("__repr__", [](const TeachSample& t) {
+        const Vec3 p = t.pose_world.translation();
+        return "TeachSample(position=(" + std::to_string(p.x()) + ", " + std::to_string(p.y()) +
+               ", " + std::to_string(p.z()) + "), gripper=" + std::to_string(t.gripper) +
+               ", robot_time_s=" + std::to_string(t.robot_time_s) +
+               ", button=" + (t.button ? "True" : "False") + ")";
       });
 
   py::class_<TaskOutcome>(m, "TaskOutcome", "A simulated task's verdict.")
@@ -477,6 +540,28 @@ void BindRobot(py::module_& m) {
              self.stop();
              self.disconnect();
            })
+      .def("has_teach_control",
+           [](Robot& r) {
+             py::gil_scoped_release release;
+             return r.teach_control() != nullptr;
+           })
+      .def(
+          "set_teach_mode",
+          [](Robot& r, bool on) {
+            TeachControl& c = TeachOf(r);
+            py::gil_scoped_release release;
+            c.SetTeachMode(on);
+          },
+          py::arg("on"),
+          "Teach mode on: the arm yields to the person's hand and motion commands are refused.")
+      .def(
+          "read_teach",
+          [](Robot& r) {
+            TeachControl& c = TeachOf(r);
+            py::gil_scoped_release release;
+            return c.ReadTeach();
+          },
+          "Where the hand has put the arm (TeachSample).")
       .def("has_episode_control",
            [](Robot& r) {
              py::gil_scoped_release release;
@@ -500,6 +585,19 @@ void BindRobot(py::module_& m) {
           py::arg("settle") = true, py::arg("settle_s") = 2.5,
           "A simulator's task verdict (TaskOutcome), after settle_s of physics when settle.");
 
+  m.def(
+      "load_robot_plugin",
+      [](const std::filesystem::path& library, const std::filesystem::path& config_path) {
+        try {
+          py::gil_scoped_release release;
+          return LoadRobotPluginFromFiles(library, config_path);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("library"), py::arg("config_path") = std::filesystem::path(),
+      "A C++ driver plugin (RARBOT_DEFINE_ROBOT_PLUGIN) as a Robot; config_path: its JSON "
+      "config file (empty: {}).");
   m.def("_drive_robot_for_test", &DriveRobotWithoutGil, py::arg("robot"), py::arg("n"),
         py::arg("in_thread") = true,
         "Test helper: C++ calls observe, move_by, apply_twist, set_gripper n times then stop and "

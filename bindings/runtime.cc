@@ -5,6 +5,7 @@
 #if defined(RARBOT_HAS_sim)
 #include "rarbot/runtime/image_fit.h"
 #include "rarbot/runtime/judged_episode.h"
+#include "rarbot/runtime/replay.h"
 #endif
 
 #include <pybind11/numpy.h>
@@ -17,6 +18,7 @@
 #include <string>
 
 #include "bindings.h"
+#include "numpy_checks.h"
 #include "rarbot/runtime/adapters.h"
 
 namespace py = pybind11;
@@ -294,6 +296,44 @@ void BindRuntime(py::module_& m) {
       "A driver's RGB-D image at the model's size: centre-cropped to its aspect ratio, RGB "
       "resized by area, depth by nearest neighbour; returns (image, camera model at that size "
       "or None).");
+  m.def(
+      "replay_trajectory",
+      [](Robot& robot, const py::object& twists, const py::object& gripper, double dt,
+         const std::optional<SafetyLimits>& limits) {
+        const auto xi = Float64WithShape(twists, "replay_trajectory: twists", {kAnySize, 6},
+                                         "(T, 6) = (vx, vy, vz, wx, wy, wz) per step");
+        const auto g = Float64WithShape(gripper, "replay_trajectory: gripper", {xi.shape(0)},
+                                        "(T,) gripper commands, one per twist");
+        if (!(dt > 0)) throw py::value_error("replay_trajectory: dt: expected > 0 s");
+        DemoTrajectory trajectory;
+        trajectory.dt = dt;
+        for (py::ssize_t i = 0; i < xi.shape(0); ++i) {
+          const double* r = xi.data() + 6 * i;
+          trajectory.twist.push_back({Vec3(r[0], r[1], r[2]), Vec3(r[3], r[4], r[5])});
+          trajectory.gripper.push_back(g.data()[i]);
+        }
+        EpisodeRecord record;
+        Status status;
+        {
+          py::gil_scoped_release release;
+          const SafetyLimits lim =
+              LimitsForRobot(limits.value_or(RuntimeConfig{}.safety), robot.info());
+          status = Replay(robot, trajectory, lim, record);
+          if (!status.ok()) robot.stop();
+        }
+        py::dict out;
+        out["outcome"] = std::string(OutcomeName(status.outcome));
+        out["detail"] = status.detail;
+        out["replay_steps"] = record.replay_steps;
+        out["replay_clipped_steps"] = record.replay_clipped_steps;
+        out["replay_max_clip"] = record.replay_max_clip;
+        return out;
+      },
+      py::arg("robot"), py::arg("twists"), py::arg("gripper"), py::arg("dt"),
+      py::arg("limits") = std::nullopt,
+      "The runtime's replay phase alone (GIL released): streams the twists from where the arm "
+      "is, every one checked against the safety limits (the workspace box from robot.info()); "
+      "a failure stops the arm. Returns outcome, detail and the replay counters.");
   m.def("request_interrupt", &RequestInterrupt, "Asks running episodes to stop (as SIGINT does).");
   m.def("clear_interrupt", &ClearInterrupt);
   m.def("interrupt_requested", &InterruptRequested);

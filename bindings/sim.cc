@@ -375,7 +375,41 @@ void BindSim(py::module_& m) {
             py::gil_scoped_release release;
             return r.MoveToSE3(target);
           },
-          py::arg("T"), "Blocking motion to a full SE(3) end-effector pose (4x4).");
+          py::arg("T"), "Blocking motion to a full SE(3) end-effector pose (4x4).")
+      .def(
+          "hand_step",
+          [](SimRobot& r, const py::object& T, double gripper, double dt) {
+            const SE3 target = FromMatrix(T, "hand_step: pose");
+            py::gil_scoped_release release;
+            return r.HandStep(target, gripper, dt);
+          },
+          py::arg("pose"), py::arg("gripper"), py::arg("dt"),
+          "Teach mode's hand: moves the arm to `pose` (4x4 T_WE) over dt s of physics, the "
+          "gripper commanded to `gripper`; a failure outside teach mode.");
+  m.def(
+      "sim_scripted_hand",
+      [](SimRobot& r, const std::string& phase, double dt) {
+        sim::HandPath hand;
+        try {
+          py::gil_scoped_release release;
+          hand = sim::ScriptedHand(r.world(), r.world().MocapPose(), phase, dt);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+        const auto n = static_cast<py::ssize_t>(hand.size());
+        py::array_t<double> poses({n, py::ssize_t{4}, py::ssize_t{4}});
+        py::array_t<double> gripper(n);
+        for (py::ssize_t i = 0; i < n; ++i) {
+          for (int a = 0; a < 4; ++a)
+            for (int b = 0; b < 4; ++b)
+              poses.mutable_at(i, a, b) = hand.pose[static_cast<size_t>(i)].matrix()(a, b);
+          gripper.mutable_at(i) = hand.gripper[static_cast<size_t>(i)];
+        }
+        return py::make_tuple(poses, gripper, hand.dt);
+      },
+      py::arg("robot"), py::arg("phase"), py::arg("dt") = 0.05,
+      "The simulator's scripted hand from the arm's current pose: phase 'bottleneck' (to b^W) or "
+      "'demonstrate' (the expert's task); returns (poses f64[N, 4, 4], gripper f64[N], dt).");
 
   py::class_<sim::VideoRecorder, py::smart_holder>(
       m, "VideoRecorder",

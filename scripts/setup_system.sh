@@ -10,6 +10,7 @@ PACKAGES=(
   libmujoco-dev libqhull-dev
   libegl-dev libegl-mesa0 libgl-dev libosmesa6-dev libgl1-mesa-dri
   clang-format ffmpeg ccache
+  tmux  # the teaching journey test types into a terminal
   libcli11-dev
   libfaiss-dev libopenblas0-pthread
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc

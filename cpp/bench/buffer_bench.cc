@@ -1,18 +1,28 @@
 // Memory-buffer throughput for 128x128 RGB-D demonstrations (64 observations, ~7.3 MB per file),
-// beside a reference measured in the same run: a plain sequential read() of the same file's
-// bytes. Reads are from the page cache for both (the file was just written), so the ratio is
-// the cost of HDF5 parsing, checksums and copies over raw bytes, not of the disk. Rates are
-// wall-clock (UseRealTime), like the Python bench.
+// each beside the reference that does the same I/O without the format, measured in the same run:
+//  - loads beside a plain sequential read() of the same file's bytes. Reads are from the page
+//    cache for both (the file was just written), so the ratio is the cost of HDF5 parsing,
+//    checksums and copies over raw bytes, not of the disk;
+//  - appends (HDF5 write + fsync + sha256 + rename + directory fsync + manifest rewrite) beside a
+//    write() + fsync() of the same file's bytes into a new file: both wait for the disk, so the
+//    ratio is the cost of the format, the checksum and the manifest over a durable raw write.
+// Rates are payload MB/s, wall-clock (UseRealTime), like the Python bench; the CPU model is in
+// the context header.
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "bench_cpu.h"
 #include "rarbot/buffer.h"
 
 namespace rarbot {
@@ -20,7 +30,8 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr int kSize = 128, kObs = 64;
-constexpr const char* kReference = "BM_RawSequentialRead";
+constexpr const char* kReadReference = "BM_RawSequentialRead";
+constexpr const char* kWriteReference = "BM_WriteFsync";
 
 Demonstration MakeDemo() {
   std::mt19937 gen(3);
@@ -119,6 +130,35 @@ void BM_LoadWithoutObservations(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadWithoutObservations)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The appends' reference: write() + fsync() of the bytes of an appended file, into a new file
+// each iteration as Append writes one (the files go with the fixture's directory).
+void BM_WriteFsync(benchmark::State& state) {
+  Fixture& f = Data();
+  std::ifstream in(f.dir / (f.name + ".h5"), std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  if (bytes.empty()) throw std::runtime_error("buffer bench: the appended file is empty");
+  int i = 0;
+  for (auto _ : state) {
+    const fs::path path = f.dir / ("write-fsync-" + std::to_string(i++) + ".bin");
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::size_t done = 0;
+    while (fd >= 0 && done < bytes.size()) {
+      const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    if (fd < 0 || done != bytes.size() || ::fsync(fd) != 0) {
+      state.SkipWithError(("write + fsync of " + path.string() + " failed").c_str());
+      if (fd >= 0) ::close(fd);
+      break;
+    }
+    ::close(fd);
+  }
+  SetCounters(state, PayloadBytes(f.demo));
+}
+BENCHMARK(BM_WriteFsync)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
+
 // Append = write + fsync + sha256 + rename + manifest rewrite: durable, so fsync-bound.
 void BM_Append(benchmark::State& state) {
   Fixture& f = Data();
@@ -138,16 +178,22 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    double ref = 0.0;  // names carry suffixes such as "/real_time"
-    for (const auto& [name, mbps] : mbps_)
-      if (name.starts_with(kReference)) ref = mbps;
+    double read_ref = 0.0, write_ref = 0.0;  // names carry suffixes such as "/real_time"
+    for (const auto& [name, mbps] : mbps_) {
+      if (name.starts_with(kReadReference)) read_ref = mbps;
+      if (name.starts_with(kWriteReference)) write_ref = mbps;
+    }
     std::printf(
-        "\nbuffer throughput, %dx%d RGB-D, %d observations per demo (payload MB/s; reference %s = "
-        "%.0f MB/s)\n",
-        kSize, kSize, kObs, kReference, ref);
-    for (const auto& [name, mbps] : mbps_)
-      std::printf("  %-28s %9.1f MB/s   %6.3f x reference\n", name.c_str(), mbps,
-                  ref > 0 ? mbps / ref : 0.0);
+        "\nbuffer throughput on %s, %dx%d RGB-D, %d observations per demo (payload MB/s);\n"
+        "references: %s = %.0f MB/s for reads, %s = %.0f MB/s for writes\n",
+        bench::CpuModelName().c_str(), kSize, kSize, kObs, kReadReference, read_ref,
+        kWriteReference, write_ref);
+    for (const auto& [name, mbps] : mbps_) {
+      const bool write = name.starts_with("BM_Append") || name.starts_with(kWriteReference);
+      const double ref = write ? write_ref : read_ref;
+      std::printf("  %-38s %9.1f MB/s   %6.3f x %s\n", name.c_str(), mbps,
+                  ref > 0 ? mbps / ref : 0.0, write ? kWriteReference : kReadReference);
+    }
   }
 
  private:
@@ -160,6 +206,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  rarbot::bench::AddCpuModelContext();
   rarbot::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();

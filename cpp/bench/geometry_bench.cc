@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_cpu.h"
 #include "rarbot/geometry.h"
 
 namespace rarbot {
@@ -146,8 +147,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
   void PrintRatios() const {
     const auto ref = ns_per_item_.find(kReference);
     if (ref == ns_per_item_.end()) return;
-    std::printf("\n%-32s %12s %14s %16s\n", "operation (CPU time)", "ns/op", "Mops/s",
-                "x Matrix4d product");
+    std::printf("\non %s:\n%-32s %12s %14s %16s\n", bench::CpuModelName().c_str(),
+                "operation (CPU time)", "ns/op", "Mops/s", "x Matrix4d product");
     for (const auto& [name, ns] : ns_per_item_) {
       std::printf("%-32s %12.2f %14.1f %16.2f\n", name.c_str(), ns, 1e3 / ns, ns / ref->second);
     }
@@ -163,6 +164,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  rarbot::bench::AddCpuModelContext();
   rarbot::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.PrintRatios();

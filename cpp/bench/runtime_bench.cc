@@ -1,29 +1,36 @@
 // Runtime benchmarks. Figures, never assertions; each beside a reference from the same run:
-//  - Retrieve/N: exact cosine retrieval over N x 256 features vs the memory-bandwidth bound
-//    (bytes scanned / copy bandwidth of a memcpy of the same size, measured in the same run).
+//  - Retrieve/N: exact cosine retrieval over N x 256 features vs the memory-bandwidth bound: a
+//    read-only pass (an XOR of every word) over the same feature bytes the search scans, in the
+//    same run. A search reads each byte once and writes N scores, so it can be no faster.
 //  - RetrieveApproximate/rows/kind: FAISS HNSW and IVF (kind 1, 2) vs the exact index (kind 0)
 //    at 10^4, 10^5, 10^6 x 256: query time, recall@1 against the exact top-1, build time.
 //  - ServoStep: one servo iteration of the real ServoLoop (observe, encode, retrieve, align,
 //    command), its split into encode / retrieve / align / command ms, and heap allocations per
 //    step MEASURED by counting every global operator new in this binary, split by phase.
 //    With --models DIR (DIR/encoder, DIR/align: TorchScript exports, e.g. written by
-//    python -m rarbot.bench.runtime_bench) the LibTorch models run; otherwise analytic ones.
+//    python -m rarbot.bench.runtime_bench), or --encoder-model DIR --align-model DIR (what
+//    make demo writes: out/demo/models/enc_<encoder>, out/demo/models/align), the LibTorch models
+//    run; otherwise analytic ones.
+// The CPU model is in the context header and in the summaries.
 #include <benchmark/benchmark.h>
 
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <map>
 #include <memory>
 #include <new>
 #include <random>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "bench_cpu.h"
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/faiss_index.h"
 #include "rarbot/runtime/feature_index.h"
@@ -72,7 +79,7 @@ using namespace rarbot;
 using namespace rarbot::runtime;
 using Clock = std::chrono::steady_clock;
 
-std::string g_models_dir;
+std::string g_encoder_dir, g_align_dir;  // TorchScript model directories (empty: analytic)
 constexpr int kImage = 128;
 
 RowMajorMatrixXf RandomFeatures(Eigen::Index n, Eigen::Index d) {
@@ -84,36 +91,66 @@ RowMajorMatrixXf RandomFeatures(Eigen::Index n, Eigen::Index d) {
 }
 
 // ---- retrieval vs the bandwidth bound ----
+// A read-only pass: every float's bits XOR-ed together, in 16 independent lanes. Integer XOR is
+// associative, so the compiler vectorises it (a float sum it may not reorder), and the lanes
+// keep several loads in flight: measured faster than Eigen's matrix-vector product over the
+// same bytes, in cache and out of it, so it bounds the search from below.
+std::uint32_t ReadPass(const float* data, Eigen::Index n) {
+  std::uint32_t lanes[16] = {};
+  Eigen::Index i = 0;
+  for (; i + 16 <= n; i += 16)
+    for (int k = 0; k < 16; ++k) lanes[k] ^= std::bit_cast<std::uint32_t>(data[i + k]);
+  std::uint32_t acc = 0;
+  for (; i < n; ++i) acc ^= std::bit_cast<std::uint32_t>(data[i]);
+  for (const std::uint32_t lane : lanes) acc ^= lane;
+  return acc;
+}
+
+std::map<Eigen::Index, std::pair<double, double>> g_retrieve_results;  // rows -> (search, read) us
+
+void PrintRetrieveSummary() {
+  if (g_retrieve_results.empty()) return;
+  std::printf(
+      "\nexact retrieval over N x 256 features on %s, beside a read-only pass over the "
+      "same bytes:\n%9s %12s %14s %14s\n",
+      rarbot::bench::CpuModelName().c_str(), "rows", "search_us", "read_pass_us", "x read pass");
+  for (const auto& [n, r] : g_retrieve_results)
+    std::printf("%9lld %12.1f %14.1f %14.2f\n", static_cast<long long>(n), r.first, r.second,
+                r.first / r.second);
+}
+
 void BM_Retrieve(benchmark::State& state) {
   const Eigen::Index n = state.range(0), d = 256;
   ExactCosineIndex index(RandomFeatures(n, d), std::vector<int>(static_cast<std::size_t>(n), 0));
   std::vector<float> q(static_cast<std::size_t>(d), 0.1f);
   q[3] = 1.0f;
   std::vector<SearchHit> hits(1);
-  // Same-run reference: memcpy of the same number of bytes (capped at 256 MiB: the bandwidth
-  // is flat beyond the caches), best of 5.
-  const std::size_t bytes = index.BytesScanned(),
-                    copy_bytes = std::min<std::size_t>(bytes, 256u << 20);
-  std::vector<char> src(copy_bytes, 1), dst(copy_bytes);
-  double best_copy = 1e30;
-  for (int r = 0; r < 5; ++r) {
+  // Same-run reference: a read-only pass over the index's own feature bytes (what a search
+  // scans), best of 5 after one warm-up pass.
+  const std::size_t bytes = index.BytesScanned();
+  double best_read = 1e30;
+  for (int r = 0; r < 6; ++r) {
     const auto t0 = Clock::now();
-    std::memcpy(dst.data(), src.data(), copy_bytes);
-    benchmark::DoNotOptimize(dst.data());
-    best_copy = std::min(best_copy, std::chrono::duration<double>(Clock::now() - t0).count());
+    benchmark::DoNotOptimize(ReadPass(index.features().data(), index.features().size()));
+    if (r > 0)
+      best_read = std::min(best_read, std::chrono::duration<double>(Clock::now() - t0).count());
   }
-  const double copy_bw = copy_bytes / best_copy;  // bytes/s
   const long long news0 = g_news.load();
+  const auto t0 = Clock::now();
   for (auto _ : state) {
     index.Search(q, 1, hits);
     benchmark::DoNotOptimize(hits.data());
   }
+  const double search_s =
+      std::chrono::duration<double>(Clock::now() - t0).count() / double(state.iterations());
   state.counters["allocs_per_query"] = double(g_news.load() - news0) / state.iterations();
   state.counters["scan_Bps"] =
       benchmark::Counter(double(bytes), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["copy_Bps"] = copy_bw;
-  state.counters["bound_us"] = 1e6 * double(bytes) / copy_bw;
+  state.counters["read_Bps"] = double(bytes) / best_read;
+  state.counters["read_pass_us"] = 1e6 * best_read;
+  state.counters["x_read_pass"] = search_s / best_read;  // 1.0: at the bandwidth bound
   state.SetBytesProcessed(static_cast<int64_t>(bytes) * state.iterations());
+  g_retrieve_results[n] = {1e6 * search_s, 1e6 * best_read};
 }
 BENCHMARK(BM_Retrieve)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMicrosecond);
 
@@ -242,8 +279,9 @@ void PrintAnnSummary() {
   // Google Benchmark may run a case more than once (repetitions): the last run of each wins.
   std::map<std::pair<Eigen::Index, std::string>, AnnResult> last;
   for (const AnnResult& r : g_ann_results) last[{r.n, r.kind}] = r;
-  std::printf("\nretrieval over N x %d features, %d near-duplicate queries (1 thread per query):\n",
-              kAnnDim, kAnnQueries);
+  std::printf(
+      "\nretrieval over N x %d features on %s, %d near-duplicate queries (1 thread per query):\n",
+      kAnnDim, rarbot::bench::CpuModelName().c_str(), kAnnQueries);
   std::printf("%9s %-11s %12s %12s %9s %10s %9s\n", "rows", "index", "query_us", "exact_us",
               "speed-up", "recall@1", "build_s");
   for (auto& [key, r] : last) {
@@ -376,12 +414,16 @@ class CountingRobot final : public Robot {
 constexpr int kStepsPerRun = 20;
 
 void BM_ServoStep(benchmark::State& state) {
-  const bool torch = !g_models_dir.empty();
+  const bool torch = !g_encoder_dir.empty() || !g_align_dir.empty();
   std::shared_ptr<Encoder> encoder;
   std::shared_ptr<AlignmentPredictor> aligner;
   if (torch) {
-    encoder = LoadEncoder(g_models_dir + "/encoder", 1);
-    aligner = LoadAlignmentPredictor(g_models_dir + "/align", 1);
+    if (g_encoder_dir.empty() || g_align_dir.empty()) {
+      state.SkipWithError("--encoder-model and --align-model go together");
+      return;
+    }
+    encoder = LoadEncoder(g_encoder_dir, 1);
+    aligner = LoadAlignmentPredictor(g_align_dir, 1);
   } else {
     encoder = std::make_shared<AnalyticEncoder>();
     aligner = std::make_shared<AnalyticAligner>();
@@ -434,12 +476,19 @@ BENCHMARK(BM_ServoStep)->Arg(1000)->Unit(benchmark::kMillisecond);
 }  // namespace
 
 int main(int argc, char** argv) {
-  // --models DIR is ours; everything else goes to Google Benchmark.
+  // --models DIR, --encoder-model DIR, --align-model DIR and --ann-full are ours; everything
+  // else goes to Google Benchmark.
   std::vector<char*> rest;
+  std::string models_dir;
   for (int i = 0; i < argc; ++i) {
-    if (std::string(argv[i]) == "--models" && i + 1 < argc) {
-      g_models_dir = argv[++i];
-    } else if (std::string(argv[i]) == "--ann-full") {
+    const std::string arg = argv[i];
+    if (arg == "--models" && i + 1 < argc) {
+      models_dir = argv[++i];
+    } else if (arg == "--encoder-model" && i + 1 < argc) {
+      g_encoder_dir = argv[++i];
+    } else if (arg == "--align-model" && i + 1 < argc) {
+      g_align_dir = argv[++i];
+    } else if (arg == "--ann-full") {
       benchmark::RegisterBenchmark(
           "BM_RetrieveApproximate/rows:1000000/kind:1",
           [](benchmark::State& st) { BM_RetrieveApproximateAt(st, 1000000, 1); })
@@ -448,11 +497,18 @@ int main(int argc, char** argv) {
       rest.push_back(argv[i]);
     }
   }
-  if (const char* env = std::getenv("RARBOT_BENCH_MODELS"); g_models_dir.empty() && env)
-    g_models_dir = env;
+  if (const char* env = std::getenv("RARBOT_BENCH_MODELS"); models_dir.empty() && env)
+    models_dir = env;
+  if (!models_dir.empty()) {
+    if (g_encoder_dir.empty()) g_encoder_dir = models_dir + "/encoder";
+    if (g_align_dir.empty()) g_align_dir = models_dir + "/align";
+  }
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
+  if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
+  rarbot::bench::AddCpuModelContext();
   benchmark::RunSpecifiedBenchmarks();
+  PrintRetrieveSummary();
   PrintAnnSummary();
   benchmark::Shutdown();
   return 0;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_cpu.h"
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/demonstrator.h"
 #include "rarbot/sim/renderer.h"
@@ -161,6 +162,7 @@ int main(int argc, char** argv) {
   RegisterCatalogBenchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  rarbot::bench::AddCpuModelContext();
   // Collects each benchmark's items/s (real time) while printing as usual.
   class RateReporter : public benchmark::ConsoleReporter {
    public:
@@ -182,7 +184,8 @@ int main(int argc, char** argv) {
   };
   const double re = rate("BM_RenderRgbd_Empty"), ro = rate("BM_RenderRgbd_Object");
   const double pe = rate("BM_PhysicsStep_Empty"), po = rate("BM_PhysicsStep_Object");
-  std::printf("\nsim_bench summary (same process, same GL context)\n");
+  std::printf("\nsim_bench summary (same process, same GL context), on %s\n",
+              rarbot::bench::CpuModelName().c_str());
   if (re > 0 && ro > 0)
     std::printf(
         "  RGB-D 128x128 frames/s: object %.0f, empty %.0f, ratio object/empty %.2f (goal >= "

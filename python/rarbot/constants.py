@@ -8,6 +8,7 @@ MANIFEST_NAME = "manifest.json"
 DEMO_NAME_FORMAT = "demo_{:05d}"  # zero-padded, robomimic style
 DEMO_SUFFIX = ".h5"
 FEATURES_DIR = "features"  # <buffer>/features/<encoder>@<hash12>.h5, one file per encoder
+STAGING_DIR = "staging"  # <buffer>/staging/<object>/: a collection in progress (resumable)
 
 # root attributes of a demonstration file
 ATTR_FORMAT = "format"

@@ -87,22 +87,39 @@ train: {{epochs: 25, batch_size: 16, patience: 30}}
 
 
 @pytest.mark.slow
-def test_compact_cnn_two_epochs_with_augmentation(buffer, tmp_path):
+def test_compact_cnn_with_augmentation_learns_what_an_untrained_one_does_not(buffer, tmp_path):
+    """The compact CNN with augmentation, trained 12 epochs on the fixed tiny buffer, against the
+    same network and data with lr 0 (its weights stay at their initialisation): the trained one
+    must reach losses and a held-out pose error that the untrained one does not (measured:
+    validation loss 0.14 against 0.69, 18 mm against 42 mm; predicting the mean displacement
+    gives 43 mm). A training step that does not update, a loss on the wrong targets or a
+    validation on the wrong pairs fails here."""
     from rarbot.align.config import AlignConfig
     from rarbot.align.train import train_alignment
 
-    cfg = AlignConfig.from_dict(
-        {
-            "name": "c",
-            "image_size": SIZE,
-            "augment": {"enabled": True},
-            "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
-            "train": {"epochs": 2, "batch_size": 16},
-        }
-    )
-    res = train_alignment(buffer, cfg, tmp_path / "c", progress=False)
-    assert res.metrics["epochs_run"] == 2 and res.manifest.is_file()
-    assert np.isfinite(res.metrics["val_pose"]["trans_mm_median"])
+    def config(name: str, epochs: int, **train) -> AlignConfig:
+        return AlignConfig.from_dict(
+            {
+                "name": name,
+                "image_size": SIZE,
+                "augment": {"enabled": True},
+                "model": {"backbone": "compact-cnn", "compact_channels": [8, 16], "hidden": [32]},
+                "train": {"epochs": epochs, "batch_size": 16, "patience": 100, **train},
+            }
+        )
+
+    untrained = train_alignment(buffer, config("u", 2, lr=0.0), tmp_path / "u", progress=False)
+    trained = train_alignment(buffer, config("t", 12), tmp_path / "t", progress=False)
+    u, t = untrained.metrics, trained.metrics
+    assert t["epochs_run"] == 12 and len(t["history"]) == 12 and trained.manifest.is_file()
+    assert t["pairs"] == u["pairs"]  # the same pairs, so the two are comparable
+    assert t["history"][-1]["train_loss"] < 0.6 * u["history"][-1]["train_loss"]
+    assert t["best_val_loss"] < 0.5 * u["best_val_loss"]
+    chance_mm = 1000 * np.linalg.norm(np.array(t["label_stats"]["std"])[:3])
+    assert u["val_pose"]["trans_mm_median"] > 0.8 * chance_mm  # untrained: about chance
+    assert t["val_pose"]["trans_mm_median"] < 0.6 * chance_mm
+    assert t["val_pose"]["trans_mm_median"] < 0.6 * u["val_pose"]["trans_mm_median"]
+    assert t["val_pose"]["n"] == u["val_pose"]["n"] > 0
 
 
 @pytest.mark.slow

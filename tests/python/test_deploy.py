@@ -1,7 +1,11 @@
 """rarbot-deploy end to end on the simulator (C++ only at run time): a tiny 128x128 buffer, the
-test TorchScript models, one catalog object, one episode. The models do not understand sim
-images, so this checks the plumbing (flags, sim robot, records, results, summary), and that the
-episode ends in a NAMED outcome, not success."""
+test TorchScript models, one catalog object, one episode. The test aligner computes its output
+from the depth pixels, so on sim images it never predicts "aligned": the episode must end in
+align_max_iterations after exactly --max-iterations steps, each commanding the gain-scaled,
+clipped prediction (AlignConfig's defaults), with the view changing as the arm moves, the one
+demonstration retrieved, nothing replayed, and the results, records and summary agreeing.
+
+rarbot-deploy is built by `make build` / `make test`; a missing binary fails the tests."""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from deploy_artefacts import make_deploy_artefacts
@@ -18,14 +23,14 @@ ROOT = Path(__file__).resolve().parents[2]
 SIZE = 128
 
 
-def deploy_binary() -> Path | None:
+def deploy_binary() -> Path:
     """The most recently built rarbot-deploy (make build: build/cpp; a helper's build dir)."""
-    found = [
-        p
-        for build in ("build/cpp", "build/runtime")
-        if (p := ROOT / build / "cpp" / "apps" / "rarbot-deploy").is_file()
+    candidates = [
+        ROOT / b / "cpp" / "apps" / "rarbot-deploy" for b in ("build/cpp", "build/runtime")
     ]
-    return max(found, key=lambda p: p.stat().st_mtime) if found else None
+    found = [p for p in candidates if p.is_file()]
+    assert found, f"rarbot-deploy not built: none of {[str(p) for p in candidates]} (make build)"
+    return max(found, key=lambda p: p.stat().st_mtime)
 
 
 def make_artefacts(tmp_path: Path) -> None:
@@ -67,30 +72,75 @@ def run_deploy(tmp_path: Path, *extra: str) -> subprocess.CompletedProcess:
     )
 
 
+def check_servo_iterations(iterations: list[dict], max_iterations: int) -> None:
+    """Each step commands the gain-scaled prediction, clipped to AlignConfig's per-step limits
+    (the translation scaled as a vector, the rotation clamped), and the prediction changes from
+    step to step because the arm moved and the wrist view with it."""
+    from rarbot import _core
+
+    cfg = _core.AlignConfig()
+    assert [it["iteration"] for it in iterations] == list(range(max_iterations))
+    for it in iterations:
+        p, c = np.array(it["predicted"]), np.array(it["commanded"])
+        assert it["demo"] == 0 and it["similarity"] == pytest.approx(1.0, abs=1e-5)
+        assert it["registration"] is False  # no --refine
+        want_t = cfg.gain * p[:3]
+        want_t *= min(1.0, cfg.max_step_m / np.linalg.norm(want_t))
+        np.testing.assert_allclose(c[:3], want_t, rtol=1e-5, atol=1e-9)
+        want_r = np.clip(cfg.gain * p[3], -cfg.max_step_rad, cfg.max_step_rad)
+        assert c[3] == pytest.approx(want_r, rel=1e-6)
+        assert set(it["timings_ms"]) == {"encode", "retrieve", "align", "command"}
+    # the test aligner's output here is far beyond the stop threshold: nothing stops early
+    assert all(
+        np.linalg.norm(it["predicted"][:3]) > 10 * cfg.stop_translation_m for it in iterations
+    )
+    predicted = np.array([it["predicted"] for it in iterations])
+    assert np.all(np.abs(np.diff(predicted[:, :3], axis=0)).max(axis=1) > 1e-4)
+
+
 @pytest.mark.slow
-@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
 def test_deploy_one_sim_episode(tmp_path):
     make_artefacts(tmp_path)
     out, records = tmp_path / "results.json", tmp_path / "episodes.jsonl"
     proc = run_deploy(tmp_path, "--out", str(out), "--records", str(records))
     assert proc.returncode == 0, proc.stderr + proc.stdout
-    assert "[1/1] " in proc.stdout and "outcomes:" in proc.stdout
+    assert "[1/1] " in proc.stdout and "outcomes: align_max_iterations=1" in proc.stdout
     results = json.loads(out.read_text())
-    assert results["format"] == "rarbot.results" and len(results["episodes"]) == 1
+    assert results["format"] == "rarbot.results" and results["robot"] == "sim"
+    assert len(results["episodes"]) == 1
     episode = results["episodes"][0]
     obj = episode["object"]
-    assert episode["split"] == "train" and episode["outcome"] != "success" and episode["reason"]
-    record = json.loads(records.read_text().splitlines()[0])
+    assert (episode["split"], episode["task"], episode["episode"]) == ("train", "grasp", 0)
+    assert episode["outcome"] == "align_max_iterations" and episode["iterations"] == 3
+    assert episode["success"] is False and "max_iterations = 3" in episode["reason"]
+    assert episode["retrieved"] == "mug_00" and episode["task_detail"].startswith("lift ")
+    assert results["summary"]["outcomes"] == {"align_max_iterations": 1}
+    assert results["summary"]["by_object"][obj] == {
+        "episodes": 1,
+        "success": 0,
+        "rate": 0.0,
+        "split": "train",
+        "task": "grasp",
+    }
+    lines = records.read_text().splitlines()
+    assert len(lines) == 1
+    record = json.loads(lines[0])
     assert record["format"] == "rarbot.episode" and record["object"] == obj
-    assert record["outcome"] == episode["outcome"] and record["retrieved"]["object"] == "mug_00"
-    assert (
-        record["extra"]["task_success"] is False and record["extra"]["task_detail"]
-    )  # the catalog's predicate
+    assert record["outcome"] == episode["outcome"] and record["success"] is False
+    retrieved = dict(record["retrieved"])
+    assert retrieved.pop("similarity") == pytest.approx(1.0, abs=1e-5)
+    assert retrieved == {"demo": 0, "name": "demo_00000", "object": "mug_00"}
+    # not aligned, so nothing was replayed
+    assert record["aligned"] is False and record["replay_steps"] == 0
+    assert record["replay_robot_s"] == 0.0
+    # the catalog's grasp predicate, on an object that was never lifted
+    assert record["extra"]["task_success"] is False
+    assert record["extra"]["task_detail"] == episode["task_detail"]
+    check_servo_iterations(record["iterations"], 3)
     # The alignment moves took simulated time, recorded beside the wall time.
     assert record["align_robot_s"] > 0 and record["align_s"] > 0
 
 
-@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
 def test_deploy_takes_the_refinement_flags_and_checks_them(tmp_path):
     make_artefacts(tmp_path)
     out = tmp_path / "results.json"
@@ -104,11 +154,9 @@ def test_deploy_takes_the_refinement_flags_and_checks_them(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(deploy_binary() is None, reason="rarbot-deploy not built (make build)")
-@pytest.mark.skipif(
-    shutil.which("ffprobe") is None, reason="ffprobe missing (apt-get install ffmpeg)"
-)
 def test_deploy_video_has_frames_with_wrist_and_third_person_panels(tmp_path):
+    # ffmpeg is one of the set-up's packages (scripts/setup_system.sh)
+    assert shutil.which("ffprobe"), "ffprobe missing (apt-get install ffmpeg)"
     make_artefacts(tmp_path)
     video, records = tmp_path / "run.mp4", tmp_path / "episodes.jsonl"
     proc = run_deploy(tmp_path, "--video", str(video), "--records", str(records))
@@ -144,8 +192,7 @@ def test_deploy_video_has_frames_with_wrist_and_third_person_panels(tmp_path):
 
 
 def test_deploy_rejects_missing_flags():
-    binary = deploy_binary()
-    if binary is None:
-        pytest.skip("rarbot-deploy not built (make build)")
-    proc = subprocess.run([str(binary), "--objects", "split:all"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(deploy_binary()), "--objects", "split:all"], capture_output=True, text=True
+    )
     assert proc.returncode != 0 and "--buffer" in (proc.stderr + proc.stdout)

@@ -1,9 +1,12 @@
 """rarbot eval: the protocol on the simulator through the C++ runtime (tiny: one object, one
-episode, plumbing only) and the result tables / Fig. 6-style chart from known rows."""
+episode with the test models, which never converge on sim images: the run must end in
+align_max_iterations with the records the runtime writes for it) and the result tables /
+Fig. 6-style chart from known rows."""
 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import pytest
@@ -12,6 +15,7 @@ from deploy_artefacts import make_deploy_artefacts
 from rarbot import _core
 from rarbot.eval.protocol import EvalConfig, run_protocol
 from rarbot.eval.report import per_group, per_object, plot_success, write_tables
+from test_deploy import check_servo_iterations
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -50,19 +54,33 @@ def test_config_validation():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    not hasattr(_core, "Runtime") or not hasattr(_core, "World"), reason="needs runtime + sim"
-)
 def test_protocol_one_sim_episode(tmp_path):
     make_deploy_artefacts(tmp_path, 128, "x")
-    obj = _core.Catalog.procedural(0).split("train")[0].name
+    obj = _core.Catalog.procedural(0).split("train")[0]
     cfg = EvalConfig(
-        tmp_path / "buffer", tmp_path / "align", tmp_path / "encoder", objects=[obj], episodes=1
+        tmp_path / "buffer",
+        tmp_path / "align",
+        tmp_path / "encoder",
+        objects=[obj.name],
+        episodes=1,
     )
     cfg.runtime.align.max_iterations = 3
     rows = run_protocol(cfg, records_path=tmp_path / "episodes.jsonl", progress=False)
-    assert len(rows) == 1 and rows[0]["object"] == obj and rows[0]["split"] == "train"
-    assert (
-        rows[0]["outcome"] != "success" and rows[0]["reason"]
-    )  # untrained models: a named failure
-    assert (tmp_path / "episodes.jsonl").read_text().count("\n") == 1
+    assert len(rows) == 1
+    row = rows[0]
+    assert (row["object"], row["split"], row["episode"]) == (obj.name, "train", 0)
+    assert row["outcome"] == "align_max_iterations" and row["iterations"] == 3
+    assert row["success"] is False and "max_iterations = 3" in row["reason"]
+    assert row["retrieved"] == "x" and row["similarity"] == pytest.approx(1.0, abs=1e-5)
+    assert row["task"] == obj.task and row["task_detail"].startswith("lift ")
+    lines = (tmp_path / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 1
+    record = json.loads(lines[0])
+    assert record["format"] == "rarbot.episode" and record["object"] == obj.name
+    assert record["outcome"] == row["outcome"] and record["seed"] == row["seed"]
+    assert record["retrieved"]["object"] == "x" and record["retrieved"]["demo"] == 0
+    assert record["aligned"] is False and record["replay_steps"] == 0
+    assert record["extra"]["task_success"] is False
+    assert record["extra"]["task_detail"] == row["task_detail"]
+    check_servo_iterations(record["iterations"], 3)
+    assert record["align_robot_s"] > 0

@@ -40,7 +40,7 @@ pytestmark = [
 
 
 @contextmanager
-def served_sim(*extra: str):
+def served_sim(*extra: str, obj: str = OBJECT):
     """`rarbot robot serve --driver sim` on a free loopback port; yields (process, address)."""
     proc = subprocess.Popen(
         [
@@ -52,7 +52,7 @@ def served_sim(*extra: str):
             "--driver",
             "sim",
             "--object",
-            OBJECT,
+            obj,
             "--address",
             "127.0.0.1:0",
             *extra,

@@ -76,7 +76,7 @@ def pose_tuple(p) -> tuple[float, float, float, float]:
 
 
 def assert_version(reply) -> None:
-    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 0)
+    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 1)
 
 
 def rpc_error(call, *args, **kwargs) -> grpc.RpcError:
@@ -317,6 +317,65 @@ def test_sim_control_resets_and_judges_like_the_driver(served):
     )
     assert (reply.object, reply.split, reply.task) == (OBJECT, "train", "grasp")
     assert not reply.success
+
+
+def test_teach_mode_and_the_scripted_hand_over_the_wire(served):
+    driver, twin = sim(seed=2), sim(seed=2)
+    server, client = served(driver)
+    info = client.robot.Info(pb.Empty(), timeout=RPC_TIMEOUT)
+    assert "teach_mode" in info.capabilities
+    # The hand is ignored outside teach mode, and motion is refused inside it.
+    idle = client.sim.Hand(pb.HandRequest(phase="bottleneck"), timeout=RPC_TIMEOUT)
+    assert not idle.result.ok and "teach mode is off" in idle.result.reason
+    assert_version(client.robot.SetTeachMode(pb.TeachModeRequest(on=True), timeout=RPC_TIMEOUT))
+    target = pb.Pose4(x=0.0, y=0.0, z=1.1, theta=0.0)
+    moved = client.robot.MoveTo(pb.MoveToRequest(target_world=target), timeout=RPC_TIMEOUT)
+    assert not moved.result.ok and "teach mode" in moved.result.reason
+    reply = client.sim.Hand(
+        pb.HandRequest(phase="bottleneck", realtime_factor=50), timeout=RPC_TIMEOUT
+    )
+    assert reply.result.ok and reply.steps > 10 and reply.seconds > 0.5
+    read = client.robot.ReadTeach(pb.Empty(), timeout=RPC_TIMEOUT)
+    assert_version(read)
+    # The same hand in process gives the same pose: the wire carries the full SE(3) pose.
+    twin.set_teach_mode(True)
+    from rarbot.robots.sim_hand import play_hand
+
+    assert play_hand(twin, "bottleneck", realtime_factor=0).result.ok
+    mine = twin.read_teach()
+    t = read.pose_world
+    got = np.array([t.x, t.y, t.z])
+    assert np.allclose(got, mine.pose[:3, 3], atol=1e-9)
+    q = np.array([t.qw, t.qx, t.qy, t.qz])
+    assert abs(np.linalg.norm(q) - 1) < 1e-12
+    w, x, y, z = q  # the rotation the quaternion carries is the driver's
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    assert np.allclose(R, mine.pose[:3, :3], atol=1e-9)
+    assert (read.robot_time_s, read.gripper) == (mine.robot_time_s, mine.gripper)
+    bad = rpc_error(client.sim.Hand, pb.HandRequest(phase="wave"))
+    assert bad.code() == grpc.StatusCode.INVALID_ARGUMENT and "phase" in bad.details()
+    # The C++ client reads the same, and turns teach mode off again.
+    robot = core.GrpcRobot(f"127.0.0.1:{server.port}")
+    assert robot.has_teach_control()
+    cpp = robot.read_teach()
+    assert np.allclose(cpp.pose, mine.pose, atol=1e-9) and cpp.robot_time_s == mine.robot_time_s
+    robot.set_teach_mode(False)
+    assert robot.move_to(robot.ee_pose()).ok
+
+
+def test_teach_calls_on_a_driver_without_teach_mode_are_failed_precondition(served):
+    _, client = served(PythonDriver())
+    error = rpc_error(client.robot.SetTeachMode, pb.TeachModeRequest(on=True))
+    assert error.code() == grpc.StatusCode.FAILED_PRECONDITION
+    assert "teach mode" in error.details() and "SetTeachMode" in error.details()
+    error = rpc_error(client.robot.ReadTeach, pb.Empty())
+    assert error.code() == grpc.StatusCode.FAILED_PRECONDITION
 
 
 def test_message_size_limit_is_enforced(served):

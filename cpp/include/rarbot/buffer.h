@@ -147,6 +147,12 @@ class MemoryBuffer {
   // Writes the demonstration as a new file, then the manifest; returns its name. Takes the
   // buffer's flock, so concurrent appenders (other processes, Python too) are safe.
   std::string Append(const Demonstration& demo, const WriteOptions& options = {});
+  // Replaces the demonstration `name` by `demo` (e.g. a taught demonstration once collection
+  // has added its observations): a new file and name in the old one's place in the manifest,
+  // switched by one manifest write, so a reader sees the old demo or the new one, never
+  // neither. The old file and its features are removed afterwards. Returns the new name.
+  std::string Replace(const std::string& name, const Demonstration& demo,
+                      const WriteOptions& options = {});
 
   std::vector<std::string> Names() const;
   const std::vector<DemoEntry>& Entries() const { return entries_; }
@@ -170,6 +176,7 @@ class MemoryBuffer {
  private:
   explicit MemoryBuffer(std::filesystem::path dir) : dir_(std::move(dir)) {}
   void Reload(const OpenOptions& options);
+  void AdoptListed(const std::vector<DemoEntry>& listed, const std::string& written);
 
   std::filesystem::path dir_;
   std::vector<DemoEntry> entries_;

@@ -16,6 +16,9 @@ inline constexpr std::string_view kDemoNamePrefix = "demo_";  // DEMO_NAME_FORMA
 inline constexpr int kDemoNameDigits = 5;
 inline constexpr std::string_view kDemoSuffix = ".h5";
 inline constexpr std::string_view kFeaturesDir = "features";
+// <buffer>/staging/<object>/: a collection in progress (chunks, resumable), not part of the
+// memory until `rarbot collect` replaces the taught demonstration with it.
+inline constexpr std::string_view kStagingDir = "staging";
 
 // root attributes of a demonstration file
 inline constexpr std::string_view kAttrFormat = "format";

@@ -100,6 +100,27 @@ class EpisodeControl {
   virtual TaskOutcome JudgeEpisode(bool settle, double settle_s) = 0;
 };
 
+// One reading of an arm in teach mode: where the person's hand has put the end-effector (the
+// full SE(3) pose, a demonstration may tilt the hand), the gripper command, the robot's clock
+// and the driver's confirm button (a pilot or wrist button), when it has one.
+struct TeachSample {
+  SE3 pose_world = SE3::Identity();  // T_WE, world frame
+  double gripper = 0;                // command in [0, 1]
+  double robot_time_s = 0;
+  bool button = false;  // pressed at this reading
+};
+
+// Teach mode (capability "teach_mode"): the arm yields to a person's hand (a real arm's
+// gravity-compensated guiding mode; the simulator's scripted hand) and reports where it is.
+// While it is on, motion commands are refused: the person moves the arm, not the program.
+class TeachControl {
+ public:
+  virtual ~TeachControl() = default;
+  virtual void SetTeachMode(bool on) = 0;
+  virtual bool TeachMode() = 0;
+  virtual TeachSample ReadTeach() = 0;
+};
+
 // "ok" or "failed: <reason>", for logs and the Python repr.
 std::string ToString(const MoveResult& result);
 
@@ -122,6 +143,8 @@ class Robot {
   virtual RobotInfo info() { return {}; }
   // A simulator's episode control, or nullptr (every real arm). Owned by the robot.
   virtual EpisodeControl* episode_control() { return nullptr; }
+  // Teach mode for kinesthetic teaching, or nullptr. Owned by the robot.
+  virtual TeachControl* teach_control() { return nullptr; }
 
   // Wrist RGB-D observation from the camera rigidly fixed to the end-effector.
   virtual RgbdImage observe() = 0;

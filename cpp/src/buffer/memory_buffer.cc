@@ -37,7 +37,7 @@ void CheckEntry(const fs::path& file, const DemoEntry& e, const demofile::Header
 
 bool IsOwnName(const std::string& name) {
   return name == schema::kManifestName || name == schema::kBufferLockName ||
-         name == schema::kFeaturesDir;
+         name == schema::kFeaturesDir || name == schema::kStagingDir;
 }
 }  // namespace
 
@@ -107,24 +107,23 @@ void MemoryBuffer::Reload(const OpenOptions& options) {
   std::sort(ignored_.begin(), ignored_.end());
 }
 
-std::string MemoryBuffer::Append(const Demonstration& demo, const WriteOptions& options) {
-  demo.Validate("<memory>");
-  if (options.gzip_level < 0 || options.gzip_level > 9)
-    throw BufferError(Kind::kInvalid, "<memory>", "gzip_level", "0 (off) to 9",
-                      std::to_string(options.gzip_level));
-  fileops::FileLock lock(dir_ / schema::kBufferLockName);
-  std::vector<DemoEntry> listed = manifest::Read(dir_);  // other processes may have appended
+namespace {
+
+// Writes `demo` as the next demo file of the buffer at `dir` (under the caller's lock) and
+// returns its manifest entry; `listed` is the manifest as read under that lock.
+DemoEntry WriteNextDemoFile(const fs::path& dir, const Demonstration& demo,
+                            const WriteOptions& options, const std::vector<DemoEntry>& listed) {
   long next = 0;
   for (const DemoEntry& e : listed) next = std::max(next, *manifest::DemoIndex(e.name) + 1);
   std::error_code ec;
-  for (const auto& item : fs::directory_iterator(dir_, ec)) {  // orphans of a killed writer too
+  for (const auto& item : fs::directory_iterator(dir, ec)) {  // orphans of a killed writer too
     if (item.path().extension() != schema::kDemoSuffix) continue;
     if (auto i = manifest::DemoIndex(item.path().stem().string())) next = std::max(next, *i + 1);
   }
   DemoEntry entry;
   entry.name = manifest::DemoName(next);
   entry.file = entry.name + K(schema::kDemoSuffix);
-  const fs::path final = dir_ / entry.file;
+  const fs::path final = dir / entry.file;
   const fs::path tmp = fileops::TempPathFor(final);
   {
     fileops::TempFileGuard guard(tmp);
@@ -140,15 +139,64 @@ std::string MemoryBuffer::Append(const Demonstration& demo, const WriteOptions& 
   entry.num_observations = static_cast<std::int64_t>(demo.num_observations());
   entry.image_height = demo.height();
   entry.image_width = demo.width();
-  listed.push_back(entry);
-  manifest::Write(dir_, listed);
+  return entry;
+}
+
+void CheckWriteOptions(const WriteOptions& options) {
+  if (options.gzip_level < 0 || options.gzip_level > 9)
+    throw BufferError(Kind::kInvalid, "<memory>", "gzip_level", "0 (off) to 9",
+                      std::to_string(options.gzip_level));
+}
+
+}  // namespace
+
+void MemoryBuffer::AdoptListed(const std::vector<DemoEntry>& listed, const std::string& written) {
   // Entries other processes appended are taken from the manifest (checked on the next Open).
   std::set<std::string> bad;
   for (const InvalidDemo& d : invalid_) bad.insert(d.file);
   entries_.clear();
   for (const DemoEntry& e : listed)
     if (!bad.count(e.file)) entries_.push_back(e);
-  std::erase(ignored_, entry.file);
+  std::erase(ignored_, written);
+}
+
+std::string MemoryBuffer::Append(const Demonstration& demo, const WriteOptions& options) {
+  demo.Validate("<memory>");
+  CheckWriteOptions(options);
+  fileops::FileLock lock(dir_ / schema::kBufferLockName);
+  std::vector<DemoEntry> listed = manifest::Read(dir_);  // other processes may have appended
+  const DemoEntry entry = WriteNextDemoFile(dir_, demo, options, listed);
+  listed.push_back(entry);
+  manifest::Write(dir_, listed);
+  AdoptListed(listed, entry.file);
+  return entry.name;
+}
+
+std::string MemoryBuffer::Replace(const std::string& name, const Demonstration& demo,
+                                  const WriteOptions& options) {
+  demo.Validate("<memory>");
+  CheckWriteOptions(options);
+  fileops::FileLock lock(dir_ / schema::kBufferLockName);
+  std::vector<DemoEntry> listed = manifest::Read(dir_);
+  auto it = std::find_if(listed.begin(), listed.end(),
+                         [&](const DemoEntry& e) { return e.name == name; });
+  if (it == listed.end())
+    throw BufferError(Kind::kNotFound, (dir_ / schema::kManifestName).string(), "demos",
+                      "a demonstration named \"" + name + "\"", "none");
+  const std::string old_file = it->file;
+  const DemoEntry entry = WriteNextDemoFile(dir_, demo, options, listed);
+  *it = entry;                    // the same place in the manifest: retrieval's order is kept
+  manifest::Write(dir_, listed);  // the switch: a reader sees the old demo or the new one
+  // The old demo's features describe observations it no longer has: drop them. A crash before
+  // this leaves rows for a name the manifest does not list, which readers ignore.
+  for (const std::string& key : features::ListKeys(dir_)) {
+    const fs::path path = dir_ / schema::kFeaturesDir / (key + K(schema::kDemoSuffix));
+    features::File file = features::Read(path);
+    if (file.demos.erase(name)) features::Write(path, file);
+  }
+  std::error_code ec;
+  fs::remove(dir_ / old_file, ec);  // an orphan left by a crash is ignored and reported
+  AdoptListed(listed, entry.file);
   return entry.name;
 }
 

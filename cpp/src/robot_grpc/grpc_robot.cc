@@ -313,6 +313,37 @@ void GrpcRobot::set_gripper(double command) {
   RARBOT_GRPC_QUERY(SetGripper, request, reply, options_.motion_deadline_s);
 }
 
+TeachControl* GrpcRobot::teach_control() { return info_.Has("teach_mode") ? this : nullptr; }
+
+void GrpcRobot::SetTeachMode(bool on) {
+  pb::TeachModeRequest request;
+  request.set_on(on);
+  pb::StatusReply reply;
+  RARBOT_GRPC_QUERY(SetTeachMode, request, reply, options_.motion_deadline_s);
+  teach_mode_.store(on);
+}
+
+TeachSample GrpcRobot::ReadTeach() {
+  pb::Empty request;
+  pb::TeachReply reply;
+  RARBOT_GRPC_QUERY(ReadTeach, request, reply, options_.query_deadline_s);
+  const pb::Transform& t = reply.pose_world();
+  const Eigen::Quaterniond q(t.qw(), t.qx(), t.qy(), t.qz());
+  const std::string where = "gRPC Robot.ReadTeach from " + address_;
+  if (!reply.has_pose_world() || !std::isfinite(q.norm()) || std::abs(q.norm() - 1) > 1e-6)
+    throw std::invalid_argument(
+        where + ": pose_world: expected a unit quaternion, got |q| = " + std::to_string(q.norm()));
+  TeachSample out;
+  out.pose_world.linear() = q.toRotationMatrix();
+  out.pose_world.translation() = Vec3(t.x(), t.y(), t.z());
+  if (!out.pose_world.matrix().allFinite())
+    throw std::invalid_argument(where + ": pose_world: expected finite values");
+  out.gripper = reply.gripper();
+  out.robot_time_s = reply.robot_time_s();
+  out.button = reply.button();
+  return out;
+}
+
 #undef RARBOT_GRPC_QUERY
 
 // One unary motion: its deadline, then Failure() (a failed or late call is a MoveResult).

@@ -16,12 +16,6 @@
 namespace rarbot::sim {
 namespace {
 
-double Gaussian(mjcf::Rng& rng) {
-  // Box-Muller on the deterministic generator (std::normal_distribution differs by library).
-  const double u1 = std::max(rng.Uniform(0, 1), 1e-300), u2 = rng.Uniform(0, 1);
-  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-}
-
 // The gripper carries the held object and the particles rigidly while poses are visited.
 struct Carried {
   int body = -1;  // a floating body (free joint, or x/y/z slides for the particles)
@@ -30,52 +24,24 @@ struct Carried {
 
 }  // namespace
 
-std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, std::uint64_t seed,
-                               const PoseSampler& s) {
-  if (count < 0) throw std::invalid_argument("SamplePoses: count must be >= 0");
-  mjcf::Rng rng(mjcf::HashCombine(seed, "collection-poses"));
+SamplingRegion CollectionRegion(const World& world, const PoseSampler& s) {
+  SamplingRegion r;
   const double hx = world.table_half_x() - s.table_margin,
                hy = world.table_half_y() - s.table_margin;
-  const double th = world.table_height();
-  const double z_lo = b.z + s.min_height_above_bottleneck, z_hi = th + s.max_height;
-  if (!(z_hi > z_lo))
-    throw std::invalid_argument(
-        "SamplePoses: max_height is below the bottleneck height; nothing to sample");
-  if (!(s.far_view_fraction > 0 && s.far_view_fraction <= 1))
-    throw std::invalid_argument("SamplePoses: far_view_fraction must be in (0, 1], got " +
-                                std::to_string(s.far_view_fraction));
-  // Far poses keep the bottleneck's view centre (the table point under the wrist camera at b^W)
-  // inside the camera's field of view: a pose from which the object is out of sight carries no
-  // information about the way back to b^W; it only adds label noise to alignment and
-  // distractors to retrieval. The test protocol's start pose (70 cm above the table centre, which
-  // sees the whole table) is inside this region.
-  const Vec3 cam_b = WristCameraPosition(b, world.config());
-  const double tan_half = std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
-  std::vector<Pose4> out;
-  out.reserve(count);
-  for (int i = 0; i < count; ++i) {
-    Pose4 p;
-    if (rng.Uniform(0, 1) < s.near_fraction) {
-      p = {b.x + s.near_sigma_xy * Gaussian(rng), b.y + s.near_sigma_xy * Gaussian(rng),
-           b.z + s.near_sigma_z * Gaussian(rng),
-           WrapAngle(b.theta + s.near_sigma_theta * Gaussian(rng))};
-    } else {
-      const double z = rng.Uniform(z_lo, z_hi);
-      const double yaw = WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range));
-      const Vec3 off = WristCameraPosition({0, 0, 0, yaw}, world.config());  // E -> camera
-      // Camera height above the objects' mid-height (~5 cm): where the view is narrowest.
-      const double h = std::max(z + off.z() - th - 0.05, 0.02);
-      const double r = h * tan_half * s.far_view_fraction * std::sqrt(rng.Uniform(0, 1));
-      const double phi = rng.Uniform(-M_PI, M_PI);
-      p = {cam_b.x() + r * std::cos(phi) - off.x(), cam_b.y() + r * std::sin(phi) - off.y(), z,
-           yaw};
-    }
-    p.x = std::clamp(p.x, -hx, hx);
-    p.y = std::clamp(p.y, -hy, hy);
-    p.z = std::clamp(p.z, z_lo, z_hi);
-    out.push_back(p);
-  }
-  return out;
+  r.x_min = -hx;
+  r.x_max = hx;
+  r.y_min = -hy;
+  r.y_max = hy;
+  r.z_max = world.table_height() + s.max_height;
+  r.camera_in_yaw_frame = WristCameraPosition({0, 0, 0, 0}, world.config());
+  r.tan_half_fovy = std::tan(world.config().wrist_camera.fovy_deg * M_PI / 360.0);
+  r.view_surface_z = world.table_height() + 0.05;  // the objects' mid-height (~5 cm)
+  return r;
+}
+
+std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, std::uint64_t seed,
+                               const PoseSampler& s) {
+  return SampleCollectionPoses(CollectionRegion(world, s), b, count, seed, s);
 }
 
 CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,

@@ -1,5 +1,6 @@
 #include "rarbot/sim/demonstrator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -119,6 +120,34 @@ Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan,
     from = wp.pose;
   }
   return t;
+}
+
+HandPath ScriptedHand(const World& world, const SE3& start, const std::string& phase, double dt) {
+  if (!(dt > 0)) throw std::invalid_argument("ScriptedHand: dt must be > 0");
+  std::vector<Waypoint> plan;
+  if (phase == "bottleneck") {
+    // A person's unhurried reach: 10 cm/s, 0.5 rad/s, at least a second.
+    const SE3 b = EndEffectorToSE3(BottleneckInWorld(world));
+    const double seconds =
+        std::max({1.0, (b.translation() - start.translation()).norm() / 0.10,
+                  Eigen::AngleAxisd(start.linear().transpose() * b.linear()).angle() / 0.5});
+    plan.push_back({b, 0.0, seconds});
+  } else if (phase == "demonstrate") {
+    plan = ExpertPlan(world);
+  } else {
+    throw std::invalid_argument(
+        "ScriptedHand: phase: expected \"bottleneck\" or \"demonstrate\", got \"" + phase + "\"");
+  }
+  const Trajectory t = PlanToTrajectory(start, plan, dt);
+  HandPath hand;
+  hand.dt = dt;
+  SE3 T = start;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    T = IntegrateTwist(T, t.twist[i], dt);
+    hand.pose.push_back(T);
+    hand.gripper.push_back(t.gripper[i]);
+  }
+  return hand;
 }
 
 MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world,

@@ -11,24 +11,13 @@
 #include <vector>
 
 #include "rarbot/geometry.h"
+#include "rarbot/random.h"
 
 namespace rarbot::sim::mjcf {
 
-// Deterministic random numbers independent of the standard library's distributions (whose
-// algorithms differ between implementations): splitmix64 + 53-bit doubles.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t Next();
-  double Uniform(double lo, double hi);
-  int Int(int lo, int hi_inclusive);
-  bool Chance(double p) { return Uniform(0, 1) < p; }
-
- private:
-  std::uint64_t state_;
-};
-
-std::uint64_t HashCombine(std::uint64_t seed, const std::string& text);
+// The project's deterministic generator (rarbot/random.h), by its old name here.
+using rarbot::HashCombine;
+using rarbot::Rng;
 
 // Number formatting used in every attribute ("%.5f" trimmed of trailing zeros).
 std::string Num(double v);

@@ -36,10 +36,61 @@ SimRobot::SimRobot(std::shared_ptr<World> world, SimRobotConfig config)
 
 RgbdImage SimRobot::observe() {
   if (!renderer_) throw std::logic_error("sim::SimRobot: no renderer");
+  std::lock_guard lock(mutex_);
   return renderer_->RenderWrist(*world_);
 }
 
-Pose4 SimRobot::ee_pose() { return world_->EePose(); }
+Pose4 SimRobot::ee_pose() {
+  std::lock_guard lock(mutex_);
+  return world_->EePose();
+}
+
+namespace {
+MoveResult TeachModeRefusal(const char* command) {
+  return MoveResult::Fail(std::string(command) +
+                          ": teach mode is on (the arm follows the hand); turn it off first");
+}
+}  // namespace
+
+void SimRobot::SetTeachMode(bool on) {
+  std::lock_guard lock(mutex_);
+  if (on && !teach_mode_.load()) Hold();  // the hand takes over from where the arm is
+  teach_mode_.store(on);
+}
+
+TeachSample SimRobot::ReadTeach() {
+  std::lock_guard lock(mutex_);
+  world_->Kinematics();
+  TeachSample t;
+  t.pose_world = world_->GripperPose();
+  t.gripper = world_->GripperCommand();
+  t.robot_time_s = world_->time();
+  return t;
+}
+
+MoveResult SimRobot::HandStep(const SE3& target, double gripper, double dt) {
+  std::lock_guard lock(mutex_);
+  if (!teach_mode_.load())
+    return MoveResult::Fail("SimRobot::HandStep: teach mode is off (the hand is ignored)");
+  if (!target.matrix().allFinite() || !std::isfinite(gripper) || !(dt > 0))
+    return MoveResult::Fail("SimRobot::HandStep: expected a finite pose and gripper, dt > 0");
+  if (!InWorkspace(target.translation()))
+    return MoveResult::Fail("SimRobot::HandStep: the hand left the workspace");
+  world_->SetGripperCommand(gripper);
+  const SE3 start = world_->MocapPose();
+  const Eigen::Quaterniond q0(start.linear()), q1(target.linear());
+  const int steps = std::max(1, static_cast<int>(std::lround(dt / world_->dt())));
+  for (int i = 1; i <= steps; ++i) {
+    const double a = static_cast<double>(i) / steps;
+    SE3 T = SE3::Identity();
+    T.linear() = q0.slerp(a, q1).toRotationMatrix();
+    T.translation() = (1 - a) * start.translation() + a * target.translation();
+    world_->SetMocapPose(T);
+    Step();
+  }
+  Monitor();
+  return MoveResult::Ok();
+}
 
 bool SimRobot::InWorkspace(const Vec3& p) const {
   return world_->Workspace(config_.workspace_margin).contains(p);
@@ -65,6 +116,7 @@ void SimRobot::Wait(double seconds) {
 void SimRobot::Hold() { world_->SetMocapPose(world_->GripperPose()); }
 
 MoveResult SimRobot::move_to(const Pose4& target_world) {
+  if (teach_mode_.load()) return TeachModeRefusal("move_to");
   if (MoveResult valid = ValidatePose4(target_world, "SimRobot::move_to target"); !valid.ok)
     return valid;
   MoveResult r = MoveToSE3(EndEffectorToSE3(target_world));
@@ -92,7 +144,7 @@ RobotInfo SimRobot::info() {
   info.workspace_max = box.max();
   info.max_linear_speed = config_.max_linear_speed;
   info.max_angular_speed = config_.max_angular_speed;
-  info.capabilities = {"gripper", "episode_control"};
+  info.capabilities = {"gripper", "episode_control", "teach_mode"};
   return info;
 }
 
@@ -119,6 +171,7 @@ TaskOutcome SimRobot::JudgeEpisode(bool settle, double settle_s) {
 }
 
 MoveResult SimRobot::MoveToSE3(const SE3& target) {
+  if (teach_mode_.load()) return TeachModeRefusal("move_to");
   const unsigned generation = stop_generation_.load();
   const double t0 = world_->time();
   const Vec3 p = target.translation();
@@ -190,6 +243,7 @@ MoveResult SimRobot::WaitSettled(const SE3& target, double timeout, unsigned gen
 }
 
 MoveResult SimRobot::apply_twist(const Twist& twist_ee, double dt) {
+  if (teach_mode_.load()) return TeachModeRefusal("apply_twist");
   MoveResult r = StepTwist(twist_ee, dt);
   Monitor();
   return r;

@@ -15,6 +15,7 @@ from rarbot import constants as C
 BACKBONES = ("resnet50-frozen", "resnet18-frozen", "efficientnet-lite0-frozen", "compact-cnn")
 
 
+# What was measured with each setting, kept or left off: docs/alignment.md.
 @dataclass
 class ModelConfig:
     backbone: str = "resnet50-frozen"  # one of BACKBONES
@@ -39,33 +40,19 @@ class ModelConfig:
     # compact-cnn: the stacked input is average-pooled to input_size x input_size inside the
     # model (None: image_size); the exported contract still takes image_size images.
     input_size: int | None = None
-    # compact-cnn: 0 = the first block is a 3x3 stride-2 conv like the others; k > 0 = a k x k
-    # stride-k conv (a learned patch embedding). With input_size 128 and k = 4 the blocks after
-    # it see the same 32 x 32 grid as a 64 px input's, at about the same network cost, but from
-    # every pixel instead of an average-pooled image (a mug's handle is 6 x 2.5 px at 64 px).
-    # The 128 px data pipeline (augmentation, stacking) doubles the epoch, though: measured on
-    # align_compact.yaml with bf16, 27 epochs in the budget, 0.70 / 0.56 (mugs still 0 / 12).
+    # compact-cnn: 0 = a 3x3 stride-2 first block; k > 0 = a learned k x k stride-k patch stem, so
+    # a 128 px input reaches a 64 px input's grid from every pixel (measured: docs/alignment.md)
     patch_stem: int = 0
     # compact-cnn coarse + fine: a second head trained on the pairs with ||d_xyz|| < fine_radius_m
     # (normalised with their statistics), used in the exported module when the coarse prediction
     # is below fine_switch_m; None = one head
     fine_radius_m: float | None = None
     fine_switch_m: float = 0.03
-    # the exported module also runs the pair reversed and returns the halfway transform between
-    # f(live, goal) and f(goal, live)^-1 (model.average_with_reversed): a network whose
-    # prediction for two views of one pose is not zero has a bias that this cancels exactly
-    # (closed loop, align_compact.yaml, same weights: 0.57 / 0.56 -> 0.77 / 0.67 on
-    # training / intra-class objects given their own bottleneck images). With another object's
-    # bottleneck image as goal, as in deployment, it measured worse (make-demo intra-class
-    # 0.69 -> 0.60): the unseen object lands in the goal slot, where training never put one.
+    # the exported module returns the halfway transform between f(live, goal) and
+    # f(goal, live)^-1 (model.average_with_reversed): cancels the bias for two views of one pose
     reverse_average: bool = False
-    # compact-cnn and frozen: the heads are trained on the wrist camera's displacement in its own
-    # frame (frames.end_effector_to_camera) and the module returns the end-effector's. With the
-    # camera 7 cm from the end-effector, an uncertain turn is an uncertain end-effector
-    # translation too (a mug's handle: 30 degrees -> 36 mm), but not an uncertain camera one.
-    # Needs the demonstrations' wrist_camera_in_yaw_frame, one offset for all of them.
-    # Measured on align_compact.yaml: symmetric objects more precise, turns less, mugs still
-    # failing (0.67 / 0.60 against 0.77 / 0.67 without), so the configs leave it off.
+    # heads trained on the wrist camera's displacement (frames.end_effector_to_camera), so an
+    # uncertain turn is not an uncertain translation; needs wrist_camera_in_yaw_frame
     camera_frame: bool = False
 
 
@@ -75,36 +62,21 @@ class AugmentConfig:
     color_jitter: float = 0.1  # +- brightness/contrast fraction
     depth_noise_m: float = 0.002  # std of additive depth noise, metres
     max_shift_px: int = 4  # random shift of live AND goal together (keeps the label valid)
-    # probability that an image's background (table and floor, known from the table depth) is
-    # replaced by another image's, flipped/rotated: the table texture is world-fixed during
-    # collection, so without this the network can servo on the table instead of the object
+    # probability that an image's background (table, floor) is another image's: the table is
+    # world-fixed during collection, so without it the network servos on the table
     background_swap: float = 0.0
-    # probability that a live image is turned by a uniform random angle about the camera's
-    # optical axis, with its label recomputed for the pose the camera turn implies (an exact
-    # view when the camera looks straight down): close-ups of the object at any yaw error.
-    # Needs the demonstration's wrist_camera_in_yaw_frame attribute (sim collection writes it)
+    # probability that a live image is turned about the optical axis and relabelled exactly:
+    # close-ups at any yaw error; needs the demonstrations' wrist_camera_in_yaw_frame
     camera_turn: float = 0.0
-    # probability that a pair (live and goal) shows the world stretched horizontally by a
-    # log-uniform factor in [1/max_lateral_scale, max_lateral_scale]: both images magnified
-    # about their centres, depth unchanged, the label recomputed for the stretched camera
-    # positions (frames.stretch_laterally). Objects of the same height, wider or narrower:
-    # intra-class objects differ in size by up to ~40%. Needs wrist_camera_in_yaw_frame like
-    # camera_turn. Measured on align_compact.yaml: no gain on intra-class objects (0.21 alone,
-    # 0.44 with recolour against 0.56 for recolour alone), so the configs leave it off
+    # probability that a pair shows the world stretched horizontally by a log-uniform factor in
+    # [1/max, max], relabelled exactly (frames.stretch_laterally): wider or narrower objects
     lateral_scale: float = 0.0
     max_lateral_scale: float = 1.3
-    # probability that the object pixels of a pair get one random colour map (channel
-    # permutation and gains, augment.recolour_objects) in both images: intra-class objects are
-    # painted differently from the training object of their class, and without it the network
-    # learns the paint (closed-loop intra-class success 0.23 -> 0.56 on align_compact.yaml)
+    # probability that a pair's object pixels get one random colour map in both images: unseen
+    # objects are painted differently, and without it the network learns the paint
     recolour: float = 0.0
-    # probability that a training pair is given reversed: the goal image as live, the live one
-    # as goal, labelled with the inverse displacement (frames.poses_from_labels). What
-    # model.reverse_average feeds the network then is a pair of the kind it was trained on.
-    # Measured with background swap 0.9 on align_compact.yaml: no gain (0.67 / 0.71 against
-    # 0.80 / 0.67 without); with 0.5 of the images swapped, 10 trials per object: 0.75 / 0.60
-    # against 0.71 / 0.60 (it does restore the turn the reversal halves near the bottleneck,
-    # but not success), so the configs leave it off
+    # probability that a pair is given reversed (goal as live, inverse label), so the pairs
+    # model.reverse_average feeds the network are of a kind it was trained on
     reverse_pairs: float = 0.0
 
 
@@ -143,27 +115,13 @@ class TrainConfig:
     # wall-clock seconds for the epochs (None: no limit): the cosine LR runs on the larger of the
     # step and the time fraction, so a loaded machine gets fewer steps, not a cut-off schedule
     time_budget_s: float | None = None
-    # "fp32" or "bf16": the training steps' forward pass autocast to bfloat16 (weights, optimiser
-    # and loss stay float32, the per-epoch validation is autocast too; the final metrics and the
-    # exported module are float32). A step of align_compact.yaml's network runs 1.7x as fast on
-    # this machine's AVX512-BF16 cores (python -m rarbot.bench.align_train_bench), an epoch
-    # 1.4x (the data pipeline is not autocast); without native bfloat16 it would be emulated,
-    # 16x slower per step (an AMD EPYC without AVX512-BF16), so train_alignment warns and trains
-    # in fp32 (metrics "precision": what ran). Measured on align_compact.yaml: 77 epochs
-    # instead of 40 in the budget, validation loss 0.024 instead of 0.038, closed loop the same
-    # within noise.
+    # "fp32" or "bf16" (the training forward pass autocast; weights, metrics, export stay fp32):
+    # faster on native bfloat16; without it train_alignment warns and trains in fp32
     precision: str = "fp32"
-    # no (sin, cos) loss on the pairs of continuously symmetric objects (rotational_symmetry 0:
-    # cans, cups, bowls, bottles). Their yaw label is a convention (0: the nearest equivalent
-    # bottleneck), not something the images show, and it teaches "a round vessel needs no turn",
-    # which a mug, a round vessel whose handle alone shows its yaw, has to overcome. Needs
-    # model.camera_frame: with the camera above the object's axis at the bottleneck, the
-    # camera's (x, y, z) target is the same whatever turn is chosen, the end-effector's is not.
-    # Measured on align_compact.yaml + camera_frame (10 trials per object): 0.67 / 0.65, mugs
-    # 0 of 40, turned in place still seen on one side only; off in the configs.
+    # no (sin, cos) loss for continuously symmetric objects, whose yaw label is a convention the
+    # images do not show; needs model.camera_frame (the camera's target is then turn-free)
     free_symmetric_yaw: bool = False
-    # weight of the fine head's (sin, cos) errors: in its units (xyz / 2.5 cm) a 5 mm error costs
-    # 0.04 and a 2 degree one 0.0012, so without a weight the fine head neglects the rotation
+    # weight of the fine head's (sin, cos) errors, which its units make ~33x cheaper than 5 mm
     fine_rotation_weight: float = 1.0
 
 

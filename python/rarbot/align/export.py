@@ -3,7 +3,6 @@ manifest (docs/architecture.md), checked for parity against the eager module bef
 
 from __future__ import annotations
 
-import hashlib
 import json
 import warnings
 from pathlib import Path
@@ -13,16 +12,9 @@ import torch
 
 from rarbot import constants as C
 from rarbot.align.config import AlignConfig
+from rarbot.weights.hashing import sha256_file
 
 PARITY_TOL = 1e-5
-
-
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def example_inputs(image_size: int, batch: int = 2, seed: int = 0) -> tuple[torch.Tensor, ...]:

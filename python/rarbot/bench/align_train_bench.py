@@ -20,6 +20,7 @@ import torch
 from rarbot.align.config import AlignConfig
 from rarbot.align.model import build_network
 from rarbot.align.train import bf16_autocast, native_bf16
+from rarbot.bench.cpu import print_cpu
 
 DEFAULT_CONFIG = "training/configs/align_compact.yaml"
 
@@ -60,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=5, help="steps per round and precision")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
+    cpu = print_cpu("align_train_bench")
     cfg = AlignConfig.load(args.config)
     if cfg.model.backbone != "compact-cnn":
         raise SystemExit(f"{args.config}: model.backbone: expected compact-cnn")
@@ -83,7 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "align_train_bench.json").write_text(
-            json.dumps({"config": args.config, "batch": batch, "native_bf16": native, "ms": ms})
+            json.dumps(
+                {"cpu": cpu, "config": args.config, "batch": batch, "native_bf16": native, "ms": ms}
+            )
         )
     return 0
 

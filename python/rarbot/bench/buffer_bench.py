@@ -1,7 +1,12 @@
 """Memory-buffer throughput: append and load of 128x128 RGB-D demonstrations with h5py
-(rarbot.buffer) and C++ (rarbot._core.MemoryBuffer), beside the raw sequential read of the same
-file bytes measured in the same run (page cache warm for both, so the ratio is the cost of the
-format, checksums and copies, not of the disk).
+(rarbot.buffer) and C++ (rarbot._core.MemoryBuffer), each beside the reference that does the same
+I/O without the format, measured in the same run:
+
+- loads beside a raw sequential read of the same file's bytes (page cache warm for both, so the
+  ratio is the cost of the format, checksums and copies, not of the disk);
+- appends (write + fsync + sha256 + rename + directory fsync + manifest) beside a write + fsync
+  of the same file's bytes into a new file (both wait for the disk, so the ratio is the cost of
+  the format, the checksum and the manifest over a durable raw write).
 
     python -m rarbot.bench.buffer_bench [--observations 64] [--repeats 5] [--out out/bench]
 """
@@ -9,7 +14,9 @@ format, checksums and copies, not of the disk).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -17,7 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from rarbot.bench.cpu import print_cpu
 from rarbot.buffer import Demonstration, MemoryBuffer
+
+READ_REF = "raw sequential read (reference for loads)"
+WRITE_REF = "write + fsync of the same bytes (reference for appends)"
 
 
 def _demo(n: int, size: int) -> Demonstration:
@@ -66,7 +77,14 @@ def _raw_read(path: Path) -> None:
             pass
 
 
+def _write_fsync(data: bytes, path: Path) -> None:
+    with open(path, "wb", buffering=0) as f:
+        f.write(data)
+        os.fsync(f.fileno())
+
+
 def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
+    cpu = print_cpu("buffer_bench")
     demo = _demo(observations, size)
     payload = (
         demo.obs_rgb.nbytes + demo.obs_depth.nbytes + demo.obs_pose.nbytes + demo.obs_label.nbytes
@@ -82,7 +100,11 @@ def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
         plain = py.append(demo, checksum=False)
         gz = py.append(demo, gzip_level=1)
         file = py.path / py.entry(name).file
-        rows["raw sequential read (reference)"] = _best(lambda: _raw_read(file), repeats * 4)
+        rows[READ_REF] = _best(lambda: _raw_read(file), repeats * 4)
+        data, counter = file.read_bytes(), itertools.count()
+        rows[WRITE_REF] = _best(
+            lambda: _write_fsync(data, root / f"write-fsync-{next(counter)}.bin"), repeats
+        )
         rows["h5py load"] = _best(lambda: py.load(name), repeats)
         rows["h5py load, no checksum"] = _best(lambda: py.load(plain), repeats)
         rows["h5py load, gzip 1"] = _best(lambda: py.load(gz), repeats)
@@ -105,23 +127,34 @@ def run(observations: int = 64, size: int = 128, repeats: int = 5) -> dict:
         file_mb = file.stat().st_size / 1e6
     finally:
         shutil.rmtree(root, ignore_errors=True)
-    ref = rows["raw sequential read (reference)"]
     print(
         f"buffer: {observations} observations of {size}x{size} RGB-D per demonstration, "
         f"payload {payload / 1e6:.1f} MB, file {file_mb:.1f} MB; best of {repeats} wall-clock runs"
     )
-    print(f"  {'operation':48s} {'ms':>8s} {'obs/s':>9s} {'MB/s':>8s} {'x raw read':>10s}")
-    result = {"observations": observations, "size": size, "payload_bytes": payload, "rows": {}}
+    print(
+        f"  {'operation':56s} {'ms':>8s} {'obs/s':>9s} {'MB/s':>8s} {'x reference':>11s}  reference"
+    )
+    result = {
+        "cpu": cpu,
+        "observations": observations,
+        "size": size,
+        "payload_bytes": payload,
+        "rows": {},
+    }
     for label, sec in rows.items():
+        ref_label = WRITE_REF if ("append" in label or label == WRITE_REF) else READ_REF
+        ratio = rows[ref_label] / sec
         mbps = payload / sec / 1e6
         print(
-            f"  {label:48s} {sec * 1e3:8.2f} {observations / sec:9.0f} {mbps:8.0f} {ref / sec:10.3f}"
+            f"  {label:56s} {sec * 1e3:8.2f} {observations / sec:9.0f} {mbps:8.0f} {ratio:11.3f}  "
+            + ("write + fsync" if ref_label == WRITE_REF else "raw read")
         )
         result["rows"][label] = {
             "seconds": sec,
             "obs_per_s": observations / sec,
             "mb_per_s": mbps,
-            "ratio_to_raw_read": ref / sec,
+            "reference": ref_label,
+            "ratio_to_reference": ratio,
         }
     return result
 

@@ -17,6 +17,7 @@ import torch
 from rarbot.align.config import AlignConfig
 from rarbot.align.export import script_network
 from rarbot.align.model import build_network
+from rarbot.bench.cpu import print_cpu
 
 DEFAULT_CONFIG = "training/configs/align_compact.yaml"
 
@@ -29,17 +30,23 @@ def _ms(fn, n: int) -> float:
 
 
 def views(obj: str = "teapot_train_0"):
-    """(live, goal) rarbot._core.RgbdImage pair near the bottleneck of `obj`."""
+    """(live, goal) rarbot._core.RgbdImage pair near the bottleneck of `obj`, rendered by the
+    simulated arm moved through its controller (the C++ geometry applies the offset)."""
     from rarbot import _core
-    from rarbot.align.evaluate import SimAlignEnv, apply_displacement
     from rarbot.sim.world import bottleneck_world_pose, make_robot
 
-    env = SimAlignEnv(make_robot(obj, 5))
-    b = np.asarray(bottleneck_world_pose(env.robot.world).to_numpy())
-    env.move_to(b)
-    goal = _core.RgbdImage(*env.observe())
-    env.move_to(apply_displacement(b, np.r_[0.008, -0.006, 0.004, np.radians(6)]))
-    return _core.RgbdImage(*env.observe()), goal
+    robot = make_robot(obj, 5)
+    b = bottleneck_world_pose(robot.world)
+
+    def observe_at(pose) -> _core.RgbdImage:
+        moved = robot.move_to(pose)
+        if not moved.ok:
+            raise RuntimeError(f"{obj}: the arm could not reach {pose}: {moved.reason}")
+        return _core.RgbdImage(*robot.observe_arrays())
+
+    goal = observe_at(b)
+    offset = _core.Pose4(0.008, -0.006, 0.004, float(np.radians(6)))
+    return observe_at(_core.apply_displacement(b, offset)), goal
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     from rarbot import _core
 
+    cpu = print_cpu("registration_bench")
     torch.set_num_threads(1)
     live, goal = views()
     config = _core.RegistrationConfig()
@@ -88,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "registration_bench.json").write_text(json.dumps({"ms": ms}))
+        (args.out / "registration_bench.json").write_text(json.dumps({"cpu": cpu, "ms": ms}))
     return 0
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
+from rarbot.bench.cpu import print_cpu
 from rarbot.retrieval.export import example_inputs
 from rarbot.retrieval.registry import available_encoders, build_encoder
 
@@ -70,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(
             f"unknown encoders {sorted(unknown)}; available: {', '.join(available_encoders())}"
         )
+    cpu = print_cpu("retrieval_bench")
     ref = matmul_gflops()
     print(
         f"reference: dense fp32 matmul 1024^3 = {ref:.1f} GFLOP/s, {torch.get_num_threads()} threads"
@@ -90,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "retrieval_bench.json").write_text(
-            json.dumps({"matmul_gflops": ref, "results": rows}, indent=2)
+            json.dumps({"cpu": cpu, "matmul_gflops": ref, "results": rows}, indent=2)
         )
     return 0
 

@@ -3,12 +3,15 @@ Python with PyTorch eager: same models, same inputs, same 1000-row feature matri
 thread each, measured in the same run. Two model sets:
 
 - demo: what `make demo` deploys (out/demo/models/align: the compact-CNN aligner,
-  out/demo/models/encoder: the contrastive RGB-D encoder), eager from their checkpoints
-  (checkpoint.pt, encoder.pt), C++ from their TorchScript exports; skipped when absent.
+  out/demo/models/enc_imagenet_effnet_lite0: the retrieval encoder, as `rarbot demo` names it),
+  eager from the aligner's checkpoint.pt and the encoder the manifest names, C++ from their
+  TorchScript exports. A missing model file fails the benchmark with its path (run `make demo`
+  first, or pass --no-demo to measure the stand-ins alone).
 - resnet18: random-weight ResNet-18 stand-ins (rarbot.runtime.standin_models), the compute of
   a full-size aligner.
 
-The C++ figures come from rarbot_runtime_bench --models DIR (BM_ServoStep)."""
+The C++ figures come from rarbot_runtime_bench --encoder-model DIR --align-model DIR
+(BM_ServoStep); a missing binary fails the benchmark too."""
 
 from __future__ import annotations
 
@@ -23,11 +26,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from rarbot import constants as C
+from rarbot.bench.cpu import print_cpu
+from rarbot.demo import DemoConfig
 from rarbot.runtime.standin_models import STANDIN_SIZE, export_resnet18_standins
 
 ROWS = 1000
 PHASES = ("encode", "retrieve", "align", "command")
 DEMO_MODELS = Path("out/demo/models")
+DEMO_ENCODER = DemoConfig.encoder  # make demo's retrieval encoder; its models/enc_<name>
 
 
 class PyRobot:
@@ -77,21 +84,25 @@ def python_step_ms(enc, ali, dim: int, size: int, steps: int) -> dict[str, float
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def cpp_step_ms(binary: Path, models: Path) -> dict[str, float]:
+def cpp_step_ms(binary: Path, encoder: Path, align: Path) -> dict[str, float]:
     out = subprocess.run(
         [
             str(binary),
-            "--models",
-            str(models),
+            "--encoder-model",
+            str(encoder),
+            "--align-model",
+            str(align),
             "--benchmark_filter=BM_ServoStep",
             "--benchmark_format=json",
-            "--benchmark_min_time=1x",
+            "--benchmark_min_time=0.01",  # one iteration: 20 servo steps (libbenchmark 1.7: seconds)
         ],
         check=True,
         capture_output=True,
         text=True,
     ).stdout
     b = json.loads(out)["benchmarks"][0]
+    if b.get("label") != "torchscript":  # a binary that ignored the model flags ran analytic ones
+        raise RuntimeError(f"{binary} ran {b.get('label')!r} models, not {encoder} and {align}")
     allocs = ("allocs_step", "allocs_runtime", "allocs_encode", "allocs_align", "allocs_robot")
     return {k: b[f"{k}_ms"] for k in PHASES} | {k: b[k] for k in allocs}
 
@@ -104,50 +115,65 @@ def find_binary(build_dirs: list[Path]) -> Path | None:
     return None
 
 
-def demo_eager(models: Path):
-    """(encoder, aligner, dim, image size) in eager PyTorch from the demo's checkpoints."""
-    from rarbot.align.checkpoint import load_checkpoint
-    from rarbot.retrieval.encoders.contrastive import contrastive_rgbd
+def demo_paths(models: Path, encoder: str) -> tuple[Path, Path]:
+    """(encoder dir, align dir) of the models `make demo` writes under `models`."""
+    return models / f"enc_{encoder}", models / "align"
 
-    ali, cfg, _ = load_checkpoint(models / "align")
-    enc = contrastive_rgbd(weights=models / "encoder").eval()  # the module that was exported
+
+def missing_demo_files(enc_dir: Path, align_dir: Path) -> list[Path]:
+    """The files of the demo's models this benchmark needs that are not there."""
+    need = [align_dir / "checkpoint.pt"]
+    need += [d / n for d in (align_dir, enc_dir) for n in (C.MODEL_ARTIFACT_NAME, "manifest.json")]
+    return [p for p in need if not p.is_file()]
+
+
+def demo_eager(enc_dir: Path, align_dir: Path):
+    """(encoder, aligner, dim, image size) in eager PyTorch: the aligner from its checkpoint, the
+    encoder rebuilt from the registry as its manifest names it (with the encoder.pt of a
+    buffer-trained one), checked to be the one that was exported (same weights hash)."""
+    from rarbot.align.checkpoint import load_checkpoint
+    from rarbot.retrieval.registry import build_encoder
+
+    ali, cfg, _ = load_checkpoint(align_dir)
+    exported = json.loads((enc_dir / "manifest.json").read_text())["encoder"]
+    weights = enc_dir / "encoder.pt"
+    enc = build_encoder(exported["name"], weights=weights if weights.is_file() else None).eval()
+    if enc.weights_hash != exported["weights_hash"]:
+        raise RuntimeError(
+            f"{enc_dir}: the eager {exported['name']} has weights {enc.weights_hash}, the export "
+            f"{exported['weights_hash']}: not the same model"
+        )
     return enc, ali.eval(), enc.dim, cfg.image_size
 
 
-def measure(enc, ali, dim: int, size: int, models: Path, binary: Path | None, args):
+def measure(enc, ali, dim: int, size: int, models: tuple[Path, Path], binary: Path, args):
     """Python and C++ alternately, args.rounds times each (the machine's load drifts; the two
     see the same drift), then the median of each phase over the rounds."""
     pys, cpps = [], []
     for _ in range(args.rounds):
         pys.append(python_step_ms(enc, ali, dim, size, args.steps))
-        if binary:
-            cpps.append(cpp_step_ms(binary, models))
+        cpps.append(cpp_step_ms(binary, *models))
 
     def median(runs: list[dict]) -> dict:
         return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
 
-    return median(pys), (median(cpps) if cpps else None)
+    return median(pys), median(cpps)
 
 
-def report(name: str, py: dict, cpp: dict | None) -> dict:
+def report(name: str, py: dict, cpp: dict) -> dict:
     print(
         f"\n[{name}] {'phase':10s} {'python eager ms':>16s} {'C++ runtime ms':>15s} {'speed-up':>9s}"
     )
     rows = {}
     for k in PHASES:
-        c = cpp[k] if cpp else float("nan")
-        rows[k] = {"python_ms": py[k], "cpp_ms": c}
-        print(
-            f"[{name}] {k:10s} {py[k]:16.3f} {c:15.3f} {py[k] / c if cpp else float('nan'):8.2f}x"
-        )
-    tp = sum(py[k] for k in PHASES)
-    tc = sum(cpp[k] for k in PHASES) if cpp else float("nan")
+        rows[k] = {"python_ms": py[k], "cpp_ms": cpp[k]}
+        print(f"[{name}] {k:10s} {py[k]:16.3f} {cpp[k]:15.3f} {py[k] / cpp[k]:8.2f}x")
+    tp, tc = sum(py[k] for k in PHASES), sum(cpp[k] for k in PHASES)
     print(f"[{name}] {'step':10s} {tp:16.3f} {tc:15.3f} {tp / tc:8.2f}x")
-    if cpp:
-        print(
-            f"[{name}] C++ heap allocations per step: "
-            + ", ".join(f"{k}={cpp[k]:.0f}" for k in cpp if k.startswith("allocs"))
-        )
+    print(
+        f"[{name}] C++ heap allocations per step: "
+        + ", ".join(f"{k}={cpp[k]:.0f}" for k in cpp if k.startswith("allocs"))
+    )
     return {"phases": rows, "step_python_ms": tp, "step_cpp_ms": tc, "speedup": tp / tc}
 
 
@@ -158,24 +184,44 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--rounds", type=int, default=3, help="Python / C++ alternations")
     parser.add_argument("--demo-models", type=Path, default=DEMO_MODELS)
+    parser.add_argument(
+        "--demo-encoder", default=DEMO_ENCODER, help="the demo's retrieval encoder (registry name)"
+    )
+    parser.add_argument(
+        "--no-demo", action="store_true", help="measure the ResNet-18 stand-ins only"
+    )
     args = parser.parse_args(argv)
-    binary = find_binary(args.build_dir or [Path("build/cpp"), Path("build/runtime")])
+    cpu = print_cpu("runtime_bench")
+    build_dirs = args.build_dir or [Path("build/cpp"), Path("build/runtime")]
+    binary = find_binary(build_dirs)
     if binary is None:
-        print("rarbot_runtime_bench not built: C++ column missing (make build)")
-    torch.set_num_threads(1)
-    results = {}
-    demo = args.demo_models
-    if (demo / "align" / "checkpoint.pt").is_file() and (demo / "encoder" / "encoder.pt").is_file():
-        enc, ali, dim, size = demo_eager(demo)
-        py, cpp = measure(enc, ali, dim, size, demo, binary, args)
-        results["demo"] = report("demo", py, cpp) | {"models": str(demo)}
-    else:
         print(
-            f"[demo] {demo}/align/checkpoint.pt or encoder/encoder.pt missing (make demo): skipped"
+            "[runtime_bench] FAILED: rarbot_runtime_bench not found under "
+            + ", ".join(str(d / "cpp" / "bench") for d in build_dirs)
+            + " (make build)"
         )
+        return 1
+    enc_dir, align_dir = demo_paths(args.demo_models, args.demo_encoder)
+    if not args.no_demo and (missing := missing_demo_files(enc_dir, align_dir)):
+        print(
+            "[runtime_bench] FAILED: the make-demo models are missing: "
+            + ", ".join(str(p) for p in missing)
+            + " (run `make demo`, or pass --no-demo)"
+        )
+        return 1
+    torch.set_num_threads(1)
+    results: dict = {"cpu": cpu}
+    if not args.no_demo:
+        enc, ali, dim, size = demo_eager(enc_dir, align_dir)
+        py, cpp = measure(enc, ali, dim, size, (enc_dir, align_dir), binary, args)
+        results["demo"] = report("demo", py, cpp) | {
+            "encoder_model": str(enc_dir),
+            "align_model": str(align_dir),
+        }
     with tempfile.TemporaryDirectory() as tmp:
         enc, ali = export_resnet18_standins(Path(tmp))
-        py, cpp = measure(enc, ali, enc.net.fc.out_features, STANDIN_SIZE, Path(tmp), binary, args)
+        models = (Path(tmp) / "encoder", Path(tmp) / "align")
+        py, cpp = measure(enc, ali, enc.net.fc.out_features, STANDIN_SIZE, models, binary, args)
         results["resnet18"] = report("resnet18", py, cpp)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "runtime_bench.json").write_text(json.dumps(results, indent=2))

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import hashlib
 import os
 import secrets
 from collections.abc import Iterator
@@ -17,6 +16,7 @@ from pathlib import Path
 
 from rarbot import constants as C
 from rarbot.buffer.errors import BufferIOError
+from rarbot.weights.hashing import sha256_file as sha256_file  # the buffer's checksums
 
 
 def fsync_path(path: Path) -> None:
@@ -57,14 +57,6 @@ def atomic_write_bytes(final: Path, data: bytes) -> None:
     with atomic_path(final) as tmp:
         with open(tmp, "wb") as f:
             f.write(data)
-
-
-def sha256_file(path: Path, chunk: int = 1 << 20) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        while block := f.read(chunk):
-            h.update(block)
-    return h.hexdigest()
 
 
 @contextlib.contextmanager

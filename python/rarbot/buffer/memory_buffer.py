@@ -36,7 +36,7 @@ from rarbot.buffer.features import (
 )
 from rarbot.buffer.manifest import DemoEntry, demo_index, read_manifest, write_manifest
 
-_OWN_NAMES = {C.MANIFEST_NAME, C.BUFFER_LOCK_NAME, C.FEATURES_DIR}
+_OWN_NAMES = {C.MANIFEST_NAME, C.BUFFER_LOCK_NAME, C.FEATURES_DIR, C.STAGING_DIR}
 
 
 class MemoryBuffer:

@@ -39,6 +39,11 @@ class EvalConfig:
             raise ValueError(f"EvalConfig.episodes: expected >= 1, got {self.episodes}")
 
 
+def episode_seed(base: int, index: int) -> int:
+    """The scene seed of the run's `index`-th episode (rarbot-deploy uses the same formula)."""
+    return base + 1000003 * index
+
+
 def select_objects(catalog, split: str, names: list[str]):
     if names:
         return [catalog.get(n) for n in names]
@@ -70,7 +75,7 @@ def run_protocol(
             robot_config.workspace_margin = config.workspace_margin
             robot = _core.SimRobot(world, config=robot_config)
             for _ in range(config.episodes):
-                seed = config.seed + 1000003 * index
+                seed = episode_seed(config.seed, index)
                 # C++: the scene reset from the seed, the workspace box from the robot, the
                 # catalog's physical task predicate monitored after every command and after a
                 # settle period (paper protocol).

@@ -65,6 +65,10 @@ class _BadRequest(Exception):
     """A request the server refuses before any driver call (INVALID_ARGUMENT)."""
 
 
+class _Unsupported(Exception):
+    """The driver lacks the capability the call needs (FAILED_PRECONDITION)."""
+
+
 class _Busy(Exception):
     """No worker thread may wait for the driver now (RESOURCE_EXHAUSTED)."""
 
@@ -369,6 +373,8 @@ class RobotServer:
             status = (grpc.StatusCode.INVALID_ARGUMENT, f"{method}: {exc}")
         except _Busy as exc:
             status = (grpc.StatusCode.RESOURCE_EXHAUSTED, f"{method}: {exc}")
+        except _Unsupported as exc:
+            status = (grpc.StatusCode.FAILED_PRECONDITION, f"{method}: {exc}")
         except grpc.RpcError:  # a client stream that broke off (StreamTwists): nobody to tell
             status = (grpc.StatusCode.CANCELLED, f"{method}: the client's stream broke off")
         except Exception as exc:
@@ -558,6 +564,40 @@ class _RobotServicer(pb_grpc.RobotServicer):
         self.s._touch()
         return pb.StatusReply(version=_version())
 
+    def _teach_driver(self, d: Any) -> Any:
+        if not d.has_teach_control():
+            raise _Unsupported(
+                f"driver {type(d).__name__} has no teach mode (capability 'teach_mode')"
+            )
+        return d
+
+    def SetTeachMode(self, request, context):
+        def body():
+            with self.s._driver() as d:
+                self._teach_driver(d).set_teach_mode(bool(request.on))
+            self.s._set_latched(False)  # the person moves the arm now, not a twist
+            return pb.StatusReply(version=_version())
+
+        return self.s._run(context, "SetTeachMode", body)
+
+    def ReadTeach(self, request, context):
+        def body():
+            with self.s._driver() as d:
+                sample = self._teach_driver(d).read_teach()
+            pose = np.asarray(sample.pose, dtype=np.float64)
+            qw, qx, qy, qz = _quaternion(pose[:3, :3])
+            return pb.TeachReply(
+                version=_version(),
+                pose_world=pb.Transform(
+                    x=pose[0, 3], y=pose[1, 3], z=pose[2, 3], qw=qw, qx=qx, qy=qy, qz=qz
+                ),
+                gripper=sample.gripper,
+                robot_time_s=sample.robot_time_s,
+                button=bool(sample.button),
+            )
+
+        return self.s._run(context, "ReadTeach", body)
+
 
 class _SimControlServicer(pb_grpc.SimControlServicer):
     def __init__(self, server: RobotServer) -> None:
@@ -590,6 +630,64 @@ class _SimControlServicer(pb_grpc.SimControlServicer):
             )
 
         return self.s._run(context, "TaskOutcome", body)
+
+    def Hand(self, request, context):
+        def body():
+            from rarbot.robots.sim_hand import HAND_PHASES, play_hand
+
+            if request.phase not in HAND_PHASES:
+                raise _BadRequest(f"phase: expected one of {HAND_PHASES}, got {request.phase!r}")
+            factor = _finite(request.realtime_factor, "realtime_factor") or 1.0
+            if factor < 0:
+                raise _BadRequest(f"realtime_factor: expected > 0 (or 0: 1), got {factor}")
+            if not hasattr(self.s.driver, "hand_step"):
+                raise _Unsupported("this driver has no scripted hand (only the simulator has)")
+            self.s._touch()
+            # One driver-lock acquisition per hand step: ReadTeach polls get in between.
+            result = play_hand(
+                self.s.driver,
+                request.phase,
+                lock=self.s._driver_lock,
+                realtime_factor=factor,
+                should_stop=lambda: self.s._stopped,
+                on_step=self.s._touch,
+            )
+            return pb.HandReply(
+                version=_version(),
+                result=_move_result_msg(result.result),
+                steps=result.steps,
+                seconds=result.seconds,
+            )
+
+        return self.s._run(context, "Hand", body)
+
+
+def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: the largest of the four
+    squared components first, so no division by a small number)."""
+    t = np.trace(R)
+    cands = [t, R[0, 0], R[1, 1], R[2, 2]]
+    k = int(np.argmax(cands))
+    if k == 0:
+        w = math.sqrt(max(1.0 + t, 0.0)) / 2
+        q = (
+            w,
+            (R[2, 1] - R[1, 2]) / (4 * w),
+            (R[0, 2] - R[2, 0]) / (4 * w),
+            (R[1, 0] - R[0, 1]) / (4 * w),
+        )
+    else:
+        i = k - 1
+        j, m = (i + 1) % 3, (i + 2) % 3
+        v = [0.0, 0.0, 0.0]
+        v[i] = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[m, m], 0.0)) / 2
+        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
+        v[m] = (R[m, i] + R[i, m]) / (4 * v[i])
+        w = (R[m, j] - R[j, m]) / (4 * v[i])
+        q = (w, v[0], v[1], v[2])
+    n = math.sqrt(sum(c * c for c in q))
+    sign = -1.0 if q[0] < 0 else 1.0
+    return tuple(sign * c / n for c in q)  # type: ignore[return-value]
 
 
 def serve(

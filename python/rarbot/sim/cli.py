@@ -11,8 +11,8 @@ import importlib
 # sub-command -> module providing add_arguments(parser) and main(args) -> int
 SUBCOMMANDS: dict[str, str] = {
     "episode": "rarbot.sim.cli_episode",
-    "catalog": "rarbot.sim.cli_catalog",  # helper "catalog"
-    "replay": "rarbot.sim.cli_replay",  # helper "catalog"
+    "catalog": "rarbot.sim.cli_catalog",
+    "replay": "rarbot.sim.cli_replay",
 }
 
 

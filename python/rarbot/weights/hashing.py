@@ -1,4 +1,4 @@
-"""sha256 of files, in chunks (weight files are hundreds of MB)."""
+"""sha256 of files, in chunks: weight files (hundreds of MB), exported models, buffer files."""
 
 from __future__ import annotations
 

@@ -163,6 +163,51 @@ TEST(MemoryBuffer, FeaturesMergeAndErrors) {
   EXPECT_THROW(b.ReadFeatures("dino", "0123456789abXXXX"), BufferError);
 }
 
+// A taught demonstration replaced by the collected one: the same place in the manifest, a new
+// file and name, the old file and its stale features gone, other demos untouched.
+TEST(MemoryBuffer, ReplaceKeepsPlaceDropsOldFileAndFeatures) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  for (unsigned i = 0; i < 3; ++i) b.Append(RandomDemonstration(i, 8, 8, 2));
+  FeatureSet f;
+  f.Add("demo_00001", std::vector<float>(2 * 3, 1.0f), {1, 1, 1});
+  f.Add("demo_00002", std::vector<float>(2 * 3, 2.0f), {2, 2, 2});
+  b.WriteFeatures("dino", "0123456789abcdef", f);
+  const Demonstration replacement = RandomDemonstration(7, 8, 8, 5);
+  const std::string name = b.Replace("demo_00001", replacement);
+  EXPECT_EQ(name, "demo_00003");
+  EXPECT_EQ(b.Names(), (std::vector<std::string>{"demo_00000", "demo_00003", "demo_00002"}));
+  EXPECT_FALSE(fs::exists(dir.path() / "demo_00001.h5"));
+  MemoryBuffer o = MemoryBuffer::Open(dir.path(), OpenOptions{false, true});
+  EXPECT_EQ(o.Names(), b.Names());
+  EXPECT_TRUE(o.Ignored().empty());
+  EXPECT_EQ(o.Entry("demo_00003").num_observations, 5);
+  testing::ExpectSameDemo(replacement, o.Load("demo_00003"));
+  testing::ExpectSameDemo(RandomDemonstration(2, 8, 8, 2), o.Load("demo_00002"));
+  const FeatureSet r = o.ReadFeatures("dino", "0123456789abcdef");
+  EXPECT_EQ(r.demo_names, (std::vector<std::string>{"demo_00002"}));  // the stale rows are gone
+  try {
+    b.Replace("demo_00009", replacement);
+    FAIL() << "replacing an unknown demo must throw";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("demo_00009"), std::string::npos) << e.what();
+  }
+  Demonstration bad = replacement;
+  bad.traj_gripper[0] = 2.0;  // out of [0, 1]: refused before anything is written
+  EXPECT_THROW(b.Replace("demo_00000", bad), BufferError);
+  EXPECT_EQ(MemoryBuffer::Open(dir.path()).Names(), b.Names());
+}
+
+// The staging directory of a collection in progress is the buffer's own, not an ignored file.
+TEST(MemoryBuffer, StagingDirectoryIsNotReportedAsIgnored) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  b.Append(RandomDemonstration(0, 8, 8, 2));
+  fs::create_directories(dir.path() / "staging" / "mug");
+  EXPECT_TRUE(MemoryBuffer::Open(dir.path()).Ignored().empty());
+}
+
 TEST(MemoryBuffer, ConcurrentAppendersGetDistinctNames) {
   testing::TempDir dir;
   MemoryBuffer::Create(dir.path());

@@ -63,5 +63,56 @@ TEST(Demonstrator, OpenLoopReplayFromANewPoseSucceeds) {
   }
 }
 
+// Kinesthetic teaching in the simulator: in teach mode the arm refuses commands and follows the
+// scripted hand; the readings (ReadTeach) turned into twists replay the task successfully from
+// the bottleneck of the same placement, as a person's demonstration must.
+TEST(Demonstrator, TaughtThroughTeachModeReplays) {
+  const Catalog c = Catalog::Procedural(0);
+  auto world = std::make_shared<World>(c.Get("can_train_0"));
+  world->Reset(1);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;
+  SimRobot robot(world, rc);
+  ASSERT_TRUE(robot.info().Has("teach_mode"));
+  ASSERT_EQ(robot.teach_control(), &robot);
+  EXPECT_FALSE(robot.HandStep(world->MocapPose(), 0, 0.05).ok);  // teach mode is off
+  robot.SetTeachMode(true);
+  const MoveResult refused = robot.move_to(robot.ee_pose());
+  EXPECT_FALSE(refused.ok);
+  EXPECT_NE(refused.reason.find("teach mode"), std::string::npos) << refused.reason;
+  EXPECT_FALSE(robot.apply_twist({}, 0.05).ok);
+  EXPECT_THROW(ScriptedHand(*world, world->MocapPose(), "wave"), std::invalid_argument);
+
+  const HandPath to_b = ScriptedHand(*world, world->MocapPose(), "bottleneck");
+  for (std::size_t i = 0; i < to_b.size(); ++i)
+    ASSERT_TRUE(robot.HandStep(to_b.pose[i], to_b.gripper[i], to_b.dt).ok);
+  const Pose4 b = BottleneckInWorld(*world);
+  const TeachSample at_b = robot.ReadTeach();
+  EXPECT_LT((at_b.pose_world.translation() - EndEffectorToSE3(b).translation()).norm(), 0.003);
+
+  const HandPath demo = ScriptedHand(*world, world->MocapPose(), "demonstrate");
+  ASSERT_GT(demo.size(), 20u);
+  Trajectory taught;
+  SE3 previous = robot.ReadTeach().pose_world;
+  double t_prev = robot.ReadTeach().robot_time_s;
+  for (std::size_t i = 0; i < demo.size(); ++i) {
+    ASSERT_TRUE(robot.HandStep(demo.pose[i], demo.gripper[i], demo.dt).ok);
+    const TeachSample s = robot.ReadTeach();
+    EXPECT_NEAR(s.robot_time_s - t_prev, demo.dt, 1e-9);
+    EXPECT_DOUBLE_EQ(s.gripper, demo.gripper[i]);
+    taught.twist.push_back(TwistBetween(previous, s.pose_world, demo.dt));
+    taught.gripper.push_back(s.gripper);
+    previous = s.pose_world;
+    t_prev = s.robot_time_s;
+  }
+  robot.SetTeachMode(false);
+  EXPECT_TRUE(robot.move_to(robot.ee_pose()).ok);  // commands work again
+
+  world->Reset(1);  // the same placement: the object back where it was taught
+  const EpisodeResult r = ReplayFromBottleneck(robot, taught, 0.2);
+  EXPECT_TRUE(r.motion.ok) << r.motion.reason;
+  EXPECT_TRUE(r.status.success) << r.status.detail;
+}
+
 }  // namespace
 }  // namespace rarbot::sim

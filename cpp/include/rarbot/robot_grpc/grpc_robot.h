@@ -27,7 +27,7 @@ class Status;
 namespace rarbot {
 
 inline constexpr std::uint32_t kRobotProtocolMajor = 1;
-inline constexpr std::uint32_t kRobotProtocolMinor = 0;
+inline constexpr std::uint32_t kRobotProtocolMinor = 1;
 
 struct GrpcRobotOptions {
   double connect_timeout_s = 5.0;    // the channel must be ready (and Info answered) within this
@@ -47,7 +47,7 @@ void ValidateGrpcRobotOptions(const GrpcRobotOptions& options);
 // "grpc://HOST:PORT" -> "HOST:PORT"; throws std::invalid_argument naming the URL otherwise.
 std::string GrpcAddressFromUrl(std::string_view url);
 
-class GrpcRobot final : public Robot, public EpisodeControl {
+class GrpcRobot final : public Robot, public EpisodeControl, public TeachControl {
  public:
   // Connects: waits for the channel, asks Info and refuses a server of another major protocol
   // version (naming both) or one that does not answer (naming the address).
@@ -60,6 +60,11 @@ class GrpcRobot final : public Robot, public EpisodeControl {
   void disconnect() override;
   RobotInfo info() override;
   EpisodeControl* episode_control() override;
+  // The server's teach mode, when its Info lists "teach_mode" (protocol 1.1).
+  TeachControl* teach_control() override;
+  void SetTeachMode(bool on) override;
+  bool TeachMode() override { return teach_mode_.load(); }
+  TeachSample ReadTeach() override;
   RgbdImage observe() override;
   Pose4 ee_pose() override;
   MoveResult move_to(const Pose4& target_world) override;
@@ -107,6 +112,7 @@ class GrpcRobot final : public Robot, public EpisodeControl {
   mutable std::mutex mutex_;
   std::string connection_error_;
   std::atomic<long> heartbeats_{0};
+  std::atomic<bool> teach_mode_{false};
   std::mutex heartbeat_mutex_;
   std::condition_variable heartbeat_wake_;
   bool heartbeat_stop_ = false;

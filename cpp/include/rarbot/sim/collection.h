@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "rarbot/buffer.h"
+#include "rarbot/collection_poses.h"
 #include "rarbot/sim/catalog.h"
 #include "rarbot/sim/demonstrator.h"
 #include "rarbot/sim/renderer.h"
@@ -25,22 +26,7 @@
 
 namespace rarbot::sim {
 
-// Distribution of the visited poses: a mixture of a Gaussian around b^W (denser near the
-// bottleneck) and a uniform box covering every start pose of the test protocol (the table
-// area, up to start_height above the table, any yaw).
-struct PoseSampler {
-  double near_fraction = 0.5;                  // share of poses drawn around b^W
-  double near_sigma_xy = 0.04;                 // m
-  double near_sigma_z = 0.04;                  // m
-  double near_sigma_theta = 0.35;              // rad
-  double far_yaw_range = 3.14159;              // rad, uniform in [-range, range] around b^W's yaw
-  double min_height_above_bottleneck = -0.05;  // m: lowest E origin relative to b^W
-  double max_height = 0.70;                    // m above the table (the protocol's start height)
-  double table_margin = 0.0;                   // m inside the table edge
-  // Far poses put b^W's view centre within this fraction of the half field of view (so the
-  // object is in sight); 1 = anywhere in the inscribed circle of the image.
-  double far_view_fraction = 0.8;
-};
+using rarbot::PoseSampler;  // rarbot/collection_poses.h
 
 struct CollectionConfig {
   int observations = 1000;  // I
@@ -50,6 +36,9 @@ struct CollectionConfig {
   double demo_settle = 0.5;         // s of physics after the demonstration
 };
 
+// The world's sampling region: the table (minus the sampler's margin), up to max_height above it,
+// the wrist camera's geometry.
+SamplingRegion CollectionRegion(const World& world, const PoseSampler& sampler = {});
 // Draws I poses for bottleneck b (deterministic from seed), inside the world's workspace.
 std::vector<Pose4> SamplePoses(const World& world, const Pose4& bottleneck, int count,
                                std::uint64_t seed, const PoseSampler& sampler = {});

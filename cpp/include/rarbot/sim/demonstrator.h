@@ -64,6 +64,20 @@ struct RecordedDemo {
 RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation = {},
                                  double settle_after = 0.5);
 
+// The simulator's stand-in for a person's hand in teach mode: the poses (world T_WE) the hand
+// puts the end-effector at, one per dt, with the gripper command during each step. Phase
+// "bottleneck": from `start` to b^W of the current object pose (gripper open); phase
+// "demonstrate": the expert's task from `start` (which should be b^W). Fed to
+// SimRobot::HandStep it teaches exactly what RecordDemonstration records, through teach mode.
+struct HandPath {
+  std::vector<SE3> pose;
+  std::vector<double> gripper;
+  double dt = 0.05;
+  std::size_t size() const { return pose.size(); }
+};
+HandPath ScriptedHand(const World& world, const SE3& start, const std::string& phase,
+                      double dt = 0.05);
+
 // Open-loop replay in the robot's current episode: moves to b^W of the current object pose,
 // streams the trajectory, evaluates the task.
 EpisodeResult ReplayFromBottleneck(SimRobot& robot, const Trajectory& trajectory,

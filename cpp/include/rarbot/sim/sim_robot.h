@@ -11,6 +11,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <mutex>
 
 #include "rarbot/robot.h"
 #include "rarbot/sim/renderer.h"
@@ -38,7 +39,12 @@ struct SimRobotConfig {
 // TaskMonitor, which every motion command then updates; JudgeEpisode lets physics settle and
 // returns the catalog's task predicate. The same object serves in process, as the reference
 // plugin and behind the gRPC bridge, so the three are judged by one predicate.
-class SimRobot : public Robot, public EpisodeControl {
+//
+// Also teach mode (TeachControl): while it is on, motion commands are refused and the arm
+// follows a "hand" instead, HandStep's pose stream (a test or script playing the person, e.g.
+// ScriptedHand in demonstrator.h), so that kinesthetic teaching is exercised exactly as on a
+// real arm. observe, ee_pose, ReadTeach and HandStep may be called from different threads.
+class SimRobot : public Robot, public EpisodeControl, public TeachControl {
  public:
   SimRobot(std::shared_ptr<World> world, std::shared_ptr<Renderer> renderer,
            SimRobotConfig config = {});
@@ -58,6 +64,13 @@ class SimRobot : public Robot, public EpisodeControl {
   // with config.workspace_margin), the speed limits, capabilities gripper + episode_control.
   RobotInfo info() override;
   EpisodeControl* episode_control() override { return this; }
+  TeachControl* teach_control() override { return this; }
+  void SetTeachMode(bool on) override;
+  bool TeachMode() override { return teach_mode_.load(); }
+  TeachSample ReadTeach() override;
+  // The hand, in teach mode only: moves the arm to `target` (world T_WE) over dt seconds of
+  // physics, the gripper command set to `gripper`; fails outside teach mode or the workspace.
+  MoveResult HandStep(const SE3& target, double gripper, double dt);
   void ResetEpisode(std::uint64_t seed) override;
   TaskOutcome JudgeEpisode(bool settle, double settle_s) override;
 
@@ -99,6 +112,8 @@ class SimRobot : public Robot, public EpisodeControl {
   int callback_period_ = 1;
   long long steps_ = 0;
   std::unique_ptr<TaskMonitor> monitor_;  // from ResetEpisode on
+  std::atomic<bool> teach_mode_{false};
+  std::mutex mutex_;  // the world, between the hand's thread and the reader's
 };
 
 }  // namespace rarbot::sim

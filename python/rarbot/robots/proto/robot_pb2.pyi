@@ -194,6 +194,44 @@ class GripperRequest(_message.Message):
     command: float
     def __init__(self, command: _Optional[float] = ...) -> None: ...
 
+class Transform(_message.Message):
+    __slots__ = ("x", "y", "z", "qw", "qx", "qy", "qz")
+    X_FIELD_NUMBER: _ClassVar[int]
+    Y_FIELD_NUMBER: _ClassVar[int]
+    Z_FIELD_NUMBER: _ClassVar[int]
+    QW_FIELD_NUMBER: _ClassVar[int]
+    QX_FIELD_NUMBER: _ClassVar[int]
+    QY_FIELD_NUMBER: _ClassVar[int]
+    QZ_FIELD_NUMBER: _ClassVar[int]
+    x: float
+    y: float
+    z: float
+    qw: float
+    qx: float
+    qy: float
+    qz: float
+    def __init__(self, x: _Optional[float] = ..., y: _Optional[float] = ..., z: _Optional[float] = ..., qw: _Optional[float] = ..., qx: _Optional[float] = ..., qy: _Optional[float] = ..., qz: _Optional[float] = ...) -> None: ...
+
+class TeachModeRequest(_message.Message):
+    __slots__ = ("on",)
+    ON_FIELD_NUMBER: _ClassVar[int]
+    on: bool
+    def __init__(self, on: _Optional[bool] = ...) -> None: ...
+
+class TeachReply(_message.Message):
+    __slots__ = ("version", "pose_world", "gripper", "robot_time_s", "button")
+    VERSION_FIELD_NUMBER: _ClassVar[int]
+    POSE_WORLD_FIELD_NUMBER: _ClassVar[int]
+    GRIPPER_FIELD_NUMBER: _ClassVar[int]
+    ROBOT_TIME_S_FIELD_NUMBER: _ClassVar[int]
+    BUTTON_FIELD_NUMBER: _ClassVar[int]
+    version: ProtocolVersion
+    pose_world: Transform
+    gripper: float
+    robot_time_s: float
+    button: bool
+    def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., pose_world: _Optional[_Union[Transform, _Mapping]] = ..., gripper: _Optional[float] = ..., robot_time_s: _Optional[float] = ..., button: _Optional[bool] = ...) -> None: ...
+
 class NowReply(_message.Message):
     __slots__ = ("version", "robot_time_s")
     VERSION_FIELD_NUMBER: _ClassVar[int]
@@ -233,3 +271,23 @@ class TaskOutcomeReply(_message.Message):
     split: str
     task: str
     def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., success: _Optional[bool] = ..., progress: _Optional[float] = ..., detail: _Optional[str] = ..., object: _Optional[str] = ..., split: _Optional[str] = ..., task: _Optional[str] = ...) -> None: ...
+
+class HandRequest(_message.Message):
+    __slots__ = ("phase", "realtime_factor")
+    PHASE_FIELD_NUMBER: _ClassVar[int]
+    REALTIME_FACTOR_FIELD_NUMBER: _ClassVar[int]
+    phase: str
+    realtime_factor: float
+    def __init__(self, phase: _Optional[str] = ..., realtime_factor: _Optional[float] = ...) -> None: ...
+
+class HandReply(_message.Message):
+    __slots__ = ("version", "result", "steps", "seconds")
+    VERSION_FIELD_NUMBER: _ClassVar[int]
+    RESULT_FIELD_NUMBER: _ClassVar[int]
+    STEPS_FIELD_NUMBER: _ClassVar[int]
+    SECONDS_FIELD_NUMBER: _ClassVar[int]
+    version: ProtocolVersion
+    result: MoveResult
+    steps: int
+    seconds: float
+    def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., result: _Optional[_Union[MoveResult, _Mapping]] = ..., steps: _Optional[int] = ..., seconds: _Optional[float] = ...) -> None: ...

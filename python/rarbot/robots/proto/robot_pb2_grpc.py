@@ -99,6 +99,16 @@ class RobotStub:
                 request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
                 response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.StatusReply.FromString,
                 _registered_method=True)
+        self.SetTeachMode = channel.unary_unary(
+                '/rarbot.robot.v1.Robot/SetTeachMode',
+                request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachModeRequest.SerializeToString,
+                response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.StatusReply.FromString,
+                _registered_method=True)
+        self.ReadTeach = channel.unary_unary(
+                '/rarbot.robot.v1.Robot/ReadTeach',
+                request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
+                response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.FromString,
+                _registered_method=True)
 
 
 class RobotServicer:
@@ -182,6 +192,19 @@ class RobotServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def SetTeachMode(self, request, context):
+        """Since 1.1. A driver without teach mode answers FAILED_PRECONDITION.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def ReadTeach(self, request, context):
+        """Missing associated documentation comment in .proto file."""
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_RobotServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -249,6 +272,16 @@ def add_RobotServicer_to_server(servicer, server):
                     servicer.Heartbeat,
                     request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.FromString,
                     response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.StatusReply.SerializeToString,
+            ),
+            'SetTeachMode': grpc.unary_unary_rpc_method_handler(
+                    servicer.SetTeachMode,
+                    request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachModeRequest.FromString,
+                    response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.StatusReply.SerializeToString,
+            ),
+            'ReadTeach': grpc.unary_unary_rpc_method_handler(
+                    servicer.ReadTeach,
+                    request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.FromString,
+                    response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -612,6 +645,60 @@ class Robot:
             metadata,
             _registered_method=True)
 
+    @staticmethod
+    def SetTeachMode(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/rarbot.robot.v1.Robot/SetTeachMode',
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachModeRequest.SerializeToString,
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.StatusReply.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def ReadTeach(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/rarbot.robot.v1.Robot/ReadTeach',
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
 
 class SimControlStub:
     """Missing associated documentation comment in .proto file."""
@@ -632,6 +719,11 @@ class SimControlStub:
                 request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.JudgeRequest.SerializeToString,
                 response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TaskOutcomeReply.FromString,
                 _registered_method=True)
+        self.Hand = channel.unary_unary(
+                '/rarbot.robot.v1.SimControl/Hand',
+                request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.HandRequest.SerializeToString,
+                response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.HandReply.FromString,
+                _registered_method=True)
 
 
 class SimControlServicer:
@@ -649,6 +741,13 @@ class SimControlServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def Hand(self, request, context):
+        """since 1.1
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_SimControlServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -661,6 +760,11 @@ def add_SimControlServicer_to_server(servicer, server):
                     servicer.TaskOutcome,
                     request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.JudgeRequest.FromString,
                     response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TaskOutcomeReply.SerializeToString,
+            ),
+            'Hand': grpc.unary_unary_rpc_method_handler(
+                    servicer.Hand,
+                    request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.HandRequest.FromString,
+                    response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.HandReply.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -717,6 +821,33 @@ class SimControl:
             '/rarbot.robot.v1.SimControl/TaskOutcome',
             rarbot_dot_robot_dot_v1_dot_robot__pb2.JudgeRequest.SerializeToString,
             rarbot_dot_robot_dot_v1_dot_robot__pb2.TaskOutcomeReply.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def Hand(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/rarbot.robot.v1.SimControl/Hand',
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.HandRequest.SerializeToString,
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.HandReply.FromString,
             options,
             channel_credentials,
             insecure,

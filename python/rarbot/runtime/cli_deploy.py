@@ -1,0 +1,127 @@
+"""Retrieval, alignment and replay (Algorithm 2) on any robot, from Python: the front end of the
+C++ runtime for users who live in Python, with rarbot-deploy's settings:
+`rarbot deploy --robot R --buffer DIR --align-model DIR --encoder-model DIR [--episodes N]`.
+
+A simulator (episode control) resets each episode's scene from the seed and judges the task;
+on a real arm, each episode starts where the arm is, after Enter (--no-prompt: at once)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from rarbot.robots.open import add_robot_arguments, open_robot, spec_from_args
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_robot_arguments(parser)
+    parser.add_argument("--buffer", "--memory", dest="buffer", type=Path, required=True)
+    parser.add_argument("--align-model", type=Path, required=True)
+    parser.add_argument("--encoder-model", type=Path, required=True)
+    parser.add_argument("--episodes", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0, help="base seed of the scene placements")
+    parser.add_argument("--retrieve", choices=("every", "once"), default="every")
+    parser.add_argument("--max-iterations", type=int, default=None)
+    parser.add_argument("--gain", type=float, default=None)
+    parser.add_argument("--time-limit", type=float, default=None, help="alignment time limit (s)")
+    parser.add_argument("--refine", action="store_true", help="registration after the network")
+    parser.add_argument("--threads", type=int, default=0, help="LibTorch intra-op threads")
+    parser.add_argument("--settle", type=float, default=2.5, help="simulator: s before judging")
+    parser.add_argument("--out", type=Path, default=None, help="results JSON")
+    parser.add_argument("--records", type=Path, default=None, help="episode records, JSON lines")
+    parser.add_argument(
+        "--no-prompt", action="store_true", help="real arm: no Enter between episodes"
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    from rarbot.buffer.atomic import atomic_path
+    from rarbot.eval.protocol import episode_seed
+    from rarbot.runtime import RuntimeSettings
+
+    settings = RuntimeSettings()
+    settings.align.retrieve_every_iteration = args.retrieve == "every"
+    settings.align.refine = args.refine
+    if args.max_iterations is not None:
+        settings.align.max_iterations = args.max_iterations
+    if args.gain is not None:
+        settings.align.gain = args.gain
+    if args.time_limit is not None:
+        settings.align.time_limit_s = args.time_limit
+    if args.episodes < 1:
+        print(f"rarbot deploy: --episodes: expected >= 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    try:
+        config = settings.to_core()
+        config.intra_op_threads = args.threads
+        from rarbot import _core
+
+        runtime = _core.Runtime.load(args.buffer, args.align_model, args.encoder_model, config)
+        robot = open_robot(spec_from_args(args))
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"rarbot deploy: {exc}", file=sys.stderr)
+        return 2
+    judged = robot.has_episode_control()
+    records = open(args.records, "w") if args.records else None
+    rows = []
+    try:
+        for e in range(args.episodes):
+            if not judged and not args.no_prompt:
+                input(f"[{e + 1}/{args.episodes}] place the object, then press Enter: ")
+            seed = episode_seed(args.seed, e)
+            record = runtime.run_judged_episode(robot, e, seed, settle_s=args.settle)
+            extra = record.get("extra", {})
+            success = bool(extra["task_success"]) if judged else record["outcome"] == "success"
+            rows.append(
+                {
+                    "episode": e,
+                    "seed": seed,
+                    "success": success,
+                    "outcome": record["outcome"],
+                    "reason": record["reason"],
+                    "retrieved": record["retrieved"]["object"],
+                    "task_detail": extra.get("task_detail", ""),
+                }
+            )
+            if records:
+                records.write(json.dumps(record) + "\n")
+                records.flush()
+            print(
+                f"[{e + 1}/{args.episodes}] {'SUCCESS' if success else 'FAIL   '} "
+                f"{record['outcome']:<16} retrieved {record['retrieved']['object']:<16} "
+                f"{len(record['iterations'])} its  {extra.get('task_detail', '')}",
+                flush=True,
+            )
+            if record["outcome"] == "interrupted":
+                break
+    except KeyboardInterrupt:
+        robot.stop()
+        return 130
+    finally:
+        robot.stop()
+        robot.disconnect()
+        if records:
+            records.close()
+    successes = sum(r["success"] for r in rows)
+    print(f"rarbot deploy: {successes}/{len(rows)} episodes succeeded", flush=True)
+    if args.out:
+        doc = {
+            "format": "rarbot.results",
+            "method": "rar",
+            "robot": args.robot,
+            "buffer": str(args.buffer),
+            "episodes": rows,
+            "successes": successes,
+            "success_rate": successes / max(len(rows), 1),
+            "seed": args.seed,
+        }
+        try:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_path(args.out) as tmp:
+                tmp.write_text(json.dumps(doc, indent=1))
+        except OSError as exc:
+            print(f"rarbot deploy: --out {args.out}: {exc}", file=sys.stderr)
+            return 2
+    return 0
