@@ -18,5 +18,6 @@ echo "[setup] venv: torch (local wheels; first time takes a few minutes)"
 $PIP install torch==2.14.1 torchvision==0.29.1
 echo "[setup] venv: build and runtime requirements"
 $PIP install -r requirements/build.txt -r requirements/runtime.txt -r requirements/test.txt
+$PIP install -r requirements/franka.txt  # franky + franky-sim (docs/franka.md)
 mkdir -p .stamps
 echo "$want" > "$STAMP"

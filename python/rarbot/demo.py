@@ -49,6 +49,11 @@ class DemoConfig:
     train_objects: list[str] | None = None
     # "protocol" (the paper's 35 objects), "split:all|train|intra|inter" or comma-separated names
     test_objects: str = "protocol"
+    # "kinematic": the simulator's fast collection with its scripted expert (rarbot collect
+    # --out); "taught": as on a real arm, over gRPC: each training object's arm served by
+    # `rarbot robot serve`, taught through teach mode by the scripted hand (rarbot teach) and
+    # collected by real motion (rarbot collect --robot grpc://).
+    memory_from: str = "kinematic"
     stages_done: list[str] = field(default_factory=list)
 
     @classmethod
@@ -76,6 +81,8 @@ class DemoConfig:
             cfg.test_objects = args.test_objects
         if getattr(args, "refine", None) is not None:
             cfg.refine = args.refine
+        if getattr(args, "memory_from", ""):
+            cfg.memory_from = args.memory_from
         return cfg
 
 
@@ -105,6 +112,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="deploy with registration refinement after the network's stop (default: "
         f"{'on' if DemoConfig.refine else 'off'})",
+    )
+    parser.add_argument(
+        "--memory-from",
+        choices=("kinematic", "taught"),
+        default="",
+        help="build the memory by the simulator's kinematic collection (default) or as on a real "
+        "arm over gRPC: teach mode + collection by real motion (rarbot teach / collect)",
     )
     parser.add_argument(
         "--encoder",
@@ -138,22 +152,25 @@ def run_demo(cfg: DemoConfig) -> dict:
     t_start = time.monotonic()
 
     objects = ["--objects", *cfg.train_objects] if cfg.train_objects else ["--split", "train"]
-    _run(
-        "collect",
-        py
-        + [
+    if cfg.memory_from == "taught":
+        _collect_taught(cfg, py, buffer)
+    else:
+        _run(
             "collect",
-            *objects,
-            "--out",
-            str(buffer),
-            "--observations",
-            str(cfg.observations),
-            "--seed",
-            str(cfg.seed),
-        ],
-        buffer / "manifest.json",
-        cfg,
-    )
+            py
+            + [
+                "collect",
+                *objects,
+                "--out",
+                str(buffer),
+                "--observations",
+                str(cfg.observations),
+                "--seed",
+                str(cfg.seed),
+            ],
+            buffer / "manifest.json",
+            cfg,
+        )
     _run(
         "train-align",
         py
@@ -181,6 +198,47 @@ def run_demo(cfg: DemoConfig) -> dict:
     summary = json.loads(results.read_text())
     print_summary(summary, out, time.monotonic() - t_start)
     return summary
+
+
+def _collect_taught(cfg: DemoConfig, py: list[str], buffer: Path) -> None:
+    """The memory as a user with a real arm builds it, through the gRPC bridge only: per
+    training object the simulated arm is served in a child process (`rarbot robot serve`),
+    taught by the simulator's scripted hand through teach mode (`rarbot teach --hand
+    scripted`), put back at the taught placement (SimControl.Reset) and collects its
+    observations by real motion (`rarbot collect --robot grpc://`)."""
+    import grpc
+
+    from rarbot.robots.child import served_in_child
+    from rarbot.robots.proto import robot_pb2 as pb
+    from rarbot.robots.proto import robot_pb2_grpc as pb_grpc
+    from rarbot.sim.catalog import catalog_objects
+
+    specs = {o.name: o for o in catalog_objects(0)}
+    names = cfg.train_objects or [o.name for o in catalog_objects(0, "train")]
+    done_dir = cfg.out / ".taught"
+    done_dir.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        marker = done_dir / f"{name}.done"
+        if marker.exists() and not cfg.force:
+            print(f"[demo] teach + collect {name}: already done ({marker})", flush=True)
+            continue
+        spec = specs[name]
+        serve = ["--driver", "sim", "--object", name, "--seed", str(cfg.seed)]
+        with served_in_child(*serve) as address:
+            url = f"grpc://{address}"
+            teach = ["teach", "--robot", url, "--memory", str(buffer), "--name", name]
+            teach += ["--task", spec.task, "--class", spec.object_class, "--split", spec.split]
+            teach += ["--symmetry", str(spec.rotational_symmetry), "--hand", "scripted"]
+            teach += ["--replace"]
+            _run(f"teach {name}", py + teach, marker, cfg)
+            pb_grpc.SimControlStub(grpc.insecure_channel(address)).Reset(
+                pb.ResetRequest(seed=cfg.seed), timeout=60
+            )
+            collect = ["collect", "--robot", url, "--memory", str(buffer), "--demo", name]
+            collect += ["--observations", str(cfg.observations), "--seed", str(cfg.seed)]
+            collect += ["--check-every", "250", "--resume"]
+            _run(f"collect {name}", py + collect, marker, cfg)
+        marker.touch()
 
 
 def _encoder_stages(cfg: DemoConfig, py: list[str], buffer: Path, enc_dir: Path, done: Path):

@@ -35,7 +35,12 @@ def taught_memory(tmp_path_factory):
     person = ScriptedPerson(
         lambda phase: play_hand(robot, phase, realtime_factor=2), log=lambda _: None
     )
-    teach(robot, memory, TeachConfig(name="can", task="grasp", rate_hz=40), person)
+    teach(
+        robot,
+        memory,
+        TeachConfig(name="can", task="grasp", rate_hz=40, rotational_symmetry=0),
+        person,
+    )
     return memory
 
 
@@ -102,12 +107,28 @@ def test_interrupted_collection_resumes_without_loss_or_duplicate(setup):
     assert not (memory / C.STAGING_DIR).exists()
 
 
-def test_an_object_that_moved_stops_the_collection(setup):
+def test_an_object_that_moved_stops_the_collection(setup, tmp_path):
     robot, memory = setup
-    world = robot.world
-    world.reset(SCENE + 1)  # the object is somewhere else now
-    with pytest.raises(ObjectMoved, match=r"mm .* off the taught one"):
+    clean = tmp_path / "clean"
+    shutil.copytree(memory, clean)
+    # Moved 5 mm: measured as such, below the 10 mm limit, collection goes on.
+    placement = robot.world.reset(SCENE)
+    placement.x += 0.005
+    robot.world.reset_to(placement)
+    report = collect_by_motion(robot, memory, "can", SMALL)
+    assert all(abs(c["shift_mm"] - 5.0) < 1.5 for c in report.checks), report.checks
+    # Moved 15 mm: stopped, the distance named.
+    placement.x += 0.010
+    robot.world.reset_to(placement)
+    memory = clean
+    keep = tmp_path / "keep"
+    shutil.copytree(clean, keep)
+    with pytest.raises(ObjectMoved, match=r"after 10 observations: .* 1[3-7]\.\d mm / .* off"):
         collect_by_motion(robot, memory, "can", SMALL)
     # What was observed is staged for --resume; the memory still holds the taught demo.
     assert list((memory / C.STAGING_DIR / "can").glob("chunk_*.npz"))
     assert _core.MemoryBuffer.open(memory).entries[0]["num_observations"] == 1
+    # Somewhere else entirely: the views do not match at all.
+    robot.world.reset(SCENE + 1)
+    with pytest.raises(ObjectMoved, match="the object seems to have moved"):
+        collect_by_motion(robot, keep, "can", SMALL)

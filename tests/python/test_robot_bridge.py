@@ -166,6 +166,56 @@ def test_one_episode_is_the_same_in_process_over_grpc_and_through_the_plugin(art
 
 
 @pytest.mark.slow
+def test_rarbot_deploy_from_python_runs_the_episodes_rarbot_deploy_runs(artefacts, tmp_path):
+    """`rarbot deploy` (the Python front end) is the same C++ runtime with the same settings: the
+    same episodes, record for record, in process and over gRPC."""
+    for name in ("buffer", "align", "encoder"):
+        (tmp_path / name).symlink_to(artefacts / name)
+    episodes = ["--episodes", "2", "--max-iterations", "4", "--seed", "5"]
+    proc, _, cpp_records = deploy(
+        tmp_path, ["--robot", "sim", "--objects", OBJECT], "cpp", *episodes
+    )
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    runs = {}
+    with served_sim() as (_, address):
+        for name, robot in (
+            ("sim", ["--robot", "sim", "--object", OBJECT]),
+            ("grpc", ["--robot", f"grpc://{address}"]),
+        ):
+            records, out = tmp_path / f"py-{name}.jsonl", tmp_path / f"py-{name}.json"
+            proc = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "rarbot.cli",
+                    "deploy",
+                    *artefact_args(tmp_path),
+                    *robot,
+                    *episodes,
+                    "--records",
+                    str(records),
+                    "--out",
+                    str(out),
+                ],
+                capture_output=True,
+                text=True,
+                timeout=300,
+            )
+            assert proc.returncode == 0, proc.stderr + proc.stdout
+            runs[name] = records
+            result = json.loads(out.read_text())
+            assert len(result["episodes"]) == 2 and result["successes"] == sum(
+                e["success"] for e in result["episodes"]
+            )
+    cpp = [json.loads(line) for line in cpp_records.read_text().splitlines()]
+    for name, path in runs.items():
+        ours = [json.loads(line) for line in path.read_text().splitlines()]
+        assert len(ours) == 2
+        for a, b in zip(cpp, ours, strict=True):
+            assert comparable(a) == comparable(b), name
+
+
+@pytest.mark.slow
 def test_server_killed_mid_run_ends_the_run_with_robot_failure_and_keeps_the_records(
     artefacts, tmp_path
 ):

@@ -37,9 +37,8 @@ def test_taught_demonstration_replays_the_task(tmp_path):
     assert robot.info().has("teach_mode")
     memory = tmp_path / "memory"
     plot = tmp_path / "taught.png"
-    name, taught = teach(
-        robot, memory, TeachConfig(name="can", task="grasp"), scripted(robot), plot
-    )
+    config = TeachConfig(name="can", task="grasp", rotational_symmetry=0)  # a can: continuous
+    name, taught = teach(robot, memory, config, scripted(robot), plot)
     assert taught.ok, taught.problems
     assert taught.fidelity.max_position_m < 0.001
     assert math.degrees(taught.fidelity.max_rotation_rad) < 0.5
@@ -61,6 +60,10 @@ def test_taught_demonstration_replays_the_task(tmp_path):
 
     true_b = bottleneck_world_pose(robot.world)
     assert np.allclose(demo.bottleneck_pose[:3], [true_b.x, true_b.y, true_b.z], atol=0.004), b
+    # Its symmetry axis defaults to the point under the camera at the bottleneck: the can's.
+    assert demo.attributes["rotational_symmetry"] == 0
+    obj = robot.world.object_pose()
+    assert np.hypot(*(np.asarray(demo.attributes["placement"][:2]) - [obj.x, obj.y])) < 0.02
     record = replay_demo(robot, memory, "can", reset_seed=SCENE)
     assert record["outcome"] == "success", record
     assert record["task_success"], record["task_detail"]

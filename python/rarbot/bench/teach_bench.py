@@ -16,63 +16,22 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
-import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 from rarbot.bench.cpu import print_cpu
+from rarbot.robots.child import served_in_child
 
 DEFAULT_OBJECTS = ("can_train_0", "mug_train_0")
 
 
-class _Served:
-    """`rarbot robot serve --driver sim` in a child process on a free loopback port."""
-
-    def __init__(self, obj: str, seed: int) -> None:
-        self.proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "rarbot.cli",
-                "robot",
-                "serve",
-                "--driver",
-                "sim",
-                "--object",
-                obj,
-                "--seed",
-                str(seed),
-                "--address",
-                "127.0.0.1:0",
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"},
-        )
-        line = ""
-        deadline = time.monotonic() + 60
-        while "listening on " not in line and time.monotonic() < deadline:
-            line = self.proc.stdout.readline()
-            if not line:
-                break
-        if "listening on " not in line:
-            self.close()
-            raise RuntimeError(f"rarbot robot serve did not start for {obj}")
-        self.address = line.split("listening on ", 1)[1].split()[0]
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
+def _sim_args(obj: str, seed: int) -> list[str]:
+    return ["--driver", "sim", "--object", obj, "--seed", str(seed)]
 
 
 def _hand_over_grpc(address: str):
@@ -90,25 +49,37 @@ def teach_and_replay(obj: str, seed: int, mode: str, workdir: Path) -> dict:
     from rarbot import _core
     from rarbot.robots.sim_driver import make_sim_driver
     from rarbot.robots.sim_hand import play_hand
-    from rarbot.teach import ScriptedPerson, TeachConfig, replay_demo, teach
+    from rarbot.teach import ScriptedPerson, TeachAborted, TeachConfig, replay_demo, teach
 
     memory = workdir / f"{mode}-{obj}-{seed}"
-    served = None
-    try:
+    with contextlib.ExitStack() as stack:
         if mode == "in_process":
             robot = make_sim_driver(obj, seed=seed)
             hand = lambda phase: play_hand(robot, phase)  # noqa: E731
         else:
-            served = _Served(obj, seed)
-            robot = _core.GrpcRobot(served.address)
-            _, hand = _hand_over_grpc(served.address)
+            address = stack.enter_context(served_in_child(*_sim_args(obj, seed)))
+            robot = _core.GrpcRobot(address)
+            _, hand = _hand_over_grpc(address)
         t0 = time.monotonic()
-        _, taught = teach(
-            robot,
-            memory,
-            TeachConfig(name=obj, task="task"),
-            ScriptedPerson(hand, log=lambda _: None),
+        person = ScriptedPerson(
+            hand, log=lambda _: None, reset=lambda: robot.reset_episode(seed), attempts=3
         )
+        try:
+            _, taught = teach(robot, memory, TeachConfig(name=obj, task="task"), person)
+        except TeachAborted:
+            last = person.reviewed[-1]
+            return {
+                "object": obj,
+                "seed": seed,
+                "mode": mode,
+                "success": False,
+                "detail": "taught badly 3 times: " + "; ".join(last.problems),
+                "fidelity_mm": last.fidelity.max_position_m * 1000,
+                "readings": len(last.recording),
+                "steps": len(last.trajectory),
+                "teach_s": time.monotonic() - t0,
+                "attempts": len(person.reviewed),
+            }
         teach_s = time.monotonic() - t0
         record = replay_demo(robot, memory, obj, reset_seed=seed)
         return {
@@ -121,11 +92,8 @@ def teach_and_replay(obj: str, seed: int, mode: str, workdir: Path) -> dict:
             "readings": len(taught.recording),
             "steps": len(taught.trajectory),
             "teach_s": teach_s,
+            "attempts": len(person.reviewed),
         }
-    finally:
-        if served:
-            served.close()
-        shutil.rmtree(memory, ignore_errors=True)
 
 
 def collection_rates(obj: str, observations: int, workdir: Path) -> dict:
@@ -147,18 +115,13 @@ def collection_rates(obj: str, observations: int, workdir: Path) -> dict:
     for mode in ("grpc", "in_process"):
         memory = workdir / f"collect-{mode}"
         shutil.copytree(taught, memory)
-        served = None
-        try:
+        with contextlib.ExitStack() as stack:
             if mode == "grpc":
-                served = _Served(obj, 0)
-                r = _core.GrpcRobot(served.address)
+                r = _core.GrpcRobot(stack.enter_context(served_in_child(*_sim_args(obj, 0))))
             else:
                 r = make_sim_driver(obj, seed=0)
             report = collect_by_motion(r, memory, obj, cfg)
             out[mode] = report.observations / report.seconds
-        finally:
-            if served:
-                served.close()
     spec = _core.catalog_object(obj)
     res = _core.sim_collect_object_to_buffer(
         spec, str(workdir / "kinematic"), observations, 0, None

@@ -13,9 +13,14 @@ import logging
 import signal
 import threading
 
+from rarbot.robots.franka.cli import (
+    add_franka_serve_arguments,
+    add_franka_sim_command,
+    make_franka_driver_from_args,
+)
 from rarbot.robots.server import DEFAULT_ADDRESS, DEFAULT_DEADMAN_MS
 
-DRIVERS = ("sim",)  # franka etc. come later
+DRIVERS = ("sim", "franka")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -44,7 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_DEADMAN_MS,
         help=f"stop the arm after this long without a call while it moves (default {DEFAULT_DEADMAN_MS})",
     )
+    add_franka_serve_arguments(p)
     p.set_defaults(_robot_main=_serve_main)
+    add_franka_sim_command(sub)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -52,6 +59,8 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _make_driver(args: argparse.Namespace):
+    if args.driver == "franka":
+        return make_franka_driver_from_args(args)
     if args.driver == "sim":
         if not args.object:
             raise SystemExit("rarbot robot serve: --driver sim needs --object NAME")

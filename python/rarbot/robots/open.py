@@ -60,7 +60,9 @@ def open_robot(spec: RobotSpec | str) -> Any:
             spec.object, catalog_seed=spec.catalog_seed, seed=spec.seed, backend=spec.gl_backend
         )
     elif url.startswith("grpc://"):
-        robot = _core.GrpcRobot(_core.grpc_address_from_url(url))
+        from rarbot.robots import connect
+
+        robot = connect(url)
     elif url.startswith("plugin:"):
         library = Path(url[len("plugin:") :])
         if not library.is_file():

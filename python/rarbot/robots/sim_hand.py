@@ -60,10 +60,12 @@ def play_hand(
             result = _core.MoveResult(False, f"hand step {i}: {r.reason}")
             break
         steps += 1
-        if realtime_factor > 0:
-            delay = wall0 + (i + 1) * dt / realtime_factor - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
+        delay = (
+            wall0 + (i + 1) * dt / realtime_factor - time.monotonic() if realtime_factor > 0 else 0
+        )
+        # Behind schedule (a slow machine, a video being recorded) the hand still pauses a
+        # moment between steps: the reader waits on the same lock and must get its turn.
+        time.sleep(max(delay, 0.002))
     with guard:
         seconds = robot.now() - t_start
     return HandResult(result, steps, seconds)

@@ -27,6 +27,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--split", default="train", choices=("train", "intra", "inter"))
     parser.add_argument("--rate", type=float, default=20.0, help="reading and replay rate (Hz)")
+    parser.add_argument(
+        "--symmetry",
+        type=int,
+        default=1,
+        help="the object's rotational symmetry about its vertical axis: 1 none, n n-fold, 0 "
+        "continuous (a can, a bowl)",
+    )
+    parser.add_argument(
+        "--axis-xy",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("X", "Y"),
+        help="--symmetry: the axis in the world (m; default: under the camera at the bottleneck)",
+    )
     parser.add_argument("--plot", type=Path, default=None, help="PNG of the taught trajectory")
     parser.add_argument("--replace", action="store_true", help="teach an already taught name again")
     parser.add_argument(
@@ -39,6 +54,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--realtime-factor", type=float, default=1.0, help="--hand scripted: speed vs a person"
     )
     parser.add_argument("--json", type=Path, default=None, help="write the attempt's figures here")
+    parser.add_argument(
+        "--reset-seed",
+        type=int,
+        default=None,
+        help="--hand scripted: reset the simulator to this placement before teaching again "
+        "after a bad attempt (--robot sim: default --scene-seed)",
+    )
+    parser.add_argument(
+        "--video", type=Path, default=None, help="--robot sim: record the teaching (.mp4)"
+    )
 
 
 def scripted_hand(robot, url: str, realtime_factor: float):
@@ -86,6 +111,8 @@ def main(args: argparse.Namespace) -> int:
         object_class=args.object_class,
         split=args.split,
         rate_hz=args.rate,
+        rotational_symmetry=args.symmetry,
+        axis_xy=tuple(args.axis_xy) if args.axis_xy else None,
     )
     try:
         config.validate()
@@ -93,8 +120,23 @@ def main(args: argparse.Namespace) -> int:
     except (ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot teach: {exc}", file=sys.stderr)
         return 2
+    video = None
+    if args.video:
+        if args.robot != "sim":
+            print(
+                "rarbot teach: --video needs --robot sim (the simulator's cameras)", file=sys.stderr
+            )
+            return 2
+        from rarbot import _core
+
+        video = _core.VideoRecorder(args.video)
+        robot.record(video, 30.0)
+    reset_seed = args.reset_seed
+    if reset_seed is None and args.robot == "sim":
+        reset_seed = args.scene_seed
+    reset = (lambda: robot.reset_episode(reset_seed)) if reset_seed is not None else None
     person = (
-        ScriptedPerson(scripted_hand(robot, args.robot, args.realtime_factor))
+        ScriptedPerson(scripted_hand(robot, args.robot, args.realtime_factor), reset=reset)
         if args.hand == "scripted"
         else TerminalPerson(
             button=(lambda: robot.read_teach().button) if robot.info().has("button") else None
@@ -114,6 +156,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"rarbot teach: {exc}", file=sys.stderr)
         return 2
     finally:
+        if video is not None:
+            robot.record(None)
+            video.close()
         robot.disconnect()
     figures = taught_summary(taught)
     if args.json:

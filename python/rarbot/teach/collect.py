@@ -217,14 +217,17 @@ def _settle(robot: Any, seconds: float) -> None:
             raise CollectError(f"holding still for {seconds} s failed: {r.reason}")
 
 
-def _check_object(robot: Any, b: Any, goal: Any, config: CollectConfig, where: str) -> dict:
-    """Back to b^W, register the live view to the taught one; raises ObjectMoved."""
+def _check_object(
+    robot: Any, b: Any, goal: Any, config: CollectConfig, where: str, rotate: bool = True
+) -> dict:
+    """Back to b^W, register the live view to the taught one; raises ObjectMoved. rotate=False
+    for a continuously symmetric object, whose view says nothing about its rotation."""
     r = robot.move_to(b)
     if not r.ok:
         raise CollectError(f"{where}: moving back to the bottleneck failed: {r.reason}")
     _settle(robot, config.settle_s)
     live = robot.observe()
-    reg = _core.register_to_goal(live, goal)
+    reg = _core.register_to_goal(live, goal, rotate=rotate)
     d = reg.displacement
     shift = math.hypot(d.x, d.y)
     check = {
@@ -236,18 +239,22 @@ def _check_object(robot: Any, b: Any, goal: Any, config: CollectConfig, where: s
         "correlation": reg.correlation,
         "reason": reg.reason,
     }
-    moved = (
-        shift > config.moved_threshold_m or abs(math.degrees(d.theta)) > config.moved_threshold_deg
+    limits = f"limits {config.moved_threshold_m * 1000:.0f} mm / {config.moved_threshold_deg} deg"
+    advice = (
+        "Put the object back where it was taught and run again with --resume, or teach it again."
     )
-    if not reg.ok and "correlation" in reg.reason:
-        moved = True
-    if moved:
+    if not reg.ok:
+        why = (reg.reason or "no match").splitlines()[0][:160]
+        raise ObjectMoved(
+            f"{where}: the object seems to have moved: the bottleneck view no longer matches the "
+            f"taught one (registration failed: {why}; correlation {reg.correlation:.2f}). {advice}"
+        )
+    turned = rotate and abs(math.degrees(d.theta)) > config.moved_threshold_deg
+    if shift > config.moved_threshold_m or turned:
         raise ObjectMoved(
             f"{where}: the object seems to have moved: the bottleneck view is "
             f"{shift * 1000:.1f} mm / {math.degrees(d.theta):.1f} deg off the taught one "
-            f"(limits {config.moved_threshold_m * 1000:.0f} mm / {config.moved_threshold_deg} deg; "
-            f"registration: {reg.reason or 'ok'}, correlation {reg.correlation:.2f}). Put the "
-            "object back where it was taught and run again with --resume, or teach it again."
+            f"({limits}; correlation {reg.correlation:.2f}). {advice}"
         )
     return check
 
@@ -283,6 +290,7 @@ def collect_by_motion(
     info = robot.info()
     b = _core.Pose4(*[float(v) for v in taught.bottleneck_pose])
     goal = _core.RgbdImage(taught.bottleneck_rgb, taught.bottleneck_depth)
+    rotate = int(taught.attributes.get(C.ATTRS_ROTATIONAL_SYMMETRY, 1)) != 0
 
     plan_key = {
         "observations": config.observations,
@@ -417,9 +425,11 @@ def collect_by_motion(
                 flush(i)
             if config.check_every and done % config.check_every == 0 and done < config.observations:
                 flush(i)
-                checks.append(_check_object(robot, b, goal, config, f"after {done} observations"))
+                checks.append(
+                    _check_object(robot, b, goal, config, f"after {done} observations", rotate)
+                )
         flush(i)
-        checks.append(_check_object(robot, b, goal, config, "at the end"))
+        checks.append(_check_object(robot, b, goal, config, "at the end", rotate))
     except BaseException:
         try:
             flush(i)  # what was observed is kept for --resume

@@ -62,6 +62,12 @@ class TeachConfig:
     rotation_tolerance_deg: float = 0.5
     stop_after_button: bool = True  # the driver's button ends the demonstration too
     max_speed: float = 1.0  # m/s between readings, when the driver states no speed limit
+    # The object's rotational symmetry about its vertical axis (1 none, n n-fold, 0 continuous;
+    # alignment training treats symmetric views as equivalent) and where that axis is (world
+    # x, y); None: under the camera's optical centre at the bottleneck, where a person centres
+    # the object in view.
+    rotational_symmetry: int = 1
+    axis_xy: tuple[float, float] | None = None
 
     def validate(self) -> TeachConfig:
         if not self.name or any(c in self.name for c in "/\\\n"):
@@ -76,6 +82,11 @@ class TeachConfig:
             raise ValueError(f"teach: rate_hz: expected in (0, 1000], got {self.rate_hz}")
         if not self.max_seconds > 0:
             raise ValueError(f"teach: max_seconds: expected > 0, got {self.max_seconds}")
+        if not (isinstance(self.rotational_symmetry, int) and self.rotational_symmetry >= 0):
+            raise ValueError(
+                "teach: rotational_symmetry: expected 1 (none), n >= 2 (n-fold) or 0 "
+                f"(continuous), got {self.rotational_symmetry!r}"
+            )
         return self
 
 
@@ -188,16 +199,32 @@ class ScriptedPerson:
     """A script in the person's place: `hand(phase)` moves the arm in teach mode (the
     simulator's scripted hand, in process or over SimControl.Hand) and blocks until done."""
 
-    def __init__(self, hand: Callable[[str], Any], tail_s: float = 0.3, log=print) -> None:
+    def __init__(
+        self,
+        hand: Callable[[str], Any],
+        tail_s: float = 0.3,
+        log=print,
+        attempts: int = 3,
+        reset: Callable[[], None] | None = None,
+    ) -> None:
+        """reset: puts the scene back before teaching again (the simulator's reset to the
+        taught placement); without it a bad attempt is not retried."""
         self._hand = hand
+        self._reset = reset
+        if reset is None:
+            attempts = 1
         self._tail = tail_s
         self._log = log
+        self._attempts = attempts
         self.hand_results: list[Any] = []
+        self.reviewed: list[Taught] = []  # every attempt, kept or not
 
     def say(self, text: str) -> None:
         self._log(text)
 
     def at_bottleneck(self) -> None:
+        if self.reviewed and self._reset is not None:
+            self._reset()  # teaching again: the object back where it was
         self.hand_results.append(self._hand("bottleneck"))
 
     def start_demonstration(self, done: threading.Event) -> None:
@@ -211,8 +238,13 @@ class ScriptedPerson:
         threading.Thread(target=run, name="rarbot-scripted-hand", daemon=True).start()
 
     def review(self, taught: Taught) -> str:
+        """Keeps a good attempt; like a person, teaches again after a bad one (the hand goes
+        back to the bottleneck), up to `attempts` in all."""
+        self.reviewed.append(taught)
         self._log(taught.summary())
-        return "keep" if taught.ok else "quit"
+        if taught.ok:
+            return "keep"
+        return "redo" if len(self.reviewed) < self._attempts else "quit"
 
 
 def require_teach_mode(robot: Any) -> Any:
@@ -338,6 +370,15 @@ def taught_demonstration(taught: Taught, config: TeachConfig) -> Any:
         ATTRS_COLLECTION: "none yet (the bottleneck observation only; run rarbot collect)",
     }
     cam = taught.camera
+    if config.rotational_symmetry != 1:
+        if config.axis_xy is not None:
+            axis = [float(config.axis_xy[0]), float(config.axis_xy[1])]
+        else:
+            offset = [cam.offset_x_m, cam.offset_y_m, 0.0] if cam is not None else [0.0, 0.0, 0.0]
+            centre = np.asarray(_core.yaw_frame_to_se3(b)) @ np.array([*offset, 1.0])
+            axis = [float(centre[0]), float(centre[1])]
+        attrs[C.ATTRS_ROTATIONAL_SYMMETRY] = config.rotational_symmetry
+        attrs[C.ATTRS_PLACEMENT] = [axis[0], axis[1], 0.0]  # the axis; its yaw is not needed
     if cam is not None:
         attrs[ATTRS_CAMERA] = {
             k: getattr(cam, k)
