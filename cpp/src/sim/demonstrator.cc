@@ -124,23 +124,34 @@ Trajectory PlanToTrajectory(const SE3& start, const std::vector<Waypoint>& plan,
 
 HandPath ScriptedHand(const World& world, const SE3& start, const std::string& phase, double dt) {
   if (!(dt > 0)) throw std::invalid_argument("ScriptedHand: dt must be > 0");
-  std::vector<Waypoint> plan;
+  HandPath hand;
+  hand.dt = dt;
   if (phase == "bottleneck") {
-    // A person's unhurried reach: 10 cm/s, 0.5 rad/s, at least a second.
+    // A person's unhurried reach, 10 cm/s and 0.5 rad/s (at least a second), along the straight
+    // line with the turn spread over it, as move_to goes: a screw motion would swing an object
+    // the hand holds in an arc through the scene (it knocked the pour scenes' container), then
+    // half a second still at b^W, where the person confirms.
     const SE3 b = EndEffectorToSE3(BottleneckInWorld(world));
+    const Eigen::Quaterniond q0(start.linear()), q1(b.linear());
     const double seconds =
         std::max({1.0, (b.translation() - start.translation()).norm() / 0.10,
                   Eigen::AngleAxisd(start.linear().transpose() * b.linear()).angle() / 0.5});
-    plan.push_back({b, 0.0, seconds});
-  } else if (phase == "demonstrate") {
-    plan = ExpertPlan(world);
-  } else {
+    const int moving = std::max(1, static_cast<int>(std::lround(seconds / dt)));
+    const int still = static_cast<int>(std::lround(0.5 / dt));
+    for (int i = 1; i <= moving + still; ++i) {
+      const double a = std::min(1.0, static_cast<double>(i) / moving);
+      SE3 T = SE3::Identity();
+      T.linear() = q0.slerp(a, q1).toRotationMatrix();
+      T.translation() = (1 - a) * start.translation() + a * b.translation();
+      hand.pose.push_back(T);
+      hand.gripper.push_back(0.0);
+    }
+    return hand;
+  }
+  if (phase != "demonstrate")
     throw std::invalid_argument(
         "ScriptedHand: phase: expected \"bottleneck\" or \"demonstrate\", got \"" + phase + "\"");
-  }
-  const Trajectory t = PlanToTrajectory(start, plan, dt);
-  HandPath hand;
-  hand.dt = dt;
+  const Trajectory t = PlanToTrajectory(start, ExpertPlan(world), dt);
   SE3 T = start;
   for (std::size_t i = 0; i < t.size(); ++i) {
     T = IntegrateTwist(T, t.twist[i], dt);

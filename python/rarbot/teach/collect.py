@@ -59,6 +59,10 @@ class CollectConfig:
     near_sigma_xy: float = 0.04  # PoseSampler: spread of the near poses (m), --radius
     max_height: float = 0.70  # PoseSampler: far poses up to this above the viewed surface (m)
     near_fraction: float = 0.5
+    # Travel sideways no lower than the bottleneck (up, across, down): a straight line between
+    # two low poses can sweep the hand, or an object it holds, through the object (measured:
+    # a held cup knocked the mug 37 mm within 250 poses of the pour scene).
+    safe_transit: bool = True
 
     def validate(self) -> CollectConfig:
         def need(ok: bool, field_: str, expected: str, got: Any) -> None:
@@ -208,6 +212,22 @@ class _Staging:
             self.dir.parent.rmdir()  # staging/ itself when empty
         except OSError:
             pass
+
+
+def _transit(robot: Any, target: Any, b: Any) -> Any:
+    """Up to the bottleneck's height (if lower), across, then down to `target`."""
+    here = robot.ee_pose()
+    clear = max(b.z, here.z, target.z)
+    for via in (
+        _core.Pose4(here.x, here.y, clear, here.theta),
+        _core.Pose4(target.x, target.y, clear, target.theta),
+    ):
+        if abs(via.z - here.z) > 1e-3 or math.dist((via.x, via.y), (here.x, here.y)) > 1e-3:
+            r = robot.move_to(via)
+            if not r.ok:
+                return r
+            here = via
+    return robot.move_to(target)
 
 
 def _settle(robot: Any, seconds: float) -> None:
@@ -397,7 +417,7 @@ def collect_by_motion(
                     f"skipped); {done} of {config.observations} observations collected"
                 )
             target = poses[i]
-            r = robot.move_to(target)
+            r = _transit(robot, target, b) if config.safe_transit else robot.move_to(target)
             if r.timed_out:
                 raise CollectError(f"pose {i}: the robot did not answer: {r.reason}")
             if not r.ok:

@@ -114,5 +114,30 @@ TEST(Demonstrator, TaughtThroughTeachModeReplays) {
   EXPECT_TRUE(r.status.success) << r.status.detail;
 }
 
+// The hand's reach to the bottleneck leaves the scene as it was, even with an object in the
+// hand: the pour scenes hold a cup above their container.
+TEST(Demonstrator, ScriptedReachToTheBottleneckDisturbsNothing) {
+  const Catalog c = Catalog::Procedural(0);
+  for (const char* name : {"mug_train_0", "bowl_train_0"}) {
+    auto world = std::make_shared<World>(c.Get(name));
+    world->Reset(0);
+    SimRobot robot(world);
+    const Pose4 before = world->ObjectPose4();
+    robot.SetTeachMode(true);
+    const HandPath to_b = ScriptedHand(*world, world->MocapPose(), "bottleneck");
+    for (std::size_t i = 0; i < to_b.size(); ++i)
+      ASSERT_TRUE(robot.HandStep(to_b.pose[i], to_b.gripper[i], to_b.dt).ok);
+    const Pose4 after = world->ObjectPose4();
+    EXPECT_LT(std::hypot(after.x - before.x, after.y - before.y), 0.001) << name;
+    // A bowl is turned a little by the particles (its turn cannot be seen); a mug's is.
+    if (c.Get(name).rotational_symmetry == 1) {
+      EXPECT_LT(std::abs(WrapAngle(after.theta - before.theta)), 0.01) << name;
+    }
+    const Pose4 b = BottleneckInWorld(*world);
+    const Vec3 reached = robot.ReadTeach().pose_world.translation();
+    EXPECT_LT((reached - EndEffectorToSE3(b).translation()).norm(), 0.002) << name;
+  }
+}
+
 }  // namespace
 }  // namespace rarbot::sim
