@@ -157,6 +157,13 @@ Demonstration DemoFromPython(py::handle obj) {
   }
   d.traj_gripper =
       FromArray<double>(obj.attr("traj_gripper"), std::string(schema::kTrajGripper), {t});
+  // The frames are optional: None (or no such attribute) is a demonstration without them.
+  py::object frame_rgb = py::getattr(obj, "traj_rgb", py::none()),
+             frame_depth = py::getattr(obj, "traj_depth", py::none());
+  if (!frame_rgb.is_none() || !frame_depth.is_none()) {
+    d.traj_rgb = FromArray<std::uint8_t>(frame_rgb, std::string(schema::kTrajRgb), {t, h, w, 3});
+    d.traj_depth = FromArray<float>(frame_depth, std::string(schema::kTrajDepth), {t, h, w});
+  }
   d.dt = obj.attr("dt").cast<double>();
   d.attributes_json = py::module_::import("json")
                           .attr("dumps")(obj.attr("attributes"), py::arg("sort_keys") = true)
@@ -175,6 +182,11 @@ py::object DemoToPython(Demonstration&& d) {
     twist_rows.insert(twist_rows.end(),
                       {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
   const Pose4& b = d.bottleneck_pose;
+  py::object frame_rgb = py::none(), frame_depth = py::none();
+  if (d.has_frames()) {
+    frame_rgb = ToArray(std::move(d.traj_rgb), {t, h, w, 3});
+    frame_depth = ToArray(std::move(d.traj_depth), {t, h, w});
+  }
   return cls(py::arg("object_id") = d.object_id, py::arg("object_class") = d.object_class,
              py::arg("task") = d.task, py::arg("split") = d.split,
              py::arg("bottleneck_pose") = ToArray(std::vector<double>{b.x, b.y, b.z, b.theta}, {4}),
@@ -185,7 +197,8 @@ py::object DemoToPython(Demonstration&& d) {
              py::arg("obs_pose") = PosesTo(d.obs_pose), py::arg("obs_label") = PosesTo(d.obs_label),
              py::arg("traj_twist") = ToArray(std::move(twist_rows), {t, 6}),
              py::arg("traj_gripper") = ToArray(std::move(d.traj_gripper), {t}),
-             py::arg("dt") = d.dt,
+             py::arg("dt") = d.dt, py::arg("traj_rgb") = frame_rgb,
+             py::arg("traj_depth") = frame_depth,
              py::arg("attributes") = py::module_::import("json").attr("loads")(d.attributes_json));
 }
 
@@ -338,6 +351,43 @@ void BindBuffer(py::module_& m) {
           "The runtime's layout: demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], "
           "bottleneck f32[N, D].")
       .def("feature_keys", &MemoryBuffer::FeatureKeys)
+      .def(
+          "write_frame_features",
+          [](MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash,
+             const py::dict& feats) {
+            FrameFeatureSet set;
+            for (auto item : feats) {
+              const std::string name = py::cast<std::string>(item.first);
+              std::vector<py::ssize_t> dims;
+              auto frames = FromArray<float>(
+                  item.second, name + "/" + std::string(schema::kFeatFrames), {-1, -1}, &dims);
+              set.Add(name, frames, static_cast<int>(dims[1]));
+            }
+            py::gil_scoped_release release;
+            b.WriteFrameFeatures(encoder, weights_hash, set);
+          },
+          py::arg("encoder"), py::arg("weights_hash"), py::arg("feats"),
+          "Adds (or replaces) demos' frame features: dict demo name -> f32[T, D].")
+      .def(
+          "read_frame_features",
+          [](const MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash) {
+            FrameFeatureSet set = b.ReadFrameFeatures(encoder, weights_hash);
+            py::dict out;
+            const size_t d = static_cast<size_t>(set.dim);
+            size_t row = 0;
+            for (size_t k = 0; k < set.num_demos(); ++k) {
+              size_t end = row;
+              while (end < set.rows() && set.row_demo[end] == static_cast<std::int32_t>(k)) ++end;
+              std::vector<float> frames(set.frames.begin() + static_cast<long>(row * d),
+                                        set.frames.begin() + static_cast<long>(end * d));
+              out[py::str(set.demo_names[k])] =
+                  ToArray(std::move(frames), {static_cast<py::ssize_t>(end - row), set.dim});
+              row = end;
+            }
+            return out;
+          },
+          py::arg("encoder"), py::arg("weights_hash"), "dict demo name -> frames f32[T, D].")
+      .def("frame_feature_keys", &MemoryBuffer::FrameFeatureKeys)
       .def("__repr__", [](const MemoryBuffer& b) {
         return "<rarbot._core.MemoryBuffer " + b.path().string() + " with " +
                std::to_string(b.size()) + " demonstrations>";

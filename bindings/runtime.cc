@@ -62,7 +62,7 @@ std::unique_ptr<ExactCosineIndex> MakeIndex(const py::array& features, const py:
   }
 }
 
-py::tuple Search(ExactCosineIndex& index, const py::array& query, int k) {
+py::tuple Search(const ExactCosineIndex& index, const py::array& query, int k) {
   auto q = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(query);
   if (!q || q.ndim() != 1 || q.shape(0) != index.Dim())
     throw py::value_error("ExactCosineIndex.search: query must have shape (" +
@@ -197,7 +197,8 @@ void BindRuntime(py::module_& m) {
           [](IndexConfig& c, int v) { c.faiss.ivf_nlist = v; })
       .def_property(
           "ivf_nprobe", [](const IndexConfig& c) { return c.faiss.ivf_nprobe; },
-          [](IndexConfig& c, int v) { c.faiss.ivf_nprobe = v; });
+          [](IndexConfig& c, int v) { c.faiss.ivf_nprobe = v; })
+      .def_readwrite("allow_demos_without_features", &IndexConfig::allow_demos_without_features);
   m.def("faiss_available", &FaissAvailable, "Whether this build has the FAISS index.");
 
   py::class_<RuntimeConfig>(m, "RuntimeConfig",
@@ -213,7 +214,8 @@ void BindRuntime(py::module_& m) {
 
   py::class_<ExactCosineIndex>(
       m, "ExactCosineIndex",
-      "Exact cosine retrieval index: one matrix-vector product per query, then top-k.")
+      "Exact cosine retrieval index: one matrix-vector pass per query, then top-k. search is "
+      "thread-safe (it runs with the GIL released).")
       .def(py::init(&MakeIndex), py::arg("features"), py::arg("row_demo"))
       .def("search", &Search, py::arg("query"), py::arg("k") = 1,
            "Returns (rows int32[k], demos int32[k], scores float32[k]), best first.")
@@ -252,28 +254,48 @@ void BindRuntime(py::module_& m) {
           "schema).")
       .def(
           "run_judged_episode",
-          [](Runtime& rt, Robot& robot, int episode, std::uint64_t seed, double settle_s) {
+          [](Runtime& rt, Robot& robot, int episode, std::uint64_t seed,
+             std::optional<double> settle_s) {
             EpisodeRecord record;
             {
               py::gil_scoped_release release;
               rt.SetSafetyLimits(LimitsForRobot(rt.config().safety, robot.info()));
-              JudgedEpisodeOptions options;
-              options.settle_s = settle_s;
+              JudgedEpisodeOptions options;  // settle_s None: its default
+              if (settle_s) options.settle_s = *settle_s;
               record = RunJudgedEpisode(rt, robot, episode, seed, options);
             }
             return JsonToPython(ToJson(record));
           },
-          py::arg("robot"), py::arg("episode") = 0, py::arg("seed") = 0, py::arg("settle_s") = 2.5,
+          py::arg("robot"), py::arg("episode") = 0, py::arg("seed") = 0,
+          py::arg("settle_s") = std::nullopt,
           "One benchmark episode on any robot (GIL released): the workspace box from "
-          "robot.info(); with episode control (a simulator) the scene reset from `seed` and the "
-          "task's verdict in record['extra'] (task_success, task_progress, task_detail).")
+          "robot.info(); with episode control (a simulator) the scene reset from `seed`, "
+          "settle_s of physics (None: JudgedEpisodeOptions' default) and the task's verdict in "
+          "record['extra'] (task_success, task_progress, task_detail).")
       .def("set_safety_limits", &Runtime::SetSafetyLimits, py::arg("limits"))
+      .def(
+          "check_catalog_seed",
+          [](const Runtime& rt, std::uint64_t seed) {
+            try {
+              CheckCatalogSeed(rt.memory(), seed);
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error(e.what());
+            }
+          },
+          py::arg("catalog_seed"),
+          "ValueError naming the first demo collected on another procedural catalog seed "
+          "(demos that recorded none are not checked).")
       .def_property_readonly("num_demos",
                              [](const Runtime& rt) { return rt.memory().demos.size(); })
       .def_property_readonly("num_features",
                              [](const Runtime& rt) { return rt.memory().index->Size(); })
       .def_property_readonly("index_kind",
                              [](const Runtime& rt) { return rt.memory().index->Kind(); })
+      .def_property_readonly(
+          "demos_without_features",
+          [](const Runtime& rt) { return rt.memory().demos_without_features; },
+          "Demos of the buffer left out of retrieval for lack of features "
+          "(IndexConfig.allow_demos_without_features; empty otherwise).")
       .def_property_readonly("demo_objects", [](const Runtime& rt) {
         std::vector<std::string> out;
         for (const auto& d : rt.memory().demos) out.push_back(d.object_id);

@@ -103,6 +103,8 @@ void BindSimCatalog(py::module_& m) {
       .def_readwrite("rotational_symmetry", &ObjectSpec::rotational_symmetry,
                      "1 none, n >= 2 n-fold, 0 continuous (about the object's z axis)")
       .def_readwrite("params", &ObjectSpec::params)
+      .def_readwrite("catalog_seed", &ObjectSpec::catalog_seed,
+                     "seed of the procedural catalog it came from; None for a user object")
       .def("__repr__", [](const ObjectSpec& s) {
         return "ObjectSpec(name=" + std::string(py::repr(py::str(s.name))) +
                ", class=" + std::string(py::repr(py::str(s.object_class))) +
@@ -411,13 +413,19 @@ void BindSim(py::module_& m) {
       "The simulator's scripted hand from the arm's current pose: phase 'bottleneck' (to b^W) or "
       "'demonstrate' (the expert's task); returns (poses f64[N, 4, 4], gripper f64[N], dt).");
 
+  py::class_<sim::VideoConfig>(m, "VideoConfig", "Frame rate and panel height of VideoRecorder.")
+      .def(py::init<>())
+      .def_readwrite("fps", &sim::VideoConfig::fps)
+      .def_readwrite("panel_height", &sim::VideoConfig::panel_height);
+
   py::class_<sim::VideoRecorder, py::smart_holder>(
       m, "VideoRecorder",
       "Writes [wrist RGB | wrist depth | third person] frames to .mp4 or a PNG directory.")
       .def(py::init([](const std::filesystem::path& path, double fps, int panel_height) {
              return std::make_shared<sim::VideoRecorder>(path, sim::VideoConfig{fps, panel_height});
            }),
-           py::arg("path"), py::arg("fps") = 30.0, py::arg("panel_height") = 240)
+           py::arg("path"), py::arg("fps") = sim::VideoConfig{}.fps,
+           py::arg("panel_height") = sim::VideoConfig{}.panel_height)
       .def("capture", &sim::VideoRecorder::Capture, py::arg("world"), py::arg("renderer"),
            py::call_guard<py::gil_scoped_release>())
       .def("close", &sim::VideoRecorder::Close)

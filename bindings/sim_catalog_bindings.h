@@ -102,14 +102,15 @@ inline void BindSimContent(pybind11::module_& m) {
   m.def(
       "sim_collect_object_to_buffer",
       [](const sim::ObjectSpec& spec, const std::filesystem::path& buffer_dir, int observations,
-         std::uint64_t seed, py::object progress) {
+         std::uint64_t seed, py::object progress, bool frames) {
         if (observations < 1)
           throw py::value_error("observations: expected >= 1, got " + std::to_string(observations));
         sim::CollectionConfig cfg;
         cfg.observations = observations;
         cfg.seed = seed;
+        cfg.record_frames = frames;
         std::vector<std::string> names;
-        double seconds = 0;
+        double seconds = 0, demo_seconds = 0;
         bool success = false;
         std::string detail;
         {
@@ -120,6 +121,7 @@ inline void BindSimContent(pybind11::module_& m) {
             progress(done, total);
           });
           seconds = r.collect_seconds;
+          demo_seconds = r.demo_seconds;
           success = r.status.success;
           detail = r.status.detail;
           MemoryBuffer buffer = std::filesystem::exists(buffer_dir / "manifest.json")
@@ -130,16 +132,17 @@ inline void BindSimContent(pybind11::module_& m) {
         py::dict out;
         out["demo"] = names.front();
         out["collect_seconds"] = seconds;
+        out["demo_seconds"] = demo_seconds;
         out["demo_success"] = success;
         out["demo_detail"] = detail;
         return out;
       },
       py::arg("spec"), py::arg("buffer_dir"), py::arg("observations") = 1000, py::arg("seed") = 0,
-      py::arg("progress") = py::none(),
+      py::arg("progress") = py::none(), py::arg("frames") = true,
       "Algorithm 1 for one object: I labelled observations around b^W plus the scripted "
-      "demonstration, "
+      "demonstration (with frames: the wrist observation before each step), "
       "appended to the buffer (created when missing). progress(done, total) is called every 50 "
-      "observations.");
+      "observations. Returns {demo, collect_seconds, demo_seconds, demo_success, demo_detail}.");
 }
 
 }  // namespace rarbot::bindings

@@ -4,7 +4,7 @@
 # Python) is RARBOT_WITH_SIM=OFF. Flags are parsed with CLI11 (Debian libcli11-dev).
 find_package(CLI11 CONFIG REQUIRED)
 if(TARGET rarbot_runtime)
-  add_executable(rarbot-deploy rarbot_deploy.cc deploy/robots.cc deploy/results.cc)
+  add_executable(rarbot-deploy rarbot_deploy.cc deploy/robots.cc deploy/results.cc deploy/policies.cc)
   target_include_directories(rarbot-deploy PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_link_libraries(rarbot-deploy PRIVATE rarbot_runtime rarbot_robot CLI11::CLI11
                         $<TARGET_NAME_IF_EXISTS:rarbot_sim> $<TARGET_NAME_IF_EXISTS:rarbot_robot_grpc>

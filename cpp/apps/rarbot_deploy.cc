@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "deploy/policies.h"
 #include "deploy/results.h"
 #include "deploy/robots.h"
 #include "rarbot/runtime/episode_record.h"
@@ -67,12 +68,10 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingDirectory);
   app.add_option("--align-model", paths.alignment_model,
-                 "alignment model directory (manifest.json + model.ts)")
-      ->required()
+                 "alignment model directory (manifest.json + model.ts); --method rar only")
       ->check(CLI::ExistingDirectory);
   app.add_option("--encoder-model", paths.encoder_model,
-                 "encoder model directory (manifest.json + model.ts)")
-      ->required()
+                 "encoder model directory (manifest.json + model.ts); --method rar and vinn")
       ->check(CLI::ExistingDirectory);
   app.add_option("--robot", robot_options.url,
                  "robot: sim (the simulator in process), grpc://HOST:PORT (an arm served by "
@@ -131,10 +130,15 @@ int main(int argc, char** argv) {
                  "faiss-hnsw: query beam width (recall vs time)");
   app.add_option("--nprobe", config.index.faiss.ivf_nprobe,
                  "faiss-ivf: inverted lists visited per query");
+  app.add_flag("--allow-demos-without-features", config.index.allow_demos_without_features,
+               "leave the buffer's demos that lack the encoder's features out of retrieval "
+               "(named in a warning) instead of refusing the buffer");
   app.add_option("--settle", settle_s,
                  "physics seconds after a completed episode before judging the task");
   app.add_option("--workspace-margin", robot_options.workspace_margin,
                  "--robot sim: workspace box margin around the table (m)");
+  deploy::MethodOptions method;  // --method rar (default) or a baseline policy (deploy/policies.h)
+  deploy::AddMethodOptions(app, method);
   CLI11_PARSE(app, argc, argv);
   config.align.refine.camera_x_m = camera_xy[0];
   config.align.refine.camera_y_m = camera_xy[1];
@@ -145,11 +149,33 @@ int main(int argc, char** argv) {
     config.intra_op_threads = threads;
     const std::vector<std::function<deploy::OpenedRobot()>> openers =
         deploy::RobotOpeners(robot_options);
-    std::unique_ptr<Runtime> runtime = Runtime::Load(paths, config);
-    std::printf("rarbot-deploy: %zu demos, %d feature rows (encoder %s, index %s), alignment %s\n",
-                runtime->memory().demos.size(), runtime->memory().index->Size(),
-                runtime->encoder().EncoderName().c_str(), runtime->memory().index->Kind().c_str(),
-                runtime->aligner().Name().c_str());
+    deploy::CheckMethodPaths(method, paths);
+    // Exactly one of the two: the method's runtime, or a baseline's policy runner.
+    std::unique_ptr<Runtime> runtime;
+    std::unique_ptr<PolicyRunner> policy;
+    if (method.method == "rar") {
+      runtime = Runtime::Load(paths, config);
+      std::printf(
+          "rarbot-deploy: %zu demos, %d feature rows (encoder %s, index %s), alignment %s\n",
+          runtime->memory().demos.size(), runtime->memory().index->Size(),
+          runtime->encoder().EncoderName().c_str(), runtime->memory().index->Kind().c_str(),
+          runtime->aligner().Name().c_str());
+      if (const auto& missing = runtime->memory().demos_without_features; !missing.empty()) {
+        std::string names;
+        for (const std::string& n : missing) names += (names.empty() ? "" : ", ") + n;
+        std::fprintf(stderr,
+                     "rarbot-deploy: warning: %zu demos have no features of this encoder and are "
+                     "left out of retrieval: %s\n",
+                     missing.size(), names.c_str());
+      }
+      // The in-process simulator builds its scenes from the catalog of --catalog-seed.
+      if (robot_options.url == "sim")
+        CheckCatalogSeed(runtime->memory(), robot_options.catalog_seed);
+    } else {
+      policy = deploy::LoadPolicyRunner(method, paths, config);
+      std::printf("rarbot-deploy: method %s, policy %s, %d steps per episode\n",
+                  method.method.c_str(), policy->policy().Name().c_str(), method.policy.max_steps);
+    }
     std::unique_ptr<EpisodeRecordWriter> writer;
     if (!records_path.empty()) writer = std::make_unique<EpisodeRecordWriter>(records_path);
 #if defined(RARBOT_HAS_sim)
@@ -177,7 +203,8 @@ int main(int argc, char** argv) {
       Robot& robot = *opened.robot;
       const RobotInfo info = robot.info();
       // The workspace box: --workspace, else the driver's; a real arm without one is refused.
-      SafetyLimits limits = LimitsForRobot(runtime->config().safety, info);
+      SafetyLimits limits =
+          LimitsForRobot(runtime ? runtime->config().safety : policy->safety(), info);
       if (!workspace.empty()) {
         limits.workspace_min = Vec3(workspace[0], workspace[1], workspace[2]);
         limits.workspace_max = Vec3(workspace[3], workspace[4], workspace[5]);
@@ -195,11 +222,15 @@ int main(int argc, char** argv) {
             " rad/s: above the runtime's limits (SafetyLimits.max_linear_speed " +
             std::to_string(limits.max_linear_speed) + " m/s, max_angular_speed " +
             std::to_string(limits.max_angular_speed) + " rad/s); lower the driver's speed");
-      runtime->SetSafetyLimits(limits);
-      RuntimeConfig robot_config = runtime->config();
-      CameraForRefinement(info, fovy_option->count() > 0, camera_xy_option->count() > 0,
-                          robot_config);
-      runtime->SetAlignConfig(robot_config.align);  // the refinement's camera: this driver's
+      if (policy) {
+        policy->SetSafetyLimits(limits);
+      } else {
+        runtime->SetSafetyLimits(limits);
+        RuntimeConfig robot_config = runtime->config();
+        CameraForRefinement(info, fovy_option->count() > 0, camera_xy_option->count() > 0,
+                            robot_config);
+        runtime->SetAlignConfig(robot_config.align);  // the refinement's camera: this driver's
+      }
       robot.connect();
       for (int e = 0; e < episodes && !InterruptRequested(); ++e, ++index) {
         const std::uint64_t episode_seed = seed + 1000003ULL * static_cast<std::uint64_t>(index);
@@ -229,7 +260,10 @@ int main(int argc, char** argv) {
 #endif
         const auto t0 = std::chrono::steady_clock::now();
         EpisodeRecord record =
-            RunJudgedEpisode(*runtime, robot, index, episode_seed, episode_options);
+            runtime
+                ? RunJudgedEpisode(*runtime, robot, index, episode_seed, episode_options)
+                : RunJudgedEpisode([&policy](Robot& r, int e) { return policy->RunEpisode(r, e); },
+                                   robot, index, episode_seed, episode_options);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #if defined(RARBOT_HAS_sim)
@@ -243,13 +277,14 @@ int main(int argc, char** argv) {
                                             ? record.extra["task_detail"].get<std::string>()
                                             : std::string();
         std::printf(
-            "[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu its  %.1f s  %s  %s%s%s\n",
+            "[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu %s  %.1f s  %s  %s%s%s\n",
             index + 1, total, record.object.c_str(),
             record.extra.value("split", std::string("-")).c_str(),
             record.extra.value("task", std::string("-")).c_str(), success ? "SUCCESS" : "FAIL   ",
-            record.demo_object.c_str(), record.similarity, record.iterations.size(), secs,
-            std::string(OutcomeName(record.outcome)).c_str(), task_detail.c_str(),
-            record.detail.empty() ? "" : "; ", record.detail.c_str());
+            record.demo_object.c_str(), record.similarity,
+            policy ? record.policy_steps.size() : record.iterations.size(),
+            policy ? "steps" : "its", secs, std::string(OutcomeName(record.outcome)).c_str(),
+            task_detail.c_str(), record.detail.empty() ? "" : "; ", record.detail.c_str());
         std::fflush(stdout);
         if (lost = deploy::ConnectionError(robot); !lost.empty()) {
           std::fprintf(stderr, "rarbot-deploy: robot %s lost, run stopped: %s\n",
@@ -278,7 +313,7 @@ int main(int argc, char** argv) {
     if (!out_path.empty()) {
       deploy::WriteJsonAtomically(out_path,
                                   results.Document({{"format", "rarbot.results"},
-                                                    {"method", "rar"},
+                                                    {"method", method.method},
                                                     {"robot", robot_options.url},
                                                     {"buffer", paths.buffer.string()},
                                                     {"align_model", paths.alignment_model.string()},

@@ -335,6 +335,13 @@ class MemoryBuffer:
     def read_feature_matrix(self, encoder: str, weights_hash: str) -> dict[str, object]:
         """demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], bottleneck f32[N, D]."""
     def feature_keys(self) -> list[str]: ...
+    def write_frame_features(
+        self, encoder: str, weights_hash: str, feats: dict[str, npt.NDArray[np.float32]]
+    ) -> None: ...
+    def read_frame_features(
+        self, encoder: str, weights_hash: str
+    ) -> dict[str, npt.NDArray[np.float32]]: ...
+    def frame_feature_keys(self) -> list[str]: ...
 
 # ---------------------------------------------------------------------------------------------
 # models (bindings/models.cc): the LibTorch loaders of the runtime. ModelError is a ValueError
@@ -440,6 +447,7 @@ class IndexConfig:
     hnsw_ef_search: int
     ivf_nlist: int
     ivf_nprobe: int
+    allow_demos_without_features: bool
     def __init__(self) -> None: ...
 
 def faiss_available() -> bool: ...
@@ -465,6 +473,7 @@ class Runtime:
     num_demos: int
     num_features: int
     index_kind: str  # "exact_cosine" | "faiss_hnsw_flat" | "faiss_ivf_flat"
+    demos_without_features: list[str]
     demo_objects: list[str]
     @staticmethod
     def load(
@@ -475,9 +484,10 @@ class Runtime:
     ) -> Runtime: ...
     def run_episode(self, robot: Robot, episode: int = 0) -> dict: ...
     def run_judged_episode(
-        self, robot: Robot, episode: int = 0, seed: int = 0, settle_s: float = 2.5
-    ) -> dict: ...
+        self, robot: Robot, episode: int = 0, seed: int = 0, settle_s: float | None = None
+    ) -> dict: ...  # settle_s None: the C++ JudgedEpisodeOptions default
     def set_safety_limits(self, limits: SafetyLimits) -> None: ...
+    def check_catalog_seed(self, catalog_seed: int) -> None: ...
 
 def fit_observation(
     image: RgbdImage, camera: CameraModel | None, height: int, width: int
@@ -512,6 +522,7 @@ class ObjectSpec:
     bottleneck_in_object: Pose4
     rotational_symmetry: int
     params: dict[str, float]
+    catalog_seed: int | None  # the procedural catalog's seed; None for a user object
     def __init__(self) -> None: ...
 
 class Catalog:
@@ -673,10 +684,15 @@ def sim_scripted_hand(
     robot: SimRobot, phase: str, dt: float = 0.05
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]: ...
 
+class VideoConfig:
+    fps: float
+    panel_height: int
+    def __init__(self) -> None: ...
+
 class VideoRecorder:
     def __init__(
-        self, path: str | os.PathLike[str], fps: float = 30.0, panel_height: int = 240
-    ) -> None: ...
+        self, path: str | os.PathLike[str], fps: float = ..., panel_height: int = ...
+    ) -> None: ...  # defaults: VideoConfig()
     def capture(self, world: World, renderer: Renderer) -> None: ...
     def close(self) -> None: ...
     @property
@@ -702,4 +718,5 @@ def sim_collect_object_to_buffer(
     observations: int = 1000,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    frames: bool = True,
 ) -> dict[str, object]: ...

@@ -10,6 +10,7 @@ import sys
 # verb -> module providing add_arguments(parser) and main(args) -> int
 VERBS: dict[str, str] = {
     "train-align": "rarbot.align.cli",
+    "train-bc": "rarbot.baselines.cli_train_bc",
     "export-align": "rarbot.align.export_cli",
     "eval-align": "rarbot.align.evaluate_cli",
     "weights": "rarbot.weights.cli",

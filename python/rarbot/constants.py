@@ -1,4 +1,7 @@
-"""Key strings and defaults, defined once. C++ mirrors these in cpp/include/rarbot/buffer_schema.h."""
+"""Key strings and defaults, defined once. C++ mirrors the buffer's keys in
+cpp/include/rarbot/buffer_schema.h. Defaults of the C++ runtime and simulator are not copied
+here: Python reads them from default-constructed bound structs (rarbot._core.AlignConfig(),
+SafetyLimits(), IndexConfig(), RuntimeConfig(), WorldConfig(), SimRobotConfig(), VideoConfig())."""
 
 # ---- memory buffer: one directory, one HDF5 file per demonstration, a JSON manifest ----
 BUFFER_SCHEMA_VERSION = 1
@@ -25,6 +28,9 @@ ATTRS_PLACEMENT = "placement"  # [x, y, yaw] of the object at collection (world)
 ATTRS_ROTATIONAL_SYMMETRY = "rotational_symmetry"  # 1 none, n n-fold, 0 continuous (ObjectSpec)
 # [x, y, z] of the wrist camera in the end-effector's yaw frame (m); the camera looks straight down
 ATTRS_WRIST_CAMERA_IN_YAW_FRAME = "wrist_camera_in_yaw_frame"
+# the procedural catalog's seed of the object (absent for a user object); deployment on the
+# catalog refuses another --catalog-seed (the same name is another object under another seed)
+ATTRS_CATALOG_SEED = "catalog_seed"
 
 # groups and datasets of a demonstration file
 BOTTLENECK = "bottleneck"
@@ -39,6 +45,10 @@ OBS_LABEL = "observations/label"  # float64 [I, 4]   d^E_i (yaw frame of p_i)
 TRAJ = "trajectory"
 TRAJ_TWIST = "trajectory/twist"  # float64 [T, 6]   (v, w) in the end-effector frame
 TRAJ_GRIPPER = "trajectory/gripper"  # float64 [T]      gripper command in [0, 1]
+# Optional (both or neither): the wrist observation before each step's twist, the frames the
+# baselines BC and VINN learn from. Files written before they existed have neither.
+TRAJ_RGB = "trajectory/rgb"  # uint8 [T, H, W, 3]
+TRAJ_DEPTH = "trajectory/depth"  # float32 [T, H, W]
 ATTR_TRAJ_DT = "dt"  # attribute of the trajectory group, seconds
 
 # feature files
@@ -47,6 +57,10 @@ FEAT_ATTR_WEIGHTS_HASH = "weights_hash"
 FEAT_ATTR_DIM = "dim"
 FEAT_OBS = "obs"  # float32 [I, D] per demo group
 FEAT_BOTTLENECK = "bottleneck"  # float32 [D]
+# Features of the demonstrations' frames: <buffer>/features/frames/<key>.h5, a group per demo
+# holding frames float32 [T, D] (one row per trajectory step), the same root attributes.
+FRAME_FEATURES_DIR = "frames"  # under FEATURES_DIR
+FEAT_FRAMES = "frames"  # float32 [T, D]
 FEAT_FORMAT = "rarbot.features"
 FEAT_KEY_SEPARATOR = "@"  # features/<encoder>@<weights_hash[:12]>.h5
 FEAT_HASH_PREFIX_LEN = 12
@@ -72,18 +86,9 @@ SPLITS = ("train", "intra", "inter")
 TASKS = ("grasp", "pour", "close_bottle", "insert_bread", "unscrew")
 
 # ---- images ----
-IMAGE_SIZE = 128
-DEFAULT_FOVY_DEG = 42.0
+IMAGE_SIZE = 128  # the models' input size (the simulator's camera: WorldConfig().wrist_camera)
 
-# ---- alignment / runtime ----
-ALIGN_STOP_TRANSLATION_M = 5e-3  # gamma of Algorithm 2
-ALIGN_GAIN = 0.7  # fraction of each predicted displacement executed (servo_loop.h)
-ALIGN_MAX_STEP_M = 0.05  # per-step clipping of the translation (servo_loop.h)
-ALIGN_MAX_STEP_RAD = 0.35  # per-step clipping of the rotation (servo_loop.h)
-ALIGN_STOP_ROTATION_RAD = 0.0349  # 2 degrees
-# stop after this many iterations in a row within ALIGN_STOP_TRANSLATION_M whatever the
-# rotation (servo_loop.h: a rotation the image cannot show must not block convergence)
-ALIGN_ROTATION_SETTLE_ITERATIONS = 3
+# ---- control ----
 CONTROL_RATE_HZ = 20.0
 
 # ---- model artefacts (models/<name>/manifest.json) ----
@@ -91,6 +96,7 @@ MODEL_MANIFEST_NAME = "manifest.json"
 MODEL_ARTIFACT_NAME = "model.ts"
 MODEL_KIND_ALIGNMENT = "alignment"
 MODEL_KIND_ENCODER = "encoder"
+MODEL_KIND_POLICY = "policy"  # a closed-loop baseline (BC): rgb, depth -> twist, gripper
 
 # ---- retrieval encoders and their weights (owner: retrieval) ----
 WEIGHTS_DIR_ENV = "RARBOT_WEIGHTS_DIR"  # where official weight files live
@@ -108,19 +114,7 @@ SPLIT_ALL = "all"
 EVAL_METHOD_RAR = "rar"
 EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
 SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}
-# retrieval index of the runtime (cpp/include/rarbot/runtime/index_config.h; rarbot-deploy --index)
-INDEX_EXACT = "exact"
-INDEX_FAISS_HNSW = "faiss-hnsw"
-INDEX_FAISS_IVF = "faiss-ivf"
-INDEX_KINDS = (INDEX_EXACT, INDEX_FAISS_HNSW, INDEX_FAISS_IVF)
 
-# ---- simulator (owner: sim core; mirrors cpp/include/rarbot/sim/world.h) ----
-SIM_GL_ENV = "RARBOT_GL"  # "egl" (default) or "osmesa"
+# ---- simulator (its defaults: rarbot._core.WorldConfig(), SimRobotConfig(), VideoConfig()) ----
+SIM_GL_ENV = "RARBOT_GL"  # "egl" (default) or "osmesa" (read by cpp/src/sim/renderer.cc)
 SIM_GL_BACKENDS = ("egl", "osmesa")
-SIM_WRIST_CAMERA = "wrist"
-SIM_THIRD_PERSON_CAMERA = "third_person"
-SIM_OBJECT_BODY = "object"
-SIM_HELD_BODY = "held"
-SIM_START_HEIGHT_M = 0.70  # wrist camera above the table at episode start (paper Sec. IV)
-SIM_PHYSICS_DT = 0.002
-SIM_VIDEO_FPS = 30.0

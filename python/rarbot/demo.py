@@ -255,7 +255,10 @@ def _encoder_stages(cfg: DemoConfig, py: list[str], buffer: Path, enc_dir: Path,
     else:
         export = ["export-encoder", "--encoder", cfg.encoder, "--out", str(enc_dir)]
         _run("export-encoder", py + export, enc_dir / "manifest.json", cfg)
+    # The method retrieves over the observations only; the demonstration frames' features are
+    # the baselines' (docs/baselines.md) and would add minutes here.
     extract = ["extract-features", "--buffer", str(buffer), "--encoder", cfg.encoder, *weights]
+    extract += ["--no-frames"]
     _run("extract-features", py + extract, done, cfg)
     done.touch()
 

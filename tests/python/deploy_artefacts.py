@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from rarbot import constants as C
 from rarbot.buffer import Demonstration, MemoryBuffer
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -18,8 +19,11 @@ ROOT = Path(__file__).resolve().parents[2]
 ENCODER_NAME, ENCODER_HASH = "onehot", "0123456789abcdef0123"
 
 
-def make_deploy_artefacts(out: Path, size: int = 128, object_id: str = "mug_00") -> None:
-    """out/encoder, out/align (stand-in models, `size` px) and out/buffer (one demo)."""
+def make_deploy_artefacts(
+    out: Path, size: int = 128, object_id: str = "mug_00", catalog_seed: int | None = None
+) -> None:
+    """out/encoder, out/align (stand-in models, `size` px) and out/buffer (one demo; with
+    catalog_seed, the demo records it as a collection on that catalog does)."""
     subprocess.run(
         [
             sys.executable,
@@ -52,6 +56,7 @@ def make_deploy_artefacts(out: Path, size: int = 128, object_id: str = "mug_00")
         traj_twist=np.zeros((3, 6)),
         traj_gripper=np.zeros(3),
         dt=0.05,
+        attributes={} if catalog_seed is None else {C.ATTRS_CATALOG_SEED: catalog_seed},
     )
     name = buffer.append(demo)
     with torch.no_grad():

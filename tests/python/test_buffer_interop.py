@@ -97,6 +97,37 @@ def test_features_both_ways(tmp_path, CoreBuffer):
         core.read_features("siglip", h)
 
 
+# 2^40 rows lie far beyond the file; (2^62 + 1) x 4 floats also wraps 2^64 (to 4 values) in a
+# size computed without a check. Declared, never written: the file stays a few kB.
+@pytest.mark.parametrize("rows", [2**40, 2**62 + 1])
+def test_feature_rows_beyond_the_file_are_corrupt_for_both(tmp_path, CoreBuffer, rows):
+    import h5py
+
+    from rarbot.buffer.features import feature_path
+
+    make_buffer(tmp_path, n=2, num_observations=4)
+    rng = np.random.default_rng(2)
+    feats = {
+        f"demo_0000{i}": (
+            rng.normal(size=(4, 4)).astype(np.float32),
+            rng.normal(size=4).astype(np.float32),
+        )
+        for i in range(2)
+    }
+    h = "abcdefabcdef0123"
+    MemoryBuffer.open(tmp_path).write_features("dino", h, feats)
+    with h5py.File(feature_path(tmp_path, "dino", h), "r+") as f:
+        del f["demo_00001"][C.FEAT_OBS]
+        f["demo_00001"].create_dataset(C.FEAT_OBS, shape=(rows, 4), dtype="f4", chunks=(1, 4))
+    for reader in (MemoryBuffer.open(tmp_path), CoreBuffer.open(tmp_path)):
+        with pytest.raises(
+            CorruptFileError,
+            match=rf"demo_00001/obs: expected a row count consistent with the file size "
+            rf"\(\d+ bytes, 16 per row\), got {rows} rows",
+        ):
+            reader.read_features("dino", h)
+
+
 def test_cpp_errors_are_the_python_classes(tmp_path, CoreBuffer):
     make_buffer(tmp_path, n=2)
     core = CoreBuffer.open(tmp_path)

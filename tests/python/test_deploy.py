@@ -191,6 +191,16 @@ def test_deploy_video_has_frames_with_wrist_and_third_person_panels(tmp_path):
     assert abs(frames - (1 + 30 * sim_s)) <= 2 + 0.05 * frames, (frames, sim_s)
 
 
+def test_deploy_refuses_a_buffer_collected_on_another_catalog_seed(tmp_path):
+    make_deploy_artefacts(tmp_path, SIZE, "mug_00", catalog_seed=3)
+    proc = run_deploy(tmp_path)  # --catalog-seed 0, the default
+    assert proc.returncode == 2, proc.stderr + proc.stdout
+    assert "demo_00000 (mug_00): collected on catalog seed 3, deployed with --catalog-seed 0" in (
+        proc.stderr
+    )
+    assert "[1/1]" not in proc.stdout  # refused before any episode
+
+
 def test_deploy_rejects_missing_flags():
     proc = subprocess.run(
         [str(deploy_binary()), "--objects", "split:all"], capture_output=True, text=True

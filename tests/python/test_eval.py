@@ -53,6 +53,21 @@ def test_config_validation():
         EvalConfig(Path("b"), Path("a"), Path("e"), episodes=0).validate()
 
 
+def test_protocol_refuses_a_buffer_collected_on_another_catalog_seed(tmp_path):
+    make_deploy_artefacts(tmp_path, 128, "x", catalog_seed=3)
+    obj = _core.Catalog.procedural(0).split("train")[0]
+    paths = (tmp_path / "buffer", tmp_path / "align", tmp_path / "encoder")
+    cfg = EvalConfig(*paths, objects=[obj.name], episodes=1)  # catalog_seed 0
+    with pytest.raises(
+        ValueError,
+        match=r"demo_00000 \(x\): collected on catalog seed 3, deployed with --catalog-seed 0",
+    ):
+        run_protocol(cfg, progress=False)
+    from rarbot.runtime import load_runtime
+
+    load_runtime(*paths).check_catalog_seed(3)  # the buffer's own seed passes
+
+
 @pytest.mark.slow
 def test_protocol_one_sim_episode(tmp_path):
     make_deploy_artefacts(tmp_path, 128, "x")

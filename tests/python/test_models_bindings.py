@@ -97,7 +97,7 @@ def test_bad_input_names_what_is_wrong(align_dir, tmp_path):
     with pytest.raises(_core.ModelError, match="manifest"):
         _core.AlignmentModel.load(tmp_path / "missing")
     man = json.loads((out / C.MODEL_MANIFEST_NAME).read_text())
-    man["kind"] = "policy"
+    man["kind"] = "vision"  # no such kind
     (tmp_path / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man))
     (tmp_path / C.MODEL_ARTIFACT_NAME).write_bytes((out / C.MODEL_ARTIFACT_NAME).read_bytes())
     with pytest.raises(_core.ModelError, match="kind"):

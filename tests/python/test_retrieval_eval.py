@@ -63,6 +63,32 @@ def test_extract_features_stores_obs_and_bottleneck(buffers):
     )
 
 
+def test_extract_features_adds_the_demos_appended_since(tmp_path):
+    """A second extraction encodes only the demos the feature file lacks and leaves the rows
+    already stored as they were (the runtime refuses demos without features)."""
+    memory, _ = make_synthetic_pair(
+        tmp_path, train_instances=1, query_instances=1, size=48, num_observations=4
+    )
+    enc = build_encoder("colour_shape")
+    extract_features(memory, enc, progress=False)
+    before = memory.read_features(enc.name, enc.weights_hash)
+    added = memory.append(memory.load(memory.names()[0]))
+    calls = []
+    encode = enc.encode
+    enc.encode = lambda rgb, depth: calls.append(len(rgb)) or encode(rgb, depth)
+    extract_features(memory, enc, progress=False)
+    after = memory.read_features(enc.name, enc.weights_hash)
+    assert set(after) == set(memory.names()) == set(before) | {added}
+    assert sum(calls) == 4 + 1  # the new demo's observations and its bottleneck, nothing more
+    for name, (obs, bott) in before.items():
+        assert after[name][0].tobytes() == obs.tobytes()
+        assert after[name][1].tobytes() == bott.tobytes()
+    np.testing.assert_array_equal(after[added][0], before[memory.names()[0]][0])
+    calls.clear()
+    extract_features(memory, enc, progress=False)  # nothing missing: nothing encoded
+    assert calls == []
+
+
 def test_index_refuses_features_of_another_encoder(buffers):
     _, memory, _ = buffers
     enc = build_encoder("colour_shape")

@@ -345,7 +345,7 @@ def test_client_refuses_a_server_of_another_major_version(monkeypatch):
     with serve(NoWorkspaceArm(), "127.0.0.1:0") as server:
         with pytest.raises(RuntimeError) as err:
             _core.GrpcRobot(server.address)
-    assert "2.3" in str(err.value) and "1.0" in str(err.value)
+    assert "2.3" in str(err.value) and "1.1" in str(err.value)
 
 
 def test_an_oversized_observation_is_refused_naming_the_method():

@@ -159,6 +159,27 @@ def test_missing_features_for_encoder_name_the_key(artefacts, tmp_path):
         load_runtime(artefacts / "buffer", artefacts / "align", enc)
 
 
+def test_demos_without_features_are_refused_unless_allowed(artefacts, tmp_path):
+    """A demo appended after the features were extracted could never be retrieved: loading
+    refuses and names it; allowed, it is left out and a warning names it."""
+    import shutil
+
+    shutil.copytree(artefacts / "buffer", tmp_path / "buffer")
+    buffer = MemoryBuffer.open(tmp_path / "buffer")
+    added = buffer.append(buffer.load(buffer.names()[0]))
+    args = (tmp_path / "buffer", artefacts / "align", artefacts / "encoder")
+    with pytest.raises(
+        ValueError, match=rf"lack 1 of the {OBJECTS + 1} demonstrations.*\({added}\)"
+    ):
+        load_runtime(*args)
+    settings = RuntimeSettings()
+    settings.index.allow_demos_without_features = True
+    with pytest.warns(UserWarning, match=rf"1 demos have no features .* left out .*: {added}$"):
+        rt = load_runtime(*args, settings)
+    assert rt.num_demos == OBJECTS and rt.demos_without_features == [added]
+    assert load_runtime(artefacts / "buffer", *args[1:]).demos_without_features == []
+
+
 def test_exact_index_matches_numpy_and_checks_shapes():
     rng = np.random.default_rng(0)
     feats = rng.normal(size=(500, 32)).astype(np.float32)
@@ -174,6 +195,33 @@ def test_exact_index_matches_numpy_and_checks_shapes():
         index.search(np.zeros(31, np.float32))
     with pytest.raises(ValueError):
         _core.ExactCosineIndex(feats, np.arange(10, dtype=np.int32))
+
+
+def test_exact_index_searches_from_threads_match_a_lone_search():
+    """search releases the GIL: Python threads searching one index at once run the C++ search
+    concurrently, and each must get what a search on its own gets (k = 1, 5 and 100 take the
+    three selection paths; 3000 rows are several blocks of scores)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(1)
+    feats = rng.normal(size=(3000, 48)).astype(np.float32)
+    index = _core.ExactCosineIndex(feats, np.arange(3000, dtype=np.int32) // 7)
+    queries = rng.normal(size=(16, 48)).astype(np.float32)
+    work = [(j, k) for j in range(len(queries)) for k in (1, 5, 100)]
+    expected = {(j, k): index.search(queries[j], k) for j, k in work}
+
+    def run(offset: int) -> int:
+        wrong = 0
+        for _ in range(20):
+            for j, k in work[offset:] + work[:offset]:
+                got = index.search(queries[j], k)
+                same = zip(got, expected[(j, k)], strict=True)
+                wrong += not all(np.array_equal(a, b) for a, b in same)
+        return wrong
+
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        wrong = list(pool.map(run, [0, 7, 19, 31]))
+    assert wrong == [0, 0, 0, 0]
 
 
 class SlowSimulatedRobot(PyKinematicRobot):
@@ -239,25 +287,40 @@ def test_index_settings_reject_unknown_kinds(artefacts):
         load_runtime(artefacts / "buffer", artefacts / "align", artefacts / "encoder", settings)
 
 
-def test_python_defaults_are_the_cpp_defaults():
-    # The typed Python settings mirror rarbot::runtime::AlignConfig / SafetyLimits; a default
-    # changed on one side only would make `rarbot eval` and rarbot-deploy run differently.
-    from rarbot.runtime.config import AlignSettings, SafetySettings
+def test_runtime_settings_cover_the_cpp_config_and_convert_to_its_defaults():
+    """RuntimeSettings takes its defaults from default-constructed C++ structs (one source);
+    each bound field has a setting, and the defaults convert back to a default RuntimeConfig."""
+    from dataclasses import fields
 
-    for py, core in (
-        (AlignSettings(), _core.AlignConfig()),
-        (SafetySettings(), _core.SafetyLimits()),
+    from rarbot.runtime.config import AlignSettings, IndexSettings, SafetySettings
+
+    def bound(obj) -> set[str]:
+        return {n for n in dir(obj) if not n.startswith("_") and not callable(getattr(obj, n))}
+
+    default = _core.RuntimeConfig()
+    converted = RuntimeSettings().to_core()
+    for part, settings in (
+        ("align", AlignSettings),
+        ("safety", SafetySettings),
+        ("index", IndexSettings),
     ):
-        for name, value in vars(py).items():
-            if value is None:
-                continue
-            if name == "refine":  # a switch on the C++ side's RegistrationConfig
-                assert core.refine.enabled is value
-                continue
-            assert getattr(core, name) == pytest.approx(value), name
+        assert {f.name for f in fields(settings)} == bound(getattr(default, part)), part
+        for name in bound(getattr(default, part)):
+            got, want = (
+                getattr(getattr(converted, part), name),
+                getattr(getattr(default, part), name),
+            )
+            if name == "refine":  # the registration's settings; the Python side switches it on
+                got, want = got.enabled, want.enabled
+            np.testing.assert_array_equal(got, want, err_msg=f"{part}.{name}")
+    for name in ("replay", "handle_sigint", "intra_op_threads"):
+        assert getattr(converted, name) == getattr(default, name), name
+    assert SafetySettings().workspace_min is None  # the unbounded C++ box
     settings = RuntimeSettings()
     settings.align.refine = True
+    settings.index.allow_demos_without_features = True
     assert settings.to_core().align.refine.enabled is True
+    assert settings.to_core().index.allow_demos_without_features is True
 
 
 def test_register_to_goal_checks_its_images_and_distrusts_a_view_without_structure():

@@ -50,6 +50,18 @@ def test_collect_verb_writes_a_buffer(tmp_path, capsys):
     assert "obs/s" in capsys.readouterr().out
 
 
+def test_collection_records_the_catalog_seed(tmp_path):
+    # Under another seed "can_train_0" is another can: the seed goes with each demonstration.
+    assert _core.Catalog.procedural(5).get("can_train_0").catalog_seed == 5
+    out = tmp_path / "buf"
+    args = ["collect", "--out", str(out), "--objects", "can_train_0", "--observations", "4"]
+    assert cli.main([*args, "--catalog-seed", "5"]) == 0
+    (file,) = sorted(out.glob("demo_*.h5"))
+    with h5py.File(file, "r") as f:
+        attrs = json.loads(f.attrs["attributes_json"])
+    assert attrs["catalog_seed"] == 5
+
+
 def test_replay_from_new_poses_succeeds():
     spec = _core.Catalog.procedural(0).get("box_train_0")
     r = _core.sim_measure_replay(spec, 2)

@@ -67,6 +67,11 @@ struct Demonstration {
   std::vector<Twist> traj_twist;     // T, end-effector frame
   std::vector<double> traj_gripper;  // T, in [0, 1]
   double dt = 0.05;                  // seconds per replay step
+  // The wrist observation before each step's twist (the frames the baselines BC and VINN learn
+  // from): T * H * W * 3 and T * H * W, HWC per image, or both empty (recorded without them, or
+  // loaded with observations=false).
+  std::vector<std::uint8_t> traj_rgb;
+  std::vector<float> traj_depth;
 
   std::string attributes_json = "{}";  // free-form JSON object
 
@@ -75,10 +80,12 @@ struct Demonstration {
   std::size_t num_observations() const { return obs_pose.size(); }
   std::size_t num_steps() const { return traj_twist.size(); }
   bool has_observations() const { return !obs_pose.empty() || !obs_rgb.empty(); }
+  bool has_frames() const { return !traj_rgb.empty() || !traj_depth.empty(); }
 
   // Throws BufferError (kInvalid) naming `source` (a file name or "<memory>") and the first
   // field that is inconsistent: sizes, finite values, gripper in [0, 1], dt > 0, split, JSON.
-  // With observations=false the observation arrays must be empty and are not checked.
+  // With observations=false the observation arrays and the frames must be empty and are not
+  // checked; frames, when present, are T of the bottleneck's size with finite depths.
   void Validate(const std::string& source, bool observations = true) const;
 };
 
@@ -130,6 +137,23 @@ struct FeatureSet {
            const std::vector<float>& demo_bottleneck);
 };
 
+// Encoder features of the demonstrations' frames: one row per recorded step (the baselines'
+// retrieval memory, VINN), each tagged with its demo and step.
+struct FrameFeatureSet {
+  std::string encoder;
+  std::string weights_hash;
+  int dim = 0;
+  std::vector<std::string> demo_names;  // one per demo, the order of the rows below
+  std::vector<float> frames;            // rows() x dim, row-major, demos concatenated
+  std::vector<std::int32_t> row_demo;   // rows(): index into demo_names
+  std::vector<std::int32_t> row_step;   // rows(): step index inside its demo's trajectory
+
+  std::size_t rows() const { return row_demo.size(); }
+  std::size_t num_demos() const { return demo_names.size(); }
+  // Adds one demo's frame features (T x dim, row-major; dim is set by the first call).
+  void Add(const std::string& demo, const std::vector<float>& demo_frames, int demo_dim);
+};
+
 // "<encoder>@<first 12 hex of weights_hash>", the file stem under features/.
 std::string FeatureKey(const std::string& encoder, const std::string& weights_hash);
 
@@ -162,7 +186,8 @@ class MemoryBuffer {
   const std::vector<std::string>& Ignored() const { return ignored_; }
   const std::filesystem::path& path() const { return dir_; }
 
-  // Loads one demonstration; observations=false reads only the bottleneck and trajectory.
+  // Loads one demonstration; observations=false reads only the bottleneck and the trajectory's
+  // twists and gripper commands (neither the observations nor the frames).
   Demonstration Load(const std::string& name, bool observations = true) const;
 
   // Adds (or replaces) the features of the demos in `features` to the encoder's feature file,
@@ -172,6 +197,14 @@ class MemoryBuffer {
   // Throws kNotFound naming the key and listing the available ones when absent.
   FeatureSet ReadFeatures(const std::string& encoder, const std::string& weights_hash) const;
   std::vector<std::string> FeatureKeys() const;
+
+  // The same for the features of the demonstrations' frames (trajectory/rgb, depth), kept in
+  // their own file per encoder, <buffer>/features/frames/<key>.h5, one [T, D] dataset per demo.
+  void WriteFrameFeatures(const std::string& encoder, const std::string& weights_hash,
+                          const FrameFeatureSet& features);
+  FrameFeatureSet ReadFrameFeatures(const std::string& encoder,
+                                    const std::string& weights_hash) const;
+  std::vector<std::string> FrameFeatureKeys() const;
 
  private:
   explicit MemoryBuffer(std::filesystem::path dir) : dir_(std::move(dir)) {}

@@ -35,6 +35,9 @@ inline constexpr std::string_view kAttrsPlacement = "placement";  // object x, y
 inline constexpr std::string_view kAttrsRotationalSymmetry = "rotational_symmetry";  // ObjectSpec
 // [x, y, z] of the wrist camera in the end-effector's yaw frame (m); the camera looks straight down
 inline constexpr std::string_view kAttrsWristCameraInYawFrame = "wrist_camera_in_yaw_frame";
+// The procedural catalog's seed of the object (ObjectSpec::catalog_seed; absent for a user
+// object): deployment on the catalog refuses another --catalog-seed.
+inline constexpr std::string_view kAttrsCatalogSeed = "catalog_seed";
 
 // groups and datasets of a demonstration file
 inline constexpr std::string_view kBottleneck = "bottleneck";
@@ -49,6 +52,10 @@ inline constexpr std::string_view kObsLabel = "observations/label";  // f64 [I, 
 inline constexpr std::string_view kTraj = "trajectory";
 inline constexpr std::string_view kTrajTwist = "trajectory/twist";      // f64 [T, 6]
 inline constexpr std::string_view kTrajGripper = "trajectory/gripper";  // f64 [T]
+// Optional (both or neither): the wrist observation before each step's twist, the frames the
+// baselines BC and VINN learn from. Files written before they existed have neither.
+inline constexpr std::string_view kTrajRgb = "trajectory/rgb";      // u8 [T, H, W, 3]
+inline constexpr std::string_view kTrajDepth = "trajectory/depth";  // f32 [T, H, W]
 inline constexpr std::string_view kAttrTrajDt = "dt";
 
 // feature files
@@ -57,6 +64,10 @@ inline constexpr std::string_view kFeatAttrWeightsHash = "weights_hash";
 inline constexpr std::string_view kFeatAttrDim = "dim";
 inline constexpr std::string_view kFeatObs = "obs";                // f32 [I, D]
 inline constexpr std::string_view kFeatBottleneck = "bottleneck";  // f32 [D]
+// Features of the demonstrations' frames: <buffer>/features/frames/<key>.h5, a group per demo
+// holding frames f32 [T, D] (one row per trajectory step), the same root attributes.
+inline constexpr std::string_view kFrameFeaturesDir = "frames";  // under kFeaturesDir
+inline constexpr std::string_view kFeatFrames = "frames";        // f32 [T, D]
 inline constexpr std::string_view kFeatFormat = "rarbot.features";
 inline constexpr std::string_view kFeatKeySeparator = "@";
 inline constexpr int kFeatHashPrefixLen = 12;

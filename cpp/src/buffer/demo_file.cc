@@ -79,11 +79,25 @@ Header ReadHeaderFrom(const h5::File& f) {
   const long long t =
       static_cast<long long>(Expect(f, schema::kTrajTwist, Dtype::kF64, {-1, 6})[0]);
   Expect(f, schema::kTrajGripper, Dtype::kF64, {t});
+  // The frames are optional (older files, a robot that recorded none), but never half there.
+  const bool has_rgb = h5::HasObject(f, K(schema::kTrajRgb)),
+             has_depth = h5::HasObject(f, K(schema::kTrajDepth));
+  if (has_rgb != has_depth)
+    throw BufferError(Kind::kCorrupt, f.path, K(has_rgb ? schema::kTrajDepth : schema::kTrajRgb),
+                      "a dataset beside " + K(has_rgb ? schema::kTrajRgb : schema::kTrajDepth) +
+                          " (the frames are both or neither)",
+                      "missing");
+  if (has_rgb) {
+    Expect(f, schema::kTrajRgb, Dtype::kU8, {t, h, w, 3});
+    Expect(f, schema::kTrajDepth, Dtype::kF32, {t, h, w});
+  }
+  hd.has_frames = has_rgb;
   // Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
   std::error_code ec;
   const double file_bytes = static_cast<double>(fs::file_size(f.path, ec));
   const double data_bytes =
-      static_cast<double>(n) * static_cast<double>(h * w) * 7.0 + static_cast<double>(t) * 56.0;
+      static_cast<double>(n + (hd.has_frames ? t : 0)) * static_cast<double>(h * w) * 7.0 +
+      static_cast<double>(t) * 56.0;
   if (ec || data_bytes > 1000.0 * file_bytes + static_cast<double>(1 << 20))
     throw BufferError(Kind::kCorrupt, f.path, K(schema::kObsPose),
                       "dataset sizes consistent with the file size",
@@ -155,6 +169,12 @@ void Write(const fs::path& path, const Demonstration& demo, const WriteOptions& 
   h5::WriteDataset(f, K(schema::kTrajGripper), Dtype::kF64, {t}, demo.traj_gripper.data(),
                    opts({t}, false));
   h5::WriteDoubleAttribute(f, traj, K(schema::kAttrTrajDt), demo.dt);
+  if (demo.has_frames()) {
+    h5::WriteDataset(f, K(schema::kTrajRgb), Dtype::kU8, {t, h, w, 3}, demo.traj_rgb.data(),
+                     opts({1, h, w, 3}, true));
+    h5::WriteDataset(f, K(schema::kTrajDepth), Dtype::kF32, {t, h, w}, demo.traj_depth.data(),
+                     opts({1, h, w}, true));
+  }
   traj.Reset();
   h5::CheckStatus(H5Fflush(f.handle, H5F_SCOPE_GLOBAL), f.path, "file", "flushed data", Kind::kIo);
   f.handle.Close(f.path, "file");
@@ -198,6 +218,10 @@ Demonstration Read(const fs::path& path, bool observations) {
     d.traj_twist[k].w = Vec3(r[3], r[4], r[5]);
   }
   d.traj_gripper = ReadAll<double>(f, schema::kTrajGripper, Dtype::kF64, t);
+  if (observations && hd.has_frames) {
+    d.traj_rgb = ReadAll<std::uint8_t>(f, schema::kTrajRgb, Dtype::kU8, t * h * w * 3);
+    d.traj_depth = ReadAll<float>(f, schema::kTrajDepth, Dtype::kF32, t * h * w);
+  }
   h5::Handle traj = h5::OpenObject(f, K(schema::kTraj));
   d.dt = h5::ReadDoubleAttribute(f, traj, K(schema::kTraj), K(schema::kAttrTrajDt));
   d.Validate(f.path, observations);

@@ -14,6 +14,7 @@ struct Header {
   std::string object_id, object_class, task, split;
   int image_height = 0, image_width = 0;
   std::int64_t num_observations = 0, num_steps = 0;
+  bool has_frames = false;  // trajectory/rgb and trajectory/depth, one per step
 };
 
 // Writes a validated demonstration to a new file `path` (fails if it exists). Every dataset is
@@ -25,7 +26,8 @@ void Write(const std::filesystem::path& path, const Demonstration& demo,
 // Checks format, schema version, required attributes, dtypes and shapes.
 Header ReadHeader(const std::filesystem::path& path);
 
-// Reads and validates a demonstration; observations=false skips the alignment data.
+// Reads and validates a demonstration; observations=false skips the alignment data and the
+// trajectory's frames.
 Demonstration Read(const std::filesystem::path& path, bool observations = true);
 
 }  // namespace rarbot::demofile

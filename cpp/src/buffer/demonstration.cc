@@ -102,6 +102,16 @@ void Demonstration::Validate(const std::string& src, bool observations) const {
       throw BufferError(Kind::kInvalid, src, Str(schema::kTrajGripper), "values in [0, 1]",
                         std::to_string(g) + " in row " + std::to_string(k));
   }
+  if (has_frames()) {
+    if (!observations)
+      throw BufferError(Kind::kShape, src, Str(schema::kTrajRgb),
+                        "no frames (loaded without observations)",
+                        std::to_string(traj_rgb.size()) + " values");
+    const std::string thw = "T=" + std::to_string(t) + "x" + hw;
+    CheckSize(src, schema::kTrajRgb, traj_rgb.size(), t * pixels * 3, thw + "x3");
+    CheckSize(src, schema::kTrajDepth, traj_depth.size(), t * pixels, thw);
+    CheckFinite(src, schema::kTrajDepth, traj_depth.data(), traj_depth.size());
+  }
   if (!std::isfinite(dt) || dt <= 0.0)
     throw BufferError(Kind::kInvalid, src, Str(schema::kTraj) + "@" + Str(schema::kAttrTrajDt),
                       "a finite dt > 0 seconds", std::to_string(dt));

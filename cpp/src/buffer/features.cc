@@ -1,6 +1,8 @@
 #include "features.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <regex>
 
 #include "file_ops.h"
@@ -34,6 +36,29 @@ void FeatureSet::Add(const std::string& demo, const std::vector<float>& demo_obs
   bottleneck.insert(bottleneck.end(), demo_bottleneck.begin(), demo_bottleneck.end());
 }
 
+void FrameFeatureSet::Add(const std::string& demo, const std::vector<float>& demo_frames,
+                          int demo_dim) {
+  if (dim == 0) dim = demo_dim;
+  const size_t d = static_cast<size_t>(dim);
+  if (demo_dim != dim || d == 0)
+    throw BufferError(Kind::kShape, "<frame features>", demo + "/dim",
+                      std::to_string(dim) + " (D of the first demo, >= 1)",
+                      std::to_string(demo_dim));
+  if (demo_frames.size() % d != 0)
+    throw BufferError(Kind::kShape, "<frame features>",
+                      demo + "/" + std::string(schema::kFeatFrames),
+                      "T x " + std::to_string(d) + " values", std::to_string(demo_frames.size()));
+  if (std::find(demo_names.begin(), demo_names.end(), demo) != demo_names.end())
+    throw BufferError(Kind::kInvalid, "<frame features>", demo, "each demo once", "a second time");
+  const auto index = static_cast<std::int32_t>(demo_names.size());
+  demo_names.push_back(demo);
+  frames.insert(frames.end(), demo_frames.begin(), demo_frames.end());
+  for (size_t t = 0; t < demo_frames.size() / d; ++t) {
+    row_demo.push_back(index);
+    row_step.push_back(static_cast<std::int32_t>(t));
+  }
+}
+
 std::string FeatureKey(const std::string& encoder, const std::string& weights_hash) {
   features::CheckKey(encoder, weights_hash);
   return encoder + std::string(schema::kFeatKeySeparator) +
@@ -44,6 +69,43 @@ namespace features {
 
 namespace {
 std::string K(std::string_view s) { return std::string(s); }
+
+// Corrupt dims must not turn into a giant allocation or wrap rows x dim (demo files check the
+// same): both writers store features uncompressed, so every row of the file fits in its bytes,
+// and a row's index is an int32 (FeatureSet::row_demo / row_obs, the retrieval index).
+class RowBudget {
+ public:
+  RowBudget(const h5::File& f, std::int64_t dim)
+      : f_(f), row_bytes_(sizeof(float) * static_cast<std::uint64_t>(dim)) {
+    std::error_code ec;
+    file_bytes_ = fs::file_size(f.path, ec);
+    if (ec)
+      throw BufferError(Kind::kIo, f.path, "file", "a file whose size can be read", ec.message());
+    rows_left_ = file_bytes_ / row_bytes_;
+  }
+
+  // Counts the `rows` rows of dataset `name`; throws kCorrupt when the file cannot hold them.
+  void Take(const std::string& name, hsize_t rows) {
+    if (rows > rows_left_)
+      throw BufferError(Kind::kCorrupt, f_.path, name,
+                        "a row count consistent with the file size (" +
+                            std::to_string(file_bytes_) + " bytes, " + std::to_string(row_bytes_) +
+                            " per row)",
+                        std::to_string(rows) + " rows");
+    rows_left_ -= rows;
+    total_ += rows;
+    if (total_ > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
+      throw BufferError(Kind::kCorrupt, f_.path, name, "at most 2^31 - 1 rows in the file",
+                        std::to_string(total_) + " rows up to this dataset");
+  }
+
+ private:
+  const h5::File& f_;
+  std::uint64_t row_bytes_;
+  std::uintmax_t file_bytes_ = 0;
+  std::uint64_t rows_left_ = 0;  // rows that the bytes not yet counted can hold
+  std::uint64_t total_ = 0;
+};
 }  // namespace
 
 void CheckKey(const std::string& encoder, const std::string& weights_hash) {
@@ -59,14 +121,18 @@ void CheckKey(const std::string& encoder, const std::string& weights_hash) {
                       "\"" + weights_hash + "\"");
 }
 
-fs::path PathFor(const fs::path& dir, const std::string& encoder, const std::string& weights_hash) {
-  return dir / schema::kFeaturesDir / (FeatureKey(encoder, weights_hash) + K(schema::kDemoSuffix));
+fs::path PathFor(const fs::path& dir, const std::string& encoder, const std::string& weights_hash,
+                 bool frames) {
+  const fs::path fdir =
+      frames ? dir / schema::kFeaturesDir / schema::kFrameFeaturesDir : dir / schema::kFeaturesDir;
+  return fdir / (FeatureKey(encoder, weights_hash) + K(schema::kDemoSuffix));
 }
 
-std::vector<std::string> ListKeys(const fs::path& dir) {
+std::vector<std::string> ListKeys(const fs::path& dir, bool frames) {
   std::vector<std::string> keys;
   std::error_code ec;
-  const fs::path fdir = dir / schema::kFeaturesDir;
+  const fs::path fdir =
+      frames ? dir / schema::kFeaturesDir / schema::kFrameFeaturesDir : dir / schema::kFeaturesDir;
   if (!fs::is_directory(fdir, ec)) return keys;
   for (const auto& e : fs::directory_iterator(fdir, ec)) {
     const std::string name = e.path().filename().string();
@@ -78,7 +144,7 @@ std::vector<std::string> ListKeys(const fs::path& dir) {
   return keys;
 }
 
-File Read(const fs::path& path) {
+File Read(const fs::path& path, bool frames) {
   std::lock_guard lock(h5::Mutex());
   h5::File f = h5::OpenFileReadOnly(path);
   const hid_t root = f.handle;
@@ -98,7 +164,22 @@ File Read(const fs::path& path) {
     throw BufferError(Kind::kCorrupt, f.path, "@" + K(schema::kFeatAttrDim),
                       "a dimension in 1..2^20", std::to_string(dim));
   out.dim = static_cast<int>(dim);
+  out.frames = frames;
+  RowBudget budget(f, dim);
   for (const std::string& name : h5::ListGroup(f, "/")) {
+    if (frames) {
+      const std::string frames_name = name + "/" + K(schema::kFeatFrames);
+      const auto fd = h5::DatasetDims(f, frames_name, h5::Dtype::kF32);
+      if (fd.size() != 2 || fd[1] != static_cast<hsize_t>(dim))
+        throw BufferError(Kind::kShape, f.path, frames_name,
+                          "shape (T, " + std::to_string(dim) + ")", "another shape");
+      budget.Take(frames_name, fd[0]);
+      DemoFeatures df;
+      df.obs.resize(fd[0] * fd[1]);
+      if (!df.obs.empty()) h5::ReadDataset(f, frames_name, h5::Dtype::kF32, df.obs.data());
+      out.demos.emplace(name, std::move(df));
+      continue;
+    }
     const std::string obs_name = name + "/" + K(schema::kFeatObs),
                       bott_name = name + "/" + K(schema::kFeatBottleneck);
     const auto od = h5::DatasetDims(f, obs_name, h5::Dtype::kF32);
@@ -109,6 +190,8 @@ File Read(const fs::path& path) {
           Kind::kShape, f.path, name,
           "obs (I, " + std::to_string(dim) + ") and bottleneck (" + std::to_string(dim) + ",)",
           "other shapes");
+    budget.Take(obs_name, od[0]);
+    budget.Take(bott_name, 1);
     DemoFeatures df;
     df.obs.resize(od[0] * od[1]);
     df.bottleneck.resize(bd[0]);
@@ -139,6 +222,11 @@ void Write(const fs::path& path, const File& file) {
     const hsize_t d = static_cast<hsize_t>(file.dim);
     for (const auto& [name, df] : file.demos) {
       h5::CreateGroup(f, name);
+      if (file.frames) {
+        h5::WriteDataset(f, name + "/" + K(schema::kFeatFrames), h5::Dtype::kF32,
+                         {df.obs.size() / d, d}, df.obs.data());
+        continue;
+      }
       h5::WriteDataset(f, name + "/" + K(schema::kFeatObs), h5::Dtype::kF32, {df.obs.size() / d, d},
                        df.obs.data());
       h5::WriteDataset(f, name + "/" + K(schema::kFeatBottleneck), h5::Dtype::kF32, {d},

@@ -1,5 +1,7 @@
 // Encoder feature files: <buffer>/features/<encoder>@<hash12>.h5, one group per demonstration
 // with obs f32[I, D] and bottleneck f32[D]; rewritten whole (atomically) when demos are added.
+// Frame feature files (features/frames/<key>.h5) have the same root attributes and one
+// frames f32[T, D] per demonstration group.
 #pragma once
 
 #include <filesystem>
@@ -12,23 +14,25 @@
 namespace rarbot::features {
 
 struct DemoFeatures {
-  std::vector<float> obs;         // I x D
-  std::vector<float> bottleneck;  // D
+  std::vector<float> obs;         // I x D; in a frame feature file the frames, T x D
+  std::vector<float> bottleneck;  // D (empty in a frame feature file)
 };
 
 struct File {
   std::string encoder, weights_hash;
   int dim = 0;
   std::map<std::string, DemoFeatures> demos;
+  bool frames = false;  // a frame feature file: groups hold `frames` only (read into obs)
 };
 
 // Throws kInvalid for names that are not safe file-name parts.
 void CheckKey(const std::string& encoder, const std::string& weights_hash);
+// frames=true: the frame feature file / keys (features/frames/).
 std::filesystem::path PathFor(const std::filesystem::path& buffer_dir, const std::string& encoder,
-                              const std::string& weights_hash);
-std::vector<std::string> ListKeys(const std::filesystem::path& buffer_dir);
+                              const std::string& weights_hash, bool frames = false);
+std::vector<std::string> ListKeys(const std::filesystem::path& buffer_dir, bool frames = false);
 
-File Read(const std::filesystem::path& path);
+File Read(const std::filesystem::path& path, bool frames = false);
 // Writes to a temporary file and commits it over `path`.
 void Write(const std::filesystem::path& path, const File& file);
 

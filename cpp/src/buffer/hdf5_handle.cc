@@ -120,9 +120,8 @@ Handle CreateGroup(const File& f, const std::string& name) {
                Handle::Type::kGroup, f.path, name, "a new group", Kind::kIo);
 }
 
-namespace {
 // True if every component of `name` exists (H5Lexists fails on missing intermediate groups).
-bool Exists(const File& f, const std::string& name) {
+bool HasObject(const File& f, const std::string& name) {
   std::string prefix;
   size_t start = 0;
   while (start <= name.size()) {
@@ -137,10 +136,9 @@ bool Exists(const File& f, const std::string& name) {
   }
   return true;
 }
-}  // namespace
 
 Handle OpenObject(const File& f, const std::string& name) {
-  if (!Exists(f, name))
+  if (!HasObject(f, name))
     throw BufferError(Kind::kCorrupt, f.path, name, "a group or dataset", "missing");
   hid_t id = H5Oopen(f.handle, name.c_str(), H5P_DEFAULT);
   if (id < 0)

@@ -64,6 +64,8 @@ File OpenFileReadOnly(const std::filesystem::path& path);
 
 Handle CreateGroup(const File& f, const std::string& name);
 Handle OpenObject(const File& f, const std::string& name);  // group or dataset, kCorrupt if missing
+// Whether a group or dataset `name` exists (missing intermediate groups: false).
+bool HasObject(const File& f, const std::string& name);
 
 bool HasAttribute(const File& f, hid_t obj, const std::string& name);
 void WriteStringAttribute(const File& f, hid_t obj, const std::string& name,

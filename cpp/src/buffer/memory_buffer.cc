@@ -189,10 +189,14 @@ std::string MemoryBuffer::Replace(const std::string& name, const Demonstration& 
   manifest::Write(dir_, listed);  // the switch: a reader sees the old demo or the new one
   // The old demo's features describe observations it no longer has: drop them. A crash before
   // this leaves rows for a name the manifest does not list, which readers ignore.
-  for (const std::string& key : features::ListKeys(dir_)) {
-    const fs::path path = dir_ / schema::kFeaturesDir / (key + K(schema::kDemoSuffix));
-    features::File file = features::Read(path);
-    if (file.demos.erase(name)) features::Write(path, file);
+  for (const bool frames : {false, true}) {
+    for (const std::string& key : features::ListKeys(dir_, frames)) {
+      const fs::path fdir = frames ? dir_ / schema::kFeaturesDir / schema::kFrameFeaturesDir
+                                   : dir_ / schema::kFeaturesDir;
+      const fs::path path = fdir / (key + K(schema::kDemoSuffix));
+      features::File file = features::Read(path, frames);
+      if (file.demos.erase(name)) features::Write(path, file);
+    }
   }
   std::error_code ec;
   fs::remove(dir_ / old_file, ec);  // an orphan left by a crash is ignored and reported
@@ -301,5 +305,87 @@ FeatureSet MemoryBuffer::ReadFeatures(const std::string& encoder,
 }
 
 std::vector<std::string> MemoryBuffer::FeatureKeys() const { return features::ListKeys(dir_); }
+
+void MemoryBuffer::WriteFrameFeatures(const std::string& encoder, const std::string& weights_hash,
+                                      const FrameFeatureSet& fs_in) {
+  const std::string src = "<frame features " + FeatureKey(encoder, weights_hash) + ">";
+  const size_t d = static_cast<size_t>(fs_in.dim);
+  if (fs_in.dim < 1)
+    throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(fs_in.dim));
+  if (fs_in.frames.size() != fs_in.rows() * d || fs_in.row_step.size() != fs_in.rows())
+    throw BufferError(Kind::kShape, src, K(schema::kFeatFrames), "rows x D values",
+                      "inconsistent sizes");
+  for (float v : fs_in.frames)
+    if (!std::isfinite(v))
+      throw BufferError(Kind::kInvalid, src, K(schema::kFeatFrames), "finite values", "NaN or inf");
+  std::map<std::string, features::DemoFeatures> incoming;
+  for (const std::string& name : fs_in.demo_names) incoming[name];
+  for (size_t r = 0; r < fs_in.rows(); ++r) {
+    const auto k = fs_in.row_demo[r];
+    if (k < 0 || static_cast<size_t>(k) >= fs_in.num_demos())
+      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names",
+                        std::to_string(k));
+    auto& frames = incoming[fs_in.demo_names[static_cast<size_t>(k)]].obs;  // frames: T x D
+    frames.insert(frames.end(), fs_in.frames.begin() + static_cast<long>(r * d),
+                  fs_in.frames.begin() + static_cast<long>((r + 1) * d));
+  }
+  for (const auto& [name, df] : incoming) {
+    const DemoEntry& e = Entry(name);
+    const demofile::Header hd = demofile::ReadHeader(dir_ / e.file);
+    if (!hd.has_frames)
+      throw BufferError(Kind::kInvalid, (dir_ / e.file).string(), K(schema::kTrajRgb),
+                        "recorded frames to describe (a demonstration recorded with them)", "none");
+    if (df.obs.size() != static_cast<size_t>(hd.num_steps) * d)
+      throw BufferError(Kind::kShape, src, name + "/" + K(schema::kFeatFrames),
+                        std::to_string(hd.num_steps) + " rows (one per trajectory step)",
+                        std::to_string(df.obs.size() / d));
+  }
+  const fs::path path = features::PathFor(dir_, encoder, weights_hash, /*frames=*/true);
+  fileops::FileLock lock(dir_ / schema::kBufferLockName);
+  features::File file{encoder, weights_hash, fs_in.dim, {}, /*frames=*/true};
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    file = features::Read(path, /*frames=*/true);
+    if (file.weights_hash != weights_hash)
+      throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
+                        weights_hash, file.weights_hash);
+    if (file.dim != fs_in.dim)
+      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim),
+                        std::to_string(file.dim), std::to_string(fs_in.dim));
+  }
+  for (auto& [name, df] : incoming) file.demos[name] = std::move(df);
+  features::Write(path, file);
+}
+
+FrameFeatureSet MemoryBuffer::ReadFrameFeatures(const std::string& encoder,
+                                                const std::string& weights_hash) const {
+  const fs::path path = features::PathFor(dir_, encoder, weights_hash, /*frames=*/true);
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    std::string keys;
+    for (const std::string& k : FrameFeatureKeys()) keys += (keys.empty() ? "" : ", ") + k;
+    throw BufferError(Kind::kNotFound, path.string(), "frame features",
+                      "one of the frame feature keys [" + keys +
+                          "] (extract-features writes them for demonstrations with frames)",
+                      "\"" + FeatureKey(encoder, weights_hash) + "\"");
+  }
+  const features::File file = features::Read(path, /*frames=*/true);
+  if (file.weights_hash != weights_hash)
+    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
+                      weights_hash, file.weights_hash);
+  FrameFeatureSet out;
+  out.encoder = file.encoder;
+  out.weights_hash = file.weights_hash;
+  out.dim = file.dim;
+  for (const DemoEntry& e : entries_) {  // the buffer's order; demos without frames left out
+    auto it = file.demos.find(e.name);
+    if (it != file.demos.end()) out.Add(e.name, it->second.obs, file.dim);
+  }
+  return out;
+}
+
+std::vector<std::string> MemoryBuffer::FrameFeatureKeys() const {
+  return features::ListKeys(dir_, /*frames=*/true);
+}
 
 }  // namespace rarbot

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -110,8 +111,8 @@ ModelManifest ModelManifest::Parse(const std::string& json_text,
     Fail(file, "format",
          std::string("expected \"") + kModelFormat + "\", got \"" + m.format + "\"");
   m.kind = RequireString(j, "kind", file);
-  if (m.kind != kModelKindAlignment && m.kind != kModelKindEncoder)
-    Fail(file, "kind", "expected \"alignment\" or \"encoder\", got \"" + m.kind + "\"");
+  if (m.kind != kModelKindAlignment && m.kind != kModelKindEncoder && m.kind != kModelKindPolicy)
+    Fail(file, "kind", "expected \"alignment\", \"encoder\" or \"policy\", got \"" + m.kind + "\"");
   m.name = RequireString(j, "name", file);
   m.artifact = RequireString(j, "artifact", file);
   if (std::filesystem::path(m.artifact).is_absolute() || m.artifact.find("..") != std::string::npos)
@@ -148,6 +149,17 @@ ModelManifest ModelManifest::Parse(const std::string& json_text,
       Fail(file, "encoder.dim", "expected a positive integer, got " + dim.dump());
     info.dim = dim.get<int>();
     m.encoder = info;
+  }
+  if (m.kind == kModelKindPolicy) {
+    const json& p = Require(j, "policy", file);
+    if (!p.is_object()) Fail(file, "policy", "expected an object {method, dt}");
+    PolicyInfo info;
+    info.method = RequireString(p, "method", file, "policy.");
+    const json& dt = Require(p, "dt", file, "policy.");
+    if (!dt.is_number() || !(dt.get<double>() > 0) || !std::isfinite(dt.get<double>()))
+      Fail(file, "policy.dt", "expected a finite number of seconds > 0, got " + dt.dump());
+    info.dt = dt.get<double>();
+    m.policy = info;
   }
   return m;
 }

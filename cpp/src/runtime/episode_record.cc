@@ -14,6 +14,20 @@ Pose4 PoseFrom(const nlohmann::json& j, const char* field) {
   return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>(), j[3].get<double>()};
 }
 
+nlohmann::json TwistJson(const Twist& t) {
+  return nlohmann::json::array({t.v.x(), t.v.y(), t.v.z(), t.w.x(), t.w.y(), t.w.z()});
+}
+
+Twist TwistFrom(const nlohmann::json& j, const char* field) {
+  if (!j.is_array() || j.size() != 6)
+    throw std::invalid_argument(std::string("episode record: field '") + field +
+                                "' must be [vx, vy, vz, wx, wy, wz]");
+  Twist t;
+  t.v = Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  t.w = Vec3(j[3].get<double>(), j[4].get<double>(), j[5].get<double>());
+  return t;
+}
+
 const nlohmann::json& Field(const nlohmann::json& j, const char* name) {
   auto it = j.find(name);
   if (it == j.end())
@@ -41,8 +55,23 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
     if (it.executed) one["executed"] = PoseJson(*it.executed);
     its.push_back(std::move(one));
   }
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& st : r.policy_steps) {
+    nlohmann::json one = {
+        {"step", st.step},
+        {"twist", TwistJson(st.twist)},
+        {"gripper", st.gripper},
+        {"demo", st.demo},
+        {"demo_step", st.demo_step},
+        {"similarity", st.similarity},
+        {"timings_ms",
+         {{"observe", st.observe_ms}, {"act", st.act_ms}, {"command", st.command_ms}}}};
+    if (st.executed) one["executed"] = TwistJson(*st.executed);
+    steps.push_back(std::move(one));
+  }
   return {{"format", kEpisodeRecordFormat},
           {"schema_version", kEpisodeRecordSchemaVersion},
+          {"method", r.method},
           {"episode", r.episode},
           {"object", r.object},
           {"seed", r.seed},
@@ -64,7 +93,8 @@ nlohmann::json ToJson(const EpisodeRecord& r) {
           {"outcome", std::string(OutcomeName(r.outcome))},
           {"success", r.outcome == Outcome::kSuccess},
           {"reason", r.detail},
-          {"extra", r.extra}};
+          {"extra", r.extra},
+          {"policy_steps", std::move(steps)}};
 }
 
 EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
@@ -115,6 +145,25 @@ EpisodeRecord EpisodeRecordFromJson(const nlohmann::json& j) {
   r.outcome = OutcomeFromName(Field(j, "outcome").get<std::string>());
   r.detail = Field(j, "reason").get<std::string>();
   r.extra = Field(j, "extra");
+  // Added within schema 1 with the baselines: records written before them are the method's.
+  r.method = j.value("method", std::string("rar"));
+  if (j.contains("policy_steps")) {
+    for (const auto& st : j["policy_steps"]) {
+      PolicyStepRecord ps;
+      ps.step = Field(st, "step").get<int>();
+      ps.twist = TwistFrom(Field(st, "twist"), "twist");
+      ps.gripper = Field(st, "gripper").get<double>();
+      ps.demo = Field(st, "demo").get<int>();
+      ps.demo_step = Field(st, "demo_step").get<int>();
+      ps.similarity = Field(st, "similarity").get<float>();
+      if (st.contains("executed")) ps.executed = TwistFrom(st["executed"], "executed");
+      const auto& t = Field(st, "timings_ms");
+      ps.observe_ms = Field(t, "observe").get<double>();
+      ps.act_ms = Field(t, "act").get<double>();
+      ps.command_ms = Field(t, "command").get<double>();
+      r.policy_steps.push_back(ps);
+    }
+  }
   return r;
 }
 

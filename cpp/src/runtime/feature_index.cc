@@ -2,10 +2,22 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <stdexcept>
 
 namespace rarbot::runtime {
+
+namespace {
+
+// Rows scored by one matrix-vector product: 1 KiB of scores on the stack, and enough rows that
+// the blocked products stream the matrix as fast as one product over all of it.
+constexpr Eigen::Index kBlockRows = 256;
+
+// The order of the hits: higher score first, the lower row first on a tie.
+bool RanksBefore(const SearchHit& a, const SearchHit& b) {
+  return a.score > b.score || (a.score == b.score && a.row < b.row);
+}
+
+}  // namespace
 
 void NormaliseRows(RowMajorMatrixXf& features, const std::string& what) {
   for (Eigen::Index i = 0; i < features.rows(); ++i) {
@@ -31,12 +43,9 @@ ExactCosineIndex::ExactCosineIndex(RowMajorMatrixXf features, std::vector<int> r
         " entries (expected one per feature row, " + std::to_string(features_.rows()) + ")");
   }
   NormaliseRows(features_, "ExactCosineIndex: features");
-  query_.resize(features_.cols());
-  scores_.resize(features_.rows());
-  order_.resize(static_cast<std::size_t>(features_.rows()));
 }
 
-int ExactCosineIndex::Search(std::span<const float> query, int k, std::span<SearchHit> out) {
+int ExactCosineIndex::Search(std::span<const float> query, int k, std::span<SearchHit> out) const {
   if (static_cast<Eigen::Index>(query.size()) != features_.cols()) {
     throw std::invalid_argument("ExactCosineIndex::Search: query has " +
                                 std::to_string(query.size()) + " floats (expected dim " +
@@ -44,45 +53,64 @@ int ExactCosineIndex::Search(std::span<const float> query, int k, std::span<Sear
   }
   const int n = std::min({k, static_cast<int>(out.size()), Size()});
   if (n <= 0) return 0;
-  query_ = Eigen::Map<const Eigen::VectorXf>(query.data(), features_.cols());
-  const float qn = query_.norm();
+  const Eigen::Map<const Eigen::VectorXf> q(query.data(), features_.cols());
+  const float qn = q.norm();
   if (!std::isfinite(qn) || qn <= 0.0f) {
     throw std::invalid_argument("ExactCosineIndex::Search: query norm is " + std::to_string(qn) +
                                 " (expected a finite, non-zero feature)");
   }
-  query_ /= qn;
-  scores_.noalias() = features_ * query_;  // the one matrix-vector product
 
-  auto hit = [&](int row) {
-    return SearchHit{row, row_demo_[static_cast<std::size_t>(row)], scores_[row]};
-  };
-  if (n == 1) {
-    Eigen::Index best = 0;
-    scores_.maxCoeff(&best);
-    out[0] = hit(static_cast<int>(best));
-    return 1;
-  }
-  if (n <= 32) {
-    // Insertion into a sorted list of n: one pass over the scores, O(N) for small k.
-    int filled = 0;
-    for (int row = 0; row < Size(); ++row) {
-      const float s = scores_[row];
-      if (filled == n && s <= out[static_cast<std::size_t>(n - 1)].score) continue;
-      int pos = filled < n ? filled++ : n - 1;
-      while (pos > 0 && out[static_cast<std::size_t>(pos - 1)].score < s) {
-        out[static_cast<std::size_t>(pos)] = out[static_cast<std::size_t>(pos - 1)];
-        --pos;
+  // Rows are ranked by their dot product with the query as given: dividing by its norm (a
+  // positive constant) keeps the order, so only the n scores returned are divided, and the
+  // query needs no normalised copy. The scores of one block of rows live on this stack frame
+  // and the best rows so far in `out`, which is what makes a concurrent Search safe.
+  alignas(EIGEN_MAX_ALIGN_BYTES) float block[kBlockRows];
+  int filled = 0;
+  for (Eigen::Index first = 0; first < features_.rows(); first += kBlockRows) {
+    const Eigen::Index rows = std::min(kBlockRows, features_.rows() - first);
+    Eigen::Map<Eigen::VectorXf> scores(block, rows);
+    scores.noalias() = features_.middleRows(first, rows) * q;
+    if (n == 1) {
+      Eigen::Index best = 0;
+      const float s = scores.maxCoeff(&best);
+      if (filled == 0 || s > out[0].score) {  // strict: the lower row keeps a tie
+        out[0] = SearchHit{static_cast<int>(first + best), -1, s};
+        filled = 1;
       }
-      out[static_cast<std::size_t>(pos)] = hit(row);
+    } else if (n <= 32) {
+      // Insertion into a sorted list of n: one pass over the scores, O(N) for small k. Rows come
+      // in increasing order, so a tie keeps the lower row ahead.
+      for (Eigen::Index i = 0; i < rows; ++i) {
+        const float s = scores[i];
+        if (filled == n && s <= out[static_cast<std::size_t>(n - 1)].score) continue;
+        int pos = filled < n ? filled++ : n - 1;
+        while (pos > 0 && out[static_cast<std::size_t>(pos - 1)].score < s) {
+          out[static_cast<std::size_t>(pos)] = out[static_cast<std::size_t>(pos - 1)];
+          --pos;
+        }
+        out[static_cast<std::size_t>(pos)] = SearchHit{static_cast<int>(first + i), -1, s};
+      }
+    } else {
+      // A heap of the n best in `out` with the worst on top: O(N log k).
+      for (Eigen::Index i = 0; i < rows; ++i) {
+        const SearchHit h{static_cast<int>(first + i), -1, scores[i]};
+        if (filled < n) {
+          out[static_cast<std::size_t>(filled++)] = h;
+          std::push_heap(out.begin(), out.begin() + filled, RanksBefore);
+        } else if (RanksBefore(h, out[0])) {
+          std::pop_heap(out.begin(), out.begin() + n, RanksBefore);
+          out[static_cast<std::size_t>(n - 1)] = h;
+          std::push_heap(out.begin(), out.begin() + n, RanksBefore);
+        }
+      }
     }
-    return n;
   }
-  std::iota(order_.begin(), order_.end(), 0);
-  std::partial_sort(order_.begin(), order_.begin() + n, order_.end(), [&](int a, int b) {
-    return scores_[a] > scores_[b] || (scores_[a] == scores_[b] && a < b);
-  });
-  for (int i = 0; i < n; ++i)
-    out[static_cast<std::size_t>(i)] = hit(order_[static_cast<std::size_t>(i)]);
+  if (n > 32) std::sort_heap(out.begin(), out.begin() + n, RanksBefore);
+  for (int i = 0; i < n; ++i) {
+    SearchHit& h = out[static_cast<std::size_t>(i)];
+    h.demo = row_demo_[static_cast<std::size_t>(h.row)];
+    h.score /= qn;
+  }
   return n;
 }
 

@@ -16,6 +16,12 @@ SafetyLimits LimitsForRobot(const SafetyLimits& base, const RobotInfo& info) {
 
 EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std::uint64_t seed,
                                const JudgedEpisodeOptions& options) {
+  return RunJudgedEpisode([&runtime](Robot& r, int e) { return runtime.RunEpisode(r, e); }, robot,
+                          episode, seed, options);
+}
+
+EpisodeRecord RunJudgedEpisode(const EpisodeRunner& run, Robot& robot, int episode,
+                               std::uint64_t seed, const JudgedEpisodeOptions& options) {
   EpisodeControl* control = robot.episode_control();
   // A reset or verdict that throws (a remote simulator gone): the episode failed, the arm stops.
   auto fail = [&robot](EpisodeRecord& record, const char* call, const std::exception& e) {
@@ -38,7 +44,7 @@ EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std:
     }
   }
   if (options.after_reset) options.after_reset();
-  EpisodeRecord record = runtime.RunEpisode(robot, episode);
+  EpisodeRecord record = run(robot, episode);
   record.seed = seed;
   if (!control) return record;
   try {

@@ -1,5 +1,7 @@
 // Runtime::Load and the adapters to the TorchScript loaders and the memory buffer, compiled
 // against the real components when they are part of the build.
+#include <cstdint>
+#include <set>
 #include <stdexcept>
 
 #include "rarbot/runtime/adapters.h"
@@ -12,6 +14,8 @@
 #include "rarbot/buffer_schema.h"
 #include "rarbot/models/alignment_model.h"
 #include "rarbot/models/encoder_model.h"
+// Header only (the order a spec may declare): the runtime does not link the simulator.
+#include "rarbot/sim/object_spec.h"
 #define RARBOT_RUNTIME_HAS_LOADERS 1
 #endif
 
@@ -75,6 +79,24 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
     throw std::invalid_argument(
         buffer_dir.string() + ": features " + FeatureKey(encoder_name, weights_hash) +
         " have no observation rows (expected features of every demo's observations)");
+  const std::set<std::string> featured(fs.demo_names.begin(), fs.demo_names.end());
+  for (const std::string& name : buffer.Names())
+    if (!featured.contains(name)) m.demos_without_features.push_back(name);
+  if (!m.demos_without_features.empty() && !index.allow_demos_without_features) {
+    const auto& missing = m.demos_without_features;
+    std::string names;
+    for (std::size_t i = 0; i < missing.size() && i < 10; ++i)
+      names += (i ? ", " : "") + missing[i];
+    if (missing.size() > 10) names += ", and " + std::to_string(missing.size() - 10) + " more";
+    throw std::invalid_argument(
+        buffer_dir.string() + ": features " + FeatureKey(encoder_name, weights_hash) + " lack " +
+        std::to_string(missing.size()) + " of the " +
+        std::to_string(missing.size() + fs.num_demos()) +
+        " demonstrations, which retrieval could never pick (" + names +
+        "); expected features of every demo: extract them with this encoder, or leave those "
+        "demos out with IndexConfig.allow_demos_without_features (rarbot-deploy "
+        "--allow-demos-without-features)");
+  }
   // Demos in the feature set's row order; the index's row_demo points into m.demos.
   for (const std::string& name : fs.demo_names) {
     const Demonstration d = buffer.Load(name, /*observations=*/false);
@@ -93,11 +115,22 @@ Memory LoadMemory(const std::filesystem::path& buffer_dir, const std::string& en
     const auto attrs = nlohmann::json::parse(d.attributes_json);
     const auto sym = attrs.find(std::string(schema::kAttrsRotationalSymmetry));
     if (sym != attrs.end()) {
-      if (!sym->is_number_integer() || sym->get<int>() < 0)
+      // Compared as a 64-bit integer: read into an int, a large value would wrap into range.
+      if (!sym->is_number_integer() || sym->get<std::int64_t>() < 0 ||
+          sym->get<std::int64_t>() > sim::kMaxRotationalSymmetry)
         throw std::invalid_argument(buffer_dir.string() + "/" + name + ": attribute " +
                                     std::string(schema::kAttrsRotationalSymmetry) + " is " +
-                                    sym->dump() + " (expected an integer >= 0)");
-      demo.rotational_symmetry = sym->get<int>();
+                                    sym->dump() + " (expected an integer in 0.." +
+                                    std::to_string(sim::kMaxRotationalSymmetry) + ")");
+      demo.rotational_symmetry = static_cast<int>(sym->get<std::int64_t>());
+    }
+    const auto seed = attrs.find(std::string(schema::kAttrsCatalogSeed));
+    if (seed != attrs.end()) {
+      if (!seed->is_number_unsigned())
+        throw std::invalid_argument(buffer_dir.string() + "/" + name + ": attribute " +
+                                    std::string(schema::kAttrsCatalogSeed) + " is " + seed->dump() +
+                                    " (expected an integer >= 0)");
+      demo.catalog_seed = seed->get<std::uint64_t>();
     }
     if (m.demos.empty()) {
       m.image_height = d.height();

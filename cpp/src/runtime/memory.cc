@@ -6,6 +6,18 @@
 
 namespace rarbot::runtime {
 
+void CheckCatalogSeed(const Memory& m, std::uint64_t catalog_seed) {
+  for (const Demo& d : m.demos) {
+    if (d.catalog_seed && *d.catalog_seed != catalog_seed)
+      throw std::invalid_argument(
+          "memory buffer " + m.source + ", demo " + d.name + " (" + d.object_id +
+          "): collected on catalog seed " + std::to_string(*d.catalog_seed) +
+          ", deployed with --catalog-seed " + std::to_string(catalog_seed) +
+          " (expected the buffer's: under another seed the object of the same name is another "
+          "object)");
+  }
+}
+
 void ValidateMemory(const Memory& m) {
   const std::string where = "memory buffer " + m.source;
   if (m.demos.empty())

@@ -20,6 +20,8 @@
 #include "rarbot/sim/catalog.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -711,6 +713,7 @@ ObjectSpec MakeObject(const std::string& object_class, const std::string& split,
   s.task = task;
   s.split = split;
   s.rotational_symmetry = ClassOf(object_class).rotational_symmetry;
+  s.catalog_seed = seed;
   Rng rng(mjcf::HashCombine(seed, s.name));
   Builder b("object_");
   Generators().at(object_class)(s, rng, b);
@@ -836,8 +839,18 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   auto str = [&](const char* key) {
     const auto& v = field(key);
     if (!v.is_string())
-      throw std::runtime_error(who + ": field \"" + std::string(key) + "\" must be a string");
+      throw std::runtime_error(who + ": field \"" + std::string(key) + "\" must be a string, got " +
+                               v.dump());
     return v.get<std::string>();
+  };
+  // An optional positive number: a type error names the field (nlohmann's would not).
+  auto positive = [&](const char* key, double fallback) {
+    if (!j.contains(key)) return fallback;
+    const auto& v = j.at(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || !(v.get<double>() > 0))
+      throw std::runtime_error(who + ": field \"" + std::string(key) +
+                               "\" must be a finite number > 0, got " + v.dump());
+    return v.get<double>();
   };
   ObjectSpec s;
   s.name = str("name");
@@ -857,23 +870,37 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
         who + ": field \"bottleneck\" must be [x, y, z, theta] (4 numbers, object frame, m/rad)");
   s.bottleneck_in_object = {bn[0].get<double>(), bn[1].get<double>(), bn[2].get<double>(),
                             bn[3].get<double>()};
-  const double scale = j.value("scale", 1.0);
-  if (!(scale > 0)) throw std::runtime_error(who + ": field \"scale\" must be > 0");
-  s.free_joint = j.value("free", true);
+  const double scale = positive("scale", 1.0);
+  if (j.contains("free")) {
+    if (!j.at("free").is_boolean())
+      throw std::runtime_error(who + ": field \"free\" must be true or false, got " +
+                               j.at("free").dump());
+    s.free_joint = j.at("free").get<bool>();
+  }
   if (j.contains("rotational_symmetry")) {
+    // Compared as a 64-bit integer: a value read into an int would wrap into the range (one
+    // above 2^63 reads as negative, also refused).
     const auto& v = j.at("rotational_symmetry");
-    if (!v.is_number_integer() || v.get<int>() < 0 || v.get<int>() > kMaxRotationalSymmetry)
+    if (!v.is_number_integer() || v.get<std::int64_t>() < 0 ||
+        v.get<std::int64_t>() > kMaxRotationalSymmetry)
       throw std::runtime_error(who +
                                ": field \"rotational_symmetry\" must be an integer: 0 "
                                "(continuous), 1 (none, the default) or an order 2.." +
                                std::to_string(kMaxRotationalSymmetry) + ", got " + v.dump());
-    s.rotational_symmetry = v.get<int>();
+    s.rotational_symmetry = static_cast<int>(v.get<std::int64_t>());
   }
   Eigen::Vector4d rgba(0.7, 0.7, 0.7, 1);
   if (j.contains("rgba")) {
     const auto& c = j.at("rgba");
-    if (!c.is_array() || c.size() != 4)
-      throw std::runtime_error(who + ": field \"rgba\" must be [r, g, b, a] in [0, 1]");
+    const bool ok =
+        c.is_array() && c.size() == 4 && std::all_of(c.begin(), c.end(), [](const auto& x) {
+          return x.is_number() && x.template get<double>() >= 0 && x.template get<double>() <= 1;
+        });
+    if (!ok)
+      throw std::runtime_error(who +
+                               ": field \"rgba\" must be [r, g, b, a], 4 numbers in [0, 1], "
+                               "got " +
+                               c.dump());
     for (int i = 0; i < 4; ++i) rgba[i] = c[i].get<double>();
   }
   const std::filesystem::path dir = spec_path.parent_path();
@@ -891,12 +918,13 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
                                mesh.string());
     if (!std::filesystem::exists(mesh))
       throw std::runtime_error(who + ": field \"mesh\": file not found: " + mesh.string());
-    const double mass = j.value("mass", 0.2);
-    // MuJoCo uses the mesh's convex hull for contacts; the visual keeps the full mesh.
-    s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mesh.string() + "\" scale=\"" +
-                    mjcf::Num(scale) + " " + mjcf::Num(scale) + " " + mjcf::Num(scale) +
-                    "\"/>\n<material name=\"object_user_mat\" rgba=\"" + mjcf::Rgba(rgba) +
-                    "\"/>\n";
+    const double mass = positive("mass", 0.2);
+    // MuJoCo uses the mesh's convex hull for contacts; the visual keeps the full mesh. The path
+    // is the user's: escaped, so that a quote or an ampersand in it cannot break the MJCF.
+    s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mjcf::XmlAttribute(mesh.string()) +
+                    "\" scale=\"" + mjcf::Num(scale) + " " + mjcf::Num(scale) + " " +
+                    mjcf::Num(scale) + "\"/>\n<material name=\"object_user_mat\" rgba=\"" +
+                    mjcf::Rgba(rgba) + "\"/>\n";
     s.mjcf_body =
         "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" "
         "material=\"object_user_mat\" mass=\"" +

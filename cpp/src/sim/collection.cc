@@ -125,13 +125,24 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   }
 
   // Back at b^W: the expert demonstrates; its trajectory is what replay will stream.
-  const RecordedDemo rec = RecordDemonstration(robot, {}, config.demo_settle);
+  const auto t1 = std::chrono::steady_clock::now();
+  const RecordedDemo rec = RecordDemonstration(robot, {}, config.demo_settle, config.record_frames);
+  result.demo_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   if (!rec.result.motion.ok)
     throw std::runtime_error(who + ": demonstration motion failed: " + rec.result.motion.reason);
   result.status = rec.result.status;
   demo.traj_twist = rec.trajectory.twist;
   demo.traj_gripper = rec.trajectory.gripper;
   demo.dt = rec.trajectory.dt;
+  if (config.record_frames) {
+    demo.traj_rgb.reserve(rec.frames.size() * npix * 3);
+    demo.traj_depth.reserve(rec.frames.size() * npix);
+    for (const RgbdImage& f : rec.frames) {
+      demo.traj_rgb.insert(demo.traj_rgb.end(), f.rgb.begin(), f.rgb.end());
+      demo.traj_depth.insert(demo.traj_depth.end(), f.depth.begin(), f.depth.end());
+    }
+  }
   // Where the camera is relative to the yaw frame: training turns live images about the optical
   // axis (rarbot.align.augment), which moves the end-effector around the camera.
   const Vec3 camera = WristCameraPosition({0, 0, 0, 0}, world->config());
@@ -146,6 +157,7 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
       {"demo_detail", rec.result.status.detail},
       {"collect_seconds", result.collect_seconds},
   };
+  if (object.catalog_seed) attrs[std::string(schema::kAttrsCatalogSeed)] = *object.catalog_seed;
   demo.attributes_json = attrs.dump();
   return result;
 }

@@ -162,8 +162,10 @@ HandPath ScriptedHand(const World& world, const SE3& start, const std::string& p
 }
 
 MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world,
-                             TaskMonitor* monitor) {
+                             TaskMonitor* monitor, std::vector<RgbdImage>* frames) {
+  if (frames) frames->reserve(frames->size() + traj.size());
   for (std::size_t i = 0; i < traj.size(); ++i) {
+    if (frames) frames->push_back(robot.observe());
     robot.set_gripper(traj.gripper[i]);
     const MoveResult r = robot.apply_twist(traj.twist[i], traj.dt);
     if (monitor && world) monitor->Update(*world);
@@ -183,7 +185,7 @@ void Settle(SimRobot& robot, TaskMonitor& monitor, double seconds) {
 }  // namespace
 
 RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation,
-                                 double settle_after) {
+                                 double settle_after, bool record_frames) {
   World& w = robot.world();
   RecordedDemo demo;
   TaskMonitor monitor(w);
@@ -194,7 +196,8 @@ RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& pert
     return demo;
   }
   demo.trajectory = PlanToTrajectory(w.MocapPose(), ExpertPlan(w, perturbation));
-  demo.result.motion = ExecuteTrajectory(robot, demo.trajectory, &w, &monitor);
+  demo.result.motion = ExecuteTrajectory(robot, demo.trajectory, &w, &monitor,
+                                         record_frames ? &demo.frames : nullptr);
   Settle(robot, monitor, settle_after);
   demo.result.status = monitor.Status();
   return demo;

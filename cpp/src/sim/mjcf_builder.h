@@ -23,6 +23,8 @@ using rarbot::Rng;
 std::string Num(double v);
 std::string Vec(const Vec3& v);
 std::string Rgba(const Eigen::Vector4d& c);
+// Text escaped for a double-quoted XML attribute (& < > " '), e.g. a user's file path.
+std::string XmlAttribute(const std::string& text);
 // MuJoCo quaternion "w x y z" of a rotation about z by yaw, then about the new y by pitch.
 std::string QuatZY(double yaw, double pitch);
 std::string QuatZ(double yaw);

@@ -15,9 +15,13 @@ from typing import Protocol
 
 import numpy as np
 
+from rarbot import _core
 from rarbot import constants as C
 from rarbot.align.frames import relative_labels, wrap_angle
 from rarbot.align.symmetry import symmetric_error
+
+# The runtime's alignment defaults (servo_loop.h), read from the C++ struct.
+_ALIGN = _core.AlignConfig()
 
 
 class AlignEnv(Protocol):
@@ -33,8 +37,8 @@ def displacement_in_ee(p: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def within_bar(trans_mm: float, rot_deg: float) -> bool:
     """The success bar: within the stop rule's 5 mm and 2 degrees."""
-    return trans_mm < C.ALIGN_STOP_TRANSLATION_M * 1000 and rot_deg < np.degrees(
-        C.ALIGN_STOP_ROTATION_RAD
+    return trans_mm < _ALIGN.stop_translation_m * 1000 and rot_deg < np.degrees(
+        _ALIGN.stop_rotation_rad
     )
 
 
@@ -91,13 +95,13 @@ def align_closed_loop(
     goal_rgb: np.ndarray,
     goal_depth: np.ndarray,
     bottleneck: np.ndarray,
-    max_iterations: int = 30,
-    stop_m: float = C.ALIGN_STOP_TRANSLATION_M,
-    stop_rad: float = C.ALIGN_STOP_ROTATION_RAD,
-    settle: int = C.ALIGN_ROTATION_SETTLE_ITERATIONS,
-    gain: float = C.ALIGN_GAIN,
-    max_step_m: float = C.ALIGN_MAX_STEP_M,
-    max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
+    max_iterations: int = _ALIGN.max_iterations,
+    stop_m: float = _ALIGN.stop_translation_m,
+    stop_rad: float = _ALIGN.stop_rotation_rad,
+    settle: int = _ALIGN.rotation_settle_iterations,
+    gain: float = _ALIGN.gain,
+    max_step_m: float = _ALIGN.max_step_m,
+    max_step_rad: float = _ALIGN.max_step_rad,
     symmetry: int = 1,
     axis: np.ndarray | None = None,
     refine=None,
@@ -179,8 +183,8 @@ def refine_by_registration(
     config,
     rotate: bool,
     budget: int,
-    max_step_m: float = C.ALIGN_MAX_STEP_M,
-    max_step_rad: float = C.ALIGN_MAX_STEP_RAD,
+    max_step_m: float = _ALIGN.max_step_m,
+    max_step_rad: float = _ALIGN.max_step_rad,
 ) -> tuple[int, str]:
     """The C++ ServoLoop::Refine on `env`: register the live view to the goal
     (rarbot._core.register_to_goal, the runtime's own code), execute gain * d, until the
@@ -227,7 +231,7 @@ def summarise(results: list[TrialResult]) -> dict:
         "trials": len(results),
         "success_rate": float(np.mean([x.success for x in results])),
         # within 5 mm whatever the yaw: rotationally symmetric objects (a plain can) show no yaw
-        "success_translation_rate": float(np.mean(t < C.ALIGN_STOP_TRANSLATION_M * 1000)),
+        "success_translation_rate": float(np.mean(t < _ALIGN.stop_translation_m * 1000)),
         "trans_mm_median": float(np.median(t)),
         "trans_mm_p95": float(np.percentile(t, 95)),
         "rot_deg_median": float(np.median(r)),
@@ -312,7 +316,7 @@ def evaluate_in_sim(
     splits: tuple[str, ...] = ("train", "intra"),
     trials: int = 10,
     seed: int = 1000,
-    max_iterations: int = 30,
+    max_iterations: int = _ALIGN.max_iterations,
     progress: bool = True,
     objects: tuple[str, ...] | None = None,
     refine: bool = False,

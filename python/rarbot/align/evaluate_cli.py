@@ -8,6 +8,8 @@ import json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from rarbot import _core
+
     parser.add_argument("--model", required=True, help="models/<name> (manifest.json + model.ts)")
     parser.add_argument("--buffer", required=True, help="memory buffer with the demonstrations")
     parser.add_argument("--splits", nargs="+", default=["train", "intra"])
@@ -16,7 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument(
-        "--max-iterations", type=int, default=30, help="as the C++ runtime (AlignSettings)"
+        "--max-iterations",
+        type=int,
+        default=_core.AlignConfig().max_iterations,
+        help="default: the C++ runtime's (AlignConfig)",
     )
     parser.add_argument(
         "--objects", nargs="*", default=None, help="only these object ids or classes (default: all)"

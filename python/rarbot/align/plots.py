@@ -6,7 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rarbot import constants as C
+from rarbot import _core
+
+# The runtime's alignment defaults (servo_loop.h), read from the C++ struct.
+_ALIGN = _core.AlignConfig()
 
 
 def plot_closed_loop(result: dict, path: str | Path) -> None:
@@ -46,8 +49,8 @@ def plot_closed_loop(result: dict, path: str | Path) -> None:
         ax[2].hist(
             [t["iterations"] for t in rows], bins=np.arange(0.5, 32.5, 1), alpha=0.5, label=split
         )
-    ax[0].axvline(C.ALIGN_STOP_TRANSLATION_M * 1000, color="k", ls="--", lw=0.8)
-    ax[1].axvline(np.degrees(C.ALIGN_STOP_ROTATION_RAD), color="k", ls="--", lw=0.8)
+    ax[0].axvline(_ALIGN.stop_translation_m * 1000, color="k", ls="--", lw=0.8)
+    ax[1].axvline(np.degrees(_ALIGN.stop_rotation_rad), color="k", ls="--", lw=0.8)
     ax[0].set(xscale="log", xlabel="final translation error (mm)", ylabel="fraction of trials")
     ax[1].set(xscale="log", xlabel="final rotation error (deg)")
     ax[2].set(xlabel="iterations (30 = limit)", ylabel="trials")

@@ -48,6 +48,7 @@ class DemoHeader:
     image_width: int
     num_observations: int
     num_steps: int
+    has_frames: bool = False  # trajectory/rgb and trajectory/depth, one per step
 
 
 def write_demo_file(
@@ -89,6 +90,9 @@ def write_demo_file(
         put(C.TRAJ_TWIST, demo.traj_twist, (t, 6))
         put(C.TRAJ_GRIPPER, demo.traj_gripper, (t,))
         f[C.TRAJ].attrs[C.ATTR_TRAJ_DT] = np.float64(demo.dt)
+        if demo.has_frames:
+            put(C.TRAJ_RGB, demo.traj_rgb, (1, h, w, 3), **img)
+            put(C.TRAJ_DEPTH, demo.traj_depth, (1, h, w), **img)
         f.flush()
 
 
@@ -147,9 +151,19 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
     _dataset(f, path, C.OBS_DEPTH, "f", 4, (n, h, w))
     t = _dataset(f, path, C.TRAJ_TWIST, "f", 8, (None, 6)).shape[0]
     _dataset(f, path, C.TRAJ_GRIPPER, "f", 8, (t,))
+    # The frames are optional (older files, a robot that recorded none), but never half there.
+    has_rgb, has_depth = C.TRAJ_RGB in f, C.TRAJ_DEPTH in f
+    if has_rgb != has_depth:
+        present, missing = (C.TRAJ_RGB, C.TRAJ_DEPTH) if has_rgb else (C.TRAJ_DEPTH, C.TRAJ_RGB)
+        raise CorruptFileError(
+            path, missing, f"a dataset beside {present} (the frames are both or neither)", "missing"
+        )
+    if has_rgb:
+        _dataset(f, path, C.TRAJ_RGB, "u", 1, (t, h, w, 3))
+        _dataset(f, path, C.TRAJ_DEPTH, "f", 4, (t, h, w))
     # Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
     file_bytes = os.path.getsize(path)
-    if n * h * w * 7 + t * 56 > 1000 * file_bytes + (1 << 20):
+    if (n + (t if has_rgb else 0)) * h * w * 7 + t * 56 > 1000 * file_bytes + (1 << 20):
         raise CorruptFileError(
             path,
             C.OBS_POSE,
@@ -165,6 +179,7 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
         image_width=w,
         num_observations=int(n),
         num_steps=int(t),
+        has_frames=bool(has_rgb),
     )
 
 
@@ -205,7 +220,8 @@ def read_demo_header(path: Path) -> DemoHeader:
 
 
 def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
-    """Reads and validates a demonstration; observations=False skips the alignment data (I = 0)."""
+    """Reads and validates a demonstration; observations=False skips the alignment data (I = 0)
+    and the trajectory's frames."""
     r = _Reading(path)
     with _open(path) as f:
         try:
@@ -245,6 +261,10 @@ def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
                 traj_gripper=r.read(f, C.TRAJ_GRIPPER).astype(np.float64, copy=False),
                 dt=dt,
                 attributes=attributes,
+                traj_rgb=r.read(f, C.TRAJ_RGB) if observations and hd.has_frames else None,
+                traj_depth=r.read(f, C.TRAJ_DEPTH).astype(np.float32, copy=False)
+                if observations and hd.has_frames
+                else None,
             )
         except BufferError:
             raise
@@ -300,3 +320,49 @@ def iter_observation_batches(path: Path, batch: int = 256) -> Iterator[Observati
             raise CorruptFileError(
                 path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}"
             ) from exc
+
+
+@dataclass
+class DemoFrames:
+    """A demonstration's frames with the action taken at each (the baselines' training data)."""
+
+    rgb: np.ndarray  # (T, H, W, 3) uint8, the wrist observation before step t
+    depth: np.ndarray  # (T, H, W) float32
+    twist: np.ndarray  # (T, 6) float64, the step's end-effector twist
+    gripper: np.ndarray  # (T,) float64
+    dt: float
+
+
+def read_demo_frames(path: Path) -> DemoFrames:
+    """The frames and actions of one file without its alignment observations; a file recorded
+    without frames raises ShapeError naming trajectory/rgb."""
+    r = _Reading(path)
+    with _open(path) as f:
+        try:
+            hd = _header(f, path)
+            if not hd.has_frames:
+                raise ShapeError(
+                    path,
+                    C.TRAJ_RGB,
+                    "the wrist observation at every step (a demonstration recorded with frames)",
+                    "no frames",
+                )
+            r.field = f"{C.TRAJ}@{C.ATTR_TRAJ_DT}"
+            dt = float(np.asarray(f[C.TRAJ].attrs[C.ATTR_TRAJ_DT]).reshape(()))
+            out = DemoFrames(
+                rgb=r.read(f, C.TRAJ_RGB),
+                depth=r.read(f, C.TRAJ_DEPTH).astype(np.float32, copy=False),
+                twist=r.read(f, C.TRAJ_TWIST).astype(np.float64, copy=False),
+                gripper=r.read(f, C.TRAJ_GRIPPER).astype(np.float64, copy=False),
+                dt=dt,
+            )
+        except BufferError:
+            raise
+        except _PARSE_ERRORS as exc:
+            raise CorruptFileError(
+                path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}"
+            ) from exc
+    for key, a in ((C.TRAJ_DEPTH, out.depth), (C.TRAJ_TWIST, out.twist)):
+        if not np.isfinite(a).all():
+            raise CorruptFileError(path, key, "finite values", "NaN or inf")
+    return out

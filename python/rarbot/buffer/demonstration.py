@@ -59,6 +59,14 @@ class Demonstration:
     traj_gripper: np.ndarray  # (T,) float64 in [0, 1]
     dt: float = 1.0 / C.CONTROL_RATE_HZ
     attributes: dict = field(default_factory=dict)
+    # The wrist observation before each step's twist (what the baselines BC and VINN learn
+    # from), or None for both: recorded without them, or loaded with observations=False.
+    traj_rgb: np.ndarray | None = None  # (T, H, W, 3) uint8
+    traj_depth: np.ndarray | None = None  # (T, H, W) float32
+
+    @property
+    def has_frames(self) -> bool:
+        return self.traj_rgb is not None or self.traj_depth is not None
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -133,6 +141,18 @@ class Demonstration:
         if grip.size and (grip.min() < 0.0 or grip.max() > 1.0):
             raise InvalidValueError(
                 source, C.TRAJ_GRIPPER, "values in [0, 1]", f"range [{grip.min()}, {grip.max()}]"
+            )
+        if self.has_frames:
+            t = twist.shape[0]
+            if not observations:
+                raise ShapeError(
+                    source, C.TRAJ_RGB, "no frames (loaded without observations)", "frames"
+                )
+            _check_array(source, C.TRAJ_RGB, self.traj_rgb, np.uint8, (t, h, w, 3))
+            _check_finite(
+                source,
+                C.TRAJ_DEPTH,
+                _check_array(source, C.TRAJ_DEPTH, self.traj_depth, np.float32, (t, h, w)),
             )
         dt = self.dt
         if not isinstance(dt, (float, int, np.floating)) or not np.isfinite(dt) or dt <= 0:

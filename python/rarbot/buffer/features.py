@@ -7,6 +7,7 @@ whole (small) feature file to a temporary name and renames it into place.
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -49,8 +50,20 @@ def feature_path(directory: Path, encoder: str, weights_hash: str) -> Path:
     return directory / C.FEATURES_DIR / (feature_key(encoder, weights_hash) + C.DEMO_SUFFIX)
 
 
-def list_feature_keys(directory: Path) -> list[str]:
+def frame_feature_path(directory: Path, encoder: str, weights_hash: str) -> Path:
+    """<buffer>/features/frames/<key>.h5: the features of the demonstrations' frames."""
+    return (
+        directory
+        / C.FEATURES_DIR
+        / C.FRAME_FEATURES_DIR
+        / (feature_key(encoder, weights_hash) + C.DEMO_SUFFIX)
+    )
+
+
+def list_feature_keys(directory: Path, frames: bool = False) -> list[str]:
     d = directory / C.FEATURES_DIR
+    if frames:
+        d = d / C.FRAME_FEATURES_DIR
     if not d.is_dir():
         return []
     return sorted(
@@ -97,8 +110,37 @@ def check_features(source: str, feats: Features, num_obs: dict[str, int]) -> int
     return dim or 0
 
 
-def read_feature_file(path: Path, weights_hash: str | None = None) -> tuple[dict, Features]:
-    """Returns (root attrs, features); checks the format, the full weights hash and every shape."""
+FrameFeatures = dict[str, np.ndarray]  # demo name -> frames [T, D]
+
+
+def check_frame_features(source: str, feats: FrameFeatures, num_steps: dict[str, int]) -> int:
+    """Checks dtypes, shapes (one row per trajectory step) and finiteness; returns D."""
+    dim = None
+    for name, a in feats.items():
+        if name not in num_steps:
+            raise InvalidValueError(
+                source, name, "the name of a demonstration with frames in the buffer", repr(name)
+            )
+        field = f"{name}/{C.FEAT_FRAMES}"
+        if not isinstance(a, np.ndarray) or a.dtype != np.float32 or a.ndim != 2:
+            raise ShapeError(
+                source, field, "a float32 array [T, D]", getattr(a, "dtype", type(a).__name__)
+            )
+        if not np.isfinite(a).all():
+            raise InvalidValueError(source, field, "finite values", "NaN or inf")
+        dim = a.shape[1] if dim is None else dim
+        if a.shape != (num_steps[name], dim):
+            raise ShapeError(source, field, f"shape ({num_steps[name]}, {dim})", a.shape)
+    if dim is not None and dim < 1:
+        raise ShapeError(source, "dim", "D >= 1", dim)
+    return dim or 0
+
+
+def read_feature_file(
+    path: Path, weights_hash: str | None = None, frames: bool = False
+) -> tuple[dict, Features | FrameFeatures]:
+    """Returns (root attrs, features); checks the format, the full weights hash and every shape.
+    frames=True reads a frame feature file: {demo: frames [T, D]}."""
     field = "file"
     try:
         with h5py.File(path, "r") as f:
@@ -138,19 +180,55 @@ def read_feature_file(path: Path, weights_hash: str | None = None) -> tuple[dict
                     repr(attrs[C.FEAT_ATTR_WEIGHTS_HASH]),
                 )
             dim = attrs[C.FEAT_ATTR_DIM]
+            if not isinstance(dim, int) or not 1 <= dim <= 1 << 20:
+                raise CorruptFileError(
+                    path, f"@{C.FEAT_ATTR_DIM}", "a dimension in 1..2^20", repr(dim)
+                )
+            # Corrupt dims must not turn into a giant allocation (as in demo files): both writers
+            # store features uncompressed, so all rows fit in the file's bytes, and row indices
+            # are int32 (the C++ FeatureSet and retrieval index).
+            rows_left, rows = os.path.getsize(path) // (4 * dim), 0
             feats: Features = {}
             for name in f:
+                if frames:
+                    field = f"{name}/{C.FEAT_FRAMES}"
+                    a = np.ascontiguousarray(f[name][C.FEAT_FRAMES][()], dtype=np.float32)
+                    if a.ndim != 2 or a.shape[1] != dim:
+                        raise ShapeError(path, field, f"shape (T, {dim})", a.shape)
+                    feats[name] = a
+                    continue
                 field = f"{name}/{C.FEAT_OBS}"
-                obs = np.ascontiguousarray(f[name][C.FEAT_OBS][()], dtype=np.float32)
+                obs_ds = f[name][C.FEAT_OBS]
                 field = f"{name}/{C.FEAT_BOTTLENECK}"
-                bott = np.ascontiguousarray(f[name][C.FEAT_BOTTLENECK][()], dtype=np.float32)
-                if obs.ndim != 2 or obs.shape[1] != dim or bott.shape != (dim,):
+                bott_ds = f[name][C.FEAT_BOTTLENECK]
+                if len(obs_ds.shape) != 2 or obs_ds.shape[1] != dim or bott_ds.shape != (dim,):
                     raise ShapeError(
                         path,
                         name,
                         f"obs (I, {dim}) and bottleneck ({dim},)",
-                        (obs.shape, bott.shape),
+                        (obs_ds.shape, bott_ds.shape),
                     )
+                n = obs_ds.shape[0]
+                if n + 1 > rows_left:  # its obs rows and its bottleneck row
+                    raise CorruptFileError(
+                        path,
+                        f"{name}/{C.FEAT_OBS}",
+                        f"a row count consistent with the file size "
+                        f"({os.path.getsize(path)} bytes, {4 * dim} per row)",
+                        f"{n} rows",
+                    )
+                rows_left, rows = rows_left - n - 1, rows + n + 1
+                if rows > 2**31 - 1:
+                    raise CorruptFileError(
+                        path,
+                        f"{name}/{C.FEAT_OBS}",
+                        "at most 2^31 - 1 rows in the file",
+                        f"{rows} rows up to this dataset",
+                    )
+                field = f"{name}/{C.FEAT_OBS}"
+                obs = np.ascontiguousarray(obs_ds[()], dtype=np.float32)
+                field = f"{name}/{C.FEAT_BOTTLENECK}"
+                bott = np.ascontiguousarray(bott_ds[()], dtype=np.float32)
                 feats[name] = (obs, bott)
     except BufferError:
         raise
@@ -162,10 +240,16 @@ def read_feature_file(path: Path, weights_hash: str | None = None) -> tuple[dict
 
 
 def write_feature_file(
-    path: Path, encoder: str, weights_hash: str, dim: int, feats: Features
+    path: Path,
+    encoder: str,
+    weights_hash: str,
+    dim: int,
+    feats: Features | FrameFeatures,
+    frames: bool = False,
 ) -> None:
-    """Writes the whole feature file atomically (the caller holds the buffer lock)."""
-    path.parent.mkdir(exist_ok=True)
+    """Writes the whole feature file atomically (the caller holds the buffer lock); frames=True
+    writes a frame feature file ({demo: frames [T, D]})."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w-", libver=LIBVER) as f:
             f.attrs[C.ATTR_FORMAT] = C.FEAT_FORMAT
@@ -174,7 +258,10 @@ def write_feature_file(
             f.attrs[C.FEAT_ATTR_WEIGHTS_HASH] = weights_hash
             f.attrs[C.FEAT_ATTR_DIM] = np.int64(dim)
             for name in sorted(feats):
-                obs, bott = feats[name]
                 g = f.create_group(name)
+                if frames:
+                    g.create_dataset(C.FEAT_FRAMES, data=feats[name])
+                    continue
+                obs, bott = feats[name]
                 g.create_dataset(C.FEAT_OBS, data=obs)
                 g.create_dataset(C.FEAT_BOTTLENECK, data=bott)

@@ -9,9 +9,11 @@ from pathlib import Path
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_path, buffer_lock, sha256_file
 from rarbot.buffer.demo_file import (
+    DemoFrames,
     ObservationBatch,
     iter_observation_batches,
     read_demo_file,
+    read_demo_frames,
     read_demo_header,
     write_demo_file,
 )
@@ -27,9 +29,12 @@ from rarbot.buffer.errors import (
 )
 from rarbot.buffer.features import (
     Features,
+    FrameFeatures,
     check_features,
+    check_frame_features,
     feature_key,
     feature_path,
+    frame_feature_path,
     list_feature_keys,
     read_feature_file,
     write_feature_file,
@@ -174,6 +179,15 @@ class MemoryBuffer:
         """Reads one demonstration; observations=False reads only the bottleneck and trajectory."""
         return read_demo_file(self.path / self.entry(name).file, observations=observations)
 
+    def has_frames(self, name: str) -> bool:
+        """Whether the demonstration was recorded with its frames (trajectory/rgb, depth)."""
+        return read_demo_header(self.path / self.entry(name).file).has_frames
+
+    def load_frames(self, name: str) -> DemoFrames:
+        """A demonstration's frames and per-step actions, without its alignment observations;
+        ShapeError naming the file and trajectory/rgb when it was recorded without frames."""
+        return read_demo_frames(self.path / self.entry(name).file)
+
     def iter_observations(self, name: str, batch: int = 256) -> Iterator[ObservationBatch]:
         """Streams a demonstration's observations in slices of `batch` (start, rgb, depth, pose, label)."""
         return iter_observation_batches(self.path / self.entry(name).file, batch)
@@ -262,6 +276,55 @@ class MemoryBuffer:
         _, feats = read_feature_file(path, weights_hash)
         names = set(self.names())
         return {n: v for n, v in feats.items() if n in names}
+
+    def frame_feature_keys(self) -> list[str]:
+        return list_feature_keys(self.path, frames=True)
+
+    def write_frame_features(self, encoder: str, weights_hash: str, feats: FrameFeatures) -> str:
+        """Adds (or replaces) demos' frame features ({demo: f32[T, D]}); returns the key."""
+        key = feature_key(encoder, weights_hash)
+        num_steps = {}
+        for name in feats:
+            path = self.path / self.entry(name).file
+            hd = read_demo_header(path)
+            if not hd.has_frames:
+                raise InvalidValueError(
+                    path,
+                    C.TRAJ_RGB,
+                    "recorded frames to describe (a demonstration recorded with them)",
+                    "none",
+                )
+            num_steps[name] = hd.num_steps
+        dim = check_frame_features(f"<frame features {key}>", feats, num_steps)
+        path = frame_feature_path(self.path, encoder, weights_hash)
+        with buffer_lock(self.path):
+            merged: FrameFeatures = {}
+            if path.exists():
+                attrs, merged = read_feature_file(path, weights_hash, frames=True)
+                if feats and attrs[C.FEAT_ATTR_DIM] != dim:
+                    raise InvalidValueError(path, C.FEAT_ATTR_DIM, str(attrs[C.FEAT_ATTR_DIM]), dim)
+                dim = attrs[C.FEAT_ATTR_DIM]
+            merged.update(feats)
+            if not merged:
+                raise InvalidValueError(
+                    f"<frame features {key}>", "feats", "at least one demonstration", "none"
+                )
+            write_feature_file(path, encoder, weights_hash, dim, merged, frames=True)
+        return key
+
+    def read_frame_features(self, encoder: str, weights_hash: str) -> FrameFeatures:
+        """Frame features of the buffer's demos ({demo: f32[T, D]}, the buffer's order)."""
+        path = frame_feature_path(self.path, encoder, weights_hash)
+        if not path.exists():
+            raise BufferNotFoundError(
+                path,
+                "frame features",
+                f"one of the frame feature keys {self.frame_feature_keys()} (extract-features "
+                "writes them for demonstrations with frames)",
+                repr(feature_key(encoder, weights_hash)),
+            )
+        _, feats = read_feature_file(path, weights_hash, frames=True)
+        return {n: feats[n] for n in self.names() if n in feats}
 
     def __repr__(self) -> str:
         return f"MemoryBuffer({str(self.path)!r}, {len(self)} demonstrations, features={self.feature_keys()})"

@@ -17,10 +17,13 @@ def random_demonstration(
     object_class: str = "mug",
     task: str = "grasp",
     split: str = "train",
+    frames: bool = False,
 ) -> Demonstration:
+    """frames=True adds the trajectory's frames (drawn after everything else, so the other
+    fields are the same as without them)."""
     rng = np.random.default_rng(rng)
     h, w, n, t = height, width, num_observations, num_steps
-    return Demonstration(
+    demo = Demonstration(
         object_id=object_id,
         object_class=object_class,
         task=task,
@@ -37,6 +40,10 @@ def random_demonstration(
         dt=0.05,
         attributes={"seed": int(rng.integers(1 << 30)), "note": "synthetic"},
     )
+    if frames:
+        demo.traj_rgb = rng.integers(0, 256, (t, h, w, 3), dtype=np.uint8)
+        demo.traj_depth = rng.uniform(0.1, 1.0, (t, h, w)).astype(np.float32)
+    return demo
 
 
 def assert_demos_equal(a: Demonstration, b: Demonstration, observations: bool = True) -> None:
@@ -46,6 +53,9 @@ def assert_demos_equal(a: Demonstration, b: Demonstration, observations: bool = 
     arrays = ["bottleneck_pose", "bottleneck_rgb", "bottleneck_depth", "traj_twist", "traj_gripper"]
     if observations:
         arrays += ["obs_rgb", "obs_depth", "obs_pose", "obs_label"]
+        assert a.has_frames == b.has_frames, "has_frames"
+        if a.has_frames:
+            arrays += ["traj_rgb", "traj_depth"]
     for f in arrays:
         x, y = getattr(a, f), getattr(b, f)
         assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), f

@@ -22,8 +22,10 @@ class EvalConfig:
     episodes: int = C.EVAL_EPISODES_PER_OBJECT
     seed: int = 0
     catalog_seed: int = 0
-    workspace_margin: float = 0.05
-    settle_s: float = 2.5  # physics after a completed episode before the task is judged
+    # None: the C++ defaults, SimRobotConfig().workspace_margin and JudgedEpisodeOptions'
+    # settle_s (physics after a completed episode before the task is judged)
+    workspace_margin: float | None = None
+    settle_s: float | None = None
     runtime: RuntimeSettings = field(default_factory=RuntimeSettings)
 
     def validate(self) -> None:
@@ -62,6 +64,7 @@ def run_protocol(
 
     config.validate()
     runtime = load_runtime(config.buffer, config.align_model, config.encoder_model, config.runtime)
+    runtime.check_catalog_seed(config.catalog_seed)  # the scenes come from this catalog
     catalog = _core.Catalog.procedural(config.catalog_seed)
     specs = select_objects(catalog, config.split, config.objects)
     rows: list[dict] = []
@@ -72,7 +75,8 @@ def run_protocol(
         for spec in specs:
             world = _core.World(spec)
             robot_config = _core.SimRobotConfig()
-            robot_config.workspace_margin = config.workspace_margin
+            if config.workspace_margin is not None:
+                robot_config.workspace_margin = config.workspace_margin
             robot = _core.SimRobot(world, config=robot_config)
             for _ in range(config.episodes):
                 seed = episode_seed(config.seed, index)

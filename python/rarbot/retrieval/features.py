@@ -62,13 +62,58 @@ def extract_features(
     buffer, encoder: Encoder, batch_size: int = 32, progress: bool = True, overwrite: bool = False
 ) -> str:
     """Extracts and stores the features of `encoder` in `buffer`; returns the feature key.
-    Skips the work when the buffer already holds features for this encoder + weights hash."""
+    Where the buffer already holds features for this encoder + weights hash, only the demos they
+    lack (appended since) are extracted: the runtime refuses a buffer with demos it could never
+    retrieve. overwrite=True extracts every demo again."""
+    names = None
     if not overwrite and has_features(buffer, encoder.name, encoder.weights_hash):
-        return feature_key(encoder.name, encoder.weights_hash)
-    feats = compute_features(buffer, encoder, batch_size=batch_size, progress=progress)
+        have = set(buffer.read_features(encoder.name, encoder.weights_hash))
+        names = [n for n in (entry_name(e) for e in buffer.entries) if n not in have]
+        if not names:
+            return feature_key(encoder.name, encoder.weights_hash)
+    feats = compute_features(buffer, encoder, names, batch_size=batch_size, progress=progress)
     buffer.write_features(encoder.name, encoder.weights_hash, feats)
     return feature_key(encoder.name, encoder.weights_hash)
 
 
 def has_features(buffer, encoder: str, weights_hash: str) -> bool:
     return feature_key(encoder, weights_hash) in set(buffer.feature_keys())
+
+
+def compute_frame_features(
+    buffer,
+    encoder: Encoder,
+    names: Iterable[str] | None = None,
+    batch_size: int = 32,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
+    """{demo name: frames [T, D] f32}: the encoder over every frame of every (or the named)
+    demonstration recorded with frames (VINN's memory); demos without frames are left out."""
+    names = [entry_name(e) for e in buffer.entries] if names is None else list(names)
+    names = [n for n in names if buffer.has_frames(n)]
+    feats: dict[str, np.ndarray] = {}
+    for name in tqdm(
+        names, desc=f"frame features {encoder.name}", unit="demo", disable=not progress
+    ):
+        frames = buffer.load_frames(name)
+        feats[name] = encode_batched(encoder, frames.rgb, frames.depth, batch_size).astype(
+            np.float32
+        )
+    return feats
+
+
+def extract_frame_features(
+    buffer, encoder: Encoder, batch_size: int = 32, progress: bool = True, overwrite: bool = False
+) -> str | None:
+    """Stores the features of the demonstrations' frames in `buffer` (a set of its own beside the
+    observation features); returns the key, or None when no demonstration has frames. Demos
+    whose frames the stored set already describes are skipped unless overwrite."""
+    names = None
+    key = feature_key(encoder.name, encoder.weights_hash)
+    if not overwrite and key in set(buffer.frame_feature_keys()):
+        have = set(buffer.read_frame_features(encoder.name, encoder.weights_hash))
+        names = [n for n in (entry_name(e) for e in buffer.entries) if n not in have]
+    feats = compute_frame_features(buffer, encoder, names, batch_size=batch_size, progress=progress)
+    if feats:
+        buffer.write_frame_features(encoder.name, encoder.weights_hash, feats)
+    return key if feats or key in set(buffer.frame_feature_keys()) else None

@@ -5,6 +5,7 @@ written in Python (its overrides re-acquire the GIL)."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from rarbot.runtime.config import AlignSettings, IndexSettings, RuntimeSettings, SafetySettings
@@ -24,7 +25,9 @@ def load_runtime(
     encoder_model: str | Path,
     settings: RuntimeSettings | None = None,
 ):
-    """Loads a rarbot._core.Runtime; raises ValueError/RuntimeError naming the file and field."""
+    """Loads a rarbot._core.Runtime; raises ValueError/RuntimeError naming the file and field.
+    A buffer with demos that lack the encoder's features is refused unless
+    settings.index.allow_demos_without_features; then a warning names the demos left out."""
     from rarbot import _core
 
     for what, path in (
@@ -34,9 +37,22 @@ def load_runtime(
     ):
         if not Path(path).is_dir():
             raise FileNotFoundError(f"load_runtime: {what} {path} is not a directory")
-    return _core.Runtime.load(
+    runtime = _core.Runtime.load(
         Path(buffer),
         Path(align_model),
         Path(encoder_model),
         (settings or RuntimeSettings()).to_core(),
     )
+    warn_demos_without_features(runtime, buffer)
+    return runtime
+
+
+def warn_demos_without_features(runtime, buffer: str | Path) -> None:
+    """A warning naming the demos the runtime left out of retrieval for lack of features."""
+    missing = list(runtime.demos_without_features)
+    if missing:
+        warnings.warn(
+            f"{buffer}: {len(missing)} demos have no features of this encoder and are left out "
+            f"of retrieval: {', '.join(missing)}",
+            stacklevel=3,
+        )

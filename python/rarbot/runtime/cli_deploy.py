@@ -28,20 +28,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, help="alignment time limit (s)")
     parser.add_argument("--refine", action="store_true", help="registration after the network")
     parser.add_argument("--threads", type=int, default=0, help="LibTorch intra-op threads")
-    parser.add_argument("--settle", type=float, default=2.5, help="simulator: s before judging")
+    parser.add_argument(
+        "--settle",
+        type=float,
+        default=None,
+        help="simulator: s before judging (default: the runtime's)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="results JSON")
     parser.add_argument("--records", type=Path, default=None, help="episode records, JSON lines")
     parser.add_argument(
         "--no-prompt", action="store_true", help="real arm: no Enter between episodes"
+    )
+    parser.add_argument(
+        "--allow-demos-without-features",
+        action="store_true",
+        help="leave the buffer's demos that lack the encoder's features out of retrieval "
+        "(named in a warning) instead of refusing the buffer",
     )
 
 
 def main(args: argparse.Namespace) -> int:
     from rarbot.buffer.atomic import atomic_path
     from rarbot.eval.protocol import episode_seed
-    from rarbot.runtime import RuntimeSettings
+    from rarbot.runtime import RuntimeSettings, warn_demos_without_features
 
     settings = RuntimeSettings()
+    settings.index.allow_demos_without_features = args.allow_demos_without_features
     settings.align.retrieve_every_iteration = args.retrieve == "every"
     settings.align.refine = args.refine
     if args.max_iterations is not None:
@@ -59,6 +71,9 @@ def main(args: argparse.Namespace) -> int:
         from rarbot import _core
 
         runtime = _core.Runtime.load(args.buffer, args.align_model, args.encoder_model, config)
+        warn_demos_without_features(runtime, args.buffer)
+        if args.robot == "sim":  # the scene comes from the catalog of --catalog-seed
+            runtime.check_catalog_seed(args.catalog_seed)
         robot = open_robot(spec_from_args(args))
     except (ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot deploy: {exc}", file=sys.stderr)

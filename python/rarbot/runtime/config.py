@@ -1,55 +1,81 @@
-"""Typed configuration of the C++ deployment runtime, converted to rarbot._core.RuntimeConfig."""
+"""Typed configuration of the C++ deployment runtime, converted to rarbot._core.RuntimeConfig.
+
+Every default is read from a default-constructed C++ struct (servo_loop.h AlignConfig,
+safety.h SafetyLimits, index_config.h IndexConfig, runtime.h RuntimeConfig) through the bindings:
+one source, so `rarbot eval` and rarbot-deploy cannot run with different defaults."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
-from rarbot import constants as C
+from rarbot import _core
+
+if _core is None:  # pragma: no cover - only when the extension was not built
+    import rarbot
+
+    raise ImportError(
+        f"rarbot.runtime needs rarbot._core (make install): {rarbot._core_import_error}"
+    )
+
+_ALIGN = _core.AlignConfig()
+_SAFETY = _core.SafetyLimits()
+_INDEX = _core.IndexConfig()
+_RUNTIME = _core.RuntimeConfig()
+
+
+def _workspace_default(corner) -> tuple[float, float, float] | None:
+    # The C++ default box is unbounded (+/-inf), which None stands for here.
+    values = tuple(float(v) for v in corner)
+    return None if all(math.isinf(v) for v in values) else values
 
 
 @dataclass
 class AlignSettings:
-    gain: float = C.ALIGN_GAIN
-    max_step_m: float = C.ALIGN_MAX_STEP_M
-    max_step_rad: float = C.ALIGN_MAX_STEP_RAD
-    stop_translation_m: float = C.ALIGN_STOP_TRANSLATION_M
-    stop_rotation_rad: float = C.ALIGN_STOP_ROTATION_RAD
-    rotation_settle_iterations: int = C.ALIGN_ROTATION_SETTLE_ITERATIONS
-    max_iterations: int = 30
-    time_limit_s: float = 60.0
-    retrieve_every_iteration: bool = True  # Algorithm 2; False retrieves once
+    gain: float = _ALIGN.gain
+    max_step_m: float = _ALIGN.max_step_m
+    max_step_rad: float = _ALIGN.max_step_rad
+    stop_translation_m: float = _ALIGN.stop_translation_m
+    stop_rotation_rad: float = _ALIGN.stop_rotation_rad
+    rotation_settle_iterations: int = _ALIGN.rotation_settle_iterations
+    max_iterations: int = _ALIGN.max_iterations
+    time_limit_s: float = _ALIGN.time_limit_s
+    retrieve_every_iteration: bool = _ALIGN.retrieve_every_iteration  # False retrieves once
     # after the network's stop, refine by image registration (rarbot._core.RegistrationConfig,
     # the runtime's defaults: the simulator's wrist camera)
-    refine: bool = False
+    refine: bool = _ALIGN.refine.enabled
 
 
 @dataclass
 class SafetySettings:
-    max_linear_speed: float = 0.5
-    max_angular_speed: float = 3.0
-    max_linear_accel: float = 10.0
-    max_angular_accel: float = 60.0
-    watchdog_s: float = 5.0
-    workspace_min: tuple[float, float, float] | None = None  # None: unbounded (the scene sets it)
-    workspace_max: tuple[float, float, float] | None = None
+    max_linear_speed: float = _SAFETY.max_linear_speed
+    max_angular_speed: float = _SAFETY.max_angular_speed
+    max_linear_accel: float = _SAFETY.max_linear_accel
+    max_angular_accel: float = _SAFETY.max_angular_accel
+    watchdog_s: float = _SAFETY.watchdog_s
+    # None: unbounded (the C++ default; the scene or the driver sets the box)
+    workspace_min: tuple[float, float, float] | None = _workspace_default(_SAFETY.workspace_min)
+    workspace_max: tuple[float, float, float] | None = _workspace_default(_SAFETY.workspace_max)
 
 
 @dataclass
 class IndexSettings:
     """The retrieval index: exact cosine scan, or approximate FAISS (when the build has it)."""
 
-    kind: str = C.INDEX_EXACT  # one of C.INDEX_KINDS
-    hnsw_m: int = 32
-    hnsw_ef_construction: int = 40
-    hnsw_ef_search: int = 64
-    ivf_nlist: int = 0  # 0: round(sqrt(rows))
-    ivf_nprobe: int = 16
+    kind: str = _INDEX.kind  # "exact", "faiss-hnsw" or "faiss-ivf" (IndexConfig.kind)
+    hnsw_m: int = _INDEX.hnsw_m
+    hnsw_ef_construction: int = _INDEX.hnsw_ef_construction
+    hnsw_ef_search: int = _INDEX.hnsw_ef_search
+    ivf_nlist: int = _INDEX.ivf_nlist  # 0: round(sqrt(rows))
+    ivf_nprobe: int = _INDEX.ivf_nprobe
+    # demos without the encoder's features: refused unless True (then left out, with a warning)
+    allow_demos_without_features: bool = _INDEX.allow_demos_without_features
 
     def __post_init__(self) -> None:
-        if self.kind not in C.INDEX_KINDS:
-            raise ValueError(
-                f"IndexSettings.kind = {self.kind!r} (expected one of {', '.join(C.INDEX_KINDS)})"
-            )
+        try:  # the C++ names are the only list of kinds
+            _core.IndexConfig().kind = self.kind
+        except ValueError as exc:
+            raise ValueError(f"IndexSettings.kind = {self.kind!r}: {exc}") from None
 
 
 @dataclass
@@ -57,13 +83,11 @@ class RuntimeSettings:
     align: AlignSettings = field(default_factory=AlignSettings)
     safety: SafetySettings = field(default_factory=SafetySettings)
     index: IndexSettings = field(default_factory=IndexSettings)
-    replay: bool = True
-    handle_sigint: bool = True
-    intra_op_threads: int = 0
+    replay: bool = _RUNTIME.replay
+    handle_sigint: bool = _RUNTIME.handle_sigint
+    intra_op_threads: int = _RUNTIME.intra_op_threads
 
     def to_core(self):
-        from rarbot import _core
-
         cfg = _core.RuntimeConfig()
         align = _core.AlignConfig()
         for name, value in vars(self.align).items():

@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--video", default=None, help="output .mp4 (or a directory for PNG frames)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed (object placement)")
-    parser.add_argument("--fps", type=float, default=constants.SIM_VIDEO_FPS)
+    parser.add_argument("--fps", type=float, default=None, help="default: VideoConfig().fps")
     parser.add_argument(
         "--backend",
         choices=constants.SIM_GL_BACKENDS,

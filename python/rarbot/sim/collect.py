@@ -20,6 +20,9 @@ class CollectConfig:
     observations: int = 1000
     seed: int = 0
     catalog_seed: int = 0
+    # the wrist observation before each demonstration step (trajectory/rgb, depth), which the
+    # baselines BC and VINN learn from; off reproduces the files written before they existed
+    frames: bool = True
 
 
 def collect(
@@ -37,7 +40,7 @@ def collect(
 
             t0 = time.perf_counter()
             r = _core.sim_collect_object_to_buffer(
-                spec, str(out), config.observations, config.seed, on_progress
+                spec, str(out), config.observations, config.seed, on_progress, config.frames
             )
             r["object"] = spec.name
             r["total_seconds"] = time.perf_counter() - t0
@@ -46,18 +49,8 @@ def collect(
     return results
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", required=True, help="buffer directory (created when missing)")
-    parser.add_argument("--split", choices=("train", "intra", "inter"), default="train")
-    parser.add_argument(
-        "--objects", nargs="*", default=None, help="object names or user spec .json files"
-    )
-    parser.add_argument("--observations", type=int, default=1000, help="I, observations per object")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--catalog-seed", type=int, default=0)
-
-
 def main(args: argparse.Namespace) -> int:
+    """The kinematic path of `rarbot collect` (its flags: rarbot.teach.cli_collect)."""
     try:
         if args.objects:
             catalog = _core.Catalog.procedural(args.catalog_seed)
@@ -68,7 +61,9 @@ def main(args: argparse.Namespace) -> int:
         else:
             specs = catalog_objects(args.catalog_seed, args.split)
         results = collect(
-            specs, args.out, CollectConfig(args.observations, args.seed, args.catalog_seed)
+            specs,
+            args.out,
+            CollectConfig(args.observations, args.seed, args.catalog_seed, args.frames),
         )
     except (IndexError, KeyError, ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot collect: {exc}", file=sys.stderr)
@@ -77,7 +72,7 @@ def main(args: argparse.Namespace) -> int:
         rate = args.observations / max(r["collect_seconds"], 1e-9)
         print(
             f"{r['object']:24s} {r['demo']}  {args.observations} obs in {r['collect_seconds']:.2f} s "
-            f"({rate:.0f} obs/s), total {r['total_seconds']:.1f} s, demo {'ok' if r['demo_success'] else 'FAILED: ' + r['demo_detail']}"
+            f"({rate:.0f} obs/s), demo {r['demo_seconds']:.2f} s, total {r['total_seconds']:.1f} s, demo {'ok' if r['demo_success'] else 'FAILED: ' + r['demo_detail']}"
         )
     failed = [r for r in results if not r["demo_success"]]
     return 1 if failed else 0

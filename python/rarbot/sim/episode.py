@@ -8,7 +8,6 @@ import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from rarbot import constants
 from rarbot.sim.world import ObjectLike, SimSetup, bottleneck_world_pose, make_robot
 
 
@@ -34,7 +33,7 @@ def run_scripted_episode(
     seed: int = 0,
     video: str | Path | None = None,
     setup: SimSetup | None = None,
-    fps: float = constants.SIM_VIDEO_FPS,
+    fps: float | None = None,  # None: rarbot._core.VideoConfig().fps
     hold_s: float = 0.7,
 ) -> EpisodeSummary:
     """Runs the scripted episode; writes `video` (.mp4, or a directory for PNG frames) if given."""
@@ -44,6 +43,7 @@ def run_scripted_episode(
     world = robot.world
     recorder = None
     if video is not None:
+        fps = _core.VideoConfig().fps if fps is None else fps
         recorder = _core.VideoRecorder(str(video), fps)
         robot.record(recorder, fps)
         recorder.capture(world, robot.renderer)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from typing import Union
@@ -25,18 +24,25 @@ def _core():
     return _core
 
 
+def _cpp_default(read):
+    """A field whose default is read from default-constructed C++ structs (one source)."""
+    return field(default_factory=lambda: read(_core()))
+
+
 @dataclass
 class SimSetup:
-    """Settings of a simulated robot (mirrors WorldConfig / SimRobotConfig in C++)."""
+    """Settings of a simulated robot: a few of WorldConfig / SimRobotConfig, with their C++
+    defaults."""
 
-    image_size: int = constants.IMAGE_SIZE
-    fovy_deg: float = constants.DEFAULT_FOVY_DEG
+    image_size: int = _cpp_default(lambda core: core.WorldConfig().wrist_camera.height)
+    fovy_deg: float = _cpp_default(lambda core: core.WorldConfig().wrist_camera.fovy_deg)
     backend: str = ""  # "" = $RARBOT_GL or egl
-    shadows: bool = False
-    offsamples: int = 0
-    object_xy_range: float = 0.10  # metres, half range around the table centre
-    object_yaw_range: float = math.pi / 2
-    max_linear_speed: float = 0.25
+    shadows: bool = _cpp_default(lambda core: core.WorldConfig().shadows)
+    offsamples: int = _cpp_default(lambda core: core.WorldConfig().offsamples)
+    # metres, half range around the table centre (WorldConfig's x and y ranges)
+    object_xy_range: float = _cpp_default(lambda core: core.WorldConfig().object_x_range)
+    object_yaw_range: float = _cpp_default(lambda core: core.WorldConfig().object_yaw_range)
+    max_linear_speed: float = _cpp_default(lambda core: core.SimRobotConfig().max_linear_speed)
     catalog_seed: int = 0
     extra: dict = field(default_factory=dict)  # other WorldConfig attributes by name
 

@@ -54,6 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="kinematic: object names or user spec .json files",
     )
+    parser.add_argument(
+        "--no-frames",
+        dest="frames",
+        action="store_false",
+        help="kinematic: do not store the wrist view at every demonstration step (BC / VINN data)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:

@@ -55,6 +55,65 @@ TEST(DemoFile, RoundTripIsBitExact) {
                BufferError);  // never overwrites
 }
 
+TEST(DemoFile, FramesRoundTripAndAreOptional) {
+  testing::TempDir dir;
+  Demonstration d = testing::RandomDemonstration(6, 12, 20, 3, 7);
+  testing::AddRandomFrames(d, 6);
+  ASSERT_EQ(d.traj_rgb.size(), 7u * 12 * 20 * 3);
+  for (int gzip : {0, 3}) {
+    const fs::path p = dir.path() / ("f" + std::to_string(gzip) + ".h5");
+    Write(p, d, WriteOptions{gzip, true});
+    EXPECT_TRUE(ReadHeader(p).has_frames);
+    const Demonstration back = Read(p);
+    EXPECT_TRUE(back.has_frames());
+    testing::ExpectSameDemo(d, back);
+    // Without the observations the frames stay on disk too (the runtime's replay needs neither).
+    EXPECT_FALSE(Read(p, /*observations=*/false).has_frames());
+  }
+  // A file written without frames (every file before they existed) reads as before.
+  const fs::path old = dir.path() / "old.h5";
+  Write(old, testing::RandomDemonstration(6, 12, 20, 3, 7));
+  EXPECT_FALSE(ReadHeader(old).has_frames);
+  EXPECT_FALSE(Read(old).has_frames());
+}
+
+TEST(DemoFile, FramesAreCheckedWhenPresent) {
+  testing::TempDir dir;
+  Demonstration d = testing::RandomDemonstration(7, 8, 8, 2, 5);
+  testing::AddRandomFrames(d, 7);
+  Demonstration short_rgb = d;
+  short_rgb.traj_rgb.resize(4 * 8 * 8 * 3);  // one frame missing
+  try {
+    short_rgb.Validate("<memory>");
+    ADD_FAILURE() << "a missing frame passed";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kShape);
+    EXPECT_EQ(e.field(), "trajectory/rgb");
+    EXPECT_EQ(e.expected(), "T=5x8x8x3 = 960 elements");
+  }
+  Demonstration nan_depth = d;
+  nan_depth.traj_depth[70] = std::nanf("");
+  try {
+    nan_depth.Validate("<memory>");
+    ADD_FAILURE() << "a NaN frame depth passed";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "trajectory/depth");
+    EXPECT_EQ(e.expected(), "finite values");
+  }
+  // On disk: the depth half of the frames removed, the file is corrupt (both or neither).
+  const fs::path p = dir.path() / "half.h5";
+  Write(p, d);
+  {
+    RawFile raw(p);
+    H5Ldelete(raw.id, "trajectory/depth", H5P_DEFAULT);
+  }
+  BufferError e = ReadError(p);
+  EXPECT_EQ(e.kind(), Kind::kCorrupt);
+  EXPECT_EQ(e.file(), p.string());
+  EXPECT_EQ(e.field(), "trajectory/depth");
+  EXPECT_EQ(e.got(), "missing");
+}
+
 TEST(DemoFile, TruncatedFileIsCorrupt) {
   testing::TempDir dir;
   const fs::path p = dir.path() / "t.h5";

@@ -1,6 +1,7 @@
 #include "../../../cpp/src/buffer/features.h"  // private header of the buffer component
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include "rarbot/buffer.h"
 #include "test_support.h"
@@ -48,6 +49,46 @@ TEST(FeatureFile, RoundTripAndListing) {
   EXPECT_EQ(back.demos.at("demo_00000").bottleneck, f.demos["demo_00000"].bottleneck);
   EXPECT_EQ(features::ListKeys(dir.path()), (std::vector<std::string>{"dino@feedfacecafe"}));
   EXPECT_TRUE(features::ListKeys(dir.path() / "nowhere").empty());
+}
+
+// A demo's obs declared with more rows than the file can hold (never written, so the file stays
+// small) is corrupt, not a giant allocation; (2^62 + 1) x 4 floats also wraps 2^64 to 4 values
+// in a size computed without a check.
+TEST(FeatureFile, RowsBeyondTheFileAreCorrupt) {
+  for (const hsize_t rows : {hsize_t{1} << 40, (hsize_t{1} << 62) + 1}) {
+    testing::TempDir dir;
+    const auto path = features::PathFor(dir.path(), "dino", "feedfacecafebeef");
+    features::File f{"dino", "feedfacecafebeef", 4, {}};
+    f.demos["demo_00000"] = {{1, 2, 3, 4}, {5, 6, 7, 8}};
+    f.demos["demo_00001"] = {{1, 2, 3, 4}, {5, 6, 7, 8}};
+    features::Write(path, f);
+    {
+      const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      ASSERT_GE(file, 0);
+      ASSERT_GE(H5Ldelete(file, "demo_00001/obs", H5P_DEFAULT), 0);
+      const hsize_t dims[2] = {rows, 4}, chunk[2] = {1, 4};
+      const hid_t space = H5Screate_simple(2, dims, nullptr);
+      const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_chunk(plist, 2, chunk);
+      const hid_t ds = H5Dcreate2(file, "demo_00001/obs", H5T_IEEE_F32LE, space, H5P_DEFAULT, plist,
+                                  H5P_DEFAULT);
+      ASSERT_GE(ds, 0);
+      H5Dclose(ds);
+      H5Pclose(plist);
+      H5Sclose(space);
+      H5Fclose(file);
+    }
+    try {
+      features::Read(path);
+      ADD_FAILURE() << rows << " rows were read";
+    } catch (const BufferError& e) {
+      EXPECT_EQ(e.kind(), BufferError::Kind::kCorrupt) << e.what();
+      EXPECT_NE(std::string(e.what()).find("demo_00001/obs"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("got " + std::to_string(rows) + " rows"),
+                std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -163,6 +163,61 @@ TEST(MemoryBuffer, FeaturesMergeAndErrors) {
   EXPECT_THROW(b.ReadFeatures("dino", "0123456789abXXXX"), BufferError);
 }
 
+// Frame features (VINN's memory): their own file and keys, one row per trajectory step of a demo
+// recorded with frames, tagged with demo and step; refused for a demo without frames; dropped
+// with the demo when it is replaced.
+TEST(MemoryBuffer, FrameFeaturesRowsKeysAndErrors) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  for (unsigned i = 0; i < 3; ++i) {
+    Demonstration d = RandomDemonstration(i, 8, 8, 2, 3 + static_cast<int>(i));
+    if (i != 1) testing::AddRandomFrames(d, i);  // demo_00001 recorded without frames
+    b.Append(d);
+  }
+  const std::string hash = "0123456789abcdef";
+  auto frames = [](const std::string& name, int steps, float base) {
+    FrameFeatureSet s;
+    std::vector<float> v(static_cast<size_t>(steps) * 2);
+    for (size_t k = 0; k < v.size(); ++k) v[k] = base + static_cast<float>(k);
+    s.Add(name, v, 2);
+    return s;
+  };
+  b.WriteFrameFeatures("dino", hash, frames("demo_00002", 5, 100));
+  b.WriteFrameFeatures("dino", hash, frames("demo_00000", 3, 0));  // merged
+  EXPECT_EQ(b.FrameFeatureKeys(), (std::vector<std::string>{"dino@0123456789ab"}));
+  EXPECT_TRUE(b.FeatureKeys().empty());  // the observation features' keys are not these
+  FrameFeatureSet r = MemoryBuffer::Open(dir.path()).ReadFrameFeatures("dino", hash);
+  EXPECT_EQ(r.demo_names, (std::vector<std::string>{"demo_00000", "demo_00002"}));
+  EXPECT_EQ(r.rows(), 8u);
+  EXPECT_EQ(r.row_demo, (std::vector<std::int32_t>{0, 0, 0, 1, 1, 1, 1, 1}));
+  EXPECT_EQ(r.row_step, (std::vector<std::int32_t>{0, 1, 2, 0, 1, 2, 3, 4}));
+  EXPECT_EQ(r.frames[2 * 3], 100.0f);
+  try {
+    b.WriteFrameFeatures("dino", hash, frames("demo_00001", 4, 0));
+    FAIL() << "frame features of a demo without frames";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "trajectory/rgb");
+    EXPECT_NE(e.file().find("demo_00001.h5"), std::string::npos) << e.what();
+  }
+  try {
+    b.WriteFrameFeatures("dino", hash, frames("demo_00000", 4, 0));  // T = 3
+    FAIL() << "a row count other than T";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kShape);
+    EXPECT_EQ(e.expected(), "3 rows (one per trajectory step)");
+  }
+  try {
+    b.ReadFrameFeatures("clip", hash);
+    FAIL();
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.kind(), Kind::kNotFound);
+    EXPECT_NE(e.expected().find("dino@0123456789ab"), std::string::npos) << e.what();
+  }
+  Demonstration replacement = RandomDemonstration(9, 8, 8, 2, 4);
+  b.Replace("demo_00000", replacement);
+  EXPECT_EQ(b.ReadFrameFeatures("dino", hash).demo_names, (std::vector<std::string>{"demo_00002"}));
+}
+
 // A taught demonstration replaced by the collected one: the same place in the manifest, a new
 // file and name, the old file and its stale features gone, other demos untouched.
 TEST(MemoryBuffer, ReplaceKeepsPlaceDropsOldFileAndFeatures) {

@@ -68,7 +68,9 @@ TEST(ModelManifest, RejectsBadValues) {
     return ErrorOf(j);
   };
   EXPECT_THAT(with("format", "other"), HasSubstr("expected \"rarbot.model\""));
-  EXPECT_THAT(with("kind", "policy"), HasSubstr("'kind'"));
+  EXPECT_THAT(with("kind", "detector"), HasSubstr("'kind'"));
+  // "policy" is a kind (the baselines), which needs its policy section.
+  EXPECT_THAT(with("kind", "policy"), HasSubstr("field 'policy': missing"));
   EXPECT_THAT(with("sha256", "ABC"), HasSubstr("64 lowercase hex"));
   EXPECT_THAT(with("image_size", json::array({128})), HasSubstr("'image_size'"));
   EXPECT_THAT(with("image_size", json::array({0, 128})), HasSubstr("positive"));

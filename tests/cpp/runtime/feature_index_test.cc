@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <numeric>
 #include <random>
+#include <thread>
+#include <vector>
 
 namespace rarbot::runtime {
 namespace {
@@ -81,6 +83,52 @@ TEST(ExactCosineIndex, QueryEqualToARowFindsItWithScoreOne) {
   ASSERT_EQ(index.Search(q, 1, std::span<SearchHit>(&hit, 1)), 1);
   EXPECT_EQ(hit.row, 17);
   EXPECT_NEAR(hit.score, 1.0f, 1e-5f);
+}
+
+// Threads searching one index at once (as Python threads do through the binding, which releases
+// the GIL) get what a lone search gets. Each k takes its own selection path; the rows are more
+// than one block of scores, so the per-block merge is exercised too.
+TEST(ExactCosineIndex, ConcurrentSearchesMatchALoneSearch) {
+  const int n = 3000, d = 48, queries = 24, threads = 4, rounds = 40;
+  std::vector<int> row_demo(n);
+  for (int i = 0; i < n; ++i) row_demo[size_t(i)] = i / 7;
+  const ExactCosineIndex index(RandomFeatures(n, d, 11), row_demo);
+  const RowMajorMatrixXf q = RandomFeatures(queries, d, 12);
+  const std::vector<int> ks = {1, 5, 100};
+  // expected[kk][query]: the hits of a search on this thread alone.
+  std::vector<std::vector<std::vector<SearchHit>>> expected(ks.size());
+  for (size_t kk = 0; kk < ks.size(); ++kk) {
+    for (int j = 0; j < queries; ++j) {
+      std::vector<SearchHit> hits(size_t(ks[kk]));
+      ASSERT_EQ(index.Search({q.row(j).data(), size_t(d)}, ks[kk], hits), ks[kk]);
+      expected[kk].push_back(hits);
+    }
+  }
+  std::vector<int> mismatches(threads, 0);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&, t] {
+      std::vector<SearchHit> hits(100);
+      for (int r = 0; r < rounds; ++r) {
+        for (int j = 0; j < queries; ++j) {
+          // Threads start at different queries and k, so they race on different work.
+          const int jj = (j + t * 5) % queries;
+          const size_t kk = size_t(r + t + j) % ks.size();
+          const int got = index.Search({q.row(jj).data(), size_t(d)}, ks[kk], hits);
+          bool same = got == ks[kk];
+          for (int i = 0; same && i < got; ++i) {
+            const SearchHit& a = hits[size_t(i)];
+            const SearchHit& b = expected[kk][size_t(jj)][size_t(i)];
+            same = a.row == b.row && a.demo == b.demo && a.score == b.score;
+          }
+          if (!same) ++mismatches[size_t(t)];
+        }
+      }
+    });
+  }
+  for (auto& th : pool) th.join();
+  for (int t = 0; t < threads; ++t)
+    EXPECT_EQ(mismatches[size_t(t)], 0) << "thread " << t << " of " << rounds * queries;
 }
 
 TEST(ExactCosineIndex, KLargerThanSizeReturnsAllRows) {

@@ -2,6 +2,10 @@
 // venv's python, tests/cpp/runtime/make_test_models.py) and a real HDF5 memory buffer.
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/runtime.h"
 
@@ -38,10 +42,12 @@ class RuntimeLoad : public ::testing::Test {
       demo.split = "train";
       demo.bottleneck_pose = d.bottleneck_pose;
       demo.bottleneck = d.bottleneck;
-      // the collection's rotational_symmetry attribute: 2, 0, then absent (read as 1)
+      // the collection's rotational_symmetry attribute: 2, 0, then absent (read as 1); the
+      // first demo also records the catalog seed 7 (a user object's or an old one's: none)
       const int k = static_cast<int>(&d - src.demos.data());
       if (k < 2)
-        demo.attributes_json = "{\"rotational_symmetry\": " + std::to_string(2 - 2 * k) + "}";
+        demo.attributes_json = "{\"rotational_symmetry\": " + std::to_string(2 - 2 * k) +
+                               (k == 0 ? ", \"catalog_seed\": 7}" : "}");
       std::vector<float> obs_features;
       for (int i = 0; i < 2; ++i) {
         const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y,
@@ -113,6 +119,57 @@ TEST_F(RuntimeLoad, EachDemoCarriesItsRotationalSymmetry) {
   EXPECT_EQ(m.demos[0].rotational_symmetry, 2);
   EXPECT_EQ(m.demos[1].rotational_symmetry, 0);  // the refinement then translates only
   EXPECT_EQ(m.demos[2].rotational_symmetry, 1);
+}
+
+// A demo appended after the features were extracted has none: retrieval could never pick it, so
+// loading refuses and names it, unless asked to leave it out (then Memory names it).
+TEST_F(RuntimeLoad, DemosWithoutFeaturesAreRefusedUnlessAllowed) {
+  rarbot::testing::TempDir copy;
+  std::filesystem::copy(Paths().buffer, copy.path() / "buffer",
+                        std::filesystem::copy_options::recursive);
+  MemoryBuffer buffer = MemoryBuffer::Open(copy.path() / "buffer");
+  const std::string extra = buffer.Append(buffer.Load("demo_00001"));
+  const auto encoder = LoadEncoder(Paths().encoder_model);
+  try {
+    LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash());
+    FAIL() << "a buffer with a demo without features loaded";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lack 1 of the 4 demonstrations"), std::string::npos) << what;
+    EXPECT_NE(what.find("(" + extra + ")"), std::string::npos) << what;
+    EXPECT_NE(what.find("--allow-demos-without-features"), std::string::npos) << what;
+  }
+  IndexConfig allow;
+  allow.allow_demos_without_features = true;
+  const Memory m =
+      LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), allow);
+  EXPECT_EQ(m.demos.size(), 3u);
+  EXPECT_EQ(m.index->Size(), 6);
+  EXPECT_EQ(m.demos_without_features, std::vector<std::string>{extra});
+  // The fixture's buffer, every demo with features, names none.
+  EXPECT_TRUE(LoadMemory(Paths().buffer, encoder->EncoderName(), encoder->WeightsHash())
+                  .demos_without_features.empty());
+}
+
+// Deployment on the catalog of another seed is refused, naming the demo and both seeds; demos
+// that recorded no seed are not checked.
+TEST_F(RuntimeLoad, CatalogSeedOfTheDemosIsCheckedAgainstTheDeployment) {
+  const auto encoder = LoadEncoder(Paths().encoder_model);
+  const Memory m = LoadMemory(Paths().buffer, encoder->EncoderName(), encoder->WeightsHash());
+  ASSERT_EQ(m.demos.size(), 3u);
+  EXPECT_EQ(m.demos[0].catalog_seed, std::optional<std::uint64_t>(7));
+  EXPECT_FALSE(m.demos[1].catalog_seed.has_value());
+  EXPECT_NO_THROW(CheckCatalogSeed(m, 7));
+  try {
+    CheckCatalogSeed(m, 0);
+    FAIL() << "a buffer of catalog seed 7 passed --catalog-seed 0";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "demo_00000 (object_0): collected on catalog seed 7, deployed with "
+                  "--catalog-seed 0"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(RuntimeLoad, MissingFeaturesForTheEncoderAreAnError) {

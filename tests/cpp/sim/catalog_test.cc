@@ -8,10 +8,15 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "rarbot/sim/demonstrator.h"
 #include "rarbot/sim/renderer.h"
@@ -244,7 +249,10 @@ TEST(Catalog, LoadsUserObjects) {
   }
   const ObjectSpec s = LoadUserObject(dir.path() / "cube.json");
   EXPECT_EQ(s.name, "my_cube");
-  EXPECT_EQ(s.rotational_symmetry, 1);  // the default: no symmetry assumed
+  EXPECT_EQ(s.rotational_symmetry, 1);       // the default: no symmetry assumed
+  EXPECT_FALSE(s.catalog_seed.has_value());  // not from the procedural catalog
+  EXPECT_EQ(Catalog::Procedural(5).Get("can_train_0").catalog_seed,
+            std::optional<std::uint64_t>(5));
   EXPECT_DOUBLE_EQ(s.params.at("lift_height"), 0.10);
   World w(s);
   w.Reset(1);
@@ -296,6 +304,59 @@ TEST(Catalog, LoadsUserObjects) {
       R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl", "rotational_symmetry": -1})",
       "rotational_symmetry");
   expect_error("{not json", "invalid JSON");
+  // Type errors of the optional fields name the field (not a bare nlohmann type_error), and
+  // values out of range are refused, not truncated or clamped.
+  const std::string cube =
+      R"("name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl")";
+  for (const auto& [extra, needle] : std::vector<std::pair<std::string, std::string>>{
+           {R"("scale": "big")", "field \"scale\" must be a finite number > 0, got \"big\""},
+           {R"("scale": 0)", "field \"scale\""},
+           {R"("mass": "heavy")", "field \"mass\" must be a finite number > 0"},
+           {R"("mass": -1)", "field \"mass\""},
+           {R"("free": "yes")", "field \"free\" must be true or false, got \"yes\""},
+           {R"("rgba": ["red", 0, 0, 1])", "field \"rgba\" must be [r, g, b, a]"},
+           {R"("rgba": [2, 0, 0, 1])", "field \"rgba\""},
+           {R"("rgba": [1, 0, 0])", "field \"rgba\""},
+           // 2^32 + 2 read into an int is 2: it must not pass as a 2-fold symmetry
+           {R"("rotational_symmetry": 4294967298)", "rotational_symmetry"},
+           {R"("rotational_symmetry": 25)", "rotational_symmetry"},
+           {R"("rotational_symmetry": 2.5)", "rotational_symmetry"},
+       })
+    expect_error("{" + cube + ", " + extra + "}", needle);
+  std::ofstream(dir.path() / "ok.json") << "{" + cube + R"(, "free": false, "mass": 0.3})";
+  EXPECT_FALSE(LoadUserObject(dir.path() / "ok.json").free_joint);
+}
+
+// The mesh path goes into the MJCF as an attribute: characters of XML in a directory name are
+// escaped, and MuJoCo still finds the file.
+TEST(Catalog, UserMeshPathIsEscapedInTheMjcf) {
+  rarbot::testing::TempDir dir;
+  const std::filesystem::path odd = dir.path() / "a&b\"c<d>'e";
+  std::filesystem::create_directories(odd);
+  {
+    // One binary STL tetrahedron, 4 cm, base on z = 0.
+    std::ofstream f(odd / "tet.stl", std::ios::binary);
+    const float v[4][3] = {{-0.02f, -0.02f, 0}, {0.02f, -0.02f, 0}, {0, 0.02f, 0}, {0, 0, 0.04f}};
+    const int t[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    const char header[80] = {};
+    f.write(header, 80);
+    const std::uint32_t n = 4;
+    f.write(reinterpret_cast<const char*>(&n), 4);
+    for (auto& tri : t) {
+      const float normal[3] = {0, 0, 0};
+      f.write(reinterpret_cast<const char*>(normal), 12);
+      for (int k : tri) f.write(reinterpret_cast<const char*>(v[k]), 12);
+      const std::uint16_t attr = 0;
+      f.write(reinterpret_cast<const char*>(&attr), 2);
+    }
+    std::ofstream(odd / "tet.json")
+        << R"({"name": "tet", "class": "box", "task": "grasp", "bottleneck": [0, 0, 0.22, 0], "mesh": "tet.stl"})";
+  }
+  const ObjectSpec s = LoadUserObject(odd / "tet.json");
+  EXPECT_NE(s.mjcf_assets.find("a&amp;b&quot;c&lt;d&gt;&apos;e/tet.stl"), std::string::npos)
+      << s.mjcf_assets;
+  World w(s);  // MuJoCo parses the MJCF and reads the mesh at the unescaped path
+  w.Reset(1);
 }
 
 }  // namespace

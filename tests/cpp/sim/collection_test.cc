@@ -104,6 +104,52 @@ TEST(Collection, CollectsLabelledObservationsAndWritesTheBuffer) {
   EXPECT_EQ(loaded.num_steps(), d.num_steps());
 }
 
+// The frames of the demonstration (the baselines' training data): one wrist observation per
+// trajectory step, the first the bottleneck view (the demonstration starts at b^W), the last
+// after the task motion; recording them changes nothing else of the collection.
+TEST(Collection, RecordsOneFramePerStepAndChangesNothingElse) {
+  const Catalog c = Catalog::Procedural(0);
+  CollectionConfig cfg;
+  cfg.observations = 4;
+  cfg.seed = 5;
+  cfg.demo_settle = 0.1;
+  const CollectionResult with = CollectObject(c.Get("can_train_0"), cfg);
+  cfg.record_frames = false;
+  const CollectionResult without = CollectObject(c.Get("can_train_0"), cfg);
+  const Demonstration& d = with.demo;
+  ASSERT_TRUE(d.has_frames());
+  EXPECT_FALSE(without.demo.has_frames());
+  const std::size_t px = static_cast<std::size_t>(d.height()) * d.width();
+  ASSERT_EQ(d.traj_rgb.size(), d.num_steps() * px * 3);
+  ASSERT_EQ(d.traj_depth.size(), d.num_steps() * px);
+  d.Validate("<test>");
+  // Same poses, observations, trajectory and outcome with or without the frames.
+  EXPECT_EQ(d.obs_pose, without.demo.obs_pose);
+  EXPECT_EQ(d.obs_rgb, without.demo.obs_rgb);
+  EXPECT_EQ(d.obs_depth, without.demo.obs_depth);
+  ASSERT_EQ(d.num_steps(), without.demo.num_steps());
+  for (std::size_t k = 0; k < d.num_steps(); ++k)
+    EXPECT_EQ(d.traj_twist[k].ToVector(), without.demo.traj_twist[k].ToVector()) << k;
+  EXPECT_EQ(d.traj_gripper, without.demo.traj_gripper);
+  EXPECT_EQ(with.status.success, without.status.success);
+  EXPECT_EQ(with.status.detail, without.status.detail);
+  // Frame 0 is taken at b^W, where the bottleneck image was: nearly the same picture (the
+  // gripper has settled a little since); the last frame, after the lift, is not.
+  auto mean_abs_depth_diff = [&](std::size_t frame) {
+    double sum = 0;
+    for (std::size_t i = 0; i < px; ++i)
+      sum += std::abs(d.traj_depth[frame * px + i] - d.bottleneck.depth[i]);
+    return sum / static_cast<double>(px);
+  };
+  EXPECT_LT(mean_abs_depth_diff(0), 0.005);
+  EXPECT_GT(mean_abs_depth_diff(d.num_steps() - 1), 5 * mean_abs_depth_diff(0));
+  rarbot::testing::TempDir dir;
+  MemoryBuffer buffer = MemoryBuffer::Create(dir.path() / "buf");
+  const Demonstration loaded = buffer.Load(buffer.Append(d));
+  EXPECT_EQ(loaded.traj_rgb, d.traj_rgb);
+  EXPECT_EQ(loaded.traj_depth, d.traj_depth);
+}
+
 TEST(Collection, HeldObjectsTravelWithTheGripper) {
   const Catalog c = Catalog::Procedural(0);
   CollectionConfig cfg;

@@ -48,6 +48,18 @@ inline Demonstration RandomDemonstration(unsigned seed, int h = 16, int w = 16, 
   return d;
 }
 
+// Adds random frames (one RGB-D image per trajectory step) to `d`.
+inline void AddRandomFrames(Demonstration& d, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_real_distribution<float> depth(0.1f, 1.0f);
+  const size_t n = d.num_steps() * static_cast<size_t>(d.height()) * static_cast<size_t>(d.width());
+  d.traj_rgb.resize(n * 3);
+  for (auto& v : d.traj_rgb) v = static_cast<std::uint8_t>(byte(gen));
+  d.traj_depth.resize(n);
+  for (auto& v : d.traj_depth) v = depth(gen);
+}
+
 // Field-by-field, bit-exact comparison (EXPECTs name the field).
 inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b,
                            bool observations = true) {
@@ -65,6 +77,8 @@ inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b,
     EXPECT_EQ(a.obs_depth, b.obs_depth);
     EXPECT_EQ(a.obs_pose, b.obs_pose);
     EXPECT_EQ(a.obs_label, b.obs_label);
+    EXPECT_EQ(a.traj_rgb, b.traj_rgb);
+    EXPECT_EQ(a.traj_depth, b.traj_depth);
   }
   ASSERT_EQ(a.traj_twist.size(), b.traj_twist.size());
   for (size_t k = 0; k < a.traj_twist.size(); ++k) {

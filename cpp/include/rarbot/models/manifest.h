@@ -22,6 +22,7 @@ inline constexpr const char* kModelFormat = "rarbot.model";
 inline constexpr const char* kModelManifestName = "manifest.json";
 inline constexpr const char* kModelKindAlignment = "alignment";
 inline constexpr const char* kModelKindEncoder = "encoder";
+inline constexpr const char* kModelKindPolicy = "policy";  // a closed-loop baseline (BC)
 
 // One input or output tensor. Symbolic dimensions ("B", or -1 in the JSON) are stored as -1.
 struct TensorSpec {
@@ -34,6 +35,12 @@ struct EncoderInfo {
   std::string name;
   std::string weights_hash;
   int dim = 0;
+};
+
+// A policy's control: the method it implements and the period it learnt (its demonstrations').
+struct PolicyInfo {
+  std::string method;  // "bc", ...
+  double dt = 0.0;     // seconds per control step
 };
 
 struct ModelManifest {
@@ -49,6 +56,7 @@ struct ModelManifest {
   std::vector<TensorSpec> inputs;
   std::vector<TensorSpec> outputs;
   std::optional<EncoderInfo> encoder;  // required when kind == "encoder"
+  std::optional<PolicyInfo> policy;    // required when kind == "policy"
   std::string backbone;                // optional, informational
   bool weights_random = false;         // optional: a frozen backbone with random weights
 

@@ -32,7 +32,22 @@ struct IterationRecord {
   double encode_ms = 0, retrieve_ms = 0, align_ms = 0, command_ms = 0;
 };
 
+// One control step of a closed-loop policy (policy.h; the baselines).
+struct PolicyStepRecord {
+  int step = 0;
+  Twist twist;         // commanded, end-effector frame
+  double gripper = 0;  // commanded
+  // Retrieval-based policies (VINN): the nearest frame's demo, its step and similarity.
+  int demo = -1;
+  int demo_step = -1;
+  float similarity = 0.0f;
+  std::optional<Twist> executed;  // what the driver says it executed, when it says
+  double observe_ms = 0, act_ms = 0, command_ms = 0;
+};
+
 struct EpisodeRecord {
+  // "rar" (retrieval, alignment, replay) or the policy's method ("vinn", "bc", ...).
+  std::string method = "rar";
   int episode = 0;
   std::string object;  // what the caller ran on (sim object name), may be empty
   std::uint64_t seed = 0;
@@ -57,6 +72,8 @@ struct EpisodeRecord {
   Outcome outcome = Outcome::kSuccess;
   std::string detail;
   nlohmann::json extra = nlohmann::json::object();  // caller-defined (e.g. task_success)
+  // A policy's episode: one per step (replay_steps counts those sent; iterations is empty).
+  std::vector<PolicyStepRecord> policy_steps;
 };
 
 nlohmann::json ToJson(const EpisodeRecord& record);

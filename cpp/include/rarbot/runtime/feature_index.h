@@ -7,6 +7,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rarbot::runtime {
@@ -20,8 +21,9 @@ struct SearchHit {
 };
 
 // The interface any retrieval index implements (the exact one below, or an approximate one).
-// Search must not allocate: callers pass the output span, the index owns its scratch memory.
-// Not thread-safe: one Search at a time per index.
+// Search must not allocate: callers pass the output span, the index owns any scratch memory.
+// Through this interface one Search at a time per index (FaissIndex keeps per-index scratch);
+// ExactCosineIndex's const Search is thread-safe.
 class FeatureIndex {
  public:
   virtual ~FeatureIndex() = default;
@@ -36,8 +38,9 @@ class FeatureIndex {
 using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Exact cosine index: the features live in memory as one row-major float matrix with
-// L2-normalised rows, and every query is ONE matrix-vector product (Eigen, vectorised) followed
-// by a partial selection of the top k. Exact, and memory-bandwidth bound up to ~10^6 rows.
+// L2-normalised rows, and every query is one pass of matrix-vector products over it (Eigen,
+// vectorised, a block of rows at a time) with the top k selected as the pass goes. Exact, and
+// memory-bandwidth bound up to ~10^6 rows.
 class ExactCosineIndex final : public FeatureIndex {
  public:
   // features: [N, D] (rows are normalised here; an all-zero row is rejected), row_demo: [N]
@@ -46,7 +49,13 @@ class ExactCosineIndex final : public FeatureIndex {
 
   int Size() const override { return static_cast<int>(features_.rows()); }
   int Dim() const override { return static_cast<int>(features_.cols()); }
-  int Search(std::span<const float> query, int k, std::span<SearchHit> out) override;
+  // Const and thread-safe: its only scratch (one block of scores) is on the caller's stack and
+  // the top k is kept in `out`, so threads may search one index at once (the Python binding
+  // searches with the GIL released). Allocates nothing.
+  int Search(std::span<const float> query, int k, std::span<SearchHit> out) const;
+  int Search(std::span<const float> query, int k, std::span<SearchHit> out) override {
+    return std::as_const(*this).Search(query, k, out);
+  }
   std::string Kind() const override { return "exact_cosine"; }
 
   const RowMajorMatrixXf& features() const { return features_; }
@@ -59,9 +68,6 @@ class ExactCosineIndex final : public FeatureIndex {
  private:
   RowMajorMatrixXf features_;
   std::vector<int> row_demo_;
-  Eigen::VectorXf query_;   // normalised query (scratch)
-  Eigen::VectorXf scores_;  // similarities of every row (scratch)
-  std::vector<int> order_;  // candidate rows for the partial selection (scratch)
 };
 
 // L2-normalises each row in place; throws std::invalid_argument for a zero or non-finite row.

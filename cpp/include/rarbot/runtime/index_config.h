@@ -22,6 +22,10 @@ IndexKind IndexKindFromName(std::string_view name);
 struct IndexConfig {
   IndexKind kind = IndexKind::kExact;
   FaissIndexConfig faiss;  // for the FAISS kinds (faiss.type follows `kind`)
+  // A demo that the encoder's feature file lacks can never be retrieved: loading refuses such a
+  // buffer and names the demos, unless this is set; then they are left out of retrieval and
+  // Memory::demos_without_features names them (for a warning).
+  bool allow_demos_without_features = false;
 };
 
 // Throws std::invalid_argument naming the field; std::runtime_error for a FAISS kind in a

@@ -30,6 +30,12 @@ SafetyLimits LimitsForRobot(const SafetyLimits& base, const RobotInfo& info);
 EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std::uint64_t seed,
                                const JudgedEpisodeOptions& options = {});
 
+// The same for any episode runner (a baseline's PolicyRunner, policy.h): `run` performs the
+// episode on the robot between the reset and the verdict; it must not throw for robot failures.
+using EpisodeRunner = std::function<EpisodeRecord(Robot& robot, int episode)>;
+EpisodeRecord RunJudgedEpisode(const EpisodeRunner& run, Robot& robot, int episode,
+                               std::uint64_t seed, const JudgedEpisodeOptions& options = {});
+
 // Whether the record's episode succeeded: the simulator's verdict when there is one, else the
 // runtime's outcome (aligned and replayed).
 bool EpisodeSucceeded(const EpisodeRecord& record);

@@ -3,7 +3,9 @@
 // tagged with its demonstration).
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +32,9 @@ struct Demo {
   // The object's rotational symmetry (buffer attribute rotational_symmetry; 1 when absent):
   // 0 (looks the same turned by any angle) makes the registration refinement translate only.
   int rotational_symmetry = 1;
+  // The procedural catalog's seed the demo's object came from (buffer attribute catalog_seed;
+  // none for a user object or a buffer collected before it was recorded).
+  std::optional<std::uint64_t> catalog_seed;
   DemoTrajectory trajectory;
 };
 
@@ -41,11 +46,19 @@ struct Memory {
   std::string weights_hash;
   std::vector<Demo> demos;
   std::unique_ptr<FeatureIndex> index;  // rows tagged with indices into demos
+  // Demos of the buffer without features of this encoder, left out of `demos` and the index
+  // (only with IndexConfig::allow_demos_without_features; LoadMemory refuses them otherwise).
+  std::vector<std::string> demos_without_features;
 };
 
 // Throws std::invalid_argument naming the demo and field when the memory is inconsistent:
 // no demos, no index, bottleneck size != image size, trajectory lengths differ, dt <= 0,
 // non-finite twists, gripper outside [0, 1].
 void ValidateMemory(const Memory& memory);
+
+// Deployment on the procedural catalog generated from `catalog_seed`: throws
+// std::invalid_argument naming the first demo collected on another seed (under it, the object
+// of the same name is another object). Demos that recorded no seed are not checked.
+void CheckCatalogSeed(const Memory& memory, std::uint64_t catalog_seed);
 
 }  // namespace rarbot::runtime

@@ -34,6 +34,10 @@ struct CollectionConfig {
   PoseSampler sampler;
   double max_object_drift = 0.002;  // m
   double demo_settle = 0.5;         // s of physics after the demonstration
+  // Store the wrist observation before each demonstration step (trajectory/rgb, depth: what
+  // the baselines BC and VINN learn from). Rendering reads the state only: the poses, the
+  // observations and the trajectory are the same with or without.
+  bool record_frames = true;
 };
 
 // The world's sampling region: the table (minus the sampler's margin), up to max_height above it,
@@ -50,6 +54,7 @@ struct CollectionResult {
   Demonstration demo;          // ready for MemoryBuffer::Append
   TaskStatus status;           // outcome of the demonstration
   double collect_seconds = 0;  // wall time of the observation loop
+  double demo_seconds = 0;     // wall time of the demonstration (with its frames' renders)
 };
 
 // Runs Algorithm 1 for one object (throws std::runtime_error on drift, a failed motion or a

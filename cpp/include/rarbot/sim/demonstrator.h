@@ -50,19 +50,25 @@ struct EpisodeResult {
   Pose4 bottleneck;   // b^W used
 };
 
-// Streams a trajectory open-loop (set_gripper + apply_twist per step), updating `monitor`.
+// Streams a trajectory open-loop (set_gripper + apply_twist per step), updating `monitor`. With
+// `frames`, robot.observe() before each step appends the wrist observation the step's twist
+// was taken from (rendering reads the state only: the motion is the same with or without).
 MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& trajectory, World* world = nullptr,
-                             TaskMonitor* monitor = nullptr);
+                             TaskMonitor* monitor = nullptr,
+                             std::vector<RgbdImage>* frames = nullptr);
 
 // Records a demonstration in the robot's current episode: moves to b^W, runs the expert,
 // returns the trajectory recorded from b^W and the task outcome. `settle_after` seconds of
 // physics after the last step let the outcome settle (particles, released caps).
+// With record_frames, also the wrist observation before each step (frames[t] is what the robot
+// saw when it took trajectory step t: the baselines BC and VINN learn from these pairs).
 struct RecordedDemo {
   Trajectory trajectory;
   EpisodeResult result;
+  std::vector<RgbdImage> frames;  // one per trajectory step, or empty
 };
 RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation = {},
-                                 double settle_after = 0.5);
+                                 double settle_after = 0.5, bool record_frames = false);
 
 // The simulator's stand-in for a person's hand in teach mode: the poses (world T_WE) the hand
 // puts the end-effector at, one per dt, with the gripper command during each step. Phase

@@ -4,7 +4,9 @@
 // surface under the object's base centre, z up; fragments are written in that frame.
 #pragma once
 
+#include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "rarbot/geometry.h"
@@ -39,7 +41,6 @@ struct ObjectSpec {
   // catalog's frictionless spheres use, whose rotation is dynamically inert); their pos is
   // given in the held body's frame: World::Reset moves them there (held pose * pos, zero
   // velocity) after grasping the held object, then settles.
-  // [added by helper "catalog" for the pour task]
   std::string mjcf_world;
 
   // b^O: the bottleneck pose of the end-effector in the object frame (object visible from it).
@@ -53,6 +54,11 @@ struct ObjectSpec {
   // observation with the nearest such bottleneck (otherwise one image has many labels), and
   // alignment error is measured to it. Recorded in every demonstration's attributes.
   int rotational_symmetry = 1;
+
+  // The seed of the procedural catalog the object was generated from (MakeObject); none for a
+  // user object. Under another seed the same name is another object, so collection records it
+  // in each demonstration's attributes and deployment on the catalog refuses a different one.
+  std::optional<std::uint64_t> catalog_seed;
 
   // Task parameters (e.g. "lift_height", "slot_depth", "neck_radius") and their values.
   std::map<std::string, double> params;
