@@ -296,6 +296,39 @@ def test_teach_mode_hand_follow(driver):
     assert "teach_mode" in driver.info().capabilities
 
 
+def test_scripted_hand_teaches_a_judged_grasp(driver):
+    """The scene's scripted person (what SimControl.Hand plays on the FR3): to b^W at a
+    person's pace, then the catalog's grasp through hand_follow; teach mode records the
+    commanded gripper, and the scene judges the lift."""
+    if not hasattr(_core, "TeachSample"):
+        pytest.skip("rarbot._core predates teach mode (TeachSample): rebuild with `make build`")
+    driver.reset_episode(1)
+    state, _ = driver.camera.request({"op": "state"})
+    obj = _core.Pose4(*state["object_position"], state["object_yaw"])
+    b = geometry.apply_displacement(
+        obj, _core.Pose4(*driver.camera.scene_info["bottleneck_in_object"])
+    )
+    driver.set_teach_mode(True)
+    try:
+        ok, reason, steps, seconds = driver.scripted_hand("bottleneck", 1.0)
+        assert ok, reason
+        assert steps >= 20 and seconds >= 1.0
+        p = driver.ee_pose()
+        assert np.linalg.norm(p.translation() - b.translation()) < 0.005, (p, b)
+        assert abs(geometry.wrap_angle(p.theta - b.theta)) < 0.02
+        assert driver.read_teach().gripper == 0.0
+        ok, reason, steps, seconds = driver.scripted_hand("demonstrate", 1.0)
+        assert ok, reason
+        assert steps == 130  # 6.5 s of plan at 50 ms
+        # Closed on the can: the command (1), not the opening the fingers measure.
+        assert driver.read_teach().gripper == 1.0 and driver.gripper_command() < 0.5
+    finally:
+        driver.set_teach_mode(False)
+    outcome = driver.judge_episode(True, 1.0)
+    assert outcome.success, outcome.detail
+    driver.reset_episode(0)
+
+
 def test_served_over_grpc(driver, scene):
     """`rarbot robot serve --driver franka` on the same scene, driven by rarbot's C++ client."""
     driver.disconnect()  # libfranka serves one client at a time

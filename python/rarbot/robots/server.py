@@ -640,8 +640,20 @@ class _SimControlServicer(pb_grpc.SimControlServicer):
             factor = _finite(request.realtime_factor, "realtime_factor") or 1.0
             if factor < 0:
                 raise _BadRequest(f"realtime_factor: expected > 0 (or 0: 1), got {factor}")
+            scripted = getattr(self.s.driver, "scripted_hand", None)  # the FR3 scene's
+            if scripted is not None:
+                self.s._touch()
+                ok, reason, steps, seconds = scripted(
+                    request.phase,
+                    factor,
+                    lock=self.s._driver_lock,
+                    should_stop=lambda: self.s._stopped,
+                    on_step=self.s._touch,
+                )
+                result = pb.MoveResult(ok=bool(ok), reason=str(reason))
+                return pb.HandReply(version=_version(), result=result, steps=steps, seconds=seconds)
             if not hasattr(self.s.driver, "hand_step"):
-                raise _Unsupported("this driver has no scripted hand (only the simulator has)")
+                raise _Unsupported("this driver has no scripted hand (only the simulators have)")
             self.s._touch()
             # One driver-lock acquisition per hand step: ReadTeach polls get in between.
             result = play_hand(

@@ -161,6 +161,15 @@ def add_franka_sim_command(sub: Any) -> None:
         help="seeds whose placements come from rarbot's simulator (default 200)",
     )
     p.add_argument(
+        "--placement-seeds",
+        type=int,
+        nargs="+",
+        default=(),
+        metavar="SEED",
+        help="further seeds whose placements come from rarbot's simulator (e.g. a deployment's "
+        "episode seeds, base + 1000003 k)",
+    )
+    p.add_argument(
         "--realtime",
         type=float,
         default=1.0,
@@ -178,7 +187,9 @@ def franka_sim_main(args: argparse.Namespace) -> int:
     if args.placements < 0:
         raise SystemExit(f"{where}: --placements: expected >= 0, got {args.placements}")
     try:
-        spec = build_scene_spec(args.object, args.catalog_seed, args.placements)
+        spec = build_scene_spec(
+            args.object, args.catalog_seed, args.placements, extra_seeds=tuple(args.placement_seeds)
+        )
     except (IndexError, KeyError, ValueError, OSError, RuntimeError) as exc:
         raise SystemExit(f"{where}: --object {args.object}: {exc}") from exc
     if args.spec_out is not None:

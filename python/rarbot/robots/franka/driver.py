@@ -23,10 +23,12 @@ throws. The next motion after a reflex calls franky's automatic error recovery f
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +44,18 @@ log = logging.getLogger("rarbot.robots.franka")
 FRANKY_MAX_LINEAR_SPEED = 1.7  # m/s
 FRANKY_MAX_ANGULAR_SPEED = 2.5  # rad/s
 FRANKY_MAX_LINEAR_ACCEL = 13.0  # m/s^2
+# The last joint's range (the Panda's; the FR3's is +-3.0159 rad) less a margin for the model
+# below: rarbot's yaw is free over the circle, the hand's is not.
+WRIST_LIMIT_RAD = 2.8973 - 0.25
+# A Cartesian motion turns the hand the short way (slerp): longer turns are split into parts.
+MAX_TURN_PER_MOTION_RAD = 1.5
+# The reach: the wrist (WRIST_ABOVE_E_M above E with the hand down) at most REACH_M from the
+# shoulder (SHOULDER_ABOVE_BASE_M above the base). franky-sim's inverse kinematics, sent past
+# it, stretch the arm and tilt the hand (a target 0.86 m out ended 80-160 mm short and tilted
+# 2-14 deg, the next moves then went further astray); targets out to 0.75 m were reached.
+SHOULDER_ABOVE_BASE_M = 0.333
+WRIST_ABOVE_E_M = 0.165  # E -> flange 0.058, flange -> the wrist's axes 0.107
+REACH_M = 0.79
 
 
 class FrankaError(RuntimeError):
@@ -146,6 +160,10 @@ class FrankaDriver(_core.Robot):
         self._pose_mode = True  # the last libfranka motion was a pose motion
         self._twist_ref: np.ndarray | None = None  # T_OE the twists so far integrate to
         self._teach = False
+        # The last gripper command (0 open .. 1 closed): what teach mode records. The measured
+        # opening of a hand closed on a 7 cm can is 0.12, not the command 1 that grasped it.
+        self._gripper_cmd: float | None = None
+        self._gripper_future: Any = None  # hand_follow's asynchronous gripper command
         self._last_time = (0.0, time.monotonic())
         self._T_WO = np.eye(4)
         self._T_OW = np.eye(4)
@@ -194,6 +212,12 @@ class FrankaDriver(_core.Robot):
 
         self._franky = franky
         c = self.config
+        if self._robot is not None and not self._lost:
+            # Connected already (`rarbot robot serve` connects at start, then every client's
+            # Connect arrives here): libfranka takes one connection per arm, and a second
+            # franky.Robot to the same arm blocks.
+            self.check_pointing_down()
+            return
         if self.camera is not None:
             self.camera.connect()
             self._adopt_scene()
@@ -478,12 +502,29 @@ class FrankaDriver(_core.Robot):
         outside = self._in_workspace(target_world)
         if outside is not None:
             return _failure(outside)
-        T_WE = geometry.end_effector_to_se3(target_world)
-        failed = self._run_pose_motion(
-            self._T_OW @ T_WE @ self._E_T_TCP, "move_to", self.config.dynamics_factor
-        )
-        if failed is not None:
-            return failed
+        try:
+            waypoints = self._wrist_waypoints(target_world)
+        except FrankaError as exc:
+            return _failure(str(exc))
+        before = self.pose_matrix()
+        for waypoint in waypoints:
+            T_WE = geometry.end_effector_to_se3(waypoint)
+            failed = self._run_pose_motion(
+                self._T_OW @ T_WE @ self._E_T_TCP, "move_to", self.config.dynamics_factor
+            )
+            if failed is not None:
+                return failed
+        tilt = self.tilt_deg()
+        if tilt > self.config.tilt_tolerance_deg:
+            # The inverse kinematics went astray (a target at the edge of the reach): back to
+            # where the move started, so the next move starts from a hand pointing down.
+            back = self._run_pose_motion(
+                self._T_OW @ before @ self._E_T_TCP, "move_to (back)", self.config.dynamics_factor
+            )
+            return _failure(
+                f"unreachable: move_to ended with the hand tilted {tilt:.1f} deg; "
+                + ("moved back to the start of the move" if back is None else back.reason)
+            )
         try:
             reached = self.ee_pose()
         except FrankaError as exc:
@@ -497,6 +538,60 @@ class FrankaDriver(_core.Robot):
         result = _core.MoveResult.success()
         result.executed_pose = target_world
         return result
+
+    def _wrist_waypoints(self, target: Any) -> list[Any]:
+        """The poses a move_to passes through so that the last joint stays in its range.
+
+        With the hand pointing down, its yaw is about the base-to-hand azimuth minus q7 (plus
+        a constant): q7 after the move ~ q7 - dtheta + dazimuth. Of the turns that reach the
+        target's yaw (d, d - 2 pi, d + 2 pi) the shortest that keeps |q7| within
+        WRIST_LIMIT_RAD is taken, in parts of at most MAX_TURN_PER_MOTION_RAD (a Cartesian
+        motion turns the short way, and a target across the wrist's limit sends franky's
+        inverse kinematics off: on franky-sim a turn to -2.3 rad from the start pose ended
+        with the hand tilted 97 deg). None reaching it: "unreachable", named."""
+        robot = self._require()
+        try:
+            q7 = float(np.asarray(robot.state.q)[6])
+        except self._franky.NetworkException as exc:
+            raise FrankaError(f"connection lost: {self._lose(exc, 'reading the joints')}") from exc
+        here = self.ee_pose()
+        base = self.config.base_in_world or (0.0, 0.0, 0.0, 0.0)
+        wrist = self._T_OW @ np.array([target.x, target.y, target.z + WRIST_ABOVE_E_M, 1.0])
+        reach = float(np.linalg.norm(wrist[:3] - (0.0, 0.0, SHOULDER_ABOVE_BASE_M)))
+        if reach > REACH_M:
+            raise FrankaError(
+                f"unreachable: ({target.x:.3f}, {target.y:.3f}, {target.z:.3f}) puts the wrist "
+                f"{reach:.3f} m from the shoulder, beyond the arm's {REACH_M} m"
+            )
+
+        def azimuth(p: Any) -> float:
+            return math.atan2(p.y - base[1], p.x - base[0])
+
+        d = geometry.wrap_angle(target.theta - here.theta)
+        shift = geometry.wrap_angle(azimuth(target) - azimuth(here))
+        turns = sorted((d, d - 2 * math.pi, d + 2 * math.pi), key=abs)
+        fits = [t for t in turns if abs(q7 - t + shift) <= WRIST_LIMIT_RAD]
+        if not fits:
+            return_q7 = [round(q7 - t + shift, 2) for t in turns]
+            raise FrankaError(
+                f"unreachable: yaw {target.theta:.2f} rad needs the last joint at "
+                f"{return_q7[0]} rad (or {return_q7[1:]}), outside +-{WRIST_LIMIT_RAD:.2f} rad"
+            )
+        turn = fits[0]
+        parts = max(1, math.ceil(abs(turn) / MAX_TURN_PER_MOTION_RAD))
+        out = []
+        for k in range(1, parts + 1):
+            f = k / parts
+            out.append(
+                geometry.Pose4(
+                    here.x + f * (target.x - here.x),
+                    here.y + f * (target.y - here.y),
+                    here.z + f * (target.z - here.z),
+                    geometry.wrap_angle(here.theta + f * turn),
+                )
+            )
+        out[-1] = target
+        return out
 
     def move_by(self, displacement_ee: Any) -> Any:
         checked = _core.validate_pose4(displacement_ee, "move_by: displacement")
@@ -534,6 +629,17 @@ class FrankaDriver(_core.Robot):
                 t0 <= self._twist_until + 1e-3 or bool(robot.is_in_control)
             )
             start: np.ndarray | None = None
+            if not streaming and speed == 0.0 and spin == 0.0:
+                # Holding still outside a stream (collection's settle after a move): the arm
+                # holds its pose between motions, so no velocity motion is needed, nor the
+                # stream entry's servo (up to stream_entry_timeout_s more, which a served
+                # ApplyTwist's deadline of dt + 1 s wall does not leave on a slow simulator).
+                self._drain()
+                while self.now() < t0 + dt - 5e-4:
+                    if self._stop_requested.is_set():
+                        return _failure("stopped: apply_twist interrupted by stop()")
+                    time.sleep(0.0005)
+                return _core.MoveResult.success()
             if not streaming:  # the first twist of a stream: the last motion must have ended
                 self._drain()
                 if self._pose_mode:
@@ -584,6 +690,8 @@ class FrankaDriver(_core.Robot):
         c = max(0.0, min(1.0, float(command)))
         width = (1.0 - c) * self._max_width
         cfg, f = self.config, self._franky
+        self._finish_gripper()
+        self._gripper_cmd = c
         try:
             if c > cfg.grasp_above:
                 # A grasp holds its force on whatever it closes on; the 1 m epsilons accept any
@@ -598,6 +706,17 @@ class FrankaDriver(_core.Robot):
             raise FrankaError(
                 f"set_gripper({command}): libfranka {type(exc).__name__}: {exc}"
             ) from exc
+
+    def _finish_gripper(self) -> None:
+        """Waits for hand_follow's asynchronous gripper command (libfranka's gripper runs one
+        command at a time)."""
+        future, self._gripper_future = self._gripper_future, None
+        if future is None:
+            return
+        try:
+            future.get()
+        except Exception as exc:  # a failed grasp: the next command is what counts
+            log.warning("franka: asynchronous gripper command: %s: %s", type(exc).__name__, exc)
 
     def gripper_command(self) -> float:
         """The gripper's opening as a command (0 open .. 1 closed)."""
@@ -647,7 +766,8 @@ class FrankaDriver(_core.Robot):
         """Pose (full SE(3) T_WE), gripper command, robot time; ``button`` is the driver's
         ``press_button()`` latch (libfranka exposes no Pilot button state)."""
         pressed, self._button = getattr(self, "_button", False), False
-        return _core.TeachSample(self.pose_matrix(), self.gripper_command(), self.now(), pressed)
+        gripper = self._gripper_cmd if self._gripper_cmd is not None else self.gripper_command()
+        return _core.TeachSample(self.pose_matrix(), gripper, self.now(), pressed)
 
     def press_button(self) -> None:
         """Latches a confirm / stop press for the next read_teach (a script's "button")."""
@@ -669,8 +789,16 @@ class FrankaSimDriver(FrankaDriver):
             raise FrankaError("franka-sim: the camera is not the franka-sim scene's (--camera sim)")
         return self.camera
 
+    def _reconnect(self) -> None:
+        """Episode control and the scripted hand are the scene's: a client may call them
+        between two sessions (after one client's Disconnect, before the next's Connect), so
+        they connect the arm first when it is not."""
+        if self._robot is None:
+            self.connect()
+
     def reset_episode(self, seed: int) -> None:
         scene = self._scene()
+        self._reconnect()
         if self._teach:
             self.set_teach_mode(False)
         self.set_gripper(0.0)
@@ -697,15 +825,17 @@ class FrankaSimDriver(FrankaDriver):
     def hand_follow(self, pose: Any, gripper: float, dt: float) -> None:
         """The scripted person's hand: in teach mode, carries the arm to `pose` (4x4 T_WE,
         world) through franky (an asynchronous Cartesian motion, preempted by the next
-        call), commands the gripper when it changed, and returns after dt of robot time."""
+        call), starts the gripper when its command changed (asynchronously: the hand goes on
+        while the fingers close, as a person's would) and returns after dt of robot time."""
         if not self._teach:
             raise FrankaError("hand_follow: teach mode is off (set_teach_mode(True) first)")
         robot, f = self._require(), self._franky
         T_WE = np.asarray(pose, dtype=float)
         if T_WE.shape != (4, 4) or not np.all(np.isfinite(T_WE)):
             raise ValueError(f"hand_follow: pose: expected a finite (4, 4) T_WE, got {T_WE.shape}")
-        if abs(gripper - self.gripper_command()) > 0.2:
-            self.set_gripper(gripper)
+        commanded = self._gripper_cmd if self._gripper_cmd is not None else self.gripper_command()
+        if abs(gripper - commanded) > 0.2:
+            self._start_gripper(gripper)
         t0 = self.now()
         self._recover()
         motion = f.CartesianMotion(
@@ -713,6 +843,7 @@ class FrankaSimDriver(FrankaDriver):
             f.ReferenceType.Absolute,
             self._factor(self.config.dynamics_factor * 2),
         )
+        self._pose_mode = True  # a twist stream after it must enter velocity control first
         try:
             robot.move(motion, asynchronous=True)
             while self.now() < t0 + dt:
@@ -720,6 +851,111 @@ class FrankaSimDriver(FrankaDriver):
                 time.sleep(0.0005)
         except f.NetworkException as exc:
             raise FrankaError(f"connection lost: {self._lose(exc, 'hand_follow')}") from exc
+
+    def _start_gripper(self, command: float) -> None:
+        c = max(0.0, min(1.0, float(command)))
+        cfg, f = self.config, self._franky
+        self._finish_gripper()
+        self._gripper_cmd = c
+        try:
+            if c > cfg.grasp_above:  # as set_gripper: a grasp holding its force, any width
+                self._gripper_future = self._gripper.grasp_async(
+                    (1.0 - c) * self._max_width, cfg.gripper_speed, cfg.gripper_force, 1.0, 1.0
+                )
+            else:
+                self._gripper_future = self._gripper.move_async(
+                    (1.0 - c) * self._max_width, cfg.gripper_speed
+                )
+        except f.NetworkException as exc:
+            raise FrankaError(f"connection lost: {self._lose(exc, 'hand_follow')}") from exc
+
+    def gripper_busy(self) -> bool:
+        """hand_follow's gripper command is still running."""
+        future = self._gripper_future
+        return future is not None and not future.wait(0.0)
+
+    def scripted_hand(
+        self,
+        phase: str,
+        realtime_factor: float = 1.0,
+        *,
+        lock: Any = None,
+        should_stop: Callable[[], bool] | None = None,
+        on_step: Callable[[], None] | None = None,
+        dt: float = 0.05,
+    ) -> tuple[bool, str, int, float]:
+        """Plays the person's hand for the scene's grasp (``hand.py``: phase "bottleneck" or
+        "demonstrate") through hand_follow, in teach mode. Returns (ok, reason, steps, robot
+        seconds), like the simulator's ``play_hand``. realtime_factor: 1 a person's pace in
+        robot time, f > 1 f times faster, 0 as fast as the arm follows. `lock` is held per step
+        only, so ReadTeach polls in between; while the fingers close the hand waits (a person
+        lifts once the grasp holds)."""
+        from rarbot.robots.franka import hand
+
+        if phase not in hand.HAND_PHASES:
+            raise ValueError(
+                f"scripted_hand: phase: expected one of {hand.HAND_PHASES}, got {phase!r}"
+            )
+        if not (math.isfinite(realtime_factor) and realtime_factor >= 0):
+            raise ValueError(
+                f"scripted_hand: realtime_factor: expected >= 0, got {realtime_factor}"
+            )
+        guard = lock if lock is not None else contextlib.nullcontext()
+        scene = self._scene()
+        info = scene.scene_info
+        if "grasp" not in info or "bottleneck_in_object" not in info:
+            return (
+                False,
+                "the franka-sim scene predates the scripted hand (its info lacks grasp and "
+                "bottleneck_in_object): restart `rarbot robot franka-sim`",
+                0,
+                0.0,
+            )
+        with guard:
+            self._reconnect()
+            if not self._teach:
+                return False, "scripted_hand: teach mode is off (SetTeachMode(true) first)", 0, 0.0
+            state, _ = scene.request({"op": "state"})
+            x, y, z = state["object_position"]
+            obj = geometry.Pose4(x, y, z, float(state.get("object_yaw", 0.0)))
+            start = self.pose_matrix()
+            t_start = self.now()
+        plan = hand.hand_plan(phase, start, obj, info["bottleneck_in_object"], info["grasp"])
+        poses, gripper = hand.sample_plan(start, plan, dt)
+        wait = dt / realtime_factor if realtime_factor > 0 else dt / 10.0
+        steps, previous = 0, None
+        try:
+            for i, (T, g) in enumerate(zip(poses, gripper, strict=True)):
+                if should_stop is not None and should_stop():
+                    return False, f"hand stopped after {i} of {len(poses)} steps", steps, 0.0
+                # The fingers still closing: hold the last pose until the grasp holds.
+                while previous is not None and self.gripper_busy():
+                    with guard:
+                        self.hand_follow(previous, g, wait)
+                    time.sleep(0.002)
+                with guard:
+                    self.hand_follow(T, g, wait)
+                previous = T
+                steps += 1
+                if on_step is not None:
+                    on_step()
+                # The reader waits on the same lock and must get its turn.
+                time.sleep(0.002)
+            while self.gripper_busy():
+                with guard:
+                    self.hand_follow(previous, gripper[-1], wait)
+        except (FrankaError, ValueError) as exc:
+            return False, f"hand step {steps}: {exc}", steps, 0.0
+        except Exception as exc:  # a libfranka reflex in the motion: named, never raised
+            return (
+                False,
+                f"hand step {steps}: {self._map_exception(exc, 'hand_follow').reason}",
+                steps,
+                0.0,
+            )
+        with guard:
+            seconds = self.now() - t_start
+        return True, "", steps, seconds
 
 
 def make_franka_driver(config: FrankaConfig, camera: Any = None) -> FrankaDriver:

@@ -334,6 +334,9 @@ class Scene:
         placements = self.spec.get("placements") or []
         if 0 <= seed < len(placements):
             return tuple(placements[seed])  # type: ignore[return-value]
+        named = (self.spec.get("seed_placements") or {}).get(str(seed))
+        if named is not None:  # rarbot's World's placement of this seed, computed beforehand
+            return tuple(named)  # type: ignore[return-value]
         # Past rarbot's precomputed seeds: the same ranges as rarbot's World, another stream.
         rng = self.np.random.default_rng(seed)
         return (
@@ -388,6 +391,10 @@ class Scene:
             "table_height",
         )
         out = {k: s[k] for k in keys}
+        # The scripted hand's plan (older scene JSONs lack it: the driver then says so).
+        for k in ("bottleneck_in_object", "grasp"):
+            if k in s:
+                out[k] = s[k]
         out.update(
             e_yaw_in_tcp=_ipc.E_YAW_IN_TCP,
             e_above_tcp_m=_ipc.E_ABOVE_TCP_M,
@@ -407,9 +414,13 @@ class Scene:
             req.payload = rgb + depth
         elif op == "state":
             pos = self.data.xpos[self.object_body] if self.object_body >= 0 else [0, 0, 0]
+            # rarbot's object yaw (World::ObjectPose4): the heading of the body's x axis.
+            R = self.data.xmat[self.object_body].reshape(3, 3) if self.object_body >= 0 else None
+            yaw = math.atan2(float(R[1, 0]), float(R[0, 0])) if R is not None else 0.0
             req.reply = {
                 "time_s": self.time_s,
                 "object_position": [float(v) for v in pos],
+                "object_yaw": yaw,
                 "lift_m": self.monitor.lift_m,
                 "held_s": self.monitor.held_s(self.time_s),
             }

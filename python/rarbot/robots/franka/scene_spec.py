@@ -51,6 +51,13 @@ class SceneSpec:
     placements: list[tuple[float, float, float]] = field(default_factory=list)
     lift_height_m: float = 0.10
     hold_time_s: float = 2.0
+    # Placements of further seeds (str(seed) -> (x, y, theta)), also from rarbot's World: the
+    # episode seeds of a deployment (base + 1000003 k) lie far past `placements`.
+    seed_placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    # The object's bottleneck (x, y, z, yaw in the object frame) and its grasp (the catalog's
+    # grasp_x, grasp_y, grasp_z, grasp_yaw, lift_height, hold_time): the scripted hand's plan.
+    bottleneck_in_object: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    grasp: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=1)
@@ -61,6 +68,7 @@ def build_scene_spec(
     catalog_seed: int = 0,
     placement_seeds: int = DEFAULT_PLACEMENT_SEEDS,
     base_in_world: tuple[float, float, float, float] = DEFAULT_BASE_IN_WORLD,
+    extra_seeds: tuple[int, ...] = (),
 ) -> SceneSpec:
     """The scene of `object_name_or_spec` (a catalog name or a user spec .json). Raises
     ValueError naming the object when its task is not a grasp (the FR3 scene judges grasps
@@ -91,6 +99,13 @@ def build_scene_spec(
     for seed in range(placement_seeds):
         p = world.reset(seed)
         placements.append((float(p.x), float(p.y), float(p.theta)))
+    seed_placements = {}
+    for seed in extra_seeds:
+        p = world.reset(int(seed))
+        seed_placements[str(int(seed))] = (float(p.x), float(p.y), float(p.theta))
+    params = dict(spec.params)
+    grasp_keys = ("grasp_x", "grasp_y", "grasp_z", "grasp_yaw", "lift_height", "hold_time")
+    b = spec.bottleneck_in_object
     offset = [float(v) for v in config.wrist_camera_offset]
     return SceneSpec(
         object_name=spec.name,
@@ -112,6 +127,9 @@ def build_scene_spec(
         settle_time_s=float(config.settle_time),
         base_in_world=base_in_world,
         placements=placements,
+        seed_placements=seed_placements,
+        bottleneck_in_object=(float(b.x), float(b.y), float(b.z), float(b.theta)),
+        grasp={k: float(params[k]) for k in grasp_keys if k in params},
     )
 
 
