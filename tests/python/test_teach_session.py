@@ -54,12 +54,11 @@ def test_taught_demonstration_replays_the_task(tmp_path):
     assert demo.traj_gripper.max() == 1.0  # the grasp closed the gripper
     assert "camera_model" in demo.attributes and demo.attributes["taught"]["driver"] == "sim"
     # The bottleneck is where the hand put the arm: the simulator's b^W for this placement.
-    b = robot.world.ee_pose()  # the arm is still where the demonstration ended; use the spec
     robot.reset_episode(SCENE)
     from rarbot.sim.world import bottleneck_world_pose
 
     true_b = bottleneck_world_pose(robot.world)
-    assert np.allclose(demo.bottleneck_pose[:3], [true_b.x, true_b.y, true_b.z], atol=0.004), b
+    assert np.allclose(demo.bottleneck_pose[:3], [true_b.x, true_b.y, true_b.z], atol=0.004)
     # Its symmetry axis defaults to the point under the camera at the bottleneck: the can's.
     assert demo.attributes["rotational_symmetry"] == 0
     obj = robot.world.object_pose()

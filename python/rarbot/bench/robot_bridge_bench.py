@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from rarbot.bench.cpu import cpu_model
+
 OBJECT = "mug_train_0"
 ECHO_64K = 64 * 1024
 REPLAY_DT = 0.01
@@ -53,24 +55,6 @@ TAG = "[robot_bridge]"
 
 def log(msg: str) -> None:
     print(f"{TAG} {msg}", flush=True)
-
-
-def cpu_model() -> str:
-    """lscpu's "Model name" (/proc/cpuinfo's when lscpu is missing)."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout
-        for line in out.splitlines():
-            if line.strip().startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def _percentiles_ms(seconds: list[float]) -> tuple[float, float]:

@@ -26,22 +26,13 @@ from pathlib import Path
 
 from rarbot.bench.cpu import print_cpu
 from rarbot.robots.child import served_in_child
+from rarbot.teach.cli_teach import scripted_hand
 
 DEFAULT_OBJECTS = ("can_train_0", "mug_train_0")
 
 
 def _sim_args(obj: str, seed: int) -> list[str]:
     return ["--driver", "sim", "--object", obj, "--seed", str(seed)]
-
-
-def _hand_over_grpc(address: str):
-    import grpc
-
-    from rarbot.robots.proto import robot_pb2 as pb
-    from rarbot.robots.proto import robot_pb2_grpc as pb_grpc
-
-    stub = pb_grpc.SimControlStub(grpc.insecure_channel(address))
-    return stub, lambda phase: stub.Hand(pb.HandRequest(phase=phase), timeout=600)
 
 
 def teach_and_replay(obj: str, seed: int, mode: str, workdir: Path) -> dict:
@@ -59,7 +50,7 @@ def teach_and_replay(obj: str, seed: int, mode: str, workdir: Path) -> dict:
         else:
             address = stack.enter_context(served_in_child(*_sim_args(obj, seed)))
             robot = _core.GrpcRobot(address)
-            _, hand = _hand_over_grpc(address)
+            hand = scripted_hand(robot, f"grpc://{address}", 1.0)
         t0 = time.monotonic()
         person = ScriptedPerson(
             hand, log=lambda _: None, reset=lambda: robot.reset_episode(seed), attempts=3
