@@ -8,7 +8,6 @@ PY := .venv/bin/python
 BUILD := build/cpp
 JOBS ?= $(shell nproc)
 CMAKE := .venv/bin/cmake
-CPP_SOURCES := $(shell find cpp bindings cmake tests/cpp -type f \( -name '*.cc' -o -name '*.h' -o -name 'CMakeLists.txt' -o -name '*.cmake' \) 2>/dev/null) CMakeLists.txt
 export CMAKE_BUILD_PARALLEL_LEVEL := $(JOBS)
 
 .PHONY: help setup system venv build install test test-cpp test-python test-sanitize robot-build bench demo demo-quick lint format clean
@@ -26,18 +25,26 @@ venv: system  ## .venv with torch, build and runtime requirements
 
 .stamps/cmake-configure: CMakeLists.txt $(wildcard cmake/*.cmake) | venv
 	@mkdir -p .stamps
-	$(CMAKE) -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(abspath $(PY))
+	$(CMAKE) -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DRARBOT_BUILD_PYTHON=ON \
+	  -DPython_EXECUTABLE=$(abspath $(PY))
 	@touch $@
 
-build: venv .stamps/cmake-configure  ## C++ core, deploy binary, gtests, benchmarks (build/cpp)
+build: venv .stamps/cmake-configure  ## C++ core, rarbot._core, deploy binary, gtests, benchmarks (build/cpp)
 	$(CMAKE) --build $(BUILD) -j $(JOBS)
 
-.stamps/pip-install: $(CPP_SOURCES) pyproject.toml | venv
+# One build tree: the extension is build/cpp's, linked into the source package, and the
+# editable install adds the package's metadata and the `rarbot` script without compiling
+# (wheel.cmake=false). `pip install .` / `pip wheel .` build the extension themselves.
+CORE_SO := rarbot/_core$(shell $(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))' 2>/dev/null)
+.stamps/pip-install: pyproject.toml | venv
 	@mkdir -p .stamps
-	PATH=$(abspath .venv/bin):$$PATH .venv/bin/pip --disable-pip-version-check -q install --no-build-isolation --no-deps -e .
+	.venv/bin/pip --disable-pip-version-check -q install --no-build-isolation --no-deps \
+	  -C wheel.cmake=false -e .
 	@touch $@
 
-install: venv .stamps/pip-install  ## pip install --no-build-isolation -e . (builds rarbot._core)
+install: build .stamps/pip-install  ## editable install of the package, rarbot._core from build/cpp
+	@ln -sfn $(abspath $(BUILD))/bindings/$(notdir $(CORE_SO)) python/$(CORE_SO)
+	@$(PY) -c 'import rarbot._core as c, sys; sys.exit(0 if "$(abspath $(BUILD))" in __import__("os").path.realpath(c.__file__) else "rarbot._core is not build/cpp'"'"'s: " + c.__file__)'
 
 test: build install test-cpp test-python  ## every test: ctest + pytest
 
@@ -72,6 +79,14 @@ demo: build install  ## the main job (paper protocol, 350 episodes; ~17 min from
 
 demo-quick: build install  ## the main job on a reduced set (~1 min after the build)
 	$(PY) -m rarbot.cli demo --quick --out out/demo-quick
+
+EXPERIMENTS := general-objects data-scaling replay-vs-policy retrieval-backbones
+
+experiments: build install  ## the paper's four experiments, full size (results/; docs/results.md)
+	for e in $(EXPERIMENTS); do $(PY) -m rarbot.cli experiment $$e --out results || exit 1; done
+
+experiments-quick: build install  ## the four experiments reduced (--quick; results-quick/)
+	for e in $(EXPERIMENTS); do $(PY) -m rarbot.cli experiment $$e --quick --out results-quick || exit 1; done
 
 lint: venv  ## ruff + clang-format --dry-run
 	.venv/bin/ruff check python training tests/python

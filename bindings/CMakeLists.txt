@@ -22,6 +22,10 @@ endforeach()
 # whenever a binding file is added.
 list(JOIN _sources "," _bound_sources)
 set_source_files_properties(module.cc PROPERTIES COMPILE_DEFINITIONS "RARBOT_BOUND_SOURCES=${_bound_sources}")
+# No link-time optimisation: pybind11 adds it unless this is defined, and on the module (thin
+# glue over the static component libraries, which are built without it) it cost about 1.5
+# minutes of every link for no measurable gain (docs/benchmarks.md, "Set-up").
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_core MODULE ${_sources})
 target_link_libraries(_core PRIVATE ${_libs} rarbot_project_options)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -65,6 +65,30 @@ py::array_t<T> ToArray(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
   return py::array_t<T>(shape, heap->data(), owner);
 }
 
+// The rows (values: R x dim, row-major) of each of the num_demos demos of a feature set as one
+// f32[n, dim] array per demo, rows in their order; keep(r) leaves row r out when false. One
+// converter for the observation features and the frame features.
+template <typename Keep>
+std::vector<py::array_t<float>> RowsPerDemo(const std::vector<float>& values,
+                                            const std::vector<std::int32_t>& row_demo,
+                                            size_t num_demos, int dim, Keep keep) {
+  const size_t d = static_cast<size_t>(dim);
+  std::vector<std::vector<float>> rows(num_demos);
+  for (size_t r = 0; r < row_demo.size(); ++r) {
+    if (!keep(r)) continue;
+    auto& v = rows[static_cast<size_t>(row_demo[r])];
+    v.insert(v.end(), values.begin() + static_cast<long>(r * d),
+             values.begin() + static_cast<long>((r + 1) * d));
+  }
+  std::vector<py::array_t<float>> out;
+  out.reserve(num_demos);
+  for (std::vector<float>& v : rows) {
+    const auto n = static_cast<py::ssize_t>(d ? v.size() / d : 0);
+    out.push_back(ToArray(std::move(v), {n, dim}));
+  }
+  return out;
+}
+
 std::string ShapeText(const std::vector<py::ssize_t>& shape) {
   std::string s = "(";
   for (size_t i = 0; i < shape.size(); ++i)
@@ -164,6 +188,28 @@ Demonstration DemoFromPython(py::handle obj) {
     d.traj_rgb = FromArray<std::uint8_t>(frame_rgb, std::string(schema::kTrajRgb), {t, h, w, 3});
     d.traj_depth = FromArray<float>(frame_depth, std::string(schema::kTrajDepth), {t, h, w});
   }
+  // The approach is optional too: None twists = none (its frames may be None alone, loaded
+  // without observations).
+  py::object a_twist = py::getattr(obj, "approach_twist", py::none());
+  if (!a_twist.is_none()) {
+    const auto rows =
+        FromArray<double>(a_twist, std::string(schema::kApproachTwist), {-1, 6}, &dims);
+    const py::ssize_t a = dims[0];
+    d.approach_twist.resize(static_cast<size_t>(a));
+    for (size_t k = 0; k < d.approach_twist.size(); ++k) {
+      d.approach_twist[k].v = Vec3(rows[6 * k], rows[6 * k + 1], rows[6 * k + 2]);
+      d.approach_twist[k].w = Vec3(rows[6 * k + 3], rows[6 * k + 4], rows[6 * k + 5]);
+    }
+    d.approach_gripper = FromArray<double>(py::getattr(obj, "approach_gripper", py::none()),
+                                           std::string(schema::kApproachGripper), {a});
+    py::object a_rgb = py::getattr(obj, "approach_rgb", py::none()),
+               a_depth = py::getattr(obj, "approach_depth", py::none());
+    if (!a_rgb.is_none() || !a_depth.is_none()) {
+      d.approach_rgb =
+          FromArray<std::uint8_t>(a_rgb, std::string(schema::kApproachRgb), {a, h, w, 3});
+      d.approach_depth = FromArray<float>(a_depth, std::string(schema::kApproachDepth), {a, h, w});
+    }
+  }
   d.dt = obj.attr("dt").cast<double>();
   d.attributes_json = py::module_::import("json")
                           .attr("dumps")(obj.attr("attributes"), py::arg("sort_keys") = true)
@@ -187,6 +233,20 @@ py::object DemoToPython(Demonstration&& d) {
     frame_rgb = ToArray(std::move(d.traj_rgb), {t, h, w, 3});
     frame_depth = ToArray(std::move(d.traj_depth), {t, h, w});
   }
+  py::object a_twist = py::none(), a_gripper = py::none(), a_rgb = py::none(), a_depth = py::none();
+  if (d.has_approach()) {
+    const py::ssize_t a = static_cast<py::ssize_t>(d.num_approach_steps());
+    std::vector<double> rows;
+    rows.reserve(d.approach_twist.size() * 6);
+    for (const Twist& tw : d.approach_twist)
+      rows.insert(rows.end(), {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
+    a_twist = ToArray(std::move(rows), {a, 6});
+    a_gripper = ToArray(std::move(d.approach_gripper), {a});
+    if (!d.approach_rgb.empty()) {
+      a_rgb = ToArray(std::move(d.approach_rgb), {a, h, w, 3});
+      a_depth = ToArray(std::move(d.approach_depth), {a, h, w});
+    }
+  }
   return cls(py::arg("object_id") = d.object_id, py::arg("object_class") = d.object_class,
              py::arg("task") = d.task, py::arg("split") = d.split,
              py::arg("bottleneck_pose") = ToArray(std::vector<double>{b.x, b.y, b.z, b.theta}, {4}),
@@ -198,7 +258,9 @@ py::object DemoToPython(Demonstration&& d) {
              py::arg("traj_twist") = ToArray(std::move(twist_rows), {t, 6}),
              py::arg("traj_gripper") = ToArray(std::move(d.traj_gripper), {t}),
              py::arg("dt") = d.dt, py::arg("traj_rgb") = frame_rgb,
-             py::arg("traj_depth") = frame_depth,
+             py::arg("traj_depth") = frame_depth, py::arg("approach_twist") = a_twist,
+             py::arg("approach_gripper") = a_gripper, py::arg("approach_rgb") = a_rgb,
+             py::arg("approach_depth") = a_depth,
              py::arg("attributes") = py::module_::import("json").attr("loads")(d.attributes_json));
 }
 
@@ -314,20 +376,15 @@ void BindBuffer(py::module_& m) {
           "read_features",
           [](const MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash) {
             FeatureSet set = b.ReadFeatures(encoder, weights_hash);
-            py::dict out;
+            std::vector<py::array_t<float>> obs = RowsPerDemo(
+                set.obs, set.row_demo, set.num_demos(), set.dim, [](size_t) { return true; });
             const size_t d = static_cast<size_t>(set.dim);
-            size_t row = 0;
+            py::dict out;
             for (size_t k = 0; k < set.num_demos(); ++k) {
-              size_t end = row;
-              while (end < set.rows() && set.row_demo[end] == static_cast<std::int32_t>(k)) ++end;
-              std::vector<float> obs(set.obs.begin() + static_cast<long>(row * d),
-                                     set.obs.begin() + static_cast<long>(end * d));
               std::vector<float> bott(set.bottleneck.begin() + static_cast<long>(k * d),
                                       set.bottleneck.begin() + static_cast<long>((k + 1) * d));
-              out[py::str(set.demo_names[k])] = py::make_tuple(
-                  ToArray(std::move(obs), {static_cast<py::ssize_t>(end - row), set.dim}),
-                  ToArray(std::move(bott), {set.dim}));
-              row = end;
+              out[py::str(set.demo_names[k])] =
+                  py::make_tuple(obs[k], ToArray(std::move(bott), {set.dim}));
             }
             return out;
           },
@@ -354,39 +411,59 @@ void BindBuffer(py::module_& m) {
       .def(
           "write_frame_features",
           [](MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash,
-             const py::dict& feats) {
+             const py::dict& feats, const py::object& approach) {
             FrameFeatureSet set;
+            py::dict app = approach.is_none() ? py::dict() : py::dict(approach);
+            for (auto item : app)
+              if (!feats.contains(item.first))
+                throw BufferError(
+                    Kind::kInvalid, kSource,
+                    py::cast<std::string>(item.first) + "/" + std::string(schema::kFeatApproach),
+                    "the frames' features of the same demo beside it", "none");
             for (auto item : feats) {
               const std::string name = py::cast<std::string>(item.first);
               std::vector<py::ssize_t> dims;
               auto frames = FromArray<float>(
                   item.second, name + "/" + std::string(schema::kFeatFrames), {-1, -1}, &dims);
-              set.Add(name, frames, static_cast<int>(dims[1]));
+              std::vector<float> rows;
+              if (app.contains(item.first))
+                rows = FromArray<float>(app[item.first],
+                                        name + "/" + std::string(schema::kFeatApproach),
+                                        {-1, dims[1]});
+              set.Add(name, frames, static_cast<int>(dims[1]), rows);
             }
             py::gil_scoped_release release;
             b.WriteFrameFeatures(encoder, weights_hash, set);
           },
           py::arg("encoder"), py::arg("weights_hash"), py::arg("feats"),
-          "Adds (or replaces) demos' frame features: dict demo name -> f32[T, D].")
+          py::arg("approach") = py::none(),
+          "Adds (or replaces) demos' frame features: dict demo name -> f32[T, D]; approach: "
+          "dict demo name -> f32[A, D] of its approach frames (a demo in feats only).")
       .def(
           "read_frame_features",
-          [](const MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash) {
+          [](const MemoryBuffer& b, const std::string& encoder, const std::string& weights_hash,
+             const std::string& segment) {
+            if (segment != "trajectory" && segment != "approach" && segment != "all")
+              throw py::value_error(
+                  "segment: expected \"trajectory\", \"approach\" or \"all\", got \"" + segment +
+                  "\"");
             FrameFeatureSet set = b.ReadFrameFeatures(encoder, weights_hash);
+            std::vector<py::array_t<float>> rows =
+                RowsPerDemo(set.frames, set.row_demo, set.num_demos(), set.dim, [&](size_t r) {
+                  const bool a = set.IsApproach(r);
+                  return segment == "all" || a == (segment == "approach");
+                });
             py::dict out;
-            const size_t d = static_cast<size_t>(set.dim);
-            size_t row = 0;
             for (size_t k = 0; k < set.num_demos(); ++k) {
-              size_t end = row;
-              while (end < set.rows() && set.row_demo[end] == static_cast<std::int32_t>(k)) ++end;
-              std::vector<float> frames(set.frames.begin() + static_cast<long>(row * d),
-                                        set.frames.begin() + static_cast<long>(end * d));
-              out[py::str(set.demo_names[k])] =
-                  ToArray(std::move(frames), {static_cast<py::ssize_t>(end - row), set.dim});
-              row = end;
+              if (segment == "approach" && rows[k].shape(0) == 0) continue;  // demos with one
+              out[py::str(set.demo_names[k])] = rows[k];
             }
             return out;
           },
-          py::arg("encoder"), py::arg("weights_hash"), "dict demo name -> frames f32[T, D].")
+          py::arg("encoder"), py::arg("weights_hash"), py::arg("segment") = "trajectory",
+          "dict demo name -> frame features: segment \"trajectory\" f32[T, D] (every demo), "
+          "\"approach\" f32[A, D] (demos with approach features), \"all\" f32[A + T, D] "
+          "(the approach's rows first).")
       .def("frame_feature_keys", &MemoryBuffer::FrameFeatureKeys)
       .def("__repr__", [](const MemoryBuffer& b) {
         return "<rarbot._core.MemoryBuffer " + b.path().string() + " with " +

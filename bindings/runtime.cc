@@ -1,6 +1,7 @@
 // Python bindings for the deployment runtime (cpp/include/rarbot/runtime/): the configs, the
-// exact feature index (numpy in/out) and Runtime, whose episodes run with the GIL released (a
-// Python robot driver re-acquires it inside its overrides through the Robot trampoline).
+// exact feature index (numpy in/out), Runtime and the baselines' policies (policy.h: TorchScript
+// BC, VINN, PolicyRunner), whose episodes run with the GIL released (a Python robot driver
+// re-acquires it inside its overrides through the Robot trampoline).
 #include "rarbot/runtime/runtime.h"
 #if defined(RARBOT_HAS_sim)
 #include "rarbot/runtime/image_fit.h"
@@ -20,6 +21,7 @@
 #include "bindings.h"
 #include "numpy_checks.h"
 #include "rarbot/runtime/adapters.h"
+#include "rarbot/runtime/policy.h"
 
 namespace py = pybind11;
 
@@ -83,6 +85,23 @@ py::tuple Search(const ExactCosineIndex& index, const py::array& query, int k) {
     scores.mutable_at(i) = hits[size_t(i)].score;
   }
   return py::make_tuple(rows, demos, scores);
+}
+
+// One judged episode of any runner with the GIL released, its record as a dict.
+py::object JudgedEpisode(const EpisodeRunner& run, Robot& robot, int episode, std::uint64_t seed,
+                         std::optional<double> settle_s) {
+  EpisodeRecord record;
+  {
+    py::gil_scoped_release release;
+    JudgedEpisodeOptions options;  // settle_s None: its default
+    if (settle_s) options.settle_s = *settle_s;
+    record = RunJudgedEpisode(run, robot, episode, seed, options);
+  }
+  return JsonToPython(ToJson(record));
+}
+
+std::filesystem::path PathOrEmpty(const std::optional<std::filesystem::path>& p) {
+  return p.value_or(std::filesystem::path());
 }
 
 }  // namespace
@@ -210,7 +229,124 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("index", &RuntimeConfig::index)
       .def_readwrite("replay", &RuntimeConfig::replay)
       .def_readwrite("handle_sigint", &RuntimeConfig::handle_sigint)
-      .def_readwrite("intra_op_threads", &RuntimeConfig::intra_op_threads);
+      .def_readwrite("intra_op_threads", &RuntimeConfig::intra_op_threads)
+      .def_property(
+          "demos_per_object", [](const RuntimeConfig& c) { return c.demos_per_object; },
+          [](RuntimeConfig& c, int n) {
+            if (n < 0)
+              throw py::value_error("RuntimeConfig.demos_per_object = " + std::to_string(n) +
+                                    " (expected >= 0; 0 keeps every demonstration)");
+            c.demos_per_object = n;
+          },
+          "The memory holds the first N demonstrations of each object, in the buffer's order "
+          "(0: all; the protocol's default 1).");
+
+  py::class_<PolicyRunConfig>(m, "PolicyRunConfig",
+                              "A closed-loop policy's episode: max_steps (at the policy's dt), "
+                              "SIGINT handling, the call guard.")
+      .def(py::init<>())
+      .def_readwrite("max_steps", &PolicyRunConfig::max_steps)
+      .def_readwrite("handle_sigint", &PolicyRunConfig::handle_sigint)
+      .def_readwrite("guard_calls", &PolicyRunConfig::guard_calls);
+
+  py::class_<Policy, std::shared_ptr<Policy>>(
+      m, "Policy",
+      "A closed-loop policy (the baselines: BC, VINN, BC-GUAPO's last inch): the wrist "
+      "observation to an end-effector twist and a gripper command, run by PolicyRunner or "
+      "after a Runtime's alignment (Runtime.set_interaction_policy).")
+      .def_property_readonly("name", &Policy::Name)
+      .def_property_readonly("method", &Policy::Method)
+      .def_property_readonly("dt", &Policy::Dt)
+      .def_property_readonly("image_height", &Policy::ImageHeight)
+      .def_property_readonly("image_width", &Policy::ImageWidth)
+      .def(
+          "act",
+          [](Policy& p, const RgbdImage& observation) {
+            PolicyAction a;
+            {
+              py::gil_scoped_release release;
+              a = p.Act(observation);
+            }
+            py::dict out;
+            out["twist"] = a.twist;
+            out["gripper"] = a.gripper;
+            out["demo"] = a.demo;
+            out["step"] = a.step;
+            out["similarity"] = a.similarity;
+            return out;
+          },
+          py::arg("observation"),
+          "The action for one observation of image_height x image_width (no safety checks: "
+          "PolicyRunner applies them).")
+      .def("reset", &Policy::Reset);
+
+  m.def(
+      "load_torch_policy",
+      [](const std::filesystem::path& model_dir, int intra_op_threads) {
+        py::gil_scoped_release release;
+        return LoadTorchPolicy(model_dir, intra_op_threads);
+      },
+      py::arg("model_dir"), py::arg("intra_op_threads") = 0,
+      "A TorchScript policy export (models/<name>/, manifest kind \"policy\": BC, BC-GUAPO's "
+      "last inch). Errors name the manifest and field (e.g. an aligner given as a policy).");
+  m.def(
+      "load_vinn_policy",
+      [](const std::filesystem::path& buffer, const std::filesystem::path& encoder_model, int k,
+         double temperature, const IndexConfig& index, int intra_op_threads,
+         int demos_per_object) -> std::shared_ptr<Policy> {
+        py::gil_scoped_release release;
+        return LoadVinnPolicy(buffer, encoder_model, VinnConfig{k, temperature}, index,
+                              intra_op_threads, demos_per_object);
+      },
+      py::arg("buffer"), py::arg("encoder_model"), py::arg("k") = VinnConfig{}.k,
+      py::arg("temperature") = VinnConfig{}.temperature, py::arg("index") = IndexConfig{},
+      py::arg("intra_op_threads") = 0,
+      py::arg("demos_per_object") = RuntimeConfig{}.demos_per_object,
+      "VINN over the buffer's frame features of the encoder export's name and weights hash "
+      "(rarbot extract-features), the first demos_per_object demos of each object (0: all).");
+
+  py::class_<PolicyRunner>(m, "PolicyRunner",
+                           "Runs a Policy closed loop on any rarbot._core.Robot under the "
+                           "runtime's safety limits, call guard and interrupt handling.")
+      .def(py::init([](std::shared_ptr<Policy> policy, const PolicyRunConfig& config,
+                       const SafetyLimits& limits) {
+             return std::make_unique<PolicyRunner>(std::move(policy), config, limits);
+           }),
+           py::arg("policy"), py::arg("config") = PolicyRunConfig{},
+           py::arg("limits") = SafetyLimits{})
+      .def(
+          "run_episode",
+          [](PolicyRunner& runner, Robot& robot, int episode) {
+            EpisodeRecord record;
+            {
+              py::gil_scoped_release release;
+              record = runner.RunEpisode(robot, episode);
+            }
+            return JsonToPython(ToJson(record));
+          },
+          py::arg("robot"), py::arg("episode") = 0,
+          "One episode (GIL released); its record as a dict (the JSON-lines schema).")
+      .def(
+          "run_judged_episode",
+          [](PolicyRunner& runner, Robot& robot, int episode, std::uint64_t seed,
+             std::optional<double> settle_s) {
+            {
+              py::gil_scoped_release release;
+              runner.SetSafetyLimits(LimitsForRobot(runner.safety(), robot.info()));
+            }
+            return JudgedEpisode([&runner](Robot& r, int e) { return runner.RunEpisode(r, e); },
+                                 robot, episode, seed, settle_s);
+          },
+          py::arg("robot"), py::arg("episode") = 0, py::arg("seed") = 0,
+          py::arg("settle_s") = std::nullopt,
+          "One benchmark episode as Runtime.run_judged_episode: the workspace box from "
+          "robot.info(), the scene reset from `seed` and the task's verdict in record['extra'] "
+          "when the robot has episode control.")
+      .def("set_safety_limits", &PolicyRunner::SetSafetyLimits, py::arg("limits"))
+      .def_property_readonly(
+          "policy", [](PolicyRunner& r) { return &r.policy(); },
+          py::return_value_policy::reference_internal)
+      .def_property_readonly("config", &PolicyRunner::config);
 
   py::class_<ExactCosineIndex>(
       m, "ExactCosineIndex",
@@ -227,10 +363,11 @@ void BindRuntime(py::module_& m) {
       .def_static(
           "load",
           [](const std::filesystem::path& buffer, const std::filesystem::path& align_model,
-             const std::filesystem::path& encoder_model, const RuntimeConfig& config) {
+             const std::optional<std::filesystem::path>& encoder_model,
+             const RuntimeConfig& config) {
             try {
               py::gil_scoped_release release;  // an approximate index over a large buffer
-              return Runtime::Load({buffer, align_model, encoder_model}, config);
+              return Runtime::Load({buffer, align_model, PathOrEmpty(encoder_model)}, config);
             } catch (const std::invalid_argument& e) {
               throw py::value_error(e.what());
             }
@@ -238,40 +375,72 @@ void BindRuntime(py::module_& m) {
           py::arg("buffer"), py::arg("align_model"), py::arg("encoder_model"),
           py::arg("config") = RuntimeConfig{},
           "Loads the memory buffer, the encoder and alignment TorchScript exports; checks they "
-          "agree.")
+          "agree. encoder_model None: no retrieval and no memory, for an aligner whose manifest "
+          "says goal_conditioned false (BC-GUAPO's) only.")
       .def(
           "run_episode",
-          [](Runtime& rt, Robot& robot, int episode) {
+          [](Runtime& rt, Robot& robot, int episode, const std::string& goal_demo) {
             EpisodeRecord record;
             {
               py::gil_scoped_release release;
-              record = rt.RunEpisode(robot, episode);
+              record = rt.RunEpisode(robot, episode, {goal_demo});
             }
             return JsonToPython(ToJson(record));
           },
-          py::arg("robot"), py::arg("episode") = 0,
+          py::arg("robot"), py::arg("episode") = 0, py::arg("goal_demo") = "",
           "Runs one episode (GIL released) and returns its record as a dict (the JSON-lines "
-          "schema).")
+          "schema). goal_demo: a demo's name (Runtime.demos) as the oracle goal, no retrieval; "
+          "ValueError for a name the memory does not hold.")
       .def(
           "run_judged_episode",
           [](Runtime& rt, Robot& robot, int episode, std::uint64_t seed,
-             std::optional<double> settle_s) {
+             std::optional<double> settle_s, const std::string& goal_demo) {
             EpisodeRecord record;
             {
               py::gil_scoped_release release;
               rt.SetSafetyLimits(LimitsForRobot(rt.config().safety, robot.info()));
               JudgedEpisodeOptions options;  // settle_s None: its default
               if (settle_s) options.settle_s = *settle_s;
-              record = RunJudgedEpisode(rt, robot, episode, seed, options);
+              record = RunJudgedEpisode(rt, robot, episode, seed, options, {goal_demo});
             }
             return JsonToPython(ToJson(record));
           },
           py::arg("robot"), py::arg("episode") = 0, py::arg("seed") = 0,
-          py::arg("settle_s") = std::nullopt,
+          py::arg("settle_s") = std::nullopt, py::arg("goal_demo") = "",
           "One benchmark episode on any robot (GIL released): the workspace box from "
           "robot.info(); with episode control (a simulator) the scene reset from `seed`, "
           "settle_s of physics (None: JudgedEpisodeOptions' default) and the task's verdict in "
-          "record['extra'] (task_success, task_progress, task_detail).")
+          "record['extra'] (task_success, task_progress, task_detail; goal: oracle, retrieved or "
+          "none). goal_demo as run_episode's, checked before the reset.")
+      .def(
+          "set_interaction_policy",
+          [](Runtime& rt, std::shared_ptr<Policy> policy, const PolicyRunConfig& config) {
+            rt.SetInteractionPolicy(std::move(policy), config);
+          },
+          py::arg("policy"), py::arg("config") = PolicyRunConfig{},
+          "BC-GUAPO's last inch: after the alignment, `policy` runs closed loop from the aligned "
+          "pose for config.max_steps (the PolicyRunner's checks) instead of the replay; records "
+          "method 'bc-guapo'. None: replay again.")
+      .def_property_readonly("goal_conditioned",
+                             [](Runtime& rt) { return rt.aligner().GoalConditioned(); })
+      .def_property_readonly("has_encoder", &Runtime::has_encoder)
+      .def_property_readonly(
+          "demos",
+          [](const Runtime& rt) {
+            py::list out;
+            for (const Demo& d : rt.memory().demos) {
+              py::dict row;
+              row["name"] = d.name;
+              row["object"] = d.object_id;
+              row["class"] = d.object_class;
+              row["task"] = d.task;
+              row["split"] = d.split;
+              out.append(row);
+            }
+            return out;
+          },
+          "The memory's demos in its order: name, object, class, task, split (the oracle goal's "
+          "candidates).")
       .def("set_safety_limits", &Runtime::SetSafetyLimits, py::arg("limits"))
       .def(
           "check_catalog_seed",
@@ -287,10 +456,14 @@ void BindRuntime(py::module_& m) {
           "(demos that recorded none are not checked).")
       .def_property_readonly("num_demos",
                              [](const Runtime& rt) { return rt.memory().demos.size(); })
-      .def_property_readonly("num_features",
-                             [](const Runtime& rt) { return rt.memory().index->Size(); })
+      .def_property_readonly(
+          "num_features",
+          [](const Runtime& rt) { return rt.memory().index ? rt.memory().index->Size() : 0; })
       .def_property_readonly("index_kind",
-                             [](const Runtime& rt) { return rt.memory().index->Kind(); })
+                             [](const Runtime& rt) {
+                               return rt.memory().index ? rt.memory().index->Kind()
+                                                        : std::string("none");
+                             })
       .def_property_readonly(
           "demos_without_features",
           [](const Runtime& rt) { return rt.memory().demos_without_features; },
@@ -356,6 +529,9 @@ void BindRuntime(py::module_& m) {
       "The runtime's replay phase alone (GIL released): streams the twists from where the arm "
       "is, every one checked against the safety limits (the workspace box from robot.info()); "
       "a failure stops the arm. Returns outcome, detail and the replay counters.");
+  m.def("episode_seed", &EpisodeSeed, py::arg("base"), py::arg("index"),
+        "The scene seed of a run's index-th episode, base + 1000003 index modulo 2^64 (the "
+        "formula rarbot-deploy uses).");
   m.def("request_interrupt", &RequestInterrupt, "Asks running episodes to stop (as SIGINT does).");
   m.def("clear_interrupt", &ClearInterrupt);
   m.def("interrupt_requested", &InterruptRequested);

@@ -2,8 +2,8 @@
 // look-up, World (MuJoCo tabletop), Renderer (EGL / OSMesa), SimRobot (a rarbot._core.Robot)
 // and VideoRecorder. Images come back as numpy arrays; long physics loops release the GIL.
 //
-// Sections: "catalog" (ObjectSpec, Catalog) may be extended by the catalog helper (tasks,
-// demonstrator, collection) in BindSimCatalog below.
+// BindSimCatalog (below) binds ObjectSpec and Catalog; the types that use them (task predicates,
+// the demonstrator, collection) are bound by BindSimContent (sim_catalog_bindings.h) after it.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -22,7 +22,7 @@
 #include "rarbot/sim/sim_robot.h"
 #include "rarbot/sim/video.h"
 #include "rarbot/sim/world.h"
-#include "sim_catalog_bindings.h"  // BindSimContent (helper "catalog")
+#include "sim_catalog_bindings.h"  // BindSimContent
 
 namespace py = pybind11;
 

@@ -102,15 +102,20 @@ inline void BindSimContent(pybind11::module_& m) {
   m.def(
       "sim_collect_object_to_buffer",
       [](const sim::ObjectSpec& spec, const std::filesystem::path& buffer_dir, int observations,
-         std::uint64_t seed, py::object progress, bool frames) {
+         std::uint64_t seed, py::object progress, bool frames, int placement, bool approach) {
         if (observations < 1)
           throw py::value_error("observations: expected >= 1, got " + std::to_string(observations));
+        if (placement < 0)
+          throw py::value_error("placement: expected >= 0, got " + std::to_string(placement));
         sim::CollectionConfig cfg;
         cfg.observations = observations;
         cfg.seed = seed;
         cfg.record_frames = frames;
+        cfg.record_approach = approach;
+        cfg.placement = placement;
         std::vector<std::string> names;
-        double seconds = 0, demo_seconds = 0;
+        double seconds = 0, demo_seconds = 0, approach_seconds = 0;
+        std::size_t approach_steps = 0;
         bool success = false;
         std::string detail;
         {
@@ -122,6 +127,8 @@ inline void BindSimContent(pybind11::module_& m) {
           });
           seconds = r.collect_seconds;
           demo_seconds = r.demo_seconds;
+          approach_seconds = r.approach_seconds;
+          approach_steps = r.demo.num_approach_steps();
           success = r.status.success;
           detail = r.status.detail;
           MemoryBuffer buffer = std::filesystem::exists(buffer_dir / "manifest.json")
@@ -133,16 +140,23 @@ inline void BindSimContent(pybind11::module_& m) {
         out["demo"] = names.front();
         out["collect_seconds"] = seconds;
         out["demo_seconds"] = demo_seconds;
+        out["approach_seconds"] = approach_seconds;
+        out["approach_steps"] = approach_steps;
+        out["seed"] = sim::PlacementSeed(seed, placement);
         out["demo_success"] = success;
         out["demo_detail"] = detail;
         return out;
       },
       py::arg("spec"), py::arg("buffer_dir"), py::arg("observations") = 1000, py::arg("seed") = 0,
-      py::arg("progress") = py::none(), py::arg("frames") = true,
+      py::arg("progress") = py::none(), py::arg("frames") = true, py::arg("placement") = 0,
+      py::arg("approach") = true,
       "Algorithm 1 for one object: I labelled observations around b^W plus the scripted "
-      "demonstration (with frames: the wrist observation before each step), "
-      "appended to the buffer (created when missing). progress(done, total) is called every 50 "
-      "observations. Returns {demo, collect_seconds, demo_seconds, demo_success, demo_detail}.");
+      "demonstration (with frames: the wrist observation before each step; with approach too: "
+      "the approach from the episode's start pose to b^W), at placement `placement` of `seed` "
+      "(0: the reset with seed itself; sim::PlacementSeed), appended to the buffer (created when "
+      "missing). progress(done, total) is called every 50 observations. Returns {demo, "
+      "collect_seconds, demo_seconds, approach_seconds, approach_steps, seed, demo_success, "
+      "demo_detail}.");
 }
 
 }  // namespace rarbot::bindings

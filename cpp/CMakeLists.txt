@@ -1,6 +1,8 @@
 # The C++ core: one static library per concern, each from cpp/src/<name>/*.cc, with its
-# public headers under cpp/include/rarbot/. A component whose directory has no sources yet
-# is skipped, so the tree builds while components land one by one.
+# public headers under cpp/include/rarbot/, defining RARBOT_HAS_<name> for its users. Every
+# configuration builds geometry, buffer, robot, models and runtime; sim (RARBOT_WITH_SIM) and
+# robot_grpc (RARBOT_WITH_GRPC) are optional, and code that uses them checks RARBOT_HAS_sim /
+# RARBOT_HAS_robot_grpc.
 include(RarbotComponent)
 
 rarbot_component(geometry DEPS Eigen3::Eigen)
@@ -22,10 +24,9 @@ if(RARBOT_WITH_SIM)
                         rarbot::opencv ${CMAKE_DL_LIBS})
 endif()
 rarbot_component(models DEPS rarbot_geometry rarbot::torch nlohmann_json::nlohmann_json OpenSSL::Crypto)
-# The runtime's core (index, servo loop, safety, records) needs only geometry; its adapters to the
-# TorchScript models and the memory buffer compile when those components exist (RARBOT_HAS_*).
-rarbot_component(runtime DEPS $<TARGET_NAME_IF_EXISTS:rarbot_models> $<TARGET_NAME_IF_EXISTS:rarbot_buffer>
-                              $<TARGET_NAME_IF_EXISTS:rarbot_robot> $<TARGET_NAME_IF_EXISTS:rarbot_geometry>
+# The runtime: its core (index, servo loop, safety, records) and its adapters to the TorchScript
+# models and the memory buffer (load.cc, policy_load.cc).
+rarbot_component(runtime DEPS rarbot_models rarbot_buffer rarbot_robot rarbot_geometry
                               Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
                               rarbot::opencv)
 # Approximate retrieval index (Debian libfaiss-dev, installed by the set-up: a static library

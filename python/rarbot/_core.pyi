@@ -336,10 +336,14 @@ class MemoryBuffer:
         """demo_names, obs f32[R, D], row_demo i32[R], row_obs i32[R], bottleneck f32[N, D]."""
     def feature_keys(self) -> list[str]: ...
     def write_frame_features(
-        self, encoder: str, weights_hash: str, feats: dict[str, npt.NDArray[np.float32]]
+        self,
+        encoder: str,
+        weights_hash: str,
+        feats: dict[str, npt.NDArray[np.float32]],
+        approach: dict[str, npt.NDArray[np.float32]] | None = None,
     ) -> None: ...
     def read_frame_features(
-        self, encoder: str, weights_hash: str
+        self, encoder: str, weights_hash: str, segment: str = "trajectory"
     ) -> dict[str, npt.NDArray[np.float32]]: ...
     def frame_feature_keys(self) -> list[str]: ...
 
@@ -459,7 +463,46 @@ class RuntimeConfig:
     replay: bool
     handle_sigint: bool
     intra_op_threads: int
+    demos_per_object: int  # the first N demos of each object (0: all); ValueError below 0
     def __init__(self) -> None: ...
+
+class PolicyRunConfig:
+    max_steps: int
+    handle_sigint: bool
+    guard_calls: bool
+    def __init__(self) -> None: ...
+
+class Policy:  # the baselines' closed-loop policies (policy.h), from the loaders below
+    name: str
+    method: str  # "bc", "vinn", "bc-guapo"
+    dt: float
+    image_height: int
+    image_width: int
+    def act(self, observation: RgbdImage) -> dict: ...  # twist, gripper, demo, step, similarity
+    def reset(self) -> None: ...
+
+def load_torch_policy(model_dir: os.PathLike[str] | str, intra_op_threads: int = 0) -> Policy: ...
+def load_vinn_policy(
+    buffer: os.PathLike[str] | str,
+    encoder_model: os.PathLike[str] | str,
+    k: int = 5,
+    temperature: float = 1.0,
+    index: IndexConfig = ...,
+    intra_op_threads: int = 0,
+    demos_per_object: int = 1,
+) -> Policy: ...
+
+class PolicyRunner:
+    policy: Policy
+    config: PolicyRunConfig
+    def __init__(
+        self, policy: Policy, config: PolicyRunConfig = ..., limits: SafetyLimits = ...
+    ) -> None: ...
+    def run_episode(self, robot: Robot, episode: int = 0) -> dict: ...
+    def run_judged_episode(
+        self, robot: Robot, episode: int = 0, seed: int = 0, settle_s: float | None = None
+    ) -> dict: ...
+    def set_safety_limits(self, limits: SafetyLimits) -> None: ...
 
 class ExactCosineIndex:
     size: int
@@ -475,17 +518,28 @@ class Runtime:
     index_kind: str  # "exact_cosine" | "faiss_hnsw_flat" | "faiss_ivf_flat"
     demos_without_features: list[str]
     demo_objects: list[str]
+    demos: list[dict]  # name, object, class, task, split, in the memory's order
+    goal_conditioned: bool  # the aligner's manifest goal_conditioned
+    has_encoder: bool
     @staticmethod
     def load(
         buffer: os.PathLike[str] | str,
         align_model: os.PathLike[str] | str,
-        encoder_model: os.PathLike[str] | str,
+        encoder_model: os.PathLike[str] | str | None,  # None: a non-goal aligner, no memory
         config: RuntimeConfig = ...,
     ) -> Runtime: ...
-    def run_episode(self, robot: Robot, episode: int = 0) -> dict: ...
+    def run_episode(self, robot: Robot, episode: int = 0, goal_demo: str = "") -> dict: ...
     def run_judged_episode(
-        self, robot: Robot, episode: int = 0, seed: int = 0, settle_s: float | None = None
-    ) -> dict: ...  # settle_s None: the C++ JudgedEpisodeOptions default
+        self,
+        robot: Robot,
+        episode: int = 0,
+        seed: int = 0,
+        settle_s: float | None = None,  # None: the C++ JudgedEpisodeOptions default
+        goal_demo: str = "",  # a demo's name: the oracle goal, no retrieval
+    ) -> dict: ...
+    def set_interaction_policy(
+        self, policy: Policy | None, config: PolicyRunConfig = ...
+    ) -> None: ...  # BC-GUAPO: the policy after the alignment instead of the replay
     def set_safety_limits(self, limits: SafetyLimits) -> None: ...
     def check_catalog_seed(self, catalog_seed: int) -> None: ...
 
@@ -499,6 +553,7 @@ def replay_trajectory(
     dt: float,
     limits: SafetyLimits | None = None,
 ) -> dict[str, object]: ...
+def episode_seed(base: int, index: int) -> int: ...
 def request_interrupt() -> None: ...
 def clear_interrupt() -> None: ...
 def interrupt_requested() -> bool: ...
@@ -719,4 +774,6 @@ def sim_collect_object_to_buffer(
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     frames: bool = True,
+    placement: int = 0,
+    approach: bool = True,
 ) -> dict[str, object]: ...

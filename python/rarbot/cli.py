@@ -11,6 +11,7 @@ import sys
 VERBS: dict[str, str] = {
     "train-align": "rarbot.align.cli",
     "train-bc": "rarbot.baselines.cli_train_bc",
+    "train-guapo": "rarbot.baselines.cli_train_guapo",
     "export-align": "rarbot.align.export_cli",
     "eval-align": "rarbot.align.evaluate_cli",
     "weights": "rarbot.weights.cli",
@@ -25,6 +26,7 @@ VERBS: dict[str, str] = {
     "replay": "rarbot.teach.cli_replay",
     "deploy": "rarbot.runtime.cli_deploy",
     "eval": "rarbot.eval.cli",
+    "experiment": "rarbot.experiments.cli",
     "buffer-info": "rarbot.buffer.cli",
     "robot": "rarbot.robots.cli",
 }

@@ -31,6 +31,9 @@ ATTRS_WRIST_CAMERA_IN_YAW_FRAME = "wrist_camera_in_yaw_frame"
 # the procedural catalog's seed of the object (absent for a user object); deployment on the
 # catalog refuses another --catalog-seed (the same name is another object under another seed)
 ATTRS_CATALOG_SEED = "catalog_seed"
+# which of an object's placements the demo was collected at (rarbot collect --demos-per-object
+# N: 0 .. N-1; 0 is the placement of --seed itself)
+ATTRS_PLACEMENT_INDEX = "placement_index"
 
 # groups and datasets of a demonstration file
 BOTTLENECK = "bottleneck"
@@ -50,6 +53,13 @@ TRAJ_GRIPPER = "trajectory/gripper"  # float64 [T]      gripper command in [0, 1
 TRAJ_RGB = "trajectory/rgb"  # uint8 [T, H, W, 3]
 TRAJ_DEPTH = "trajectory/depth"  # float32 [T, H, W]
 ATTR_TRAJ_DT = "dt"  # attribute of the trajectory group, seconds
+# Optional (all four or none, and only beside the trajectory's frames): the approach from the
+# episode's start pose to b^W, recorded before the trajectory at its dt (A steps).
+APPROACH = "approach"
+APPROACH_TWIST = "approach/twist"  # float64 [A, 6]
+APPROACH_GRIPPER = "approach/gripper"  # float64 [A]
+APPROACH_RGB = "approach/rgb"  # uint8 [A, H, W, 3]
+APPROACH_DEPTH = "approach/depth"  # float32 [A, H, W]
 
 # feature files
 FEAT_ATTR_ENCODER = "encoder"
@@ -61,6 +71,7 @@ FEAT_BOTTLENECK = "bottleneck"  # float32 [D]
 # holding frames float32 [T, D] (one row per trajectory step), the same root attributes.
 FRAME_FEATURES_DIR = "frames"  # under FEATURES_DIR
 FEAT_FRAMES = "frames"  # float32 [T, D]
+FEAT_APPROACH = "approach"  # float32 [A, D] beside it, when the demo has an approach
 FEAT_FORMAT = "rarbot.features"
 FEAT_KEY_SEPARATOR = "@"  # features/<encoder>@<weights_hash[:12]>.h5
 FEAT_HASH_PREFIX_LEN = 12
@@ -111,7 +122,14 @@ EPISODE_RECORD_FORMAT = (
 )
 RESULTS_FORMAT = "rarbot.results"
 SPLIT_ALL = "all"
-EVAL_METHOD_RAR = "rar"
+EVAL_METHOD_RAR = "rar"  # retrieval, alignment, replay (the paper's method)
+EVAL_METHOD_VINN = "vinn"  # the baselines (paper Sec. IV-A; docs/baselines.md)
+EVAL_METHOD_BC = "bc"
+EVAL_METHOD_BC_GUAPO = "bc-guapo"
+EVAL_METHODS = (EVAL_METHOD_RAR, EVAL_METHOD_VINN, EVAL_METHOD_BC, EVAL_METHOD_BC_GUAPO)
+EVAL_GOAL_RETRIEVED = "retrieved"  # the runtime's retrieval picks the goal demo
+EVAL_GOAL_ORACLE = "oracle"  # the right demo given (Runtime goal_demo; alignment in isolation)
+EVAL_GOALS = (EVAL_GOAL_RETRIEVED, EVAL_GOAL_ORACLE)
 EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
 SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}
 

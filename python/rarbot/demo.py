@@ -19,6 +19,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rarbot.pipeline import run_stage
+
 PAPER_SUCCESS = {"train": 0.80, "intra": 0.73, "inter": 0.67}
 # The paper's protocol (Sec. IV-B): 10 episodes on each of 35 objects, the 10 training objects,
 # 15 unseen objects of the training classes and 10 objects of novel classes. The catalog holds
@@ -129,16 +131,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run(stage: str, argv: list[str], done_marker: Path, cfg: DemoConfig, ok_codes=(0,)) -> None:
-    if done_marker.exists() and not cfg.force:
-        print(f"[demo] {stage}: already done ({done_marker}); --force redoes it", flush=True)
-        return
-    print(f"\n[demo] {stage}: {shlex.join(argv)}", flush=True)
-    t0 = time.monotonic()
-    rc = subprocess.run(argv).returncode
-    if rc not in ok_codes:
-        raise SystemExit(f"[demo] {stage} failed (exit {rc}); rerun the command above to see why")
-    print(f"[demo] {stage}: done in {time.monotonic() - t0:.0f} s", flush=True)
-    cfg.stages_done.append(stage)
+    if run_stage("demo", stage, argv, done_marker, force=cfg.force, ok_codes=ok_codes):
+        cfg.stages_done.append(stage)
 
 
 def run_demo(cfg: DemoConfig) -> dict:

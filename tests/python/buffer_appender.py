@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 from rarbot.buffer import MemoryBuffer
-from rarbot.buffer.synthetic import random_demonstration
+from rarbot.testing.random_demos import random_demonstration
 
 SIZE = {"height": 64, "width": 64, "num_observations": 24}
 

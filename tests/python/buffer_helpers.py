@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from rarbot.buffer import MemoryBuffer
-from rarbot.buffer.synthetic import random_demonstration
+from rarbot.testing.random_demos import random_demonstration
 
 
 def core_buffer_class():

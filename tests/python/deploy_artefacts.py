@@ -20,10 +20,16 @@ ENCODER_NAME, ENCODER_HASH = "onehot", "0123456789abcdef0123"
 
 
 def make_deploy_artefacts(
-    out: Path, size: int = 128, object_id: str = "mug_00", catalog_seed: int | None = None
+    out: Path,
+    size: int = 128,
+    object_id: str = "mug_00",
+    catalog_seed: int | None = None,
+    frames: bool = False,
 ) -> None:
-    """out/encoder, out/align (stand-in models, `size` px) and out/buffer (one demo; with
-    catalog_seed, the demo records it as a collection on that catalog does)."""
+    """out/encoder, out/align and the baselines' stand-ins (align_nogoal, align_still,
+    policy_bc, policy_guapo: make_test_models.py; `size` px) and out/buffer (one demo of 3
+    steps; with catalog_seed, the demo records it as a collection on that catalog does; with
+    frames, its trajectory frames and their features, for VINN)."""
     subprocess.run(
         [
             sys.executable,
@@ -57,8 +63,12 @@ def make_deploy_artefacts(
         traj_gripper=np.zeros(3),
         dt=0.05,
         attributes={} if catalog_seed is None else {C.ATTRS_CATALOG_SEED: catalog_seed},
+        traj_rgb=np.concatenate([rgb, rgb[:1]]) if frames else None,
+        traj_depth=np.full((3, size, size), 0.5, np.float32) if frames else None,
     )
     name = buffer.append(demo)
     with torch.no_grad():
         f = encoder(torch.from_numpy(rgb), torch.from_numpy(depth)).numpy()
     buffer.write_features(ENCODER_NAME, ENCODER_HASH, {name: (f, f[0])})
+    if frames:
+        buffer.write_frame_features(ENCODER_NAME, ENCODER_HASH, {name: np.concatenate([f, f[:1]])})

@@ -120,12 +120,12 @@ def symmetric_buffer(path, symmetries):
     demonstrations carry the attributes the simulator's collection writes, with these
     rotational symmetries."""
     from rarbot import constants as C
-    from rarbot.align.synthetic import synthetic_demonstration
     from rarbot.buffer import MemoryBuffer
+    from rarbot.testing.align_scenes import alignment_demonstration
 
     buf = MemoryBuffer.create(path)
     for i, order in enumerate(symmetries):
-        d = synthetic_demonstration(i, 24, 32, "train" if i < 2 else "intra")
+        d = alignment_demonstration(i, 24, 32, "train" if i < 2 else "intra")
         d.attributes.update(
             {
                 C.ATTRS_ROTATIONAL_SYMMETRY: order,

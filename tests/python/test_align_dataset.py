@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rarbot.align import dataset as D
-from rarbot.align.synthetic import synthetic_demonstration, write_synthetic_buffer
+from rarbot.testing.align_scenes import alignment_demonstration, write_alignment_buffer
 
 SIZE = 32
 
@@ -12,7 +12,7 @@ SIZE = 32
 def demos(n_train=3, n_intra=1, n_obs=10):
     out = []
     for i in range(n_train + n_intra):
-        d = synthetic_demonstration(i, n_obs, SIZE, "train" if i < n_train else "intra")
+        d = alignment_demonstration(i, n_obs, SIZE, "train" if i < n_train else "intra")
         out.append(D.from_demonstration(f"demo_{i:05d}", d, SIZE))
     return out
 
@@ -41,7 +41,7 @@ def test_object_fraction_holdout_when_no_intra_split():
 
 
 def test_theta_wrapped_and_label_stats():
-    d = synthetic_demonstration(0, 4, SIZE)
+    d = alignment_demonstration(0, 4, SIZE)
     d.obs_label[0, 3] = 3 * np.pi / 2
     a = D.from_demonstration("x", d, SIZE)
     assert np.isclose(a.labels[0, 3], -np.pi / 2)
@@ -56,7 +56,7 @@ def test_errors_in_physical_units():
 
 
 def test_missing_bottleneck_is_a_clear_error():
-    d = synthetic_demonstration(0, 4, SIZE)
+    d = alignment_demonstration(0, 4, SIZE)
     d.bottleneck_rgb = None
     with pytest.raises(D.AlignDataError, match="missing bottleneck observation"):
         D.from_demonstration("demo_00000", d, SIZE)
@@ -72,7 +72,7 @@ def test_missing_bottleneck_is_a_clear_error():
     ],
 )
 def test_bad_arrays_name_the_field(field, value, match):
-    d = synthetic_demonstration(0, 4, SIZE)
+    d = alignment_demonstration(0, 4, SIZE)
     arr = getattr(d, field)
     if value == "nan":
         arr[0, 0, 0] = np.nan
@@ -88,7 +88,7 @@ def test_bad_arrays_name_the_field(field, value, match):
 
 
 def test_wrong_image_size_is_rejected():
-    d = synthetic_demonstration(0, 4, SIZE)
+    d = alignment_demonstration(0, 4, SIZE)
     with pytest.raises(D.AlignDataError, match=r"expected uint8 \(64, 64, 3\)"):
         D.from_demonstration("demo_00000", d, 64)
 
@@ -101,7 +101,7 @@ def test_empty_buffer_and_no_training_demos(tmp_path):
         D.load_buffer_demos(tmp_path / "empty", ["train"], SIZE, progress=False)
     with pytest.raises(D.AlignDataError, match="buffer is empty"):
         D.make_splits([], ["train"], [], 0.0, 0.1, 0)
-    write_synthetic_buffer(tmp_path / "b", num_train=1, num_intra=1, num_observations=3, size=SIZE)
+    write_alignment_buffer(tmp_path / "b", num_train=1, num_intra=1, num_observations=3, size=SIZE)
     loaded = D.load_buffer_demos(tmp_path / "b", ["train", "intra"], SIZE, progress=False)
     assert [d.split for d in loaded] == ["train", "intra"] and all(d.sha256 for d in loaded)
     with pytest.raises(D.AlignDataError, match="to train on"):

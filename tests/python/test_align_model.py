@@ -169,11 +169,11 @@ def test_patch_stem_embeds_full_resolution_patches_and_scripts():
 def test_pooled_input_matches_full_resolution_preprocessing():
     """Training on pre-pooled images (dataset.pooled_demo) is the exported module's computation."""
     from rarbot.align.dataset import from_demonstration, pooled_demo
-    from rarbot.align.synthetic import synthetic_demonstration
+    from rarbot.testing.align_scenes import alignment_demonstration
 
     net, _ = build_network(tiny("compact-cnn", input_size=16))
     net.eval()
-    demo = from_demonstration("d", synthetic_demonstration(0, 4, SIZE), SIZE)
+    demo = from_demonstration("d", alignment_demonstration(0, 4, SIZE), SIZE)
     small = pooled_demo(demo, 16)
     with torch.no_grad():
         full = net.forward_normalised(

@@ -8,7 +8,7 @@ import torch
 
 from rarbot import constants as C
 from rarbot.align.export import load_exported, sha256_file
-from rarbot.align.synthetic import write_synthetic_buffer
+from rarbot.testing.align_scenes import write_alignment_buffer
 
 SIZE = 32
 
@@ -16,7 +16,7 @@ SIZE = 32
 @pytest.fixture(scope="module")
 def buffer(tmp_path_factory):
     path = tmp_path_factory.mktemp("align") / "buf"
-    write_synthetic_buffer(path, num_train=3, num_intra=1, num_observations=24, size=SIZE)
+    write_alignment_buffer(path, num_train=3, num_intra=1, num_observations=24, size=SIZE)
     return path
 
 

@@ -11,15 +11,17 @@ import torch
 
 from rarbot.baselines.bc import BCConfig, export_bc, load_frame_data, train_bc
 from rarbot.buffer import MemoryBuffer, ShapeError
-from rarbot.buffer.synthetic import random_demonstration
+from rarbot.testing.random_demos import random_demonstration
 
-TINY = dict(image_size=16, input_size=8, channels=[8, 8], hidden=16, batch_size=16, lr=3e-3)
+TINY = dict(
+    image_size=16, input_size=8, channels=[8, 8], hidden=16, batch_size=16, lr=3e-3, num_threads=1
+)
 
 
 def _buffer(path, frames=True):
     b = MemoryBuffer.create(path)
     for i in range(2):
-        d = random_demonstration(i, num_steps=12, frames=frames)
+        d = random_demonstration(i, num_steps=12, frames=frames, object_id=f"mug_{i:03d}")
         # Two actions the image tells apart: bright frames go up, dark frames go down.
         d.traj_twist[:] = 0.0
         d.traj_twist[:, 2] = np.where(np.arange(12) < 6, 0.05, -0.05)
@@ -43,6 +45,11 @@ def test_trains_on_the_frames_and_exports_a_policy(tmp_path):
     assert last < 0.5 * first, (first, last)
     manifest = json.loads(export_bc(net, cfg, info, tmp_path / "bc").read_text())
     assert manifest["kind"] == "policy" and manifest["policy"] == {"method": "bc", "dt": 0.05}
+    assert manifest["backbone"] == "compact-cnn" and manifest["weights_random"] is False
+    # no approach group in these files: the trajectory, and the log / manifest say so
+    assert manifest["segment"] == "trajectory" and info["segment"] == "trajectory"
+    assert "no approach frames" in info["segment_reason"]
+    assert (tmp_path / "bc" / "learning_curve.png").stat().st_size > 1000
     assert [o["shape"] for o in manifest["outputs"]] == [["B", 6], ["B", 1]]
     ts = torch.jit.load(str(tmp_path / "bc" / "model.ts"))
     rgb = torch.from_numpy(data.rgb[[0, 11]])

@@ -25,7 +25,7 @@ from rarbot.buffer import (
     ShapeError,
     read_demo_file,
 )
-from rarbot.buffer.synthetic import assert_demos_equal, random_demonstration
+from rarbot.testing.random_demos import assert_demos_equal, random_demonstration
 
 
 def test_round_trip_bit_exact(tmp_path):

@@ -17,7 +17,7 @@ from rarbot.buffer import (
     MemoryBuffer,
     ShapeError,
 )
-from rarbot.buffer.synthetic import assert_demos_equal, random_demonstration
+from rarbot.testing.random_demos import assert_demos_equal, random_demonstration
 
 HASH = "abcdefabcdef0123"
 

@@ -17,7 +17,7 @@ from rarbot.buffer import (
     SchemaVersionError,
     ShapeError,
 )
-from rarbot.buffer.synthetic import assert_demos_equal, random_demonstration
+from rarbot.testing.random_demos import assert_demos_equal, random_demonstration
 
 
 @pytest.fixture

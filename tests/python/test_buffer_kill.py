@@ -16,7 +16,7 @@ from buffer_appender import demo
 from buffer_helpers import core_buffer_class
 from rarbot import constants as C
 from rarbot.buffer import MemoryBuffer
-from rarbot.buffer.synthetic import assert_demos_equal
+from rarbot.testing.random_demos import assert_demos_equal
 
 APPENDER = Path(__file__).with_name("buffer_appender.py")
 

@@ -10,6 +10,7 @@ rarbot-deploy is built by `make build` / `make test`; a missing binary fails the
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -26,7 +27,8 @@ SIZE = 128
 def deploy_binary() -> Path:
     """The most recently built rarbot-deploy (make build: build/cpp; a helper's build dir)."""
     candidates = [
-        ROOT / b / "cpp" / "apps" / "rarbot-deploy" for b in ("build/cpp", "build/runtime")
+        ROOT / b / "cpp" / "apps" / "rarbot-deploy"
+        for b in ("build/cpp", "build/runtime", *os.environ.get("RARBOT_DEPLOY_BUILDS", "").split())
     ]
     found = [p for p in candidates if p.is_file()]
     assert found, f"rarbot-deploy not built: none of {[str(p) for p in candidates]} (make build)"
@@ -206,3 +208,56 @@ def test_deploy_rejects_missing_flags():
         [str(deploy_binary()), "--objects", "split:all"], capture_output=True, text=True
     )
     assert proc.returncode != 0 and "--buffer" in (proc.stderr + proc.stdout)
+
+
+def deploy(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    """rarbot-deploy on the first training object, one episode, with exactly `args`' models."""
+    return subprocess.run(
+        [str(deploy_binary()), "--buffer", str(tmp_path / "buffer"), "--objects", "split:train"]
+        + ["--max-objects", "1", "--episodes", "1", "--settle", "0.1", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_deploy_bc_guapo_and_the_refusals_that_name_file_and_field(tmp_path):
+    make_artefacts(tmp_path)
+    align, still = str(tmp_path / "align"), str(tmp_path / "align_still")
+    policy, encoder = str(tmp_path / "policy_guapo"), str(tmp_path / "encoder")
+    records = tmp_path / "episodes.jsonl"
+    guapo = ["--method", "bc-guapo", "--policy-model", policy, "--max-steps", "4"]
+    proc = deploy(tmp_path, *guapo, "--align-model", still, "--records", str(records))
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert "no retrieval, alignment align_still (no goal)" in proc.stdout
+    record = json.loads(records.read_text())
+    assert record["method"] == "bc-guapo" and record["aligned"] is True
+    assert len(record["iterations"]) == 1 and len(record["policy_steps"]) == 4
+    assert record["outcome"] == "success" and record["extra"]["goal"] == "none"
+    for args, message in (
+        (  # a goal-conditioned aligner given to bc-guapo
+            [*guapo, "--align-model", align, "--encoder-model", encoder],
+            f"{align}/manifest.json: field 'goal_conditioned': true (or absent)",
+        ),
+        (  # ... and without an encoder, refused by the runtime's loader the same way
+            [*guapo, "--align-model", align],
+            f"{align}/manifest.json: field 'goal_conditioned': true (absent)",
+        ),
+        (  # a non-goal aligner given to rar
+            ["--align-model", still, "--encoder-model", encoder],
+            f"{still}/manifest.json: field 'goal_conditioned': false",
+        ),
+        (  # a policy given to rar
+            ["--align-model", align, "--encoder-model", encoder, "--policy-model", policy],
+            f"--policy-model {policy}: --method rar runs no trained policy",
+        ),
+        (  # bc's export given to bc-guapo
+            ["--method", "bc-guapo", "--align-model", still]
+            + ["--policy-model", str(tmp_path / "policy_bc")],
+            "policy_bc/manifest.json: field 'policy.method': expected \"bc-guapo\"",
+        ),
+    ):
+        proc = deploy(tmp_path, *args)
+        assert proc.returncode == 2, proc.stdout
+        assert message in proc.stderr, proc.stderr
+        assert "[1/1]" not in proc.stdout  # refused before any episode

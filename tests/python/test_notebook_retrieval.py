@@ -8,14 +8,14 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from rarbot.retrieval.synthetic import make_synthetic_pair
+from rarbot.testing.retrieval_scenes import make_retrieval_pair
 
 NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "retrieval_accuracy.ipynb"
 
 
 @pytest.mark.slow
 def test_retrieval_notebook_executes(tmp_path, monkeypatch):
-    make_synthetic_pair(tmp_path, train_instances=2, query_instances=1, size=32, num_observations=3)
+    make_retrieval_pair(tmp_path, train_instances=2, query_instances=1, size=32, num_observations=3)
     monkeypatch.setenv("RARBOT_NB_MEMORY", str(tmp_path / "memory"))
     monkeypatch.setenv("RARBOT_NB_QUERIES", str(tmp_path / "queries"))
     monkeypatch.setenv("RARBOT_NB_ENCODERS", "colour_shape,dino_vits16")

@@ -20,18 +20,18 @@ from rarbot.retrieval.evaluate import (
 from rarbot.retrieval.features import extract_features
 from rarbot.retrieval.index import FeatureIndex, FeatureMismatchError
 from rarbot.retrieval.registry import build_encoder
-from rarbot.retrieval.synthetic import (
+from rarbot.testing.retrieval_scenes import (
     CLASSES,
     ObjectClass,
-    make_synthetic_buffer,
-    make_synthetic_pair,
+    make_retrieval_buffer,
+    make_retrieval_pair,
 )
 
 
 @pytest.fixture(scope="module")
 def buffers(tmp_path_factory):
     root = tmp_path_factory.mktemp("retrieval")
-    memory, queries = make_synthetic_pair(
+    memory, queries = make_retrieval_pair(
         root, train_instances=2, query_instances=2, size=48, num_observations=4
     )
     return root, memory, queries
@@ -66,7 +66,7 @@ def test_extract_features_stores_obs_and_bottleneck(buffers):
 def test_extract_features_adds_the_demos_appended_since(tmp_path):
     """A second extraction encodes only the demos the feature file lacks and leaves the rows
     already stored as they were (the runtime refuses demos without features)."""
-    memory, _ = make_synthetic_pair(
+    memory, _ = make_retrieval_pair(
         tmp_path, train_instances=1, query_instances=1, size=48, num_observations=4
     )
     enc = build_encoder("colour_shape")
@@ -124,7 +124,7 @@ def test_colour_shape_beats_chance_on_unseen_objects(buffers):
 
 def test_inter_class_queries_give_a_confusion_table(buffers, tmp_path):
     _, memory, _ = buffers
-    inter = make_synthetic_buffer(
+    inter = make_retrieval_buffer(
         tmp_path / "inter",
         "inter",
         range(200, 201),

@@ -8,14 +8,14 @@ import torch
 from rarbot.cli import main as cli_main
 from rarbot.retrieval.encoders.contrastive import CnnConfig, load_checkpoint
 from rarbot.retrieval.registry import build_encoder
-from rarbot.retrieval.synthetic import make_synthetic_buffer
 from rarbot.retrieval.train import TrainConfig, train_contrastive
+from rarbot.testing.retrieval_scenes import make_retrieval_buffer
 from rarbot.weights.registry import WeightsError
 
 
 @pytest.fixture(scope="module")
 def buffer(tmp_path_factory):
-    return make_synthetic_buffer(
+    return make_retrieval_buffer(
         tmp_path_factory.mktemp("train") / "b", "train", range(2), size=32, num_observations=4
     )
 

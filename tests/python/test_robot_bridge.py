@@ -30,8 +30,10 @@ SERVE_TIMEOUT_S = 60
 
 
 def sim_plugin() -> Path | None:
-    found = [p for p in ROOT.glob("build/*/plugins/librarbot_sim_robot.so") if p.is_file()]
-    return max(found, key=lambda p: p.stat().st_mtime) if found else None
+    """The simulator plugin of the same build as the rarbot-deploy under test (another build's,
+    e.g. build/asan's, would not load into it)."""
+    path = deploy_binary().parents[2] / "plugins" / "librarbot_sim_robot.so"
+    return path if path.is_file() else None
 
 
 pytestmark = [
@@ -161,6 +163,8 @@ def test_one_episode_is_the_same_in_process_over_grpc_and_through_the_plugin(art
     # judged the task.
     assert first["object"] == OBJECT and first["iterations"]
     assert first["align_robot_s"] > 0 and "task_detail" in first["extra"]
+    # The scene seeds are --seed 5's, runtime::EpisodeSeed(5, k), whichever robot ran them.
+    assert {tuple(r["seed"] for r in v) for v in read.values()} == {(5, 1000008)}
     # The two episodes are different scenes (the seed reached the remote simulator).
     assert comparable(read["grpc"][0])["iterations"] != comparable(read["grpc"][1])["iterations"]
 

@@ -168,11 +168,15 @@ def test_demos_without_features_are_refused_unless_allowed(artefacts, tmp_path):
     buffer = MemoryBuffer.open(tmp_path / "buffer")
     added = buffer.append(buffer.load(buffer.names()[0]))
     args = (tmp_path / "buffer", artefacts / "align", artefacts / "encoder")
+    # a second demo of the same object: kept only with every demo per object (by default the
+    # memory keeps the first of each, RuntimeConfig.demos_per_object 1)
+    every = RuntimeSettings(demos_per_object=0)
     with pytest.raises(
         ValueError, match=rf"lack 1 of the {OBJECTS + 1} demonstrations.*\({added}\)"
     ):
-        load_runtime(*args)
-    settings = RuntimeSettings()
+        load_runtime(*args, every)
+    assert load_runtime(*args).demos_without_features == []  # the first demo of each object
+    settings = RuntimeSettings(demos_per_object=0)
     settings.index.allow_demos_without_features = True
     with pytest.warns(UserWarning, match=rf"1 demos have no features .* left out .*: {added}$"):
         rt = load_runtime(*args, settings)

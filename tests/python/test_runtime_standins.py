@@ -1,4 +1,4 @@
-"""rarbot.runtime.standin_models: the manifests it writes are the ones the C++ loaders read
+"""rarbot.testing.standin_models: the manifests it writes are the ones the C++ loaders read
 (sha256 of the artefact, the contract's shapes), and the scripted stand-ins equal their eager
 modules (the servo-step benchmark compares the two)."""
 
@@ -10,7 +10,7 @@ import json
 import pytest
 import torch
 
-from rarbot.runtime.standin_models import (
+from rarbot.testing.standin_models import (
     STANDIN_DIM,
     STANDIN_SIZE,
     export_resnet18_standins,

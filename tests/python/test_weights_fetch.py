@@ -15,6 +15,7 @@ from rarbot.weights.fetch import download, fetch
 from rarbot.weights.registry import WeightsError
 
 PAYLOAD = bytes(range(256)) * 4096  # 1 MiB
+OTHER = bytes(reversed(range(256))) * 4096  # what a changed upstream file would serve
 
 
 class _Handler(http.server.BaseHTTPRequestHandler):
@@ -38,14 +39,15 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             self.end_headers()
             self.wfile.write(body)
             return
-        if self.path != "/weights.pth":
+        body = {"/weights.pth": PAYLOAD, "/other.pth": OTHER}.get(self.path)
+        if body is None:
             self.send_error(404)
             return
         self.send_response(200)
         self.send_header("Content-Type", "application/octet-stream")
-        self.send_header("Content-Length", str(len(PAYLOAD)))
+        self.send_header("Content-Length", str(len(body)))
         self.end_headers()
-        self.wfile.write(PAYLOAD)
+        self.wfile.write(body)
 
 
 @pytest.fixture(scope="module")
@@ -100,6 +102,38 @@ def test_fetch_registry_entry_prints_unknown_sha(server, tmp_path, monkeypatch, 
     assert path == tmp_path / w.filename and path.read_bytes() == PAYLOAD
     assert hashlib.sha256(PAYLOAD).hexdigest() in capsys.readouterr().out
     assert registry.resolve("dino_vits16") == path
+
+
+def test_first_download_is_locked_and_a_changed_upstream_file_refused(
+    server, tmp_path, monkeypatch, capsys
+):
+    from rarbot.weights import lock
+
+    monkeypatch.setenv("RARBOT_WEIGHTS_DIR", str(tmp_path))
+    fetch("dinov2_vits14", url=f"{server}/weights.pth", progress=False)
+    e = lock.read_lock()["dinov2_vits14"]
+    assert e.sha256 == hashlib.sha256(PAYLOAD).hexdigest()
+    assert e.source == f"{server}/weights.pth" and e.file == "dinov2_vits14_pretrain.pth"
+    path = registry.local_path("dinov2_vits14")
+
+    argv = ["weights", "fetch", "dinov2_vits14", "--url", f"{server}/other.pth", "--no-progress"]
+    assert cli_main([*argv, "--force"]) == 1  # differs from the lock: not kept
+    out = capsys.readouterr().out
+    assert "sha256 mismatch" in out and "recorded in" in out and "--relock" in out
+    assert path.read_bytes() == PAYLOAD and lock.read_lock()["dinov2_vits14"] == e
+
+    assert cli_main([*argv, "--force", "--relock"]) == 0  # accepted on purpose
+    assert path.read_bytes() == OTHER
+    assert lock.read_lock()["dinov2_vits14"].sha256 == hashlib.sha256(OTHER).hexdigest()
+    assert registry.resolve("dinov2_vits14") == path
+
+
+def test_fetch_of_a_present_file_verifies_it(server, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("RARBOT_WEIGHTS_DIR", str(tmp_path))
+    path = fetch("dino_vits8", url=f"{server}/weights.pth", progress=False)
+    path.write_bytes(OTHER)
+    with pytest.raises(WeightsError, match="differs from the"):
+        fetch("dino_vits8", url=f"{server}/weights.pth", progress=False)
 
 
 def test_fetch_cli_reports_mismatch_of_published_sha(server, tmp_path, monkeypatch, capsys):

@@ -12,3 +12,4 @@ weight_decay: 0.0001
 gripper_weight: 1.0     # BCE on the gripper command beside the MSE on the normalised twist
 val_fraction: 0.1       # frames held out (whole trajectory steps, every demo) for the curve
 seed: 0
+segment: auto           # approach + trajectory when the buffer has the approach frames

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "deploy/options.h"
+
 namespace rarbot::deploy {
 namespace {
 
@@ -70,6 +72,34 @@ nlohmann::json Results::Document(nlohmann::json header) const {
                        {"outcomes", outcomes_}};
   header["episodes"] = episodes_;
   return header;
+}
+
+void PrintEpisodeLine(int index, int total, const runtime::EpisodeRecord& record, bool success,
+                      double seconds) {
+  std::printf(
+      "[%d/%d] %-16s %-6s %-12s %s  retrieved %-16s sim %.3f  %2zu %s  %.1f s  %s  %s%s%s\n",
+      index + 1, total, record.object.c_str(), StringOr(record.extra, "split", "-").c_str(),
+      StringOr(record.extra, "task", "-").c_str(), success ? "SUCCESS" : "FAIL   ",
+      record.demo_object.c_str(), record.similarity,
+      record.policy_steps.empty() ? record.iterations.size() : record.policy_steps.size(),
+      record.policy_steps.empty() ? "its" : "steps", seconds,
+      std::string(runtime::OutcomeName(record.outcome)).c_str(),
+      StringOr(record.extra, "task_detail", "").c_str(), record.detail.empty() ? "" : "; ",
+      record.detail.c_str());
+  std::fflush(stdout);
+}
+
+void WriteResults(const DeployOptions& o, const Results& results, const std::string& stopped) {
+  WriteJsonAtomically(o.out_path,
+                      results.Document({{"format", "rarbot.results"},
+                                        {"method", o.method.method},
+                                        {"robot", o.robot.url},
+                                        {"buffer", o.paths.buffer.string()},
+                                        {"align_model", o.paths.alignment_model.string()},
+                                        {"encoder_model", o.paths.encoder_model.string()},
+                                        {"episodes_per_object", o.episodes},
+                                        {"seed", o.seed},
+                                        {"stopped", stopped}}));
 }
 
 void WriteJsonAtomically(const std::filesystem::path& path, const nlohmann::json& doc) {

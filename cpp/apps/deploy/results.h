@@ -1,5 +1,5 @@
-// rarbot-deploy's results: tallies by split, task and object, the per-episode table and the
-// results JSON (written atomically: a temporary file renamed over the target, checked).
+// rarbot-deploy's results: tallies by split, task and object, the per-episode progress lines and
+// the results JSON (written atomically: a temporary file renamed over the target, checked).
 #pragma once
 
 #include <filesystem>
@@ -10,6 +10,8 @@
 #include "rarbot/runtime/episode_record.h"
 
 namespace rarbot::deploy {
+
+struct DeployOptions;  // options.h
 
 struct Tally {
   int episodes = 0, success = 0;
@@ -32,6 +34,15 @@ class Results {
   std::map<std::string, int> outcomes_;
   nlohmann::json episodes_ = nlohmann::json::array();
 };
+
+// The progress line of the run's `index`-th episode (of `total`).
+void PrintEpisodeLine(int index, int total, const runtime::EpisodeRecord& record, bool success,
+                      double seconds);
+
+// The results JSON of the run (format "rarbot.results"): what ran (method, robot, paths,
+// episodes per object, base seed, why it stopped early: `stopped`, empty when it did not), then
+// the summary and the episodes, written atomically to --out.
+void WriteResults(const DeployOptions& options, const Results& results, const std::string& stopped);
 
 // Writes `doc` to `path` through `path`.tmp + rename; throws std::runtime_error naming the path
 // when it cannot be written (so a bad --out fails loudly instead of losing the run).

@@ -72,6 +72,15 @@ struct Demonstration {
   // loaded with observations=false).
   std::vector<std::uint8_t> traj_rgb;
   std::vector<float> traj_depth;
+  // The approach (optional, A steps): how the demonstrator reached b^W from where an episode
+  // starts, recorded before the trajectory at the same dt: its twists and gripper commands and
+  // the wrist observation before each step. Not replayed (the method aligns instead); the
+  // baselines, which start from the episode's start pose, learn from it. Recorded only with the
+  // trajectory's frames. Loaded with observations=false: the twists and gripper, no images.
+  std::vector<Twist> approach_twist;       // A, end-effector frame
+  std::vector<double> approach_gripper;    // A, in [0, 1]
+  std::vector<std::uint8_t> approach_rgb;  // A * H * W * 3, or empty
+  std::vector<float> approach_depth;       // A * H * W, or empty
 
   std::string attributes_json = "{}";  // free-form JSON object
 
@@ -81,11 +90,18 @@ struct Demonstration {
   std::size_t num_steps() const { return traj_twist.size(); }
   bool has_observations() const { return !obs_pose.empty() || !obs_rgb.empty(); }
   bool has_frames() const { return !traj_rgb.empty() || !traj_depth.empty(); }
+  std::size_t num_approach_steps() const { return approach_twist.size(); }
+  bool has_approach() const {
+    return !approach_twist.empty() || !approach_gripper.empty() || !approach_rgb.empty() ||
+           !approach_depth.empty();
+  }
 
   // Throws BufferError (kInvalid) naming `source` (a file name or "<memory>") and the first
   // field that is inconsistent: sizes, finite values, gripper in [0, 1], dt > 0, split, JSON.
   // With observations=false the observation arrays and the frames must be empty and are not
-  // checked; frames, when present, are T of the bottleneck's size with finite depths.
+  // checked; frames, when present, are T of the bottleneck's size with finite depths. An
+  // approach has A >= 1 steps of finite twists and gripper commands in [0, 1], and (with
+  // observations) A frames beside the trajectory's frames.
   void Validate(const std::string& source, bool observations = true) const;
 };
 
@@ -146,12 +162,18 @@ struct FrameFeatureSet {
   std::vector<std::string> demo_names;  // one per demo, the order of the rows below
   std::vector<float> frames;            // rows() x dim, row-major, demos concatenated
   std::vector<std::int32_t> row_demo;   // rows(): index into demo_names
-  std::vector<std::int32_t> row_step;   // rows(): step index inside its demo's trajectory
+  std::vector<std::int32_t> row_step;   // rows(): step index inside its segment (below)
+  // rows(): 1 for a row of the demo's approach (row_step indexes approach/), 0 for its
+  // trajectory's; empty = every row is the trajectory's (a set built without approaches).
+  std::vector<std::uint8_t> row_approach;
 
   std::size_t rows() const { return row_demo.size(); }
   std::size_t num_demos() const { return demo_names.size(); }
-  // Adds one demo's frame features (T x dim, row-major; dim is set by the first call).
-  void Add(const std::string& demo, const std::vector<float>& demo_frames, int demo_dim);
+  bool IsApproach(std::size_t row) const { return !row_approach.empty() && row_approach[row]; }
+  // Adds one demo's frame features (T x dim, row-major; dim is set by the first call) and, for
+  // a demo with an approach, its approach frames' (A x dim): A approach rows, then T.
+  void Add(const std::string& demo, const std::vector<float>& demo_frames, int demo_dim,
+           const std::vector<float>& demo_approach = {});
 };
 
 // "<encoder>@<first 12 hex of weights_hash>", the file stem under features/.
@@ -199,7 +221,9 @@ class MemoryBuffer {
   std::vector<std::string> FeatureKeys() const;
 
   // The same for the features of the demonstrations' frames (trajectory/rgb, depth), kept in
-  // their own file per encoder, <buffer>/features/frames/<key>.h5, one [T, D] dataset per demo.
+  // their own file per encoder, <buffer>/features/frames/<key>.h5, one frames [T, D] dataset
+  // per demo, and approach [A, D] beside it for a demo with an approach (its rows in the set
+  // are tagged row_approach; they must be all A of the demo's approach steps).
   void WriteFrameFeatures(const std::string& encoder, const std::string& weights_hash,
                           const FrameFeatureSet& features);
   FrameFeatureSet ReadFrameFeatures(const std::string& encoder,

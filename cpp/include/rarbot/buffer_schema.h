@@ -38,6 +38,9 @@ inline constexpr std::string_view kAttrsWristCameraInYawFrame = "wrist_camera_in
 // The procedural catalog's seed of the object (ObjectSpec::catalog_seed; absent for a user
 // object): deployment on the catalog refuses another --catalog-seed.
 inline constexpr std::string_view kAttrsCatalogSeed = "catalog_seed";
+// Which of an object's placements the demonstration was collected at (rarbot collect
+// --demos-per-object N: 0 .. N-1; 0 is the placement of --seed itself).
+inline constexpr std::string_view kAttrsPlacementIndex = "placement_index";
 
 // groups and datasets of a demonstration file
 inline constexpr std::string_view kBottleneck = "bottleneck";
@@ -57,6 +60,13 @@ inline constexpr std::string_view kTrajGripper = "trajectory/gripper";  // f64 [
 inline constexpr std::string_view kTrajRgb = "trajectory/rgb";      // u8 [T, H, W, 3]
 inline constexpr std::string_view kTrajDepth = "trajectory/depth";  // f32 [T, H, W]
 inline constexpr std::string_view kAttrTrajDt = "dt";
+// Optional (all four or none, and only beside the trajectory's frames): the approach from the
+// episode's start pose to b^W, recorded before the trajectory at its dt (A steps).
+inline constexpr std::string_view kApproach = "approach";
+inline constexpr std::string_view kApproachTwist = "approach/twist";      // f64 [A, 6]
+inline constexpr std::string_view kApproachGripper = "approach/gripper";  // f64 [A]
+inline constexpr std::string_view kApproachRgb = "approach/rgb";          // u8 [A, H, W, 3]
+inline constexpr std::string_view kApproachDepth = "approach/depth";      // f32 [A, H, W]
 
 // feature files
 inline constexpr std::string_view kFeatAttrEncoder = "encoder";
@@ -68,6 +78,8 @@ inline constexpr std::string_view kFeatBottleneck = "bottleneck";  // f32 [D]
 // holding frames f32 [T, D] (one row per trajectory step), the same root attributes.
 inline constexpr std::string_view kFrameFeaturesDir = "frames";  // under kFeaturesDir
 inline constexpr std::string_view kFeatFrames = "frames";        // f32 [T, D]
+// beside it, when the demo has an approach: its frames' features, f32 [A, D]
+inline constexpr std::string_view kFeatApproach = "approach";
 inline constexpr std::string_view kFeatFormat = "rarbot.features";
 inline constexpr std::string_view kFeatKeySeparator = "@";
 inline constexpr int kFeatHashPrefixLen = 12;

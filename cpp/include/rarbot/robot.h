@@ -1,5 +1,5 @@
-// The robot interface: the contract every driver honours (the MuJoCo simulator now, a real
-// arm driver later, or a driver written in Python through the pybind11 trampoline).
+// The robot interface: the contract every driver honours (the MuJoCo simulator, the gRPC bridge,
+// a driver plugin, or a driver written in Python through the pybind11 trampoline).
 #pragma once
 
 #include <chrono>

@@ -92,12 +92,34 @@ Header ReadHeaderFrom(const h5::File& f) {
     Expect(f, schema::kTrajDepth, Dtype::kF32, {t, h, w});
   }
   hd.has_frames = has_rgb;
+  // The approach: all four datasets or none, and only beside the trajectory's frames.
+  long long a = 0;
+  if (h5::HasObject(f, K(schema::kApproach))) {
+    for (std::string_view key : {schema::kApproachTwist, schema::kApproachGripper,
+                                 schema::kApproachRgb, schema::kApproachDepth})
+      if (!h5::HasObject(f, K(key)))
+        throw BufferError(Kind::kCorrupt, f.path, K(key),
+                          "a dataset of the " + K(schema::kApproach) +
+                              " group (twist, gripper, rgb and depth: all or none)",
+                          "missing");
+    if (!hd.has_frames)
+      throw BufferError(Kind::kCorrupt, f.path, K(schema::kTrajRgb),
+                        "the trajectory's frames beside " + K(schema::kApproach), "missing");
+    a = static_cast<long long>(Expect(f, schema::kApproachTwist, Dtype::kF64, {-1, 6})[0]);
+    if (a < 1)
+      throw BufferError(Kind::kShape, f.path, K(schema::kApproachTwist), "A >= 1 approach steps",
+                        "0");
+    Expect(f, schema::kApproachGripper, Dtype::kF64, {a});
+    Expect(f, schema::kApproachRgb, Dtype::kU8, {a, h, w, 3});
+    Expect(f, schema::kApproachDepth, Dtype::kF32, {a, h, w});
+  }
+  hd.num_approach_steps = a;
   // Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
   std::error_code ec;
   const double file_bytes = static_cast<double>(fs::file_size(f.path, ec));
   const double data_bytes =
-      static_cast<double>(n + (hd.has_frames ? t : 0)) * static_cast<double>(h * w) * 7.0 +
-      static_cast<double>(t) * 56.0;
+      static_cast<double>(n + (hd.has_frames ? t : 0) + a) * static_cast<double>(h * w) * 7.0 +
+      static_cast<double>(t + a) * 56.0;
   if (ec || data_bytes > 1000.0 * file_bytes + static_cast<double>(1 << 20))
     throw BufferError(Kind::kCorrupt, f.path, K(schema::kObsPose),
                       "dataset sizes consistent with the file size",
@@ -176,6 +198,22 @@ void Write(const fs::path& path, const Demonstration& demo, const WriteOptions& 
                      opts({1, h, w}, true));
   }
   traj.Reset();
+  if (demo.has_approach()) {
+    const hsize_t a = demo.num_approach_steps();
+    h5::CreateGroup(f, K(schema::kApproach));
+    std::vector<double> rows;
+    rows.reserve(a * 6);
+    for (const Twist& tw : demo.approach_twist)
+      rows.insert(rows.end(), {tw.v.x(), tw.v.y(), tw.v.z(), tw.w.x(), tw.w.y(), tw.w.z()});
+    h5::WriteDataset(f, K(schema::kApproachTwist), Dtype::kF64, {a, 6}, rows.data(),
+                     opts({a, 6}, false));
+    h5::WriteDataset(f, K(schema::kApproachGripper), Dtype::kF64, {a}, demo.approach_gripper.data(),
+                     opts({a}, false));
+    h5::WriteDataset(f, K(schema::kApproachRgb), Dtype::kU8, {a, h, w, 3}, demo.approach_rgb.data(),
+                     opts({1, h, w, 3}, true));
+    h5::WriteDataset(f, K(schema::kApproachDepth), Dtype::kF32, {a, h, w},
+                     demo.approach_depth.data(), opts({1, h, w}, true));
+  }
   h5::CheckStatus(H5Fflush(f.handle, H5F_SCOPE_GLOBAL), f.path, "file", "flushed data", Kind::kIo);
   f.handle.Close(f.path, "file");
 }
@@ -221,6 +259,20 @@ Demonstration Read(const fs::path& path, bool observations) {
   if (observations && hd.has_frames) {
     d.traj_rgb = ReadAll<std::uint8_t>(f, schema::kTrajRgb, Dtype::kU8, t * h * w * 3);
     d.traj_depth = ReadAll<float>(f, schema::kTrajDepth, Dtype::kF32, t * h * w);
+  }
+  if (hd.num_approach_steps > 0) {
+    const size_t a = static_cast<size_t>(hd.num_approach_steps);
+    const auto rows = ReadAll<double>(f, schema::kApproachTwist, Dtype::kF64, a * 6);
+    d.approach_twist.resize(a);
+    for (size_t k = 0; k < a; ++k) {
+      d.approach_twist[k].v = Vec3(rows[6 * k], rows[6 * k + 1], rows[6 * k + 2]);
+      d.approach_twist[k].w = Vec3(rows[6 * k + 3], rows[6 * k + 4], rows[6 * k + 5]);
+    }
+    d.approach_gripper = ReadAll<double>(f, schema::kApproachGripper, Dtype::kF64, a);
+    if (observations) {
+      d.approach_rgb = ReadAll<std::uint8_t>(f, schema::kApproachRgb, Dtype::kU8, a * h * w * 3);
+      d.approach_depth = ReadAll<float>(f, schema::kApproachDepth, Dtype::kF32, a * h * w);
+    }
   }
   h5::Handle traj = h5::OpenObject(f, K(schema::kTraj));
   d.dt = h5::ReadDoubleAttribute(f, traj, K(schema::kTraj), K(schema::kAttrTrajDt));

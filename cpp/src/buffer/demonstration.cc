@@ -112,6 +112,40 @@ void Demonstration::Validate(const std::string& src, bool observations) const {
     CheckSize(src, schema::kTrajDepth, traj_depth.size(), t * pixels, thw);
     CheckFinite(src, schema::kTrajDepth, traj_depth.data(), traj_depth.size());
   }
+  if (has_approach()) {
+    const size_t a = approach_twist.size();
+    if (a < 1)
+      throw BufferError(Kind::kShape, src, Str(schema::kApproachTwist),
+                        "A >= 1 approach steps (or no approach)", "0");
+    const std::string as = "A=" + std::to_string(a);
+    CheckSize(src, schema::kApproachGripper, approach_gripper.size(), a, as);
+    for (size_t k = 0; k < a; ++k) {
+      const Twist& tw = approach_twist[k];
+      if (!tw.v.allFinite() || !tw.w.allFinite())
+        throw BufferError(Kind::kInvalid, src, Str(schema::kApproachTwist), "finite values",
+                          "non-finite in row " + std::to_string(k));
+      const double g = approach_gripper[k];
+      if (!std::isfinite(g) || g < 0.0 || g > 1.0)
+        throw BufferError(Kind::kInvalid, src, Str(schema::kApproachGripper), "values in [0, 1]",
+                          std::to_string(g) + " in row " + std::to_string(k));
+    }
+    if (observations) {
+      // The approach is frame data: it comes with the trajectory's frames (a file with an
+      // approach and no trajectory frames could not train the policy past b^W).
+      if (!has_frames())
+        throw BufferError(Kind::kShape, src, Str(schema::kTrajRgb),
+                          "the trajectory's frames beside " + Str(schema::kApproach),
+                          "an approach without them");
+      const std::string ahw = as + "x" + hw;
+      CheckSize(src, schema::kApproachRgb, approach_rgb.size(), a * pixels * 3, ahw + "x3");
+      CheckSize(src, schema::kApproachDepth, approach_depth.size(), a * pixels, ahw);
+      CheckFinite(src, schema::kApproachDepth, approach_depth.data(), approach_depth.size());
+    } else if (!approach_rgb.empty() || !approach_depth.empty()) {
+      throw BufferError(Kind::kShape, src, Str(schema::kApproachRgb),
+                        "no approach frames (loaded without observations)",
+                        std::to_string(approach_rgb.size()) + " values");
+    }
+  }
   if (!std::isfinite(dt) || dt <= 0.0)
     throw BufferError(Kind::kInvalid, src, Str(schema::kTraj) + "@" + Str(schema::kAttrTrajDt),
                       "a finite dt > 0 seconds", std::to_string(dt));

@@ -37,7 +37,7 @@ void FeatureSet::Add(const std::string& demo, const std::vector<float>& demo_obs
 }
 
 void FrameFeatureSet::Add(const std::string& demo, const std::vector<float>& demo_frames,
-                          int demo_dim) {
+                          int demo_dim, const std::vector<float>& demo_approach) {
   if (dim == 0) dim = demo_dim;
   const size_t d = static_cast<size_t>(dim);
   if (demo_dim != dim || d == 0)
@@ -48,15 +48,25 @@ void FrameFeatureSet::Add(const std::string& demo, const std::vector<float>& dem
     throw BufferError(Kind::kShape, "<frame features>",
                       demo + "/" + std::string(schema::kFeatFrames),
                       "T x " + std::to_string(d) + " values", std::to_string(demo_frames.size()));
+  if (demo_approach.size() % d != 0)
+    throw BufferError(Kind::kShape, "<frame features>",
+                      demo + "/" + std::string(schema::kFeatApproach),
+                      "A x " + std::to_string(d) + " values", std::to_string(demo_approach.size()));
   if (std::find(demo_names.begin(), demo_names.end(), demo) != demo_names.end())
     throw BufferError(Kind::kInvalid, "<frame features>", demo, "each demo once", "a second time");
   const auto index = static_cast<std::int32_t>(demo_names.size());
   demo_names.push_back(demo);
-  frames.insert(frames.end(), demo_frames.begin(), demo_frames.end());
-  for (size_t t = 0; t < demo_frames.size() / d; ++t) {
-    row_demo.push_back(index);
-    row_step.push_back(static_cast<std::int32_t>(t));
-  }
+  row_approach.resize(row_demo.size(), 0);  // rows added before by hand are trajectory rows
+  auto add = [&](const std::vector<float>& rows, std::uint8_t approach) {
+    frames.insert(frames.end(), rows.begin(), rows.end());
+    for (size_t t = 0; t < rows.size() / d; ++t) {
+      row_demo.push_back(index);
+      row_step.push_back(static_cast<std::int32_t>(t));
+      row_approach.push_back(approach);
+    }
+  };
+  add(demo_approach, 1);  // time order: the approach, then the trajectory
+  add(demo_frames, 0);
 }
 
 std::string FeatureKey(const std::string& encoder, const std::string& weights_hash) {
@@ -121,18 +131,20 @@ void CheckKey(const std::string& encoder, const std::string& weights_hash) {
                       "\"" + weights_hash + "\"");
 }
 
+fs::path DirFor(const fs::path& dir, bool frames) {
+  return frames ? dir / schema::kFeaturesDir / schema::kFrameFeaturesDir
+                : dir / schema::kFeaturesDir;
+}
+
 fs::path PathFor(const fs::path& dir, const std::string& encoder, const std::string& weights_hash,
                  bool frames) {
-  const fs::path fdir =
-      frames ? dir / schema::kFeaturesDir / schema::kFrameFeaturesDir : dir / schema::kFeaturesDir;
-  return fdir / (FeatureKey(encoder, weights_hash) + K(schema::kDemoSuffix));
+  return DirFor(dir, frames) / (FeatureKey(encoder, weights_hash) + K(schema::kDemoSuffix));
 }
 
 std::vector<std::string> ListKeys(const fs::path& dir, bool frames) {
   std::vector<std::string> keys;
   std::error_code ec;
-  const fs::path fdir =
-      frames ? dir / schema::kFeaturesDir / schema::kFrameFeaturesDir : dir / schema::kFeaturesDir;
+  const fs::path fdir = DirFor(dir, frames);
   if (!fs::is_directory(fdir, ec)) return keys;
   for (const auto& e : fs::directory_iterator(fdir, ec)) {
     const std::string name = e.path().filename().string();
@@ -177,6 +189,17 @@ File Read(const fs::path& path, bool frames) {
       DemoFeatures df;
       df.obs.resize(fd[0] * fd[1]);
       if (!df.obs.empty()) h5::ReadDataset(f, frames_name, h5::Dtype::kF32, df.obs.data());
+      const std::string approach_name = name + "/" + K(schema::kFeatApproach);
+      if (h5::HasObject(f, approach_name)) {
+        const auto ad = h5::DatasetDims(f, approach_name, h5::Dtype::kF32);
+        if (ad.size() != 2 || ad[1] != static_cast<hsize_t>(dim))
+          throw BufferError(Kind::kShape, f.path, approach_name,
+                            "shape (A, " + std::to_string(dim) + ")", "another shape");
+        budget.Take(approach_name, ad[0]);
+        df.approach.resize(ad[0] * ad[1]);
+        if (!df.approach.empty())
+          h5::ReadDataset(f, approach_name, h5::Dtype::kF32, df.approach.data());
+      }
       out.demos.emplace(name, std::move(df));
       continue;
     }
@@ -225,6 +248,9 @@ void Write(const fs::path& path, const File& file) {
       if (file.frames) {
         h5::WriteDataset(f, name + "/" + K(schema::kFeatFrames), h5::Dtype::kF32,
                          {df.obs.size() / d, d}, df.obs.data());
+        if (!df.approach.empty())
+          h5::WriteDataset(f, name + "/" + K(schema::kFeatApproach), h5::Dtype::kF32,
+                           {df.approach.size() / d, d}, df.approach.data());
         continue;
       }
       h5::WriteDataset(f, name + "/" + K(schema::kFeatObs), h5::Dtype::kF32, {df.obs.size() / d, d},

@@ -16,6 +16,7 @@ namespace rarbot::features {
 struct DemoFeatures {
   std::vector<float> obs;         // I x D; in a frame feature file the frames, T x D
   std::vector<float> bottleneck;  // D (empty in a frame feature file)
+  std::vector<float> approach;    // frame feature file: the approach's frames, A x D, or empty
 };
 
 struct File {
@@ -27,7 +28,8 @@ struct File {
 
 // Throws kInvalid for names that are not safe file-name parts.
 void CheckKey(const std::string& encoder, const std::string& weights_hash);
-// frames=true: the frame feature file / keys (features/frames/).
+// frames=true: the frame feature directory / file / keys (features/frames/); false: features/.
+std::filesystem::path DirFor(const std::filesystem::path& buffer_dir, bool frames);
 std::filesystem::path PathFor(const std::filesystem::path& buffer_dir, const std::string& encoder,
                               const std::string& weights_hash, bool frames = false);
 std::vector<std::string> ListKeys(const std::filesystem::path& buffer_dir, bool frames = false);

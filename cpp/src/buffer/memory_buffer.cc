@@ -191,9 +191,7 @@ std::string MemoryBuffer::Replace(const std::string& name, const Demonstration& 
   // this leaves rows for a name the manifest does not list, which readers ignore.
   for (const bool frames : {false, true}) {
     for (const std::string& key : features::ListKeys(dir_, frames)) {
-      const fs::path fdir = frames ? dir_ / schema::kFeaturesDir / schema::kFrameFeaturesDir
-                                   : dir_ / schema::kFeaturesDir;
-      const fs::path path = fdir / (key + K(schema::kDemoSuffix));
+      const fs::path path = features::DirFor(dir_, frames) / (key + K(schema::kDemoSuffix));
       features::File file = features::Read(path, frames);
       if (file.demos.erase(name)) features::Write(path, file);
     }
@@ -222,38 +220,111 @@ Demonstration MemoryBuffer::Load(const std::string& name, bool observations) con
   return demofile::Read(dir_ / Entry(name).file, observations);
 }
 
+namespace {
+
+using DemoFeatureMap = std::map<std::string, features::DemoFeatures>;
+
+void CheckDim(const std::string& src, int dim) {
+  if (dim < 1) throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(dim));
+}
+
+void CheckFinite(const std::string& src, std::string_view field, const std::vector<float>& values) {
+  for (float v : values)
+    if (!std::isfinite(v))
+      throw BufferError(Kind::kInvalid, src, K(field), "finite values", "NaN or inf");
+}
+
+// The D-value rows of a feature set grouped by demo (row_demo checked against demo_names):
+// every named demo gets an entry; `into(row, demo's features)` says which of its vectors the
+// row goes to.
+template <typename Into>
+DemoFeatureMap GroupRows(const std::string& src, size_t d,
+                         const std::vector<std::string>& demo_names,
+                         const std::vector<std::int32_t>& row_demo,
+                         const std::vector<float>& values, Into into) {
+  DemoFeatureMap grouped;
+  for (const std::string& name : demo_names) grouped[name];
+  for (size_t r = 0; r < row_demo.size(); ++r) {
+    const auto k = row_demo[r];
+    if (k < 0 || static_cast<size_t>(k) >= demo_names.size())
+      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names",
+                        std::to_string(k));
+    std::vector<float>& out = into(r, grouped[demo_names[static_cast<size_t>(k)]]);
+    out.insert(out.end(), values.begin() + static_cast<long>(r * d),
+               values.begin() + static_cast<long>((r + 1) * d));
+  }
+  return grouped;
+}
+
+void CheckWeightsHash(const fs::path& path, const features::File& file,
+                      const std::string& weights_hash) {
+  if (file.weights_hash != weights_hash)
+    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
+                      weights_hash, file.weights_hash);
+}
+
+// Adds (or replaces) the demos of `incoming` in the feature file of either kind under the
+// buffer's lock, keeping the file's other demos; a file of another hash or dimension is refused.
+void MergeIntoFile(const fs::path& dir, const std::string& encoder, const std::string& weights_hash,
+                   int dim, bool frames, DemoFeatureMap&& incoming) {
+  const fs::path path = features::PathFor(dir, encoder, weights_hash, frames);
+  fileops::FileLock lock(dir / schema::kBufferLockName);
+  features::File file{encoder, weights_hash, dim, {}, frames};
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    file = features::Read(path, frames);
+    CheckWeightsHash(path, file, weights_hash);
+    if (file.dim != dim)
+      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim),
+                        std::to_string(file.dim), std::to_string(dim));
+  }
+  for (auto& [name, df] : incoming) file.demos[name] = std::move(df);
+  features::Write(path, file);
+}
+
+// The feature file of either kind, checked against the key; kNotFound naming the key and
+// listing those of the kind there are when absent.
+features::File ReadFile(const fs::path& dir, const std::string& encoder,
+                        const std::string& weights_hash, bool frames) {
+  const fs::path path = features::PathFor(dir, encoder, weights_hash, frames);
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    std::string keys;
+    for (const std::string& k : features::ListKeys(dir, frames))
+      keys += (keys.empty() ? "" : ", ") + k;
+    throw BufferError(Kind::kNotFound, path.string(), frames ? "frame features" : "features",
+                      (frames ? "one of the frame feature keys [" : "one of the feature keys [") +
+                          keys +
+                          (frames ? "] (extract-features writes them for demonstrations with "
+                                    "frames)"
+                                  : "]"),
+                      "\"" + FeatureKey(encoder, weights_hash) + "\"");
+  }
+  features::File file = features::Read(path, frames);
+  CheckWeightsHash(path, file, weights_hash);
+  return file;
+}
+
+}  // namespace
+
 void MemoryBuffer::WriteFeatures(const std::string& encoder, const std::string& weights_hash,
                                  const FeatureSet& fs_in) {
-  const std::string key = FeatureKey(encoder, weights_hash);
-  const std::string src = "<features " + key + ">";
+  const std::string src = "<features " + FeatureKey(encoder, weights_hash) + ">";
+  CheckDim(src, fs_in.dim);
   const size_t d = static_cast<size_t>(fs_in.dim);
-  if (fs_in.dim < 1)
-    throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(fs_in.dim));
   if (fs_in.obs.size() != fs_in.rows() * d || fs_in.row_obs.size() != fs_in.rows() ||
       fs_in.bottleneck.size() != fs_in.num_demos() * d)
     throw BufferError(Kind::kShape, src, "obs/bottleneck", "rows x D and demos x D values",
                       "inconsistent sizes");
-  for (float v : fs_in.obs)
-    if (!std::isfinite(v))
-      throw BufferError(Kind::kInvalid, src, K(schema::kFeatObs), "finite values", "NaN or inf");
-  for (float v : fs_in.bottleneck)
-    if (!std::isfinite(v))
-      throw BufferError(Kind::kInvalid, src, K(schema::kFeatBottleneck), "finite values",
-                        "NaN or inf");
-  std::map<std::string, features::DemoFeatures> incoming;
+  CheckFinite(src, schema::kFeatObs, fs_in.obs);
+  CheckFinite(src, schema::kFeatBottleneck, fs_in.bottleneck);
+  DemoFeatureMap incoming =
+      GroupRows(src, d, fs_in.demo_names, fs_in.row_demo, fs_in.obs,
+                [](size_t, features::DemoFeatures& df) -> std::vector<float>& { return df.obs; });
   for (size_t k = 0; k < fs_in.num_demos(); ++k)
     incoming[fs_in.demo_names[k]].bottleneck.assign(
         fs_in.bottleneck.begin() + static_cast<long>(k * d),
         fs_in.bottleneck.begin() + static_cast<long>((k + 1) * d));
-  for (size_t r = 0; r < fs_in.rows(); ++r) {
-    const auto k = fs_in.row_demo[r];
-    if (k < 0 || static_cast<size_t>(k) >= fs_in.num_demos())
-      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names",
-                        std::to_string(k));
-    auto& obs = incoming[fs_in.demo_names[static_cast<size_t>(k)]].obs;
-    obs.insert(obs.end(), fs_in.obs.begin() + static_cast<long>(r * d),
-               fs_in.obs.begin() + static_cast<long>((r + 1) * d));
-  }
   for (const auto& [name, df] : incoming) {
     const DemoEntry& e = Entry(name);
     if (df.obs.size() != static_cast<size_t>(e.num_observations) * d)
@@ -261,38 +332,12 @@ void MemoryBuffer::WriteFeatures(const std::string& encoder, const std::string& 
                         std::to_string(e.num_observations) + " rows (one per observation)",
                         std::to_string(df.obs.size() / d));
   }
-  const fs::path path = features::PathFor(dir_, encoder, weights_hash);
-  fileops::FileLock lock(dir_ / schema::kBufferLockName);
-  features::File file{encoder, weights_hash, fs_in.dim, {}};
-  std::error_code ec;
-  if (fs::exists(path, ec)) {
-    file = features::Read(path);
-    if (file.weights_hash != weights_hash)
-      throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
-                        weights_hash, file.weights_hash);
-    if (file.dim != fs_in.dim)
-      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim),
-                        std::to_string(file.dim), std::to_string(fs_in.dim));
-  }
-  for (auto& [name, df] : incoming) file.demos[name] = std::move(df);
-  features::Write(path, file);
+  MergeIntoFile(dir_, encoder, weights_hash, fs_in.dim, /*frames=*/false, std::move(incoming));
 }
 
 FeatureSet MemoryBuffer::ReadFeatures(const std::string& encoder,
                                       const std::string& weights_hash) const {
-  const fs::path path = features::PathFor(dir_, encoder, weights_hash);
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    std::string keys;
-    for (const std::string& k : FeatureKeys()) keys += (keys.empty() ? "" : ", ") + k;
-    throw BufferError(Kind::kNotFound, path.string(), "features",
-                      "one of the feature keys [" + keys + "]",
-                      "\"" + FeatureKey(encoder, weights_hash) + "\"");
-  }
-  features::File file = features::Read(path);
-  if (file.weights_hash != weights_hash)
-    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
-                      weights_hash, file.weights_hash);
+  const features::File file = ReadFile(dir_, encoder, weights_hash, /*frames=*/false);
   FeatureSet out;
   out.encoder = file.encoder;
   out.weights_hash = file.weights_hash;
@@ -309,26 +354,18 @@ std::vector<std::string> MemoryBuffer::FeatureKeys() const { return features::Li
 void MemoryBuffer::WriteFrameFeatures(const std::string& encoder, const std::string& weights_hash,
                                       const FrameFeatureSet& fs_in) {
   const std::string src = "<frame features " + FeatureKey(encoder, weights_hash) + ">";
+  CheckDim(src, fs_in.dim);
   const size_t d = static_cast<size_t>(fs_in.dim);
-  if (fs_in.dim < 1)
-    throw BufferError(Kind::kShape, src, "dim", "D >= 1", std::to_string(fs_in.dim));
-  if (fs_in.frames.size() != fs_in.rows() * d || fs_in.row_step.size() != fs_in.rows())
+  if (fs_in.frames.size() != fs_in.rows() * d || fs_in.row_step.size() != fs_in.rows() ||
+      (!fs_in.row_approach.empty() && fs_in.row_approach.size() != fs_in.rows()))
     throw BufferError(Kind::kShape, src, K(schema::kFeatFrames), "rows x D values",
                       "inconsistent sizes");
-  for (float v : fs_in.frames)
-    if (!std::isfinite(v))
-      throw BufferError(Kind::kInvalid, src, K(schema::kFeatFrames), "finite values", "NaN or inf");
-  std::map<std::string, features::DemoFeatures> incoming;
-  for (const std::string& name : fs_in.demo_names) incoming[name];
-  for (size_t r = 0; r < fs_in.rows(); ++r) {
-    const auto k = fs_in.row_demo[r];
-    if (k < 0 || static_cast<size_t>(k) >= fs_in.num_demos())
-      throw BufferError(Kind::kShape, src, "row_demo", "indices into demo_names",
-                        std::to_string(k));
-    auto& frames = incoming[fs_in.demo_names[static_cast<size_t>(k)]].obs;  // frames: T x D
-    frames.insert(frames.end(), fs_in.frames.begin() + static_cast<long>(r * d),
-                  fs_in.frames.begin() + static_cast<long>((r + 1) * d));
-  }
+  CheckFinite(src, schema::kFeatFrames, fs_in.frames);
+  DemoFeatureMap incoming =
+      GroupRows(src, d, fs_in.demo_names, fs_in.row_demo, fs_in.frames,
+                [&fs_in](size_t r, features::DemoFeatures& df) -> std::vector<float>& {
+                  return fs_in.IsApproach(r) ? df.approach : df.obs;  // A x D, T x D
+                });
   for (const auto& [name, df] : incoming) {
     const DemoEntry& e = Entry(name);
     const demofile::Header hd = demofile::ReadHeader(dir_ / e.file);
@@ -339,47 +376,28 @@ void MemoryBuffer::WriteFrameFeatures(const std::string& encoder, const std::str
       throw BufferError(Kind::kShape, src, name + "/" + K(schema::kFeatFrames),
                         std::to_string(hd.num_steps) + " rows (one per trajectory step)",
                         std::to_string(df.obs.size() / d));
+    if (!df.approach.empty() && hd.num_approach_steps == 0)
+      throw BufferError(Kind::kInvalid, (dir_ / e.file).string(), K(schema::kApproachRgb),
+                        "an approach to describe (a demonstration recorded with one)", "none");
+    if (!df.approach.empty() &&
+        df.approach.size() != static_cast<size_t>(hd.num_approach_steps) * d)
+      throw BufferError(Kind::kShape, src, name + "/" + K(schema::kFeatApproach),
+                        std::to_string(hd.num_approach_steps) + " rows (one per approach step)",
+                        std::to_string(df.approach.size() / d));
   }
-  const fs::path path = features::PathFor(dir_, encoder, weights_hash, /*frames=*/true);
-  fileops::FileLock lock(dir_ / schema::kBufferLockName);
-  features::File file{encoder, weights_hash, fs_in.dim, {}, /*frames=*/true};
-  std::error_code ec;
-  if (fs::exists(path, ec)) {
-    file = features::Read(path, /*frames=*/true);
-    if (file.weights_hash != weights_hash)
-      throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
-                        weights_hash, file.weights_hash);
-    if (file.dim != fs_in.dim)
-      throw BufferError(Kind::kShape, path.string(), "@" + K(schema::kFeatAttrDim),
-                        std::to_string(file.dim), std::to_string(fs_in.dim));
-  }
-  for (auto& [name, df] : incoming) file.demos[name] = std::move(df);
-  features::Write(path, file);
+  MergeIntoFile(dir_, encoder, weights_hash, fs_in.dim, /*frames=*/true, std::move(incoming));
 }
 
 FrameFeatureSet MemoryBuffer::ReadFrameFeatures(const std::string& encoder,
                                                 const std::string& weights_hash) const {
-  const fs::path path = features::PathFor(dir_, encoder, weights_hash, /*frames=*/true);
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    std::string keys;
-    for (const std::string& k : FrameFeatureKeys()) keys += (keys.empty() ? "" : ", ") + k;
-    throw BufferError(Kind::kNotFound, path.string(), "frame features",
-                      "one of the frame feature keys [" + keys +
-                          "] (extract-features writes them for demonstrations with frames)",
-                      "\"" + FeatureKey(encoder, weights_hash) + "\"");
-  }
-  const features::File file = features::Read(path, /*frames=*/true);
-  if (file.weights_hash != weights_hash)
-    throw BufferError(Kind::kInvalid, path.string(), "@" + K(schema::kFeatAttrWeightsHash),
-                      weights_hash, file.weights_hash);
+  const features::File file = ReadFile(dir_, encoder, weights_hash, /*frames=*/true);
   FrameFeatureSet out;
   out.encoder = file.encoder;
   out.weights_hash = file.weights_hash;
   out.dim = file.dim;
   for (const DemoEntry& e : entries_) {  // the buffer's order; demos without frames left out
     auto it = file.demos.find(e.name);
-    if (it != file.demos.end()) out.Add(e.name, it->second.obs, file.dim);
+    if (it != file.demos.end()) out.Add(e.name, it->second.obs, file.dim, it->second.approach);
   }
   return out;
 }

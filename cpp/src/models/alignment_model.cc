@@ -10,6 +10,12 @@ namespace rarbot {
 struct AlignmentModel::Impl {
   ModelManifest manifest;
   mutable torch::jit::script::Module module;  // forward() is not const in LibTorch
+  RgbdImage blank_goal;  // the goal inputs of a non-goal-conditioned model (ignored by it)
+
+  // The goal a non-goal-conditioned model is given when the caller has none.
+  const RgbdImage& Goal(const RgbdImage& goal) const {
+    return !manifest.goal_conditioned && goal.empty() ? blank_goal : goal;
+  }
 };
 
 AlignmentModel::AlignmentModel(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -22,6 +28,8 @@ AlignmentModel AlignmentModel::Load(const std::filesystem::path& dir, const Mode
   if (options.verify_sha256) impl->manifest.VerifyArtifact();
   if (options.intra_op_threads > 0) at::set_num_threads(options.intra_op_threads);
   impl->module = models_internal::LoadScript(impl->manifest);
+  if (!impl->manifest.goal_conditioned)
+    impl->blank_goal = RgbdImage(impl->manifest.image_height, impl->manifest.image_width);
   return AlignmentModel(std::move(impl));
 }
 
@@ -38,9 +46,10 @@ std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& li
   std::vector<const RgbdImage*> lp, gp;
   for (size_t i = 0; i < live.size(); ++i) {
     models_internal::CheckImage(live[i], m, "live image " + std::to_string(i));
-    models_internal::CheckImage(goal[i], m, "goal image " + std::to_string(i));
+    const RgbdImage& g = impl_->Goal(goal[i]);
+    models_internal::CheckImage(g, m, "goal image " + std::to_string(i));
     lp.push_back(&live[i]);
-    gp.push_back(&goal[i]);
+    gp.push_back(&g);
   }
   c10::InferenceMode guard;
   auto [rgb_l, depth_l] = models_internal::ToTensors(lp);
@@ -63,10 +72,11 @@ std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& li
 Pose4 AlignmentModel::Predict(const RgbdImage& live, const RgbdImage& goal) const {
   const auto& m = impl_->manifest;
   models_internal::CheckImage(live, m, "live image");
-  models_internal::CheckImage(goal, m, "goal image");
+  const RgbdImage& g = impl_->Goal(goal);
+  models_internal::CheckImage(g, m, "goal image");
   c10::InferenceMode guard;
   auto [rgb_l, depth_l] = models_internal::ToTensors({&live});
-  auto [rgb_g, depth_g] = models_internal::ToTensors({&goal});
+  auto [rgb_g, depth_g] = models_internal::ToTensors({&g});
   c10::IValue out;
   try {
     out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});

@@ -138,6 +138,14 @@ ModelManifest ModelManifest::Parse(const std::string& json_text,
     if (!j["weights_random"].is_boolean()) Fail(file, "weights_random", "expected true or false");
     m.weights_random = j["weights_random"].get<bool>();
   }
+  if (j.contains("goal_conditioned")) {
+    if (m.kind != kModelKindAlignment)
+      Fail(file, "goal_conditioned",
+           "only an alignment model has one (expected no such field for kind \"" + m.kind + "\")");
+    if (!j["goal_conditioned"].is_boolean())
+      Fail(file, "goal_conditioned", "expected true or false, got " + j["goal_conditioned"].dump());
+    m.goal_conditioned = j["goal_conditioned"].get<bool>();
+  }
   if (m.kind == kModelKindEncoder) {
     const json& e = Require(j, "encoder", file);
     if (!e.is_object()) Fail(file, "encoder", "expected an object {name, weights_hash, dim}");

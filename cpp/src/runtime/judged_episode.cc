@@ -15,9 +15,11 @@ SafetyLimits LimitsForRobot(const SafetyLimits& base, const RobotInfo& info) {
 }
 
 EpisodeRecord RunJudgedEpisode(Runtime& runtime, Robot& robot, int episode, std::uint64_t seed,
-                               const JudgedEpisodeOptions& options) {
-  return RunJudgedEpisode([&runtime](Robot& r, int e) { return runtime.RunEpisode(r, e); }, robot,
-                          episode, seed, options);
+                               const JudgedEpisodeOptions& options, const EpisodeGoal& goal) {
+  runtime.CheckEpisode(goal);  // an unknown demo is refused before the scene is reset
+  return RunJudgedEpisode(
+      [&runtime, &goal](Robot& r, int e) { return runtime.RunEpisode(r, e, goal); }, robot, episode,
+      seed, options);
 }
 
 EpisodeRecord RunJudgedEpisode(const EpisodeRunner& run, Robot& robot, int episode,

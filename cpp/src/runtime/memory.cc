@@ -1,10 +1,22 @@
 #include "rarbot/runtime/memory.h"
 
+#include <map>
 #include <stdexcept>
 
 #include "rarbot/runtime/safety.h"
 
 namespace rarbot::runtime {
+
+std::vector<bool> FirstDemosPerObject(const std::vector<std::string>& object_ids, int per_object) {
+  if (per_object < 0)
+    throw std::invalid_argument("demos_per_object = " + std::to_string(per_object) +
+                                " (expected >= 0; 0 keeps every demonstration)");
+  std::map<std::string, int> seen;
+  std::vector<bool> keep(object_ids.size());
+  for (std::size_t i = 0; i < object_ids.size(); ++i)
+    keep[i] = per_object == 0 || seen[object_ids[i]]++ < per_object;
+  return keep;
+}
 
 void CheckCatalogSeed(const Memory& m, std::uint64_t catalog_seed) {
   for (const Demo& d : m.demos) {

@@ -1,19 +1,16 @@
-// The policies' loaders: the buffer's frame features into a FrameMemory, VINN from a buffer and
-// an encoder export. Compiled against the real components when they are part of the build.
+// The policies' loaders: a TorchScript policy export, the buffer's frame features into a
+// FrameMemory (its demonstrations chosen and read as LoadMemory's: buffer_demos.h), VINN from a
+// buffer and an encoder export.
+#include <set>
 #include <stdexcept>
 
+#include "buffer_demos.h"
+#include "rarbot/buffer.h"
+#include "rarbot/models/policy_model.h"
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/policy.h"
 
-#if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
-#include "rarbot/buffer.h"
-#include "rarbot/models/policy_model.h"
-#define RARBOT_POLICY_HAS_LOADERS 1
-#endif
-
 namespace rarbot::runtime {
-
-#if defined(RARBOT_POLICY_HAS_LOADERS)
 
 namespace {
 class TorchPolicy final : public Policy {
@@ -47,7 +44,7 @@ std::shared_ptr<Policy> LoadTorchPolicy(const std::filesystem::path& dir, int th
 
 FrameMemory LoadFrameMemory(const std::filesystem::path& buffer_dir,
                             const std::string& encoder_name, const std::string& weights_hash,
-                            const IndexConfig& index) {
+                            const IndexConfig& index, int demos_per_object) {
   ValidateIndexConfig(index);
   const MemoryBuffer buffer = MemoryBuffer::Open(buffer_dir);
   FrameFeatureSet fs;
@@ -60,26 +57,18 @@ FrameMemory LoadFrameMemory(const std::filesystem::path& buffer_dir,
         "; VINN needs the features of every demonstration frame: collect with frames "
         "(rarbot collect stores them) and run rarbot extract-features with this encoder");
   }
-  if (fs.rows() == 0)
-    throw std::invalid_argument(buffer_dir.string() + ": frame features " +
-                                FeatureKey(encoder_name, weights_hash) +
-                                " have no rows (expected one per demonstration frame)");
+  const std::set<std::string> selected = DemosInMemory(buffer, demos_per_object);
   FrameMemory m;
   m.source = buffer_dir.string();
   m.encoder_name = fs.encoder;
   m.weights_hash = fs.weights_hash;
-  for (const std::string& name : fs.demo_names) {
-    const Demonstration d = buffer.Load(name, /*observations=*/false);
-    Demo demo;
-    demo.name = name;
-    demo.object_id = d.object_id;
-    demo.object_class = d.object_class;
-    demo.task = d.task;
-    demo.split = d.split;
-    demo.bottleneck_pose = d.bottleneck_pose;
-    demo.trajectory.dt = d.dt;
-    demo.trajectory.twist = d.traj_twist;
-    demo.trajectory.gripper = d.traj_gripper;
+  std::vector<int> demo_of(fs.num_demos(), -1);  // the feature set's demo -> m.demos
+  std::vector<Demonstration> loaded;
+  for (std::size_t k = 0; k < fs.num_demos(); ++k) {
+    const std::string& name = fs.demo_names[k];
+    if (!selected.contains(name)) continue;
+    Demonstration d = buffer.Load(name, /*observations=*/false);  // twists of both segments
+    Demo demo = DemoFromBuffer(buffer_dir, name, d);
     if (m.demos.empty()) {
       m.image_height = d.height();
       m.image_width = d.width();
@@ -89,54 +78,54 @@ FrameMemory LoadFrameMemory(const std::filesystem::path& buffer_dir,
                                   " (expected " + std::to_string(m.image_height) + "x" +
                                   std::to_string(m.image_width) + ", the first demo's)");
     }
+    demo_of[k] = static_cast<int>(m.demos.size());
     m.demos.push_back(std::move(demo));
+    loaded.push_back(std::move(d));
   }
+  const std::size_t dim = static_cast<std::size_t>(fs.dim);
+  std::vector<float> rows;
+  std::vector<int> row_demo;
   for (std::size_t r = 0; r < fs.rows(); ++r) {
-    const Demo& demo = m.demos[static_cast<std::size_t>(fs.row_demo[r])];
-    if (static_cast<std::size_t>(fs.row_step[r]) >= demo.trajectory.twist.size())
-      throw std::invalid_argument(buffer_dir.string() + ": frame features " +
-                                  FeatureKey(encoder_name, weights_hash) + " of " + demo.name +
-                                  " have step " + std::to_string(fs.row_step[r]) + " (expected < " +
-                                  std::to_string(demo.trajectory.twist.size()) + " steps)");
+    const int k = demo_of[static_cast<std::size_t>(fs.row_demo[r])];
+    if (k < 0) continue;  // beyond demos_per_object
+    const Demonstration& d = loaded[static_cast<std::size_t>(k)];
+    const bool approach = fs.IsApproach(r);
+    const std::size_t step = static_cast<std::size_t>(fs.row_step[r]);
+    const std::size_t steps = approach ? d.approach_twist.size() : d.traj_twist.size();
+    if (step >= steps)
+      throw std::invalid_argument(
+          buffer_dir.string() + ": frame features " + FeatureKey(encoder_name, weights_hash) +
+          " of " + m.demos[static_cast<std::size_t>(k)].name + " have " +
+          (approach ? "approach " : "") + "step " + std::to_string(step) + " (expected < " +
+          std::to_string(steps) + " " + (approach ? "approach " : "") + "steps)");
+    // Steps relative to b^W: the approach's are -A .. -1.
+    m.row_step.push_back(approach ? static_cast<int>(step) - static_cast<int>(steps)
+                                  : static_cast<int>(step));
+    m.row_twist.push_back(approach ? d.approach_twist[step] : d.traj_twist[step]);
+    m.row_gripper.push_back(approach ? d.approach_gripper[step] : d.traj_gripper[step]);
+    rows.insert(rows.end(), fs.frames.begin() + static_cast<long>(r * dim),
+                fs.frames.begin() + static_cast<long>((r + 1) * dim));
+    row_demo.push_back(k);
   }
-  m.row_step.assign(fs.row_step.begin(), fs.row_step.end());
+  if (row_demo.empty())
+    throw std::invalid_argument(buffer_dir.string() + ": frame features " +
+                                FeatureKey(encoder_name, weights_hash) +
+                                " have no rows (expected one per demonstration frame)");
   RowMajorMatrixXf features = Eigen::Map<const RowMajorMatrixXf>(
-      fs.frames.data(), static_cast<Eigen::Index>(fs.rows()), fs.dim);
-  m.index = MakeFeatureIndex(std::move(features),
-                             std::vector<int>(fs.row_demo.begin(), fs.row_demo.end()), index);
+      rows.data(), static_cast<Eigen::Index>(row_demo.size()), fs.dim);
+  m.index = MakeFeatureIndex(std::move(features), std::move(row_demo), index);
   return m;
 }
 
 std::shared_ptr<VinnPolicy> LoadVinnPolicy(const std::filesystem::path& buffer_dir,
                                            const std::filesystem::path& encoder_dir,
                                            const VinnConfig& config, const IndexConfig& index,
-                                           int intra_op_threads) {
+                                           int intra_op_threads, int demos_per_object) {
   ValidateVinnConfig(config);
   auto encoder = LoadEncoder(encoder_dir, intra_op_threads);
-  FrameMemory memory =
-      LoadFrameMemory(buffer_dir, encoder->EncoderName(), encoder->WeightsHash(), index);
+  FrameMemory memory = LoadFrameMemory(buffer_dir, encoder->EncoderName(), encoder->WeightsHash(),
+                                       index, demos_per_object);
   return std::make_shared<VinnPolicy>(std::move(encoder), std::move(memory), config);
 }
-
-#else
-
-std::shared_ptr<Policy> LoadTorchPolicy(const std::filesystem::path& dir, int) {
-  throw std::runtime_error(dir.string() + ": this build has no models component (rarbot_models)");
-}
-FrameMemory LoadFrameMemory(const std::filesystem::path& dir, const std::string&,
-                            const std::string&, const IndexConfig&) {
-  throw std::runtime_error(dir.string() +
-                           ": this build has no models/buffer components (rarbot_models, "
-                           "rarbot_buffer)");
-}
-std::shared_ptr<VinnPolicy> LoadVinnPolicy(const std::filesystem::path& dir,
-                                           const std::filesystem::path&, const VinnConfig&,
-                                           const IndexConfig&, int) {
-  throw std::runtime_error(dir.string() +
-                           ": this build has no models/buffer components (rarbot_models, "
-                           "rarbot_buffer)");
-}
-
-#endif
 
 }  // namespace rarbot::runtime

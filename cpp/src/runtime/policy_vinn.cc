@@ -43,6 +43,12 @@ VinnPolicy::VinnPolicy(std::shared_ptr<Encoder> encoder, FrameMemory memory, Vin
   if (static_cast<int>(memory_.row_step.size()) != memory_.index->Size())
     errors += "\n  row_step has " + std::to_string(memory_.row_step.size()) + " rows, the index " +
               std::to_string(memory_.index->Size());
+  if (!memory_.row_twist.empty() &&
+      (static_cast<int>(memory_.row_twist.size()) != memory_.index->Size() ||
+       memory_.row_gripper.size() != memory_.row_twist.size()))
+    errors += "\n  row_twist / row_gripper have " + std::to_string(memory_.row_twist.size()) +
+              " / " + std::to_string(memory_.row_gripper.size()) + " rows, the index " +
+              std::to_string(memory_.index->Size());
   if (!errors.empty())
     throw std::invalid_argument("VINN components disagree (buffer " + memory_.source +
                                 ", encoder " + encoder_->EncoderName() + "):" + errors);
@@ -88,6 +94,11 @@ PolicyAction VinnPolicy::Act(const RgbdImage& observation) {
     const Demo& demo = memory_.demos.at(static_cast<std::size_t>(h.demo));
     const int step = memory_.row_step.at(static_cast<std::size_t>(h.row));
     const double wi = w[i] / sum;
+    if (!memory_.row_twist.empty()) {  // the row's own action (approach rows have no step >= 0)
+      xi += wi * memory_.row_twist[static_cast<std::size_t>(h.row)].ToVector();
+      a.gripper += wi * memory_.row_gripper[static_cast<std::size_t>(h.row)];
+      continue;
+    }
     xi += wi * demo.trajectory.twist.at(static_cast<std::size_t>(step)).ToVector();
     a.gripper += wi * demo.trajectory.gripper.at(static_cast<std::size_t>(step));
   }

@@ -22,6 +22,10 @@ void StopQuietly(Robot& robot) {
 }  // namespace
 
 void ValidateRuntimeConfig(const RuntimeConfig& c) {
+  if (c.demos_per_object < 0)
+    throw std::invalid_argument(
+        "RuntimeConfig.demos_per_object = " + std::to_string(c.demos_per_object) +
+        " (expected >= 0; 0 keeps every demonstration)");
   ValidateAlignConfig(c.align);
   ValidateLimits(c.safety);
   ValidateIndexConfig(c.index);
@@ -60,31 +64,84 @@ Runtime::Runtime(std::shared_ptr<Encoder> encoder, std::shared_ptr<AlignmentPred
       aligner_(std::move(aligner)),
       memory_(std::move(memory)),
       config_(config) {
-  if (!encoder_ || !aligner_)
-    throw std::invalid_argument("Runtime: encoder and alignment model are required");
+  if (!aligner_) throw std::invalid_argument("Runtime: the alignment model is required");
+  if (!encoder_ && aligner_->GoalConditioned())
+    throw std::invalid_argument("Runtime: alignment model " + aligner_->Name() +
+                                " is goal-conditioned and needs the retrieval encoder (expected "
+                                "an encoder, or an aligner with goal_conditioned false)");
   ValidateRuntimeConfig(config_);
-  ValidateMemory(memory_);
-  CheckAgreement(*encoder_, *aligner_, memory_);
-  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
-                                      config_.align, config_.safety);
+  if (encoder_) {
+    ValidateMemory(memory_);
+    CheckAgreement(*encoder_, *aligner_, memory_);
+  } else if (memory_.index) {
+    throw std::invalid_argument("Runtime: memory " + memory_.source +
+                                " has a feature index but no encoder to query it with");
+  }
+  loop_ = MakeLoop();
+}
+
+std::unique_ptr<ServoLoop> Runtime::MakeLoop() const {
+  if (encoder_)
+    return std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
+                                       config_.align, config_.safety);
+  return std::make_unique<ServoLoop>(memory_.demos, *aligner_, config_.align, config_.safety);
 }
 
 void Runtime::SetSafetyLimits(const SafetyLimits& limits) {
   ValidateLimits(limits);
   config_.safety = limits;
-  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
-                                      config_.align, config_.safety);
+  loop_ = MakeLoop();
 }
 
 void Runtime::SetAlignConfig(const AlignConfig& align) {
   ValidateAlignConfig(align);
+  const RuntimeConfig previous = config_;
   config_.align = align;
-  loop_ = std::make_unique<ServoLoop>(*encoder_, *memory_.index, memory_.demos, *aligner_,
-                                      config_.align, config_.safety);
+  try {
+    loop_ = MakeLoop();  // refuses what the aligner cannot do (refine without a goal)
+  } catch (...) {
+    config_ = previous;
+    throw;
+  }
 }
 
-EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode) {
+void Runtime::SetInteractionPolicy(std::shared_ptr<Policy> policy, PolicyRunConfig config) {
+  ValidatePolicyRunConfig(config);
+  if (policy && (!(policy->Dt() > 0) || !std::isfinite(policy->Dt())))
+    throw std::invalid_argument("Runtime::SetInteractionPolicy: policy " + policy->Name() +
+                                " has dt " + std::to_string(policy->Dt()) +
+                                " (expected a finite dt > 0 s)");
+  policy_ = std::move(policy);
+  policy_config_ = config;
+}
+
+int Runtime::CheckEpisode(const EpisodeGoal& goal) const {
+  if (goal.demo.empty()) {
+    if (!aligner_->GoalConditioned() && !policy_ && config_.replay)
+      throw std::invalid_argument(
+          "Runtime: alignment model " + aligner_->Name() +
+          " is not goal-conditioned, so no demonstration is retrieved whose trajectory could be "
+          "replayed (expected an interaction policy, SetInteractionPolicy / --method bc-guapo; "
+          "an oracle goal; or replay = false)");
+    return -1;
+  }
+  for (std::size_t i = 0; i < memory_.demos.size(); ++i)
+    if (memory_.demos[i].name == goal.demo) return static_cast<int>(i);
+  std::string names;
+  for (std::size_t i = 0; i < memory_.demos.size() && i < 20; ++i)
+    names += (i ? ", " : "") + memory_.demos[i].name + " (" + memory_.demos[i].object_id + ")";
+  if (memory_.demos.size() > 20)
+    names += ", and " + std::to_string(memory_.demos.size() - 20) + " more";
+  throw std::invalid_argument(
+      "oracle goal: demo '" + goal.demo + "' is not in the memory of " + memory_.source +
+      " (expected one of: " + (names.empty() ? std::string("none, the memory is empty") : names) +
+      ")");
+}
+
+EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode, const EpisodeGoal& goal) {
   using Clock = std::chrono::steady_clock;
+  const int goal_demo = CheckEpisode(goal);  // before anything moves
+  const bool goal_conditioned = aligner_->GoalConditioned();
   // Every driver call of the episode under a deadline, on one worker thread.
   std::optional<GuardedRobot> guard;
   if (config_.guard_calls) guard.emplace(driver, config_.deadlines);
@@ -94,6 +151,8 @@ EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode) {
       config_.handle_sigint && !SigintHandlerInstalled() && InstallSigintHandler();
   EpisodeRecord record;
   record.episode = episode;
+  if (policy_) record.method = "bc-guapo";
+  record.extra["goal"] = goal_demo >= 0 ? "oracle" : goal_conditioned ? "retrieved" : "none";
   auto finish = [&](Status s) {
     // A call that hung ends the episode as a watchdog stop, whatever the phase made of it.
     if (guard && guard->lost() && s.outcome != Outcome::kWatchdog)
@@ -120,7 +179,7 @@ EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode) {
   try {
     const auto t0 = Clock::now();
     const double r0 = robot_time();
-    Status s = loop_->Run(robot, record);
+    Status s = loop_->Run(robot, record, goal_demo);
     record.align_s = std::chrono::duration<double>(Clock::now() - t0).count();
     const double r1 = robot_time();
     record.align_robot_s = std::isfinite(r1 - r0) ? r1 - r0 : 0.0;
@@ -128,6 +187,9 @@ EpisodeRecord Runtime::RunEpisode(Robot& driver, int episode) {
     if (s.outcome != Outcome::kAligned) return finish(std::move(s));
     record.aligned = true;
     if (!config_.replay) return finish(Status::Ok());
+    if (policy_)  // the last inch by the policy, from the aligned pose (sets replay_s itself)
+      return finish(
+          RunPolicySteps(*policy_, policy_config_.max_steps, config_.safety, robot, record));
     const auto t1 = Clock::now();
     s = Replay(robot, memory_.demos[static_cast<std::size_t>(record.demo)].trajectory,
                config_.safety, record);

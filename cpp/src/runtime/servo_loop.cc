@@ -53,30 +53,47 @@ void ValidateAlignConfig(const AlignConfig& c) {
   ValidateRegistrationConfig(c.refine);
 }
 
-ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
-                     AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits)
-    : encoder_(encoder),
-      index_(index),
-      demos_(demos),
-      aligner_(aligner),
-      config_(config),
-      limits_(limits) {
+ServoLoop::ServoLoop(const std::vector<Demo>& demos, AlignmentPredictor& aligner,
+                     AlignConfig config, SafetyLimits limits)
+    : demos_(demos), aligner_(aligner), config_(config), limits_(limits) {
   ValidateAlignConfig(config_);
   ValidateLimits(limits_);
-  if (encoder_.Dim() != index_.Dim())
-    throw std::invalid_argument("ServoLoop: encoder dim " + std::to_string(encoder_.Dim()) +
-                                " != feature index dim " + std::to_string(index_.Dim()));
-  feature_.resize(static_cast<std::size_t>(encoder_.Dim()));
+  if (config_.refine.enabled && !aligner_.GoalConditioned())
+    throw std::invalid_argument(
+        "AlignConfig.refine.enabled = true with alignment model " + aligner_.Name() +
+        " (goal_conditioned false): the refinement registers the live view to the goal image, "
+        "which a non-goal-conditioned aligner has none of (expected refine.enabled = false)");
+}
+
+ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
+                     AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits)
+    : ServoLoop(demos, aligner, config, limits) {
+  if (encoder.Dim() != index.Dim())
+    throw std::invalid_argument("ServoLoop: encoder dim " + std::to_string(encoder.Dim()) +
+                                " != feature index dim " + std::to_string(index.Dim()));
+  encoder_ = &encoder;
+  index_ = &index;
+  feature_.resize(static_cast<std::size_t>(encoder.Dim()));
   hits_.resize(1);
 }
 
-Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
+Status ServoLoop::Run(Robot& robot, EpisodeRecord& record, int goal_demo) {
+  if (goal_demo >= static_cast<int>(demos_.size()))
+    throw std::invalid_argument("ServoLoop::Run: goal_demo " + std::to_string(goal_demo) + " of " +
+                                std::to_string(demos_.size()) + " demonstrations");
+  const bool goal_conditioned = aligner_.GoalConditioned();
+  if (goal_conditioned && goal_demo < 0 && !retrieves())
+    throw std::invalid_argument(
+        "ServoLoop::Run: a goal-conditioned aligner without retrieval needs an oracle goal");
+  const RgbdImage no_goal;  // what a non-goal-conditioned aligner is given
   record.iterations.clear();
   record.iterations.reserve(static_cast<std::size_t>(config_.max_iterations));
   // Wall time for the per-phase timings in the record; the robot's clock for the limits.
   double start = 0.0;
   if (Status s = ReadRobotClock(robot, start); !s.ok()) return s;
-  int demo = -1;
+  // The oracle goal, else what retrieval finds (nothing for a non-goal-conditioned aligner).
+  const bool retrieve = goal_demo < 0 && goal_conditioned;
+  int demo = goal_demo;
   float similarity = 0.0f;
   int translated_in_a_row = 0;  // iterations in a row within stop_translation_m
   for (int it = 0; it < config_.max_iterations; ++it) {
@@ -109,9 +126,9 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
     // Retrieve: every iteration (Algorithm 2) or once.
     auto t1 = Clock::now();
     auto t2 = t1;
-    if (config_.retrieve_every_iteration || demo < 0) {
+    if (retrieve && (config_.retrieve_every_iteration || demo < 0)) {
       try {
-        encoder_.Encode(live, feature_);
+        encoder_->Encode(live, feature_);
       } catch (const std::exception& e) {
         return Status::Fail(Outcome::kModelError, std::string("encoder threw: ") + e.what());
       }
@@ -123,7 +140,7 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
               "encoder output is not finite (iteration " + std::to_string(it) + ")");
       int n = 0;
       try {
-        n = index_.Search(feature_, 1, hits_);
+        n = index_->Search(feature_, 1, hits_);
       } catch (const std::exception& e) {
         return Status::Fail(Outcome::kModelError, std::string("retrieval threw: ") + e.what());
       }
@@ -145,7 +162,8 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
 
     Pose4 d;
     try {
-      d = aligner_.Predict(live, demos_[static_cast<std::size_t>(demo)].bottleneck);
+      d = aligner_.Predict(
+          live, goal_conditioned ? demos_[static_cast<std::size_t>(demo)].bottleneck : no_goal);
     } catch (const std::exception& e) {
       return Status::Fail(Outcome::kModelError, std::string("alignment model threw: ") + e.what());
     }
@@ -168,7 +186,7 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record) {
     ir.commanded = step;
     if (Status s = Execute(robot, step, robot_t0, ir, record); !s.ok()) return s;
     if (converged) {
-      if (!config_.refine.enabled) return Status::Ok(Outcome::kAligned);
+      if (!config_.refine.enabled || demo < 0) return Status::Ok(Outcome::kAligned);
       return Refine(robot, demo, it + 1, start, record);
     }
   }

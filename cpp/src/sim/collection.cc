@@ -44,18 +44,52 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& b, int count, st
   return SampleCollectionPoses(CollectionRegion(world, s), b, count, seed, s);
 }
 
+std::uint64_t PlacementSeed(std::uint64_t seed, int placement) {
+  if (placement < 0)
+    throw std::invalid_argument("collection: placement must be >= 0, got " +
+                                std::to_string(placement));
+  if (placement == 0) return seed;
+  // SplitMix64 of the pair: placement k of seed s is not placement k - 1 of seed s + 1.
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(placement);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,
                                const CollectionProgress& progress) {
   if (config.observations < 1)
     throw std::invalid_argument("collection: observations must be >= 1, got " +
                                 std::to_string(config.observations));
   const std::string who = "collection of '" + object.name + "'";
+  const std::uint64_t seed = PlacementSeed(config.seed, config.placement);
   auto world = std::make_shared<World>(object);
-  const ObjectPlacement placement = world->Reset(config.seed);
+  const ObjectPlacement placement = world->Reset(seed);
   auto renderer = std::make_shared<Renderer>(*world);
   SimRobotConfig rc;
   rc.gripper_timeout = 0;  // streamed gripper commands: the recorded demo replays identically
   SimRobot robot(world, renderer, rc);
+  CollectionResult result;
+  Demonstration& demo = result.demo;
+
+  // The approach, rehearsed from the reset's state, which is then restored: what follows runs
+  // from exactly the state it always has (the approach's physics would otherwise leave the
+  // object, a held one above all, micro-differently settled and change every image).
+  RecordedApproach approach;
+  if (config.record_frames && config.record_approach) {
+    mjData* start = mj_makeData(world->model());
+    mj_copyData(start, world->model(), world->data());
+    const auto ta = std::chrono::steady_clock::now();
+    approach = RecordApproach(robot, /*record_frames=*/true);
+    result.approach_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
+    mj_copyData(world->data(), world->model(), start);
+    mj_deleteData(start);
+    mj_forward(world->model(), world->data());
+    if (!approach.motion.ok)
+      throw std::runtime_error(
+          who + ": recording the approach from the start pose failed: " + approach.motion.reason);
+  }
 
   const Pose4 b = BottleneckInWorld(*world);
   const MoveResult to_b = robot.move_to(b);
@@ -63,8 +97,6 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     throw std::runtime_error(who + ": moving to the bottleneck " + std::to_string(b.x) + ", " +
                              std::to_string(b.y) + ", " + std::to_string(b.z) +
                              " failed: " + to_b.reason);
-  CollectionResult result;
-  Demonstration& demo = result.demo;
   demo.object_id = object.name;
   demo.object_class = object.object_class;
   demo.task = object.task;
@@ -143,6 +175,16 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
       demo.traj_depth.insert(demo.traj_depth.end(), f.depth.begin(), f.depth.end());
     }
   }
+  if (!approach.frames.empty()) {
+    demo.approach_twist = approach.trajectory.twist;
+    demo.approach_gripper = approach.trajectory.gripper;
+    demo.approach_rgb.reserve(approach.frames.size() * npix * 3);
+    demo.approach_depth.reserve(approach.frames.size() * npix);
+    for (const RgbdImage& f : approach.frames) {
+      demo.approach_rgb.insert(demo.approach_rgb.end(), f.rgb.begin(), f.rgb.end());
+      demo.approach_depth.insert(demo.approach_depth.end(), f.depth.begin(), f.depth.end());
+    }
+  }
   // Where the camera is relative to the yaw frame: training turns live images about the optical
   // axis (rarbot.align.augment), which moves the end-effector around the camera.
   const Vec3 camera = WristCameraPosition({0, 0, 0, 0}, world->config());
@@ -150,13 +192,20 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
       {std::string(schema::kAttrsPlacement), {placement.x, placement.y, placement.theta}},
       {std::string(schema::kAttrsRotationalSymmetry), object.rotational_symmetry},
       {std::string(schema::kAttrsWristCameraInYawFrame), {camera.x(), camera.y(), camera.z()}},
-      {"seed", config.seed},
+      {"seed", seed},
+      {std::string(schema::kAttrsPlacementIndex), config.placement},
       {"observations", config.observations},
       {"pose_reaching", "kinematic (gripper pose set directly, no physics step)"},
       {"demo_success", rec.result.status.success},
       {"demo_detail", rec.result.status.detail},
       {"collect_seconds", result.collect_seconds},
   };
+  if (!approach.frames.empty()) {
+    attrs["approach_steps"] = approach.trajectory.size();
+    // The end-effector's lag behind the last approach step before the final move_to(b^W).
+    attrs["approach_final_gap_m"] = approach.final_gap;
+    attrs["approach_seconds"] = result.approach_seconds;
+  }
   if (object.catalog_seed) attrs[std::string(schema::kAttrsCatalogSeed)] = *object.catalog_seed;
   demo.attributes_json = attrs.dump();
   return result;
@@ -170,11 +219,18 @@ std::vector<std::string> CollectToBuffer(
                             ? MemoryBuffer::Open(dir)
                             : MemoryBuffer::Create(dir);
   std::vector<std::string> names;
+  if (config.demos_per_object < 1)
+    throw std::invalid_argument("collection: demos_per_object must be >= 1, got " +
+                                std::to_string(config.demos_per_object));
   for (const ObjectSpec& o : objects) {
-    const CollectionResult r = CollectObject(o, config, [&](int done, int total) {
-      if (progress) progress(o.name, done, total);
-    });
-    names.push_back(buffer.Append(r.demo));
+    for (int k = 0; k < config.demos_per_object; ++k) {
+      CollectionConfig c = config;
+      c.placement = k;
+      const CollectionResult r = CollectObject(o, c, [&](int done, int total) {
+        if (progress) progress(o.name, done, total);
+      });
+      names.push_back(buffer.Append(r.demo));
+    }
   }
   return names;
 }

@@ -161,6 +161,58 @@ HandPath ScriptedHand(const World& world, const SE3& start, const std::string& p
   return hand;
 }
 
+Trajectory ApproachTrajectory(const SE3& start, const SE3& goal, double gripper, double dt,
+                              const ApproachProfile& profile) {
+  if (!(dt > 0) || !(profile.peak_linear > 0) || !(profile.peak_angular > 0))
+    throw std::invalid_argument("ApproachTrajectory: dt, peak_linear and peak_angular must be > 0");
+  // s(u) = (1 - cos(pi u)) / 2 peaks at ds/dt = pi / (2 T): T from the peak speeds.
+  const double distance = (goal.translation() - start.translation()).norm();
+  const double angle = Eigen::AngleAxisd(start.linear().transpose() * goal.linear()).angle();
+  const double seconds =
+      std::max({profile.min_seconds, std::numbers::pi / 2 * distance / profile.peak_linear,
+                std::numbers::pi / 2 * angle / profile.peak_angular});
+  const int n = std::max(1, static_cast<int>(std::ceil(seconds / dt)));
+  const Eigen::Quaterniond q0(start.linear()), q1(goal.linear());
+  auto at = [&](int i) {
+    const double s = i >= n ? 1.0 : 0.5 * (1 - std::cos(std::numbers::pi * i / n));
+    SE3 T = SE3::Identity();
+    T.linear() = q0.slerp(s, q1).toRotationMatrix();
+    T.translation() = (1 - s) * start.translation() + s * goal.translation();
+    return T;
+  };
+  Trajectory t;
+  t.dt = dt;
+  SE3 from = start;
+  for (int i = 1; i <= n; ++i) {
+    const SE3 to = i == n ? goal : at(i);
+    // Body-frame twist between successive poses, as PlanToTrajectory derives its steps.
+    t.twist.push_back(Twist::FromVector(LogSE3(from.inverse() * to) / dt));
+    t.gripper.push_back(gripper);
+    from = to;
+  }
+  return t;
+}
+
+RecordedApproach RecordApproach(SimRobot& robot, bool record_frames, double dt,
+                                const ApproachProfile& profile) {
+  World& w = robot.world();
+  RecordedApproach a;
+  const Pose4 b = BottleneckInWorld(w);
+  const SE3 goal = EndEffectorToSE3(b);
+  a.trajectory = ApproachTrajectory(w.MocapPose(), goal, w.GripperCommand(), dt, profile);
+  a.motion =
+      ExecuteTrajectory(robot, a.trajectory, &w, nullptr, record_frames ? &a.frames : nullptr);
+  if (!a.motion.ok) {
+    a.motion.reason = "approach to the bottleneck: " + a.motion.reason;
+    return a;
+  }
+  w.Kinematics();
+  a.final_gap = (w.GripperPose().translation() - goal.translation()).norm();
+  a.motion = robot.move_to(b);
+  if (!a.motion.ok) a.motion.reason = "approach, final move to the bottleneck: " + a.motion.reason;
+  return a;
+}
+
 MoveResult ExecuteTrajectory(Robot& robot, const Trajectory& traj, World* world,
                              TaskMonitor* monitor, std::vector<RgbdImage>* frames) {
   if (frames) frames->reserve(frames->size() + traj.size());

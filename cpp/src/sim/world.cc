@@ -133,10 +133,10 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"10\" jacobian=\"dense\">\n"
     << "    <flag multiccd=\"enable\"/>\n  </option>\n"
     // 2.2.2 defaults to 100 contacts: a pour's 20 particles in a cup overflow that and the
-    // dropped contacts include the fingers' (added by helper "catalog"). The scenes peak near
-    // 100 contacts / 300 rows; 2.2.2 sizes its stack ~5 njmax^2 numbers and zeroes it in
-    // mj_makeData, so njmax 4000 (was) cost 0.55 s and 645 MB per World, 1000 costs 0.05 s and
-    // 45 MB. Overflowing either limit throws (CheckCapacity), never drops contacts silently.
+    // dropped contacts include the fingers'. The scenes peak near 100 contacts / 300 rows;
+    // 2.2.2 sizes its stack ~5 njmax^2 numbers and zeroes it in mj_makeData, so njmax 4000
+    // would cost 0.55 s and 645 MB per World, 1000 costs 0.05 s and 45 MB. Overflowing either
+    // limit throws (CheckCapacity), never drops contacts silently.
     << "  <size nconmax=\"300\" njmax=\"1000\"/>\n"
     // Fixed extent: depth near/far planes (znear * extent, zfar * extent) do not depend on
     // the object, so metric depth is the same formula for every scene.
@@ -222,8 +222,8 @@ std::string World::BuildMjcf(const ObjectSpec& object, const WorldConfig& c) {
     const char* name = side == 0 ? "gripper_finger_left" : "gripper_finger_right";
     const double s = side == 0 ? -1.0 : 1.0;  // left finger on -x_E
     // Joint q = distance of the pad's inner face from the gripper axis.
-    // Damping 40 (was 5, changed by helper "catalog"): at 5 the closing pads reach ~4 m/s
-    // (8 mm per step) and tunnel through the 3-5 mm walls of held caps and cups.
+    // Damping 40: at 5 the closing pads reach ~4 m/s (8 mm per step) and tunnel through the
+    // 3-5 mm walls of held caps and cups.
     x << "      <body name=\"" << name << "\" pos=\"0 0 0\">\n"
       << "        <joint name=\"" << name << "\" type=\"slide\" axis=\"" << Vec(s, 0, 0)
       << "\" range=\"0 " << Num(half_open)

@@ -6,7 +6,7 @@
 Modules: config (typed YAML config), dataset (pairs, splits, label normalisation), backbones
 (frozen ResNet-50/18 from torchvision-format files, EfficientNet-Lite0 from its PyPI wheel),
 model (the networks, TorchScript-ready), features_cache, train, checkpoint, export (TorchScript +
-manifest.json), evaluate (closed-loop Algorithm 2), synthetic (learnable toy data for tests),
-fixtures (artefacts for the C++ parity tests). The C++ side is rarbot::AlignmentModel
-(cpp/include/rarbot/models/alignment_model.h).
+manifest.json), evaluate (closed-loop Algorithm 2). Toy data and the C++ parity fixtures are
+test helpers, in rarbot.testing (align_scenes, parity_fixtures). The C++ side is
+rarbot::AlignmentModel (cpp/include/rarbot/models/alignment_model.h).
 """

@@ -9,7 +9,6 @@ weights from local files (no downloads happen here).
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +17,7 @@ import torch
 from torch import nn
 
 from rarbot.weights import efficientnet_lite0 as effnet_lite0
+from rarbot.weights.hashing import sha256_file
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -44,11 +44,7 @@ class EfficientNetTrunk(nn.Module):
 
 
 def file_hash(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()[:16]
+    return sha256_file(path)[:16]
 
 
 def _load_state_dict(path: str | Path) -> dict:
@@ -74,14 +70,13 @@ def _warn_random(name: str) -> None:
 
 
 def default_resnet50_weights() -> Path | None:
-    """The ImageNet ResNet-50 from rarbot's weights registry, if it was fetched."""
-    try:
-        from rarbot.weights import registry
+    """The ImageNet ResNet-50 from rarbot's weights registry if it was fetched, checked against its
+    published sha256 prefix and the weights lock (a changed file raises WeightsError: it must not
+    quietly become random weights)."""
+    from rarbot.weights import registry
 
-        p = registry.local_path("imagenet_rn50")
-        return p if p.is_file() else None
-    except Exception:  # registry missing or misconfigured: no default
-        return None
+    p = registry.local_path("imagenet_rn50")
+    return registry.resolve("imagenet_rn50") if p.is_file() else None
 
 
 def build_backbone(
@@ -101,6 +96,11 @@ def build_backbone(
         if skip_weights:
             path = None
         elif path is not None:
+            from rarbot.weights import lock
+
+            # an official file passed by its path is checked as the default one is (by resolve)
+            if weights is not None and (official := lock.official_name_of(path)) is not None:
+                lock.verify(official, path)
             sd = _load_state_dict(path)
             missing, unexpected = net.load_state_dict(sd, strict=False)
             missing = [k for k in missing if not k.startswith("fc.")]

@@ -54,6 +54,10 @@ class ModelConfig:
     # heads trained on the wrist camera's displacement (frames.end_effector_to_camera), so an
     # uncertain turn is not an uncertain translation; needs wrist_camera_in_yaw_frame
     camera_frame: bool = False
+    # false: f(o_live) -> d^E, the live observation only (BC-GUAPO's alignment, paper Sec. IV-A:
+    # the affordance is recognised implicitly). The exported forward keeps the four inputs of
+    # the contract and ignores the goal ones; the manifest records goal_conditioned false.
+    goal_conditioned: bool = True
 
 
 @dataclass
@@ -172,6 +176,25 @@ class AlignConfig:
                 "train.free_symmetric_yaw: needs model.camera_frame: true (the end-effector's "
                 "(x, y) target depends on the turn that is left free)"
             )
+        if not isinstance(self.model.goal_conditioned, bool):
+            raise ValueError(
+                "model.goal_conditioned: expected true or false, got "
+                f"{self.model.goal_conditioned!r}"
+            )
+        if not self.model.goal_conditioned:
+            # what only makes sense with a goal input: pairs whose goal is not the bottleneck
+            # (goal swap), pairs given reversed, and the forward/reversed average
+            for key, value, off in (
+                ("model.reverse_average", self.model.reverse_average, False),
+                ("data.goal_swap_fraction", self.data.goal_swap_fraction, 0.0),
+                ("augment.reverse_pairs", self.augment.reverse_pairs, 0.0),
+            ):
+                if value != off:
+                    raise ValueError(
+                        f"{key}: expected {str(off).lower()} with model.goal_conditioned false "
+                        f"(it swaps or reverses the goal, which the network does not see), "
+                        f"got {value!r}"
+                    )
         if self.train.num_threads < 1:
             raise ValueError("train.num_threads: expected >= 1")
         if not 0.0 <= self.data.goal_swap_fraction <= 1.0:

@@ -180,14 +180,17 @@ def load_buffer_demos(
     image_size: int,
     max_obs: int | None = None,
     progress: bool = True,
+    names: list[str] | None = None,
 ) -> list[AlignDemo]:
-    """Every demonstration of the buffer whose split is in `splits`."""
+    """Every demonstration of the buffer whose split is in `splits` (and, when given, whose
+    name is in `names`: e.g. the first N of each object, rarbot.baselines.bc.first_per_object)."""
     from tqdm import tqdm
 
     from rarbot.buffer import MemoryBuffer
 
     buf = MemoryBuffer.open(buffer_path)
-    entries = [e for e in buf.entries if e.split in splits]
+    keep = None if names is None else set(names)
+    entries = [e for e in buf.entries if e.split in splits and (keep is None or e.name in keep)]
     if not entries:
         raise AlignDataError(
             f"{buffer_path}: field 'split': no demonstrations with split in {splits} "

@@ -1,38 +1,46 @@
-"""Closed-loop alignment (paper Algorithm 2 with the correct bottleneck observation): from a start
-pose, repeatedly predict d^E = f_theta(o_live, o_b) and move by it, until ||d_xyz|| < gamma (5 mm)
-or an iteration limit; then measure the true error to b^W.
+"""Closed-loop alignment in simulation (`rarbot eval-align`): Algorithm 2's alignment with the
+correct bottleneck observation, run by the C++ runtime, measured against the true bottleneck.
 
-The environment is any object with `observe() -> (rgb u8[H,W,3], depth f32[H,W])`, `pose() ->
-(x, y, z, theta)` world and `move_to(pose4)`. SyntheticAlignEnv (rarbot.align.synthetic
-renderer) is built in; the MuJoCo scene adapter belongs with rarbot.sim once its bindings exist.
+Every trial is one episode of the evaluation protocol (rarbot.eval.protocol: run_protocol's
+loop, its seeds `episode_seed`, make_episode_runner's Runtime) with the oracle goal (the memory's
+demonstration of the object in view, `oracle_goal`; nothing is retrieved) and
+RuntimeConfig.replay off: the C++ ServoLoop servos to that demonstration's bottleneck image (its
+stop rule, time limit, workspace and observation checks, registration refinement) and the
+episode ends there. The figures are the runtime's by construction; this module only measures
+the simulator's true end-effector pose against the scene's true bottleneck b^W afterwards.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
+import json
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
 from rarbot import _core
 from rarbot import constants as C
-from rarbot.align.frames import relative_labels, wrap_angle
+from rarbot.align.frames import relative_labels
 from rarbot.align.symmetry import symmetric_error
 
 # The runtime's alignment defaults (servo_loop.h), read from the C++ struct.
 _ALIGN = _core.AlignConfig()
-
-
-class AlignEnv(Protocol):
-    def observe(self) -> tuple[np.ndarray, np.ndarray]: ...
-    def pose(self) -> np.ndarray: ...
-    def move_to(self, pose: np.ndarray) -> None: ...
+# Outcome of an episode that stopped by the servo loop's rule (replay off: nothing follows).
+_ALIGNED = "success"
 
 
 def displacement_in_ee(p: np.ndarray, b: np.ndarray) -> np.ndarray:
     """d^E (geometry.h): R_z(theta_p)^T (b_xyz - p_xyz), wrap(theta_b - theta_p); one pose."""
     return relative_labels(np.asarray(p, float)[None], np.asarray(b, float)[None])[0]
+
+
+def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """p moved by d^E (the C++ ApplyDisplacement, through the bindings); one pose."""
+    return np.asarray(
+        _core.apply_displacements(np.asarray(p, np.float64), np.asarray(d, np.float64)),
+        dtype=np.float64,
+    )
 
 
 def within_bar(trans_mm: float, rot_deg: float) -> bool:
@@ -42,185 +50,33 @@ def within_bar(trans_mm: float, rot_deg: float) -> bool:
     )
 
 
-def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
-    c, s = np.cos(p[3]), np.sin(p[3])
-    return np.array(
-        [
-            p[0] + c * d[0] - s * d[1],
-            p[1] + s * d[0] + c * d[1],
-            p[2] + d[2],
-            wrap_angle(p[3] + d[3]),
-        ]
-    )
-
-
 @dataclass
 class TrialResult:
-    iterations: int
+    """One trial: what the runtime's episode record says, and the error the simulator shows."""
+
+    episode: int  # the protocol's episode index (its seed: episode_seed(seed, episode))
+    object: str
+    split: str
+    seed: int
+    goal_demo: str  # the oracle goal: the memory's demonstration of this object
+    outcome: str  # the record's: "success" (the loop's stop rule), "align_max_iterations", ...
+    reason: str
+    aligned: bool  # the servo loop stopped by its rule (not a limit, not a failure)
+    iterations: int  # the record's iterations (the network's and the registration's)
     trans_mm: float  # to the nearest equivalent of b^W (b^W itself without symmetry)
     rot_deg: float
     success: bool  # within 5 mm and 2 degrees of it
-    raw_trans_mm: float = float("nan")  # to b^W itself, whatever the object's symmetry
-    raw_rot_deg: float = float("nan")
-    # with registration refinement: how many steps it executed, how it ended, and the error
-    # where the network had stopped (the same trial without the refinement)
+    raw_trans_mm: float  # to b^W itself, whatever the object's symmetry
+    raw_rot_deg: float
+    symmetry: int  # the simulated object's rotational_symmetry
+    final_pose: list[float]  # (x, y, z, theta) world, the simulator's end-effector at the end
+    bottleneck: list[float]  # b^W, world: the goal demonstration's b^O on the object's pose
+    # The registration refinement: the steps it executed, how it ended (the record's
+    # refinement), and the error where the network had stopped (without the refinement).
     refine_steps: int = 0
     refinement: str = ""
     network_trans_mm: float = float("nan")
     network_rot_deg: float = float("nan")
-
-
-Predictor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
-
-
-def torchscript_predictor(module) -> Predictor:
-    import torch
-
-    def predict(rgb, depth, goal_rgb, goal_depth):
-        with torch.no_grad():
-            out = module(
-                torch.from_numpy(rgb[None]),
-                torch.from_numpy(depth[None]),
-                torch.from_numpy(goal_rgb[None]),
-                torch.from_numpy(goal_depth[None]),
-            )
-        return out[0].double().numpy()
-
-    return predict
-
-
-def align_closed_loop(
-    predict: Predictor,
-    env: AlignEnv,
-    goal_rgb: np.ndarray,
-    goal_depth: np.ndarray,
-    bottleneck: np.ndarray,
-    max_iterations: int = _ALIGN.max_iterations,
-    stop_m: float = _ALIGN.stop_translation_m,
-    stop_rad: float = _ALIGN.stop_rotation_rad,
-    settle: int = _ALIGN.rotation_settle_iterations,
-    gain: float = _ALIGN.gain,
-    max_step_m: float = _ALIGN.max_step_m,
-    max_step_rad: float = _ALIGN.max_step_rad,
-    symmetry: int = 1,
-    axis: np.ndarray | None = None,
-    refine=None,
-) -> TrialResult:
-    """Moves and stops like the C++ servo loop (cpp/src/runtime/servo_loop.cc, ClipStep in
-    safety.cc): executes gain * d with its translation clipped to max_step_m and its rotation
-    to max_step_rad; stops once the prediction is within stop_m AND stop_rad, or within stop_m
-    for `settle` iterations in a row (0: never), after making that last move; or after
-    max_iterations. The error is measured to the equivalent of the
-    bottleneck nearest to the final pose (rarbot.align.symmetry; object axis `axis` (x, y) in
-    the world), which is the bottleneck itself when symmetry is 1.
-
-    `refine`: a rarbot._core.RegistrationConfig; when enabled, after the network's stop (not
-    after max_iterations), registration steps as the C++ ServoLoop::Refine takes them
-    (refine_by_registration), within the same max_iterations."""
-    it = 0
-    translated_in_a_row = 0
-    converged = False
-    while it < max_iterations:
-        rgb, depth = env.observe()
-        d = predict(rgb, depth, goal_rgb, goal_depth)
-        if not np.all(np.isfinite(d)):
-            raise ValueError(f"alignment network returned non-finite displacement {d}")
-        step = clip_step(gain * np.asarray(d, dtype=np.float64), max_step_m, max_step_rad)
-        env.move_to(apply_displacement(env.pose(), step))
-        it += 1
-        translated = bool(np.linalg.norm(d[:3]) < stop_m)
-        translated_in_a_row = translated_in_a_row + 1 if translated else 0
-        settled = settle > 0 and translated_in_a_row >= settle
-        if translated and (abs(d[3]) < stop_rad or settled):
-            converged = True
-            break
-    network_err = symmetric_error(env.pose(), bottleneck, axis, symmetry)
-    steps, how = 0, ""
-    if refine is not None and refine.enabled and converged:
-        steps, how = refine_by_registration(
-            env,
-            goal_rgb,
-            goal_depth,
-            refine,
-            symmetry != 0,
-            max_iterations - it,
-            max_step_m,
-            max_step_rad,
-        )
-    final = env.pose()
-    raw = displacement_in_ee(final, bottleneck)
-    err = symmetric_error(final, bottleneck, axis, symmetry)
-    t = float(np.linalg.norm(err[:3]) * 1000)
-    r = float(abs(np.degrees(err[3])))
-    return TrialResult(
-        it + steps,
-        t,
-        r,
-        within_bar(t, r),
-        float(np.linalg.norm(raw[:3]) * 1000),
-        float(abs(np.degrees(raw[3]))),
-        steps,
-        how,
-        float(np.linalg.norm(network_err[:3]) * 1000),
-        float(abs(np.degrees(network_err[3]))),
-    )
-
-
-def clip_step(step: np.ndarray, max_step_m: float, max_step_rad: float) -> np.ndarray:
-    """ClipStep (safety.cc): the translation scaled down to max_step_m, the turn clipped."""
-    step = np.array(step, dtype=np.float64)
-    n = float(np.linalg.norm(step[:3]))
-    if n > max_step_m:
-        step[:3] *= max_step_m / n
-    step[3] = float(np.clip(step[3], -max_step_rad, max_step_rad))
-    return step
-
-
-def refine_by_registration(
-    env: AlignEnv,
-    goal_rgb: np.ndarray,
-    goal_depth: np.ndarray,
-    config,
-    rotate: bool,
-    budget: int,
-    max_step_m: float = _ALIGN.max_step_m,
-    max_step_rad: float = _ALIGN.max_step_rad,
-) -> tuple[int, str]:
-    """The C++ ServoLoop::Refine on `env`: register the live view to the goal
-    (rarbot._core.register_to_goal, the runtime's own code), execute gain * d, until the
-    registration is within its stop thresholds, is not trusted (the pose stays), would take the
-    arm beyond the trust limits of where the network stopped, or config.max_iterations /
-    `budget` steps. Returns (steps executed, how it ended)."""
-    from rarbot import _core
-
-    goal = _core.RgbdImage(goal_rgb, goal_depth)
-    moved = np.zeros(4)  # the steps so far, in the yaw frame where the network stopped
-    for k in range(config.max_iterations):
-        if k >= budget:
-            return k, "stopped at max_iterations"
-        rgb, depth = env.observe()
-        reg = _core.register_to_goal(_core.RgbdImage(rgb, depth), goal, config, rotate)
-        if not reg.ok:
-            return k, f"registration not trusted at step {k}: {reg.reason}"
-        d = np.asarray(reg.displacement.to_numpy(), dtype=np.float64)
-        if (
-            np.linalg.norm(d[:3]) < config.stop_translation_m
-            and abs(d[3]) < config.stop_rotation_rad
-        ):
-            return k, f"converged after {k} steps"
-        step = clip_step(config.gain * d, max_step_m, max_step_rad)
-        nxt = apply_displacement(moved, step)
-        if (
-            np.linalg.norm(nxt[:3]) > config.max_translation_m
-            or abs(nxt[3]) > config.max_rotation_rad
-        ):
-            return k, (
-                f"stopped at step {k}: the refinement would leave max_translation_m / "
-                "max_rotation_rad of where the network stopped"
-            )
-        env.move_to(apply_displacement(env.pose(), step))
-        moved = nxt
-    return config.max_iterations, "stopped at refine.max_iterations"
 
 
 def summarise(results: list[TrialResult]) -> dict:
@@ -232,6 +88,9 @@ def summarise(results: list[TrialResult]) -> dict:
         "success_rate": float(np.mean([x.success for x in results])),
         # within 5 mm whatever the yaw: rotationally symmetric objects (a plain can) show no yaw
         "success_translation_rate": float(np.mean(t < _ALIGN.stop_translation_m * 1000)),
+        # stopped by the loop's rule (the rest hit max_iterations, the time limit or a check)
+        "aligned_rate": float(np.mean([x.aligned for x in results])),
+        "outcomes": dict(Counter(x.outcome for x in results)),
         "trans_mm_median": float(np.median(t)),
         "trans_mm_p95": float(np.percentile(t, 95)),
         "rot_deg_median": float(np.median(r)),
@@ -252,52 +111,6 @@ def summarise(results: list[TrialResult]) -> dict:
     }
 
 
-class SyntheticAlignEnv:
-    """The synthetic renderer as an environment: the image is a function of d^E(pose -> b)."""
-
-    def __init__(self, bottleneck: np.ndarray, start: np.ndarray, size: int, seed: int = 0):
-        from rarbot.align.synthetic import render
-
-        self._render = render
-        self.b = np.asarray(bottleneck, float)
-        self.p = np.asarray(start, float)
-        self.size = size
-        self.seed = seed
-        self.steps = 0
-
-    def observe(self):
-        self.steps += 1
-        return self._render(displacement_in_ee(self.p, self.b), self.size, self.seed + self.steps)
-
-    def pose(self):
-        return self.p.copy()
-
-    def move_to(self, pose):
-        self.p = np.asarray(pose, float)
-
-
-class SimAlignEnv:
-    """A rarbot._core.SimRobot as an alignment environment (moves through the controller)."""
-
-    def __init__(self, robot):
-        from rarbot import _core
-
-        self._core = _core
-        self.robot = robot
-        self.failures: list[str] = []
-
-    def observe(self):
-        return self.robot.observe_arrays()
-
-    def pose(self) -> np.ndarray:
-        return np.asarray(self.robot.ee_pose().to_numpy(), dtype=np.float64)
-
-    def move_to(self, pose: np.ndarray) -> None:
-        r = self.robot.move_to(self._core.Pose4.from_numpy(np.asarray(pose, dtype=np.float64)))
-        if not r.ok:
-            self.failures.append(r.reason)
-
-
 def demo_bottleneck_in_object(demo) -> np.ndarray | None:
     """b^O as this demonstration recorded it: its bottleneck pose relative to the object's
     placement at collection (attribute 'placement' = x, y, yaw), or None when not recorded. The
@@ -310,9 +123,100 @@ def demo_bottleneck_in_object(demo) -> np.ndarray | None:
     return displacement_in_ee(np.array([x, y, 0.0, yaw]), np.asarray(demo.bottleneck_pose, float))
 
 
+def true_bottleneck(world, b_obj: np.ndarray | None) -> np.ndarray:
+    """b^W of the scene: b^O (the demonstration's, else the catalog's) applied to the object's
+    pose in the simulator."""
+    obj = np.asarray(world.object_pose().to_numpy(), dtype=np.float64)
+    if b_obj is None:
+        b_obj = np.asarray(world.object.bottleneck_in_object.to_numpy(), dtype=np.float64)
+    return apply_displacement(obj, b_obj)
+
+
+def _undo(q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """p such that apply_displacement(p, d) = q."""
+    c, s = np.cos(-d[3]), np.sin(-d[3])
+    inverse = np.array([-(c * d[0] - s * d[1]), -(s * d[0] + c * d[1]), -d[2], -d[3]])
+    return apply_displacement(q, inverse)
+
+
+def network_stop_pose(final: np.ndarray, record: dict) -> tuple[np.ndarray, int]:
+    """(where the network had stopped, refinement steps executed): the final pose with the
+    record's executed registration steps undone, last first. An aligned record executed every
+    registration step it commands (a step beyond the trust limits is recorded as zero, one
+    that failed ends the episode unaligned); the simulator reaches each within its
+    position_tolerance."""
+    if not record["aligned"]:
+        return final, 0
+    steps = [
+        np.asarray(it["commanded"], dtype=np.float64)
+        for it in record["iterations"]
+        if it.get("registration") and any(it["commanded"])
+    ]
+    pose = final
+    for d in reversed(steps):
+        pose = _undo(pose, d)
+    return pose, len(steps)
+
+
+def _errors(pose: np.ndarray, b: np.ndarray, axis: np.ndarray, order: int) -> tuple[float, float]:
+    err = symmetric_error(pose, b, axis, order)
+    return float(np.linalg.norm(err[:3]) * 1000), float(abs(np.degrees(err[3])))
+
+
+def measure_trial(record: dict, robot, goal_demo: str, b_obj: np.ndarray | None) -> TrialResult:
+    """The trial of one judged episode: `record` (the runtime's) measured on `robot` (the
+    SimRobot, as the episode left it); `b_obj` the goal demonstration's b^O (None: the
+    catalog's). The error is to the bottleneck nearest to
+    the final pose among its equivalents (rarbot.align.symmetry: the simulated object's spec
+    says which are), which is b^W itself without symmetry."""
+    world = robot.world
+    b = true_bottleneck(world, b_obj)
+    axis = np.asarray(world.object_pose().to_numpy(), dtype=np.float64)[:2]
+    order = int(world.object.rotational_symmetry)
+    final = np.asarray(robot.ee_pose().to_numpy(), dtype=np.float64)
+    network, steps = network_stop_pose(final, record)
+    t, r = _errors(final, b, axis, order)
+    raw = displacement_in_ee(final, b)
+    nt, nr = _errors(network, b, axis, order)
+    return TrialResult(
+        episode=int(record["episode"]),
+        object=record["object"],
+        split=record["extra"].get("split", ""),  # absent when the verdict failed
+        seed=int(record["seed"]),
+        goal_demo=goal_demo,
+        outcome=record["outcome"],
+        reason=record["reason"],
+        aligned=bool(record["aligned"]),
+        iterations=len(record["iterations"]),
+        trans_mm=t,
+        rot_deg=r,
+        success=within_bar(t, r),
+        raw_trans_mm=float(np.linalg.norm(raw[:3]) * 1000),
+        raw_rot_deg=float(abs(np.degrees(raw[3]))),
+        symmetry=order,
+        final_pose=[float(v) for v in final],
+        bottleneck=[float(v) for v in b],
+        refine_steps=steps,
+        refinement=record.get("refinement", ""),
+        network_trans_mm=nt,
+        network_rot_deg=nr,
+    )
+
+
+def _trial_dict(t: TrialResult) -> dict:
+    def rounded(v):
+        if isinstance(v, list):
+            return [round(x, 6) for x in v]  # poses: to the micrometre
+        return round(v, 3) if isinstance(v, float) else v
+
+    return {k: rounded(v) for k, v in asdict(t).items()}
+
+
 def evaluate_in_sim(
-    model_dir: str,
-    buffer: str,
+    model_dir: str | Path,
+    buffer: str | Path,
+    *,
+    encoder_model: str | Path,
     splits: tuple[str, ...] = ("train", "intra"),
     trials: int = 10,
     seed: int = 1000,
@@ -320,27 +224,24 @@ def evaluate_in_sim(
     progress: bool = True,
     objects: tuple[str, ...] | None = None,
     refine: bool = False,
+    catalog_seed: int = 0,
+    records_path: str | Path | None = None,
+    threads: int = 0,
 ) -> dict:
-    """Algorithm 2 with the demonstration's own bottleneck observation o_b: for each demonstration
-    of the buffer in `splits`, `trials` fresh object placements (seeds unseen in collection), the
-    arm starting at the world's start pose (70 cm above the table). `objects`: only the
-    demonstrations of these object ids or classes (None: all). `refine`: registration
-    refinement after the network's stop, with the runtime's default RegistrationConfig."""
-    from tqdm import tqdm
-
-    from rarbot import _core
-    from rarbot.align.export import load_exported
+    """The alignment of `model_dir` on every object with a demonstration in the buffer's
+    `splits` (`objects`: only these object ids or classes), `trials` episodes each: the
+    protocol's scenes (seeds episode_seed(seed, episode), unseen in collection with the default
+    1000), the arm starting at the scene's start pose (70 cm above the table), the goal the
+    object's own demonstration (the runtime's memory: its first demo of the object). The
+    Runtime loads the buffer as a memory through `encoder_model`'s features (a goal-conditioned
+    aligner's runtime needs them; nothing is retrieved). `refine`: registration refinement after
+    the network's stop (the runtime's RegistrationConfig defaults). `records_path`: the
+    runtime's episode records, JSON lines. Returns the summaries per split, the success per
+    object and every trial (TrialResult fields)."""
     from rarbot.buffer import MemoryBuffer
-    from rarbot.sim.world import bottleneck_world_pose, make_robot
+    from rarbot.eval.protocol import EvalConfig, make_episode_runner, run_protocol
 
-    module, manifest = load_exported(model_dir)
-    predict = torchscript_predictor(module)
-    refine_config = _core.RegistrationConfig()  # the runtime's defaults
-    refine_config.enabled = refine
     buf = MemoryBuffer.open(buffer)
-    per_split: dict[str, list[TrialResult]] = {s: [] for s in splits}
-    per_object: dict[str, list[TrialResult]] = {}
-    records: list[dict] = []
     entries = [e for e in buf.entries if e.split in splits]
     if objects:
         entries = [e for e in entries if e.object_id in objects or e.object_class in objects]
@@ -349,64 +250,73 @@ def evaluate_in_sim(
             f"{buffer}: no demonstrations with split in {splits}"
             + (f" and object id or class in {objects}" if objects else "")
         )
-    bar = tqdm(total=len(entries) * trials, desc="align in sim", disable=not progress)
-    for e in entries:
-        demo = buf.load(e.name, observations=False)
-        b_obj = demo_bottleneck_in_object(demo)
-        for k in range(trials):
-            robot = make_robot(e.object_id, seed + k)
-            obj = np.asarray(robot.world.object_pose().to_numpy(), dtype=np.float64)
-            if b_obj is None:
-                b = np.asarray(bottleneck_world_pose(robot.world).to_numpy(), dtype=np.float64)
-            else:
-                b = apply_displacement(obj, b_obj)
-            env = SimAlignEnv(robot)
-            # the simulated object itself says which bottlenecks are equivalent (its spec), so
-            # buffers collected before demonstrations recorded the symmetry are measured alike
-            axis = obj[:2]
-            order = robot.world.object.rotational_symmetry
-            res = align_closed_loop(
-                predict,
-                env,
-                demo.bottleneck_rgb,
-                demo.bottleneck_depth,
-                b,
-                max_iterations,
-                symmetry=order,
-                axis=axis,
-                refine=refine_config,
+    if trials < 1:
+        raise ValueError(f"evaluate_in_sim: trials: expected >= 1, got {trials}")
+    config = EvalConfig(
+        buffer=Path(buffer),
+        align_model=Path(model_dir),
+        encoder_model=Path(encoder_model),
+        method=C.EVAL_METHOD_RAR,
+        goal=C.EVAL_GOAL_ORACLE,
+        objects=list(dict.fromkeys(e.object_id for e in entries)),
+        episodes=trials,
+        seed=seed,
+        catalog_seed=catalog_seed,
+        settle_s=0.0,  # the episode ends aligned: nothing to settle before measuring
+    )
+    config.runtime.replay = False
+    config.runtime.align.max_iterations = max_iterations
+    config.runtime.align.refine = refine
+    config.runtime.intra_op_threads = threads
+    config.validate()
+    run, goal_of = make_episode_runner(config)
+    # Each object's goal must be its own demonstration (the oracle rule's fallback, another
+    # object of the task, would measure the wrong bottleneck image).
+    catalog = _core.Catalog.procedural(catalog_seed)
+    goals: dict[str, tuple[str, np.ndarray | None]] = {}
+    for name in config.objects:
+        goal = goal_of(catalog.get(name))
+        if buf.entry(goal).object_id != name:
+            raise ValueError(
+                f"{buffer}: the runtime's memory holds no demonstration of {name} (its oracle "
+                f"goal would be {goal} of {buf.entry(goal).object_id}); expected the object's "
+                "own demonstration with the encoder's features"
             )
-            per_split[e.split].append(res)
-            per_object.setdefault(e.object_id, []).append(res)
-            records.append(
-                {
-                    "object": e.object_id,
-                    "split": e.split,
-                    "seed": seed + k,
-                    "symmetry": int(order),
-                    **{
-                        f: round(float(v), 3)
-                        for f, v in vars(res).items()
-                        if f not in ("success", "refinement")
-                    },
-                    "success": bool(res.success),
-                    "refinement": res.refinement,
-                }
-            )
-            bar.update(1)
-    bar.close()
+        goals[name] = (goal, demo_bottleneck_in_object(buf.load(goal, observations=False)))
+    results: list[TrialResult] = []
+
+    def run_and_measure(robot, index, episode_seed, spec):
+        record = run(robot, index, episode_seed, spec)
+        results.append(measure_trial(record, robot, *goals[spec.name]))
+        return record
+
+    rows = run_protocol(
+        config,
+        records_path=Path(records_path) if records_path else None,
+        progress=progress,
+        runner=(run_and_measure, goal_of),
+    )
+    for row, t in zip(rows, results, strict=True):  # the protocol's rows and the trials agree
+        if (row["episode"], row["seed"], row["iterations"]) != (t.episode, t.seed, t.iterations):
+            raise RuntimeError(f"evaluate_in_sim: trial {t} does not match protocol row {row}")
+    manifest = json.loads((Path(model_dir) / C.MODEL_MANIFEST_NAME).read_text())
     out = {
         "model": manifest.get("name"),
         "backbone": manifest.get("backbone"),
         "weights_random": manifest.get("weights_random"),
-        "trials_per_demo": trials,
+        "goal": C.EVAL_GOAL_ORACLE,
+        "trials_per_object": trials,
+        "seed": seed,
+        "max_iterations": max_iterations,
         "refine": bool(refine),
     }
-    for s, res in per_split.items():
-        if res:
-            out[s] = summarise(res)
-    out["per_object_success"] = {
-        k: float(np.mean([r.success for r in v])) for k, v in per_object.items()
-    }
-    out["trials"] = records
+    for s in splits:
+        in_split = [t for t in results if t.split == s]
+        if in_split:
+            out[s] = summarise(in_split)
+    per_object: dict[str, list[bool]] = {}
+    for t in results:
+        per_object.setdefault(t.object, []).append(t.success)
+    out["per_object_success"] = {k: float(np.mean(v)) for k, v in per_object.items()}
+    out["trials"] = [_trial_dict(t) for t in results]
     return out

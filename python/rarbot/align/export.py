@@ -58,6 +58,8 @@ def manifest_dict(name: str, sha256: str, cfg: AlignConfig, info: dict, metrics:
                 "frame": "yaw frame of the live end-effector pose",
             }
         ],
+        # absent = true (manifests written before the option); C++: ModelManifest
+        "goal_conditioned": bool(cfg.model.goal_conditioned),
         "backbone": info.get("backbone", cfg.model.backbone),
         "weights_random": bool(info.get("weights_random", False)),
         "weights_hash": info.get("weights_hash"),
@@ -122,8 +124,12 @@ def export_checkpoint(checkpoint: str | Path, out_dir: str | Path, name: str | N
     )
 
 
-def load_exported(model_dir: str | Path) -> tuple[torch.jit.ScriptModule, dict]:
-    """Loads models/<name> (manifest.json + model.ts) after checking kind and sha256."""
+def load_exported(
+    model_dir: str | Path, goal_conditioned: bool | None = None
+) -> tuple[torch.jit.ScriptModule, dict]:
+    """Loads models/<name> (manifest.json + model.ts) after checking kind, sha256 and
+    goal_conditioned (a bool; absent = true), which must equal `goal_conditioned` when given
+    (the method needs a goal-conditioned aligner, BC-GUAPO one without a goal)."""
     d = Path(model_dir)
     mpath = d / C.MODEL_MANIFEST_NAME
     try:
@@ -136,6 +142,17 @@ def load_exported(model_dir: str | Path) -> tuple[torch.jit.ScriptModule, dict]:
     if man["kind"] != C.MODEL_KIND_ALIGNMENT:
         raise ValueError(
             f"{mpath}: field 'kind': expected {C.MODEL_KIND_ALIGNMENT!r}, got {man['kind']!r}"
+        )
+    conditioned = man.get("goal_conditioned", True)
+    if not isinstance(conditioned, bool):
+        raise ValueError(
+            f"{mpath}: field 'goal_conditioned': expected true or false, got {conditioned!r}"
+        )
+    if goal_conditioned is not None and conditioned != goal_conditioned:
+        raise ValueError(
+            f"{mpath}: field 'goal_conditioned': expected {str(goal_conditioned).lower()} "
+            f"({'the method retrieves a goal' if goal_conditioned else 'BC-GUAPO has no goal'}), "
+            f"got {str(conditioned).lower()}"
         )
     artifact = d / man["artifact"]
     if not artifact.is_file():

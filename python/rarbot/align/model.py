@@ -12,6 +12,10 @@ Preprocessing and label de-normalisation are inside the module.
   brings depth to the range of the features, an MLP -> 4 normalised outputs.
 - CompactAlignmentNetwork: a small CNN trained from scratch on goal + live stacked (8 channels).
 
+goal_conditioned False (ModelConfig; BC-GUAPO's aligner, paper Sec. IV-A): f(o_live), the live
+image alone (the frozen head's input is features(live), the compact CNN's 4 channels); forward()
+keeps the four inputs and neither checks nor reads the goal ones.
+
 Both derive from AlignmentModule, which holds the one contract forward() (input checks, then
 forward_normalised of the subclass, then decode).
 
@@ -167,21 +171,33 @@ class FrozenImageEncoder(nn.Module):
 
 
 class AlignHead(nn.Module):
-    """[features(live) | features(goal)] standardised -> MLP -> raw outputs (see NUM_OUTPUTS)."""
+    """[features(live) | features(goal)] standardised -> MLP -> raw outputs (see NUM_OUTPUTS).
+    goal_conditioned False: features(live) only; f_goal is ignored."""
 
-    def __init__(self, feature_dim: int, hidden: list[int], dropout: float):
+    def __init__(
+        self, feature_dim: int, hidden: list[int], dropout: float, goal_conditioned: bool = True
+    ):
         super().__init__()
-        self.register_buffer("in_mean", torch.zeros(2 * feature_dim))
-        self.register_buffer("in_std", torch.ones(2 * feature_dim))
-        self.net = mlp(2 * feature_dim, hidden, NUM_OUTPUTS, dropout)
+        self.goal_conditioned = bool(goal_conditioned)
+        n = 2 * feature_dim if goal_conditioned else feature_dim
+        self.register_buffer("in_mean", torch.zeros(n))
+        self.register_buffer("in_std", torch.ones(n))
+        self.net = mlp(n, hidden, NUM_OUTPUTS, dropout)
 
     def set_input_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Statistics of the head's whole input ([live | goal], or live alone)."""
         self.in_mean.copy_(mean)
         self.in_std.copy_(std.clamp_min(1e-6))
 
+    def set_image_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Statistics of one image's features, used for each image the head sees."""
+        if self.goal_conditioned:
+            mean, std = torch.cat([mean, mean]), torch.cat([std, std])
+        self.set_input_stats(mean, std)
+
     def forward(self, f_live: torch.Tensor, f_goal: torch.Tensor) -> torch.Tensor:
-        x = (torch.cat([f_live, f_goal], dim=1) - self.in_mean) / self.in_std
-        return self.net(x)
+        x = torch.cat([f_live, f_goal], dim=1) if self.goal_conditioned else f_live
+        return self.net((x - self.in_mean) / self.in_std)
 
 
 class AlignmentModule(nn.Module):
@@ -200,6 +216,9 @@ class AlignmentModule(nn.Module):
         self.register_buffer("camera_xy", torch.zeros(2))
         self.register_buffer("label_mean", torch.zeros(4))
         self.register_buffer("label_std", torch.ones(4))
+        # ModelConfig.goal_conditioned: False = f(o_live); the goal inputs are not read (not even
+        # checked: a runtime without a goal may pass any placeholder)
+        self.goal_conditioned = True
 
     def forward_normalised(
         self,
@@ -218,6 +237,11 @@ class AlignmentModule(nn.Module):
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
         _check_inputs(rgb_live, depth_live, self.image_size, self.image_size, "live")
+        if not self.goal_conditioned:
+            # the live images stand in for the goal ones, which no subclass then reads
+            return self.displacement(
+                self.forward_normalised(rgb_live, depth_live, rgb_live, depth_live), None
+            )
         _check_inputs(rgb_goal, depth_goal, self.image_size, self.image_size, "goal")
         if not self.reverse_average:
             return self.displacement(
@@ -262,7 +286,10 @@ class FrozenAlignmentNetwork(AlignmentModule):
         rgb_goal: torch.Tensor,
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
-        return self.head(self.encoder(rgb_live, depth_live), self.encoder(rgb_goal, depth_goal))
+        f_live = self.encoder(rgb_live, depth_live)
+        if not self.goal_conditioned:
+            return self.head(f_live, f_live)  # the head reads f_live only
+        return self.head(f_live, self.encoder(rgb_goal, depth_goal))
 
 
 class CompactAlignmentNetwork(AlignmentModule):
@@ -279,11 +306,13 @@ class CompactAlignmentNetwork(AlignmentModule):
         input_size: int | None = None,
         fine_switch_m: float = 0.0,
         patch_stem: int = 0,
+        goal_conditioned: bool = True,
     ):
         super().__init__(image_size)
+        self.goal_conditioned = bool(goal_conditioned)
         self.input_size = image_size if input_size is None else int(input_size)
         layers: list[nn.Module] = []
-        c = 8
+        c = 8 if goal_conditioned else 4  # live + goal RGB-D stacked, or live alone
         side = self.input_size
         for i, ch in enumerate(channels):
             if i == 0 and patch_stem:  # a learned patch embedding (ModelConfig.patch_stem)
@@ -320,7 +349,9 @@ class CompactAlignmentNetwork(AlignmentModule):
         rgb_goal: torch.Tensor,
         depth_goal: torch.Tensor,
     ) -> torch.Tensor:
-        x = torch.cat([self.one(rgb_live, depth_live), self.one(rgb_goal, depth_goal)], dim=1)
+        x = self.one(rgb_live, depth_live)
+        if self.goal_conditioned:
+            x = torch.cat([x, self.one(rgb_goal, depth_goal)], dim=1)
         # training passes images pre-pooled to input_size (dataset.pooled_demo); a pool to the
         # same size is the identity but costs ~7 ms a batch of 64 on 2 cores
         if x.size(-1) != self.input_size or x.size(-2) != self.input_size:
@@ -357,6 +388,7 @@ def build_network(cfg, seed: int | None = None, skip_weights: bool = False):
     net, info = _build_network(cfg, seed, skip_weights)
     net.reverse_average = bool(cfg.model.reverse_average)
     net.camera_frame = bool(cfg.model.camera_frame)
+    info["goal_conditioned"] = bool(cfg.model.goal_conditioned)
     return net, info
 
 
@@ -375,6 +407,7 @@ def _build_network(cfg, seed: int | None, skip_weights: bool):
             m.input_size,
             m.fine_switch_m if m.fine_radius_m else 0.0,
             m.patch_stem,
+            m.goal_conditioned,
         )
         return net, {
             "backbone": m.backbone,
@@ -387,8 +420,9 @@ def _build_network(cfg, seed: int | None, skip_weights: bool):
         bb, m.feature_pool, m.depth_size, cfg.image_size, m.mask_table, m.table_quantile
     )
     torch.manual_seed(seed + 1)
-    head = AlignHead(enc.dim, list(m.hidden), m.dropout)
+    head = AlignHead(enc.dim, list(m.hidden), m.dropout, m.goal_conditioned)
     net = FrozenAlignmentNetwork(enc, head)
+    net.goal_conditioned = bool(m.goal_conditioned)
     return net, {
         "backbone": m.backbone,
         "weights_path": bb.weights_path,

@@ -7,7 +7,7 @@ thread each, measured in the same run. Two model sets:
   eager from the aligner's checkpoint.pt and the encoder the manifest names, C++ from their
   TorchScript exports. A missing model file fails the benchmark with its path (run `make demo`
   first, or pass --no-demo to measure the stand-ins alone).
-- resnet18: random-weight ResNet-18 stand-ins (rarbot.runtime.standin_models), the compute of
+- resnet18: random-weight ResNet-18 stand-ins (rarbot.testing.standin_models), the compute of
   a full-size aligner.
 
 The C++ figures come from rarbot_runtime_bench --encoder-model DIR --align-model DIR
@@ -29,7 +29,7 @@ import torch
 from rarbot import constants as C
 from rarbot.bench.cpu import print_cpu
 from rarbot.demo import DemoConfig
-from rarbot.runtime.standin_models import STANDIN_SIZE, export_resnet18_standins
+from rarbot.testing.standin_models import STANDIN_SIZE, export_resnet18_standins
 
 ROWS = 1000
 PHASES = ("encode", "retrieve", "align", "command")

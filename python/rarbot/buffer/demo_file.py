@@ -49,6 +49,7 @@ class DemoHeader:
     num_observations: int
     num_steps: int
     has_frames: bool = False  # trajectory/rgb and trajectory/depth, one per step
+    num_approach_steps: int = 0  # A of approach/ (0: no approach)
 
 
 def write_demo_file(
@@ -93,6 +94,12 @@ def write_demo_file(
         if demo.has_frames:
             put(C.TRAJ_RGB, demo.traj_rgb, (1, h, w, 3), **img)
             put(C.TRAJ_DEPTH, demo.traj_depth, (1, h, w), **img)
+        if demo.has_approach:
+            a = demo.num_approach_steps
+            put(C.APPROACH_TWIST, demo.approach_twist, (a, 6))
+            put(C.APPROACH_GRIPPER, demo.approach_gripper, (a,))
+            put(C.APPROACH_RGB, demo.approach_rgb, (1, h, w, 3), **img)
+            put(C.APPROACH_DEPTH, demo.approach_depth, (1, h, w), **img)
         f.flush()
 
 
@@ -161,9 +168,31 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
     if has_rgb:
         _dataset(f, path, C.TRAJ_RGB, "u", 1, (t, h, w, 3))
         _dataset(f, path, C.TRAJ_DEPTH, "f", 4, (t, h, w))
+    # The approach: all four datasets or none, and only beside the trajectory's frames.
+    a = 0
+    if C.APPROACH in f:
+        for key in (C.APPROACH_TWIST, C.APPROACH_GRIPPER, C.APPROACH_RGB, C.APPROACH_DEPTH):
+            if key not in f:
+                raise CorruptFileError(
+                    path,
+                    key,
+                    f"a dataset of the {C.APPROACH} group (twist, gripper, rgb and depth: "
+                    "all or none)",
+                    "missing",
+                )
+        if not has_rgb:
+            raise CorruptFileError(
+                path, C.TRAJ_RGB, f"the trajectory's frames beside {C.APPROACH}", "missing"
+            )
+        a = _dataset(f, path, C.APPROACH_TWIST, "f", 8, (None, 6)).shape[0]
+        if a < 1:
+            raise ShapeError(path, C.APPROACH_TWIST, "A >= 1 approach steps", a)
+        _dataset(f, path, C.APPROACH_GRIPPER, "f", 8, (a,))
+        _dataset(f, path, C.APPROACH_RGB, "u", 1, (a, h, w, 3))
+        _dataset(f, path, C.APPROACH_DEPTH, "f", 4, (a, h, w))
     # Corrupt dims must not turn into a giant allocation: even gzip does not shrink data 1000x.
     file_bytes = os.path.getsize(path)
-    if (n + (t if has_rgb else 0)) * h * w * 7 + t * 56 > 1000 * file_bytes + (1 << 20):
+    if (n + (t if has_rgb else 0) + a) * h * w * 7 + (t + a) * 56 > 1000 * file_bytes + (1 << 20):
         raise CorruptFileError(
             path,
             C.OBS_POSE,
@@ -180,6 +209,7 @@ def _header(f: h5py.File, path: Path) -> DemoHeader:
         num_observations=int(n),
         num_steps=int(t),
         has_frames=bool(has_rgb),
+        num_approach_steps=int(a),
     )
 
 
@@ -221,7 +251,7 @@ def read_demo_header(path: Path) -> DemoHeader:
 
 def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
     """Reads and validates a demonstration; observations=False skips the alignment data (I = 0)
-    and the trajectory's frames."""
+    and the trajectory's and the approach's frames (not the approach's twists)."""
     r = _Reading(path)
     with _open(path) as f:
         try:
@@ -266,6 +296,12 @@ def read_demo_file(path: Path, observations: bool = True) -> Demonstration:
                 if observations and hd.has_frames
                 else None,
             )
+            if hd.num_approach_steps:
+                demo.approach_twist = r.read(f, C.APPROACH_TWIST).astype(np.float64, copy=False)
+                demo.approach_gripper = r.read(f, C.APPROACH_GRIPPER).astype(np.float64, copy=False)
+                if observations:
+                    demo.approach_rgb = r.read(f, C.APPROACH_RGB)
+                    demo.approach_depth = r.read(f, C.APPROACH_DEPTH).astype(np.float32, copy=False)
         except BufferError:
             raise
         except _PARSE_ERRORS as exc:
@@ -322,20 +358,33 @@ def iter_observation_batches(path: Path, batch: int = 256) -> Iterator[Observati
             ) from exc
 
 
+SEGMENTS = ("all", "trajectory", "approach")
+
+
 @dataclass
 class DemoFrames:
-    """A demonstration's frames with the action taken at each (the baselines' training data)."""
+    """A demonstration's frames with the action taken at each (the baselines' training data):
+    the rows of the segment read, in time order (segment "all": the approach, then the
+    trajectory)."""
 
-    rgb: np.ndarray  # (T, H, W, 3) uint8, the wrist observation before step t
-    depth: np.ndarray  # (T, H, W) float32
-    twist: np.ndarray  # (T, 6) float64, the step's end-effector twist
-    gripper: np.ndarray  # (T,) float64
+    rgb: np.ndarray  # (N, H, W, 3) uint8, the wrist observation before step t
+    depth: np.ndarray  # (N, H, W) float32
+    twist: np.ndarray  # (N, 6) float64, the step's end-effector twist
+    gripper: np.ndarray  # (N,) float64
     dt: float
+    # how many leading rows are the approach's (0 for segment "trajectory" or a demo without one)
+    approach_steps: int = 0
 
 
-def read_demo_frames(path: Path) -> DemoFrames:
-    """The frames and actions of one file without its alignment observations; a file recorded
-    without frames raises ShapeError naming trajectory/rgb."""
+def read_demo_frames(path: Path, segment: str = "all") -> DemoFrames:
+    """The frames and actions of one file without its alignment observations.
+
+    segment: "all" (the approach, when recorded, then the trajectory), "trajectory" (from b^W
+    on) or "approach" (start pose to b^W). A file recorded without frames raises ShapeError
+    naming trajectory/rgb; segment "approach" of a file without an approach names approach/rgb.
+    """
+    if segment not in SEGMENTS:
+        raise ValueError(f"segment: expected one of {SEGMENTS}, got {segment!r}")
     r = _Reading(path)
     with _open(path) as f:
         try:
@@ -347,22 +396,44 @@ def read_demo_frames(path: Path) -> DemoFrames:
                     "the wrist observation at every step (a demonstration recorded with frames)",
                     "no frames",
                 )
+            if segment == "approach" and not hd.num_approach_steps:
+                raise ShapeError(
+                    path,
+                    C.APPROACH_RGB,
+                    "the approach from the episode's start pose (collected with approach)",
+                    "no approach",
+                )
             r.field = f"{C.TRAJ}@{C.ATTR_TRAJ_DT}"
             dt = float(np.asarray(f[C.TRAJ].attrs[C.ATTR_TRAJ_DT]).reshape(()))
-            out = DemoFrames(
-                rgb=r.read(f, C.TRAJ_RGB),
-                depth=r.read(f, C.TRAJ_DEPTH).astype(np.float32, copy=False),
-                twist=r.read(f, C.TRAJ_TWIST).astype(np.float64, copy=False),
-                gripper=r.read(f, C.TRAJ_GRIPPER).astype(np.float64, copy=False),
-                dt=dt,
-            )
+            parts = []
+            if segment in ("all", "approach") and hd.num_approach_steps:
+                parts.append(
+                    (C.APPROACH_RGB, C.APPROACH_DEPTH, C.APPROACH_TWIST, C.APPROACH_GRIPPER)
+                )
+            if segment in ("all", "trajectory"):
+                parts.append((C.TRAJ_RGB, C.TRAJ_DEPTH, C.TRAJ_TWIST, C.TRAJ_GRIPPER))
+            cols = [[r.read(f, key) for key in keys] for keys in parts]
         except BufferError:
             raise
         except _PARSE_ERRORS as exc:
             raise CorruptFileError(
                 path, r.field, "readable data (checksum, size)", f"{type(exc).__name__}: {exc}"
             ) from exc
-    for key, a in ((C.TRAJ_DEPTH, out.depth), (C.TRAJ_TWIST, out.twist)):
-        if not np.isfinite(a).all():
-            raise CorruptFileError(path, key, "finite values", "NaN or inf")
+
+    def cat(j: int, dtype) -> np.ndarray:
+        arrays = [c[j] for c in cols]
+        return (np.concatenate(arrays) if len(arrays) > 1 else arrays[0]).astype(dtype, copy=False)
+
+    out = DemoFrames(
+        rgb=cat(0, np.uint8),
+        depth=cat(1, np.float32),
+        twist=cat(2, np.float64),
+        gripper=cat(3, np.float64),
+        dt=dt,
+        approach_steps=hd.num_approach_steps if segment != "trajectory" else 0,
+    )
+    for keys, c in zip(parts, cols, strict=True):
+        for key, a in ((keys[1], c[1]), (keys[2], c[2])):  # depth, twist
+            if not np.isfinite(a).all():
+                raise CorruptFileError(path, key, "finite values", "NaN or inf")
     return out

@@ -63,10 +63,34 @@ class Demonstration:
     # from), or None for both: recorded without them, or loaded with observations=False.
     traj_rgb: np.ndarray | None = None  # (T, H, W, 3) uint8
     traj_depth: np.ndarray | None = None  # (T, H, W) float32
+    # The approach (A steps, optional): how the demonstrator reached b^W from where an episode
+    # starts, recorded before the trajectory at its dt; not replayed, the baselines learn from
+    # it. Recorded only with the trajectory's frames; loaded with observations=False, the twists
+    # and gripper without the frames. None: no approach.
+    approach_twist: np.ndarray | None = None  # (A, 6) float64
+    approach_gripper: np.ndarray | None = None  # (A,) float64
+    approach_rgb: np.ndarray | None = None  # (A, H, W, 3) uint8
+    approach_depth: np.ndarray | None = None  # (A, H, W) float32
 
     @property
     def has_frames(self) -> bool:
         return self.traj_rgb is not None or self.traj_depth is not None
+
+    @property
+    def has_approach(self) -> bool:
+        return any(
+            a is not None
+            for a in (
+                self.approach_twist,
+                self.approach_gripper,
+                self.approach_rgb,
+                self.approach_depth,
+            )
+        )
+
+    @property
+    def num_approach_steps(self) -> int:
+        return 0 if self.approach_twist is None else int(self.approach_twist.shape[0])
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -154,6 +178,8 @@ class Demonstration:
                 C.TRAJ_DEPTH,
                 _check_array(source, C.TRAJ_DEPTH, self.traj_depth, np.float32, (t, h, w)),
             )
+        if self.has_approach:
+            self._validate_approach(source, observations, h, w)
         dt = self.dt
         if not isinstance(dt, (float, int, np.floating)) or not np.isfinite(dt) or dt <= 0:
             raise InvalidValueError(
@@ -170,3 +196,51 @@ class Demonstration:
                 source, C.ATTR_ATTRIBUTES_JSON, "JSON-serialisable attributes", exc
             ) from exc
         return self
+
+    def _validate_approach(self, source: str, observations: bool, h: int, w: int) -> None:
+        if self.approach_twist is None:
+            raise ShapeError(source, C.APPROACH_TWIST, "an array beside the approach's", "None")
+        twist = _check_array(source, C.APPROACH_TWIST, self.approach_twist, np.float64, (None, 6))
+        a = twist.shape[0]
+        if a < 1:
+            raise ShapeError(source, C.APPROACH_TWIST, "shape (A, 6) with A >= 1", twist.shape)
+        _check_finite(source, C.APPROACH_TWIST, twist)
+        if self.approach_gripper is None:
+            raise ShapeError(source, C.APPROACH_GRIPPER, f"shape ({a},)", "None")
+        grip = _check_array(source, C.APPROACH_GRIPPER, self.approach_gripper, np.float64, (a,))
+        _check_finite(source, C.APPROACH_GRIPPER, grip)
+        if grip.min() < 0.0 or grip.max() > 1.0:
+            raise InvalidValueError(
+                source,
+                C.APPROACH_GRIPPER,
+                "values in [0, 1]",
+                f"range [{grip.min()}, {grip.max()}]",
+            )
+        has_images = self.approach_rgb is not None or self.approach_depth is not None
+        if not observations:
+            if has_images:
+                raise ShapeError(
+                    source,
+                    C.APPROACH_RGB,
+                    "no approach frames (loaded without observations)",
+                    "frames",
+                )
+            return
+        if not self.has_frames:
+            # the approach is frame data: it comes with the trajectory's frames
+            raise ShapeError(
+                source,
+                C.TRAJ_RGB,
+                f"the trajectory's frames beside {C.APPROACH}",
+                "an approach without them",
+            )
+        if self.approach_rgb is None:
+            raise ShapeError(source, C.APPROACH_RGB, f"shape ({a}, {h}, {w}, 3)", "None")
+        if self.approach_depth is None:
+            raise ShapeError(source, C.APPROACH_DEPTH, f"shape ({a}, {h}, {w})", "None")
+        _check_array(source, C.APPROACH_RGB, self.approach_rgb, np.uint8, (a, h, w, 3))
+        _check_finite(
+            source,
+            C.APPROACH_DEPTH,
+            _check_array(source, C.APPROACH_DEPTH, self.approach_depth, np.float32, (a, h, w)),
+        )

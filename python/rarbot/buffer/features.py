@@ -113,15 +113,18 @@ def check_features(source: str, feats: Features, num_obs: dict[str, int]) -> int
 FrameFeatures = dict[str, np.ndarray]  # demo name -> frames [T, D]
 
 
-def check_frame_features(source: str, feats: FrameFeatures, num_steps: dict[str, int]) -> int:
-    """Checks dtypes, shapes (one row per trajectory step) and finiteness; returns D."""
+def check_frame_features(
+    source: str, feats: FrameFeatures, num_steps: dict[str, int], dataset: str = C.FEAT_FRAMES
+) -> int:
+    """Checks dtypes, shapes (one row per trajectory step, or per approach step for dataset
+    "approach") and finiteness; returns D."""
     dim = None
     for name, a in feats.items():
         if name not in num_steps:
             raise InvalidValueError(
                 source, name, "the name of a demonstration with frames in the buffer", repr(name)
             )
-        field = f"{name}/{C.FEAT_FRAMES}"
+        field = f"{name}/{dataset}"
         if not isinstance(a, np.ndarray) or a.dtype != np.float32 or a.ndim != 2:
             raise ShapeError(
                 source, field, "a float32 array [T, D]", getattr(a, "dtype", type(a).__name__)
@@ -137,10 +140,14 @@ def check_frame_features(source: str, feats: FrameFeatures, num_steps: dict[str,
 
 
 def read_feature_file(
-    path: Path, weights_hash: str | None = None, frames: bool = False
+    path: Path,
+    weights_hash: str | None = None,
+    frames: bool = False,
+    approach: FrameFeatures | None = None,
 ) -> tuple[dict, Features | FrameFeatures]:
     """Returns (root attrs, features); checks the format, the full weights hash and every shape.
-    frames=True reads a frame feature file: {demo: frames [T, D]}."""
+    frames=True reads a frame feature file: {demo: frames [T, D]}, and into `approach` (when
+    given) {demo: approach [A, D]} of the demos that have one."""
     field = "file"
     try:
         with h5py.File(path, "r") as f:
@@ -196,6 +203,12 @@ def read_feature_file(
                     if a.ndim != 2 or a.shape[1] != dim:
                         raise ShapeError(path, field, f"shape (T, {dim})", a.shape)
                     feats[name] = a
+                    if approach is not None and C.FEAT_APPROACH in f[name]:
+                        field = f"{name}/{C.FEAT_APPROACH}"
+                        b = np.ascontiguousarray(f[name][C.FEAT_APPROACH][()], dtype=np.float32)
+                        if b.ndim != 2 or b.shape[1] != dim:
+                            raise ShapeError(path, field, f"shape (A, {dim})", b.shape)
+                        approach[name] = b
                     continue
                 field = f"{name}/{C.FEAT_OBS}"
                 obs_ds = f[name][C.FEAT_OBS]
@@ -246,9 +259,10 @@ def write_feature_file(
     dim: int,
     feats: Features | FrameFeatures,
     frames: bool = False,
+    approach: FrameFeatures | None = None,
 ) -> None:
     """Writes the whole feature file atomically (the caller holds the buffer lock); frames=True
-    writes a frame feature file ({demo: frames [T, D]})."""
+    writes a frame feature file ({demo: frames [T, D]}, and `approach` [A, D] beside them)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w-", libver=LIBVER) as f:
@@ -261,6 +275,8 @@ def write_feature_file(
                 g = f.create_group(name)
                 if frames:
                     g.create_dataset(C.FEAT_FRAMES, data=feats[name])
+                    if approach and name in approach:
+                        g.create_dataset(C.FEAT_APPROACH, data=approach[name])
                     continue
                 obs, bott = feats[name]
                 g.create_dataset(C.FEAT_OBS, data=obs)

@@ -6,9 +6,12 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 from rarbot import constants as C
 from rarbot.buffer.atomic import atomic_path, buffer_lock, sha256_file
 from rarbot.buffer.demo_file import (
+    SEGMENTS,
     DemoFrames,
     ObservationBatch,
     iter_observation_batches,
@@ -26,6 +29,7 @@ from rarbot.buffer.errors import (
     CorruptFileError,
     InvalidValueError,
     ManifestError,
+    ShapeError,
 )
 from rarbot.buffer.features import (
     Features,
@@ -183,10 +187,33 @@ class MemoryBuffer:
         """Whether the demonstration was recorded with its frames (trajectory/rgb, depth)."""
         return read_demo_header(self.path / self.entry(name).file).has_frames
 
-    def load_frames(self, name: str) -> DemoFrames:
-        """A demonstration's frames and per-step actions, without its alignment observations;
-        ShapeError naming the file and trajectory/rgb when it was recorded without frames."""
-        return read_demo_frames(self.path / self.entry(name).file)
+    def has_approach(self, name: str) -> bool:
+        """Whether the demonstration holds its approach from the episode's start pose (approach/)."""
+        return read_demo_header(self.path / self.entry(name).file).num_approach_steps > 0
+
+    def load_frames(self, name: str, segment: str = "all") -> DemoFrames:
+        """A demonstration's frames and per-step actions, without its alignment observations.
+
+        segment: "all" (the approach from the episode's start pose, when recorded, then the
+        trajectory from b^W), "trajectory" or "approach"; `approach_steps` of the result counts
+        the approach's leading rows. ShapeError naming the file and trajectory/rgb when it was
+        recorded without frames, approach/rgb for segment "approach" without an approach."""
+        return read_demo_frames(self.path / self.entry(name).file, segment)
+
+    def demos_per_object(self, n: int) -> list[str]:
+        """The names of the first n demonstrations of each object (object_id), in the buffer's
+        order; n = 0: every demonstration. The memory restriction "one demonstration per object
+        unless told" (RuntimeConfig.demos_per_object, rarbot train-bc --demos-per-object)."""
+        if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+            raise ValueError(f"demos_per_object: expected an integer >= 0, got {n!r}")
+        seen: dict[str, int] = {}
+        names = []
+        for e in self.entries:
+            k = seen.get(e.object_id, 0)
+            if n == 0 or k < n:
+                names.append(e.name)
+            seen[e.object_id] = k + 1
+        return names
 
     def iter_observations(self, name: str, batch: int = 256) -> Iterator[ObservationBatch]:
         """Streams a demonstration's observations in slices of `batch` (start, rgb, depth, pose, label)."""
@@ -280,10 +307,27 @@ class MemoryBuffer:
     def frame_feature_keys(self) -> list[str]:
         return list_feature_keys(self.path, frames=True)
 
-    def write_frame_features(self, encoder: str, weights_hash: str, feats: FrameFeatures) -> str:
-        """Adds (or replaces) demos' frame features ({demo: f32[T, D]}); returns the key."""
+    def write_frame_features(
+        self,
+        encoder: str,
+        weights_hash: str,
+        feats: FrameFeatures,
+        approach: FrameFeatures | None = None,
+    ) -> str:
+        """Adds (or replaces) demos' frame features ({demo: f32[T, D]}) and, for demos with an
+        approach, its frames' ({demo: f32[A, D]}, demos in `feats` only); returns the key."""
         key = feature_key(encoder, weights_hash)
-        num_steps = {}
+        approach = approach or {}
+        src = f"<frame features {key}>"
+        for name in approach:
+            if name not in feats:
+                raise InvalidValueError(
+                    src,
+                    f"{name}/{C.FEAT_APPROACH}",
+                    "the frames' features of the demo beside it",
+                    "none",
+                )
+        num_steps, num_approach = {}, {}
         for name in feats:
             path = self.path / self.entry(name).file
             hd = read_demo_header(path)
@@ -294,26 +338,50 @@ class MemoryBuffer:
                     "recorded frames to describe (a demonstration recorded with them)",
                     "none",
                 )
+            if name in approach and not hd.num_approach_steps:
+                raise InvalidValueError(
+                    path,
+                    C.APPROACH_RGB,
+                    "an approach to describe (a demonstration recorded with one)",
+                    "none",
+                )
             num_steps[name] = hd.num_steps
-        dim = check_frame_features(f"<frame features {key}>", feats, num_steps)
+            num_approach[name] = hd.num_approach_steps
+        dim = check_frame_features(src, feats, num_steps)
+        if approach:
+            adim = check_frame_features(src, approach, num_approach, C.FEAT_APPROACH)
+            if feats and adim != dim:
+                raise ShapeError(src, C.FEAT_APPROACH, f"D = {dim} (the frames')", adim)
         path = frame_feature_path(self.path, encoder, weights_hash)
         with buffer_lock(self.path):
             merged: FrameFeatures = {}
+            merged_approach: FrameFeatures = {}
             if path.exists():
-                attrs, merged = read_feature_file(path, weights_hash, frames=True)
+                attrs, merged = read_feature_file(
+                    path, weights_hash, frames=True, approach=merged_approach
+                )
                 if feats and attrs[C.FEAT_ATTR_DIM] != dim:
                     raise InvalidValueError(path, C.FEAT_ATTR_DIM, str(attrs[C.FEAT_ATTR_DIM]), dim)
                 dim = attrs[C.FEAT_ATTR_DIM]
+            for name in feats:  # a demo's features are replaced whole
+                merged_approach.pop(name, None)
             merged.update(feats)
+            merged_approach.update(approach)
             if not merged:
-                raise InvalidValueError(
-                    f"<frame features {key}>", "feats", "at least one demonstration", "none"
-                )
-            write_feature_file(path, encoder, weights_hash, dim, merged, frames=True)
+                raise InvalidValueError(src, "feats", "at least one demonstration", "none")
+            write_feature_file(
+                path, encoder, weights_hash, dim, merged, frames=True, approach=merged_approach
+            )
         return key
 
-    def read_frame_features(self, encoder: str, weights_hash: str) -> FrameFeatures:
-        """Frame features of the buffer's demos ({demo: f32[T, D]}, the buffer's order)."""
+    def read_frame_features(
+        self, encoder: str, weights_hash: str, segment: str = "trajectory"
+    ) -> FrameFeatures:
+        """Frame features of the buffer's demos, the buffer's order: segment "trajectory"
+        {demo: f32[T, D]} (every demo), "approach" {demo: f32[A, D]} (demos with approach
+        features), "all" {demo: f32[A + T, D]} (the approach's rows first, as load_frames)."""
+        if segment not in SEGMENTS:
+            raise ValueError(f"segment: expected one of {SEGMENTS}, got {segment!r}")
         path = frame_feature_path(self.path, encoder, weights_hash)
         if not path.exists():
             raise BufferNotFoundError(
@@ -323,8 +391,16 @@ class MemoryBuffer:
                 "writes them for demonstrations with frames)",
                 repr(feature_key(encoder, weights_hash)),
             )
-        _, feats = read_feature_file(path, weights_hash, frames=True)
-        return {n: feats[n] for n in self.names() if n in feats}
+        approach: FrameFeatures = {}
+        _, feats = read_feature_file(path, weights_hash, frames=True, approach=approach)
+        names = [n for n in self.names() if n in feats]
+        if segment == "trajectory":
+            return {n: feats[n] for n in names}
+        if segment == "approach":
+            return {n: approach[n] for n in names if n in approach}
+        return {
+            n: np.concatenate([approach[n], feats[n]]) if n in approach else feats[n] for n in names
+        }
 
     def __repr__(self) -> str:
         return f"MemoryBuffer({str(self.path)!r}, {len(self)} demonstrations, features={self.feature_keys()})"

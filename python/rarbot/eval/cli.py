@@ -11,14 +11,38 @@ from rarbot.eval.report import per_group, plot_success, write_tables
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--method", default=C.EVAL_METHOD_RAR, choices=[C.EVAL_METHOD_RAR])
+    parser.add_argument(
+        "--method",
+        default=C.EVAL_METHOD_RAR,
+        choices=list(C.EVAL_METHODS),
+        help="rar: --align-model + --encoder-model; vinn: --encoder-model; bc: --policy-model; "
+        "bc-guapo: --align-model (not goal-conditioned) + --policy-model",
+    )
+    parser.add_argument(
+        "--goal",
+        default=C.EVAL_GOAL_RETRIEVED,
+        choices=list(C.EVAL_GOALS),
+        help="rar: the goal retrieved, or the oracle's (the memory's demo of the same object, "
+        "else of the same task)",
+    )
     parser.add_argument("--split", default=C.SPLIT_ALL, choices=[C.SPLIT_ALL, *C.SPLITS])
     parser.add_argument(
         "--objects", nargs="*", default=[], help="explicit object names (override --split)"
     )
     parser.add_argument("--buffer", type=Path, required=True)
-    parser.add_argument("--align-model", type=Path, required=True)
-    parser.add_argument("--encoder-model", type=Path, required=True)
+    parser.add_argument("--align-model", type=Path, default=None)
+    parser.add_argument("--encoder-model", type=Path, default=None)
+    parser.add_argument("--policy-model", type=Path, default=None, help="bc, bc-guapo")
+    parser.add_argument("--k", type=int, default=5, help="vinn: nearest frames averaged")
+    parser.add_argument(
+        "--max-steps", type=int, default=None, help="policy steps per episode (default: the C++)"
+    )
+    parser.add_argument(
+        "--demos-per-object",
+        type=int,
+        default=None,
+        help="the first N demos of each object in the memory (0: all; default: the C++, 1)",
+    )
     parser.add_argument(
         "--episodes", type=int, default=C.EVAL_EPISODES_PER_OBJECT, help="episodes per object"
     )
@@ -36,6 +60,9 @@ def main(args: argparse.Namespace) -> int:
         align_model=args.align_model,
         encoder_model=args.encoder_model,
         method=args.method,
+        policy_model=args.policy_model,
+        vinn_k=args.k,
+        goal=args.goal,
         split=args.split,
         objects=list(args.objects),
         episodes=args.episodes,
@@ -43,6 +70,14 @@ def main(args: argparse.Namespace) -> int:
         catalog_seed=args.catalog_seed,
     )
     cfg.runtime.align.retrieve_every_iteration = not args.retrieve_once
+    if args.max_steps is not None:
+        cfg.max_policy_steps = args.max_steps
+    if args.demos_per_object is not None:
+        cfg.runtime.demos_per_object = args.demos_per_object
+    try:
+        cfg.validate()
+    except ValueError as exc:  # a wrong flag combination: say which, without a traceback
+        raise SystemExit(f"rarbot eval: {exc}") from None
     rows = run_protocol(cfg, records_path=args.out / "episodes.jsonl")
     paths = write_tables(rows, args.out)
     png = plot_success(rows, args.out / "success_per_object.png")

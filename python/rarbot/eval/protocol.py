@@ -7,16 +7,44 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rarbot import _core
 from rarbot import constants as C
 from rarbot.runtime import RuntimeSettings, load_runtime
+
+_POLICY_RUN = _core.PolicyRunConfig()  # the C++ defaults (rarbot.runtime needs _core anyway)
+_NEEDS = {  # method: (align_model, encoder_model, policy_model); None: optional
+    C.EVAL_METHOD_RAR: (True, True, False),
+    C.EVAL_METHOD_VINN: (False, True, False),
+    C.EVAL_METHOD_BC: (False, False, True),
+    C.EVAL_METHOD_BC_GUAPO: (True, None, True),
+}
 
 
 @dataclass
 class EvalConfig:
+    """One protocol run of a method.
+
+    method: "rar" (retrieval, alignment, replay: align_model + encoder_model), "vinn"
+    (encoder_model; the buffer's frame features), "bc" (policy_model, rarbot train-bc's export) or
+    "bc-guapo" (align_model, a non-goal-conditioned aligner, + policy_model, rarbot train-guapo's
+    exports; encoder_model optional and unused by the episode). A model the method would leave
+    unused is refused.
+
+    goal (rar only): "retrieved" (the runtime retrieves, Algorithm 2) or "oracle": each object's
+    goal is the memory demo of the same object when the memory holds one, else the memory's
+    first demo of the same task (the runtime's goal_demo; no retrieval), so the alignment and
+    replay are judged without retrieval's mistakes.
+    """
+
     buffer: Path
-    align_model: Path
-    encoder_model: Path
+    align_model: Path | None = None
+    encoder_model: Path | None = None
     method: str = C.EVAL_METHOD_RAR
+    policy_model: Path | None = None
+    vinn_k: int = 5  # VinnConfig's k (the paper sweeps it)
+    goal: str = C.EVAL_GOAL_RETRIEVED
+    # a policy's steps per episode (vinn, bc; bc-guapo's after its alignment): PolicyRunConfig's
+    max_policy_steps: int = _POLICY_RUN.max_steps
     split: str = C.SPLIT_ALL
     objects: list[str] = field(default_factory=list)  # explicit names override split
     episodes: int = C.EVAL_EPISODES_PER_OBJECT
@@ -29,21 +57,44 @@ class EvalConfig:
     runtime: RuntimeSettings = field(default_factory=RuntimeSettings)
 
     def validate(self) -> None:
-        if self.method != C.EVAL_METHOD_RAR:
+        if self.method not in C.EVAL_METHODS:
             raise ValueError(
-                f"EvalConfig.method: expected {C.EVAL_METHOD_RAR!r}, got {self.method!r}"
+                f"EvalConfig.method: expected one of {C.EVAL_METHODS}, got {self.method!r}"
             )
+        if self.goal not in C.EVAL_GOALS:
+            raise ValueError(f"EvalConfig.goal: expected one of {C.EVAL_GOALS}, got {self.goal!r}")
+        if self.goal == C.EVAL_GOAL_ORACLE and self.method != C.EVAL_METHOD_RAR:
+            raise ValueError(
+                f"EvalConfig.goal = {self.goal!r}: method {self.method!r} aligns to no retrieved "
+                f"goal (expected {C.EVAL_GOAL_RETRIEVED!r}, or method {C.EVAL_METHOD_RAR!r})"
+            )
+        fields = ("align_model", "encoder_model", "policy_model")
+        for name, needed in zip(fields, _NEEDS[self.method], strict=True):
+            given = getattr(self, name) is not None
+            if needed and not given:
+                raise ValueError(f"EvalConfig.{name}: method {self.method!r} needs one (got None)")
+            if needed is False and given:
+                raise ValueError(
+                    f"EvalConfig.{name} = {getattr(self, name)}: method {self.method!r} uses "
+                    "none (expected None)"
+                )
         if self.split != C.SPLIT_ALL and self.split not in C.SPLITS:
             raise ValueError(
                 f"EvalConfig.split: expected one of {(C.SPLIT_ALL, *C.SPLITS)}, got {self.split!r}"
             )
         if self.episodes < 1:
             raise ValueError(f"EvalConfig.episodes: expected >= 1, got {self.episodes}")
+        if self.vinn_k < 1:
+            raise ValueError(f"EvalConfig.vinn_k: expected >= 1, got {self.vinn_k}")
+        if self.max_policy_steps < 1:
+            raise ValueError(
+                f"EvalConfig.max_policy_steps: expected >= 1, got {self.max_policy_steps}"
+            )
 
 
 def episode_seed(base: int, index: int) -> int:
-    """The scene seed of the run's `index`-th episode (rarbot-deploy uses the same formula)."""
-    return base + 1000003 * index
+    """The scene seed of the run's `index`-th episode: rarbot-deploy's C++ EpisodeSeed."""
+    return _core.episode_seed(base, index)
 
 
 def select_objects(catalog, split: str, names: list[str]):
@@ -54,17 +105,108 @@ def select_objects(catalog, split: str, names: list[str]):
     return list(catalog.split(split))
 
 
+def oracle_goal(spec, demos: list[dict]) -> str:
+    """The oracle goal of `spec` (EvalConfig.goal "oracle"): the memory's demo of the same object
+    if it holds one, else its first demo of the same task. ValueError when there is neither."""
+    for d in demos:
+        if d["object"] == spec.name:
+            return d["name"]
+    for d in demos:
+        if d["task"] == spec.task:
+            return d["name"]
+    raise ValueError(
+        f"oracle goal for {spec.name}: the memory holds no demo of it nor of its task "
+        f"{spec.task!r} (tasks there: {sorted({d['task'] for d in demos})})"
+    )
+
+
+def _policy(config: EvalConfig, method: str):
+    """The TorchScript policy of config.policy_model, refused unless its policy.method is `method`."""
+    policy = _core.load_torch_policy(config.policy_model, config.runtime.intra_op_threads)
+    if policy.method != method:
+        raise ValueError(
+            f"{Path(config.policy_model) / C.MODEL_MANIFEST_NAME}: field 'policy.method': "
+            f"expected {method!r} for EvalConfig.method {config.method!r}, got {policy.method!r}"
+        )
+    return policy
+
+
+def _policy_run_config(config: EvalConfig):
+    run = _core.PolicyRunConfig()
+    run.max_steps = config.max_policy_steps
+    run.handle_sigint = config.runtime.handle_sigint
+    return run
+
+
+def make_episode_runner(config: EvalConfig):
+    """(run(robot, index, seed, spec) -> record, goal_of(spec) -> demo name or "") for the method:
+    the Runtime for rar and bc-guapo, a PolicyRunner for vinn and bc."""
+    core = config.runtime.to_core()
+    if config.method in (C.EVAL_METHOD_RAR, C.EVAL_METHOD_BC_GUAPO):
+        runtime = load_runtime(
+            config.buffer, config.align_model, config.encoder_model, config.runtime
+        )
+        runtime.check_catalog_seed(config.catalog_seed)  # the scenes come from this catalog
+        manifest = Path(config.align_model) / C.MODEL_MANIFEST_NAME
+        if config.method == C.EVAL_METHOD_RAR and not runtime.goal_conditioned:
+            raise ValueError(
+                f"{manifest}: field 'goal_conditioned': false, but method 'rar' aligns to the "
+                "retrieved bottleneck (expected true; a non-goal aligner is for 'bc-guapo')"
+            )
+        if config.method == C.EVAL_METHOD_BC_GUAPO:
+            if runtime.goal_conditioned:
+                raise ValueError(
+                    f"{manifest}: field 'goal_conditioned': true (or absent), but method "
+                    "'bc-guapo' aligns without a goal (expected false: train-guapo's align/)"
+                )
+            policy = _policy(config, C.EVAL_METHOD_BC_GUAPO)
+            runtime.set_interaction_policy(policy, _policy_run_config(config))
+        demos = list(runtime.demos)
+
+        def goal_of(spec) -> str:
+            return oracle_goal(spec, demos) if config.goal == C.EVAL_GOAL_ORACLE else ""
+
+        def run(robot, index, seed, spec):
+            return runtime.run_judged_episode(
+                robot, index, seed, settle_s=config.settle_s, goal_demo=goal_of(spec)
+            )
+
+        return run, goal_of
+    if config.method == C.EVAL_METHOD_VINN:
+        policy = _core.load_vinn_policy(
+            config.buffer,
+            config.encoder_model,
+            k=config.vinn_k,
+            index=core.index,
+            intra_op_threads=config.runtime.intra_op_threads,
+            demos_per_object=config.runtime.demos_per_object,
+        )
+    else:
+        policy = _policy(config, C.EVAL_METHOD_BC)
+    runner = _core.PolicyRunner(policy, _policy_run_config(config), core.safety)
+
+    def run_policy(robot, index, seed, spec):
+        return runner.run_judged_episode(robot, index, seed, settle_s=config.settle_s)
+
+    return run_policy, lambda spec: ""
+
+
 def run_protocol(
-    config: EvalConfig, records_path: Path | None = None, progress: bool = True
+    config: EvalConfig,
+    records_path: Path | None = None,
+    progress: bool = True,
+    runner=None,
 ) -> list[dict]:
-    """Runs every episode; returns one row per episode (also written as JSON lines if asked)."""
+    """Runs every episode of config.method; returns one row per episode (also written as JSON
+    lines if asked), the same keys for every method: episode, object, class, split, task, seed,
+    success, task_detail, outcome, reason, retrieved, similarity, iterations, policy_steps,
+    method, goal (the record's extra.goal: retrieved, oracle, none; "" for vinn / bc).
+    `runner`: make_episode_runner(config)'s result, loaded earlier for a config of the same
+    method, memory and models (a worker running many shards loads them once)."""
     from tqdm import tqdm
 
-    from rarbot import _core
-
     config.validate()
-    runtime = load_runtime(config.buffer, config.align_model, config.encoder_model, config.runtime)
-    runtime.check_catalog_seed(config.catalog_seed)  # the scenes come from this catalog
+    run, _ = runner if runner is not None else make_episode_runner(config)
     catalog = _core.Catalog.procedural(config.catalog_seed)
     specs = select_objects(catalog, config.split, config.objects)
     rows: list[dict] = []
@@ -83,7 +225,7 @@ def run_protocol(
                 # C++: the scene reset from the seed, the workspace box from the robot, the
                 # catalog's physical task predicate monitored after every command and after a
                 # settle period (paper protocol).
-                record = runtime.run_judged_episode(robot, index, seed, settle_s=config.settle_s)
+                record = run(robot, index, seed, spec)
                 success = bool(record["extra"]["task_success"])
                 if records:
                     records.write(json.dumps(record) + "\n")
@@ -103,6 +245,9 @@ def run_protocol(
                         "retrieved": record["retrieved"]["object"],
                         "similarity": record["retrieved"]["similarity"],
                         "iterations": len(record["iterations"]),
+                        "policy_steps": len(record.get("policy_steps", [])),
+                        "method": config.method,
+                        "goal": record["extra"].get("goal", ""),
                     }
                 )
                 bar.set_postfix_str(f"{spec.name} {'ok' if success else record['outcome']}")

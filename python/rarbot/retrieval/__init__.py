@@ -5,5 +5,6 @@
   ResNet-50, a hand-crafted colour/shape floor, a contrastive RGB-D CNN trained on the buffer
 - features: offline extraction into the buffer; index: cosine retrieval over every o_{i,d}
 - evaluate: retrieval accuracy (Fig. 5); export: TorchScript + manifest for the C++ runtime
-- train: self-supervised InfoNCE training; synthetic: synthetic buffers for tests and demos
+- train: self-supervised InfoNCE training (synthetic buffers for tests and the notebook:
+  rarbot.testing.retrieval_scenes)
 """

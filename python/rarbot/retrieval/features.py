@@ -86,19 +86,25 @@ def compute_frame_features(
     names: Iterable[str] | None = None,
     batch_size: int = 32,
     progress: bool = True,
+    approach: dict[str, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """{demo name: frames [T, D] f32}: the encoder over every frame of every (or the named)
-    demonstration recorded with frames (VINN's memory); demos without frames are left out."""
+    demonstration recorded with frames (VINN's memory); demos without frames are left out.
+    With `approach` (a dict), the features of the approach's frames [A, D] of the demos that
+    recorded one go there."""
     names = [entry_name(e) for e in buffer.entries] if names is None else list(names)
     names = [n for n in names if buffer.has_frames(n)]
     feats: dict[str, np.ndarray] = {}
     for name in tqdm(
         names, desc=f"frame features {encoder.name}", unit="demo", disable=not progress
     ):
-        frames = buffer.load_frames(name)
-        feats[name] = encode_batched(encoder, frames.rgb, frames.depth, batch_size).astype(
-            np.float32
-        )
+        # the approach (when recorded) and the trajectory in one pass, split after encoding
+        frames = buffer.load_frames(name, "all" if approach is not None else "trajectory")
+        f = encode_batched(encoder, frames.rgb, frames.depth, batch_size).astype(np.float32)
+        a = frames.approach_steps
+        if approach is not None and a:
+            approach[name] = np.ascontiguousarray(f[:a])
+        feats[name] = np.ascontiguousarray(f[a:])
     return feats
 
 
@@ -106,14 +112,26 @@ def extract_frame_features(
     buffer, encoder: Encoder, batch_size: int = 32, progress: bool = True, overwrite: bool = False
 ) -> str | None:
     """Stores the features of the demonstrations' frames in `buffer` (a set of its own beside the
-    observation features); returns the key, or None when no demonstration has frames. Demos
-    whose frames the stored set already describes are skipped unless overwrite."""
+    observation features): `frames` [T, D] per demo and, for a demo with an approach,
+    `approach` [A, D] beside it. Returns the key, or None when no demonstration has frames.
+    Demos whose frames (and approach) the stored set already describes are skipped unless
+    overwrite."""
     names = None
     key = feature_key(encoder.name, encoder.weights_hash)
     if not overwrite and key in set(buffer.frame_feature_keys()):
         have = set(buffer.read_frame_features(encoder.name, encoder.weights_hash))
-        names = [n for n in (entry_name(e) for e in buffer.entries) if n not in have]
-    feats = compute_frame_features(buffer, encoder, names, batch_size=batch_size, progress=progress)
+        have_approach = set(
+            buffer.read_frame_features(encoder.name, encoder.weights_hash, segment="approach")
+        )
+        names = [
+            n
+            for n in (entry_name(e) for e in buffer.entries)
+            if n not in have or (n not in have_approach and buffer.has_approach(n))
+        ]
+    approach: dict[str, np.ndarray] = {}
+    feats = compute_frame_features(
+        buffer, encoder, names, batch_size=batch_size, progress=progress, approach=approach
+    )
     if feats:
-        buffer.write_frame_features(encoder.name, encoder.weights_hash, feats)
+        buffer.write_frame_features(encoder.name, encoder.weights_hash, feats, approach=approach)
     return key if feats or key in set(buffer.frame_feature_keys()) else None

@@ -141,6 +141,10 @@ def resolve_weights(spec: EncoderSpec, weights: str | Path | None) -> Path | Non
         path = path / C.ENCODER_CHECKPOINT_NAME
     if not path.exists():
         raise FileNotFoundError(f"weights file {path} for encoder {spec.name!r} does not exist")
+    from rarbot.weights import lock
+
+    if (official := lock.official_name_of(path)) is not None:  # the official file, by its path
+        lock.verify(official, path)
     return path
 
 

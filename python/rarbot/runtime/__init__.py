@@ -22,12 +22,14 @@ __all__ = [
 def load_runtime(
     buffer: str | Path,
     align_model: str | Path,
-    encoder_model: str | Path,
+    encoder_model: str | Path | None,
     settings: RuntimeSettings | None = None,
 ):
     """Loads a rarbot._core.Runtime; raises ValueError/RuntimeError naming the file and field.
     A buffer with demos that lack the encoder's features is refused unless
-    settings.index.allow_demos_without_features; then a warning names the demos left out."""
+    settings.index.allow_demos_without_features; then a warning names the demos left out.
+    encoder_model None: no retrieval and no memory, for a non-goal-conditioned aligner only
+    (BC-GUAPO's; its manifest's goal_conditioned false)."""
     from rarbot import _core
 
     for what, path in (
@@ -35,12 +37,12 @@ def load_runtime(
         ("align_model", align_model),
         ("encoder_model", encoder_model),
     ):
-        if not Path(path).is_dir():
+        if path is not None and not Path(path).is_dir():
             raise FileNotFoundError(f"load_runtime: {what} {path} is not a directory")
     runtime = _core.Runtime.load(
         Path(buffer),
         Path(align_model),
-        Path(encoder_model),
+        None if encoder_model is None else Path(encoder_model),
         (settings or RuntimeSettings()).to_core(),
     )
     warn_demos_without_features(runtime, buffer)

@@ -86,6 +86,8 @@ class RuntimeSettings:
     replay: bool = _RUNTIME.replay
     handle_sigint: bool = _RUNTIME.handle_sigint
     intra_op_threads: int = _RUNTIME.intra_op_threads
+    # the first N demonstrations of each object in the memory, in the buffer's order (0: all)
+    demos_per_object: int = _RUNTIME.demos_per_object
 
     def to_core(self):
         cfg = _core.RuntimeConfig()
@@ -113,4 +115,5 @@ class RuntimeSettings:
         cfg.replay = self.replay
         cfg.handle_sigint = self.handle_sigint
         cfg.intra_op_threads = self.intra_op_threads
+        cfg.demos_per_object = self.demos_per_object  # ValueError below 0
         return cfg

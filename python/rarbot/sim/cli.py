@@ -1,7 +1,9 @@
-"""Simulator tools: `rarbot sim episode` (a scripted, recorded episode in the MuJoCo world).
+"""Simulator tools: `rarbot sim episode` (a scripted, recorded episode in the MuJoCo world),
+`rarbot sim catalog` (the object catalog or its contact sheet) and `rarbot sim replay` (the
+open-loop replay table).
 
-Sub-commands are registered in SUBCOMMANDS (name -> module with add_arguments / main), so other
-simulator tools (e.g. the catalog's) can add theirs with one line."""
+Each sub-command is a module named in SUBCOMMANDS with add_arguments(parser) and main(args); its
+docstring's first line is the sub-command's help, so a new tool is one line here."""
 
 from __future__ import annotations
 

@@ -58,7 +58,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-frames",
         dest="frames",
         action="store_false",
-        help="kinematic: do not store the wrist view at every demonstration step (BC / VINN data)",
+        help="kinematic: do not store the wrist view at every demonstration step, nor the "
+        "approach from the start pose (BC / VINN data)",
+    )
+    parser.add_argument(
+        "--demos-per-object",
+        type=int,
+        default=1,
+        metavar="N",
+        help="kinematic: N demonstrations of each object from N placements of --seed (the first "
+        "is the placement of --seed itself), each with its own --observations",
     )
 
 

@@ -1,9 +1,10 @@
 """The official weight files rarbot's encoders can load: where each comes from, its sha256 and
 where it lives on this machine (~/.cache/rarbot/weights or $RARBOT_WEIGHTS_DIR).
 
-A sha256 is recorded only where it is published by the authors (OpenAI puts it in the CLIP URL;
-torchvision puts its first 8 hex digits in the file name); for the others it is None, and
-`rarbot weights fetch` computes and prints it after the download."""
+A sha256 is written here only where the authors publish it (OpenAI puts it in the CLIP URL;
+torchvision puts its first 8 hex digits in the file name); for the others it is None. Files
+without a full published digest are checked against the weights lock instead (rarbot.weights.lock:
+the digest recorded at the first download or first use); `resolve` checks at every load."""
 
 from __future__ import annotations
 
@@ -122,7 +123,9 @@ def local_path(name: str) -> Path:
 
 
 def resolve(name: str) -> Path:
-    """The local path of the official file `name`; a clear error saying where to put it if absent."""
+    """The local path of the official file `name`, its sha256 checked against the published digest
+    and/or the weights lock (rarbot.weights.lock.verify: WeightsDigestError on a mismatch); a clear
+    error saying where to put it if absent."""
     w = get_weights_file(name)
     path = local_path(name)
     if not path.is_file():
@@ -132,4 +135,7 @@ def resolve(name: str) -> Path:
             f"  or put {w.filename} from {w.url} in {path.parent} "
             f"(the directory is ${C.WEIGHTS_DIR_ENV}, default {C.WEIGHTS_DEFAULT_DIR})."
         )
+    from rarbot.weights.lock import verify  # lock imports this module
+
+    verify(name, path)
     return path

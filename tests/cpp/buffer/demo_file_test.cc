@@ -114,6 +114,76 @@ TEST(DemoFile, FramesAreCheckedWhenPresent) {
   EXPECT_EQ(e.got(), "missing");
 }
 
+TEST(DemoFile, ApproachRoundTripsAndIsAllOrNone) {
+  testing::TempDir dir;
+  Demonstration d = testing::RandomDemonstration(5, 8, 10, 3, 4);
+  testing::AddRandomFrames(d, 5);
+  testing::AddRandomApproach(d, 6, 9);
+  const fs::path p = dir.path() / "a.h5";
+  Write(p, d, WriteOptions{2, true});
+  EXPECT_EQ(ReadHeader(p).num_approach_steps, 6);
+  testing::ExpectSameDemo(d, Read(p));
+  // Without observations: the approach's twists and gripper, not its frames.
+  const Demonstration light = Read(p, /*observations=*/false);
+  EXPECT_EQ(light.num_approach_steps(), 6u);
+  EXPECT_TRUE(light.approach_rgb.empty());
+  EXPECT_EQ(light.approach_gripper, d.approach_gripper);
+  // In memory: an approach without the trajectory's frames, a frame short, a bad gripper.
+  Demonstration no_frames = d;
+  no_frames.traj_rgb.clear();
+  no_frames.traj_depth.clear();
+  try {
+    no_frames.Validate("<memory>");
+    ADD_FAILURE() << "an approach without trajectory frames passed";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "trajectory/rgb");
+  }
+  Demonstration short_depth = d;
+  short_depth.approach_depth.resize(5 * 8 * 10);
+  try {
+    short_depth.Validate("<memory>");
+    ADD_FAILURE() << "a missing approach frame passed";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "approach/depth");
+    EXPECT_EQ(e.expected(), "A=6x8x10 = 480 elements");
+  }
+  Demonstration bad_gripper = d;
+  bad_gripper.approach_gripper[2] = 1.5;
+  EXPECT_THROW(bad_gripper.Validate("<memory>"), BufferError);
+  // On disk: one dataset of the group removed, the file is corrupt, naming it.
+  for (const char* key : {"approach/gripper", "approach/rgb"}) {
+    const fs::path q = dir.path() / (std::string("half-") + (key + 9) + ".h5");
+    Write(q, d);
+    {
+      RawFile raw(q);
+      H5Ldelete(raw.id, key, H5P_DEFAULT);
+    }
+    BufferError e = ReadError(q);
+    EXPECT_EQ(e.kind(), Kind::kCorrupt);
+    EXPECT_EQ(e.field(), key);
+    EXPECT_EQ(e.got(), "missing");
+  }
+  // The approach kept and the trajectory's frames removed: corrupt, naming trajectory/rgb.
+  const fs::path q = dir.path() / "no-traj-frames.h5";
+  Write(q, d);
+  {
+    RawFile raw(q);
+    H5Ldelete(raw.id, "trajectory/rgb", H5P_DEFAULT);
+    H5Ldelete(raw.id, "trajectory/depth", H5P_DEFAULT);
+  }
+  EXPECT_EQ(ReadError(q).field(), "trajectory/rgb");
+  // A file with frames and no approach (written before it existed) reads as before.
+  Demonstration old = d;
+  old.approach_twist.clear();
+  old.approach_gripper.clear();
+  old.approach_rgb.clear();
+  old.approach_depth.clear();
+  const fs::path o = dir.path() / "old.h5";
+  Write(o, old);
+  EXPECT_EQ(ReadHeader(o).num_approach_steps, 0);
+  EXPECT_FALSE(Read(o).has_approach());
+}
+
 TEST(DemoFile, TruncatedFileIsCorrupt) {
   testing::TempDir dir;
   const fs::path p = dir.path() / "t.h5";

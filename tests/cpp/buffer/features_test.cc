@@ -37,8 +37,8 @@ TEST(FeatureFile, RoundTripAndListing) {
   testing::TempDir dir;
   const auto path = features::PathFor(dir.path(), "dino", "feedfacecafebeef");
   features::File f{"dino", "feedfacecafebeef", 3, {}};
-  f.demos["demo_00001"] = {{1, 2, 3, 4, 5, 6}, {7, 8, 9}};
-  f.demos["demo_00000"] = {{0.5f, 0.25f, 0.125f}, {1, 1, 1}};
+  f.demos["demo_00001"] = {{1, 2, 3, 4, 5, 6}, {7, 8, 9}, {}};
+  f.demos["demo_00000"] = {{0.5f, 0.25f, 0.125f}, {1, 1, 1}, {}};
   features::Write(path, f);
   const features::File back = features::Read(path);
   EXPECT_EQ(back.encoder, "dino");
@@ -59,8 +59,8 @@ TEST(FeatureFile, RowsBeyondTheFileAreCorrupt) {
     testing::TempDir dir;
     const auto path = features::PathFor(dir.path(), "dino", "feedfacecafebeef");
     features::File f{"dino", "feedfacecafebeef", 4, {}};
-    f.demos["demo_00000"] = {{1, 2, 3, 4}, {5, 6, 7, 8}};
-    f.demos["demo_00001"] = {{1, 2, 3, 4}, {5, 6, 7, 8}};
+    f.demos["demo_00000"] = {{1, 2, 3, 4}, {5, 6, 7, 8}, {}};
+    f.demos["demo_00001"] = {{1, 2, 3, 4}, {5, 6, 7, 8}, {}};
     features::Write(path, f);
     {
       const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);

@@ -218,6 +218,49 @@ TEST(MemoryBuffer, FrameFeaturesRowsKeysAndErrors) {
   EXPECT_EQ(b.ReadFrameFeatures("dino", hash).demo_names, (std::vector<std::string>{"demo_00002"}));
 }
 
+// The approach's frame features: an `approach` dataset beside `frames`, read back as rows tagged
+// row_approach ahead of the trajectory's; A rows exactly, and only for a demo with an approach.
+TEST(MemoryBuffer, FrameFeaturesOfTheApproach) {
+  testing::TempDir dir;
+  MemoryBuffer b = MemoryBuffer::Create(dir.path());
+  for (unsigned i = 0; i < 2; ++i) {
+    Demonstration d = RandomDemonstration(i, 8, 8, 2, 3);
+    testing::AddRandomFrames(d, i);
+    if (i == 0) testing::AddRandomApproach(d, 2, i);  // demo_00001: frames, no approach
+    b.Append(d);
+  }
+  const std::string hash = "0123456789abcdef";
+  auto set = [](const std::string& name, int approach_rows) {
+    FrameFeatureSet s;
+    s.Add(name, std::vector<float>(3 * 2, 1.0f), 2,
+          std::vector<float>(static_cast<size_t>(approach_rows) * 2, 7.0f));
+    return s;
+  };
+  b.WriteFrameFeatures("dino", hash, set("demo_00000", 2));
+  b.WriteFrameFeatures("dino", hash, set("demo_00001", 0));
+  const FrameFeatureSet r = MemoryBuffer::Open(dir.path()).ReadFrameFeatures("dino", hash);
+  EXPECT_EQ(r.rows(), 8u);
+  EXPECT_EQ(r.row_demo, (std::vector<std::int32_t>{0, 0, 0, 0, 0, 1, 1, 1}));
+  EXPECT_EQ(r.row_step, (std::vector<std::int32_t>{0, 1, 0, 1, 2, 0, 1, 2}));
+  EXPECT_EQ(r.row_approach, (std::vector<std::uint8_t>{1, 1, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(r.frames[0], 7.0f);
+  EXPECT_EQ(r.frames[2 * 2], 1.0f);
+  try {
+    b.WriteFrameFeatures("dino", hash, set("demo_00000", 3));  // A = 2
+    FAIL() << "an approach row count other than A";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "demo_00000/approach");
+    EXPECT_EQ(e.expected(), "2 rows (one per approach step)");
+  }
+  try {
+    b.WriteFrameFeatures("dino", hash, set("demo_00001", 1));
+    FAIL() << "approach features of a demo without an approach";
+  } catch (const BufferError& e) {
+    EXPECT_EQ(e.field(), "approach/rgb");
+    EXPECT_NE(e.file().find("demo_00001.h5"), std::string::npos) << e.what();
+  }
+}
+
 // A taught demonstration replaced by the collected one: the same place in the manifest, a new
 // file and name, the old file and its stale features gone, other demos untouched.
 TEST(MemoryBuffer, ReplaceKeepsPlaceDropsOldFileAndFeatures) {

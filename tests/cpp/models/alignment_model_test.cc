@@ -16,7 +16,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-constexpr int kSize = 32;  // python/rarbot/align/fixtures.py SIZE
+constexpr int kSize = 32;  // python/rarbot/testing/parity_fixtures.py SIZE
 
 // Image i of a batch stored as raw u8 [B,H,W,3] + f32 [B,H,W].
 RgbdImage FixtureImage(const std::string& prefix, const std::string& which, int i) {

@@ -89,6 +89,22 @@ TEST(ModelManifest, RejectsBadValues) {
   }
 }
 
+// BC-GUAPO's aligner sees no goal: "goal_conditioned": false; absent means true (every aligner
+// exported before the field existed is goal-conditioned).
+TEST(ModelManifest, GoalConditionedIsABoolOfAlignersOnly) {
+  EXPECT_TRUE(ModelManifest::Parse(ValidManifest().dump(), "/x/manifest.json").goal_conditioned);
+  json j = ValidManifest();
+  j["goal_conditioned"] = false;
+  EXPECT_FALSE(ModelManifest::Parse(j.dump(), "/x/manifest.json").goal_conditioned);
+  j["goal_conditioned"] = "false";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/x/manifest.json: field 'goal_conditioned': expected true "
+                                    "or false, got \"false\""));
+  j["goal_conditioned"] = false;
+  j["kind"] = "encoder";
+  j["encoder"] = {{"name", "dino"}, {"weights_hash", "h"}, {"dim", 4}};
+  EXPECT_THAT(ErrorOf(j), HasSubstr("field 'goal_conditioned': only an alignment model"));
+}
+
 TEST(ModelManifest, EncoderNeedsEncoderSection) {
   json j = ValidManifest();
   j["kind"] = "encoder";

@@ -1,8 +1,8 @@
-// Model artefacts produced once by Python (python -m rarbot.align.fixtures) and shared by every
-// test process of rarbot_models_tests: ctest runs each test in its own process, so the fixtures
-// live in a directory keyed by the content of every Python source that can generate them (the
-// whole rarbot package: a timestamp changes with a checkout, content only with an edit), guarded
-// by flock.
+// Model artefacts produced once by Python (python -m rarbot.testing.parity_fixtures) and shared by
+// every test process of rarbot_models_tests: ctest runs each test in its own process, so the
+// fixtures live in a directory keyed by the content of every Python source that can generate them
+// (the whole rarbot package: a timestamp changes with a checkout, content only with an edit),
+// guarded by flock.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -40,10 +40,11 @@ inline std::filesystem::path ModelFixtures() {
     }
     const fs::path out =
         fs::temp_directory_path() / ("rarbot-models-fixtures-" + std::to_string(key));
-    const std::string cmd =
-        "flock '" + out.string() + ".lock' sh -c \"test -f '" + (out / "fixtures.json").string() +
-        "' || PYTHONPATH='" + (src / "python").string() + "' '" + PythonExecutable() +
-        "' -m rarbot.align.fixtures '" + out.string() + "' >'" + out.string() + ".log' 2>&1\"";
+    const std::string cmd = "flock '" + out.string() + ".lock' sh -c \"test -f '" +
+                            (out / "fixtures.json").string() + "' || PYTHONPATH='" +
+                            (src / "python").string() + "' '" + PythonExecutable() +
+                            "' -m rarbot.testing.parity_fixtures '" + out.string() + "' >'" +
+                            out.string() + ".log' 2>&1\"";
     const int rc = RunCommand(cmd);
     if (rc != 0 || !fs::exists(out / "fixtures.json"))
       ADD_FAILURE() << "fixture generation failed (rc " << rc << "): " << cmd << "\nsee "

@@ -106,5 +106,14 @@ TEST(JudgedEpisode, WithoutEpisodeControlTheOutcomeDecides) {
   EXPECT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
 }
 
+// The run's scene seeds: base + 1000003 k in unsigned 64-bit arithmetic (what the Python
+// protocol gets through _core.episode_seed); compile-time so the formula cannot drift silently.
+TEST(JudgedEpisode, EpisodeSeedIsTheStridedFormulaModulo2To64) {
+  static_assert(EpisodeSeed(7, 0) == 7);
+  static_assert(EpisodeSeed(1000, 3) == 1000 + 3 * 1000003);
+  EXPECT_EQ(EpisodeSeed(~std::uint64_t{0}, 1), 1000002u);  // wraps, as the deploy app always did
+  EXPECT_NE(EpisodeSeed(0, 1), EpisodeSeed(1, 1));
+}
+
 }  // namespace
 }  // namespace rarbot::runtime

@@ -6,11 +6,9 @@
 #include <filesystem>
 #include <optional>
 
+#include "rarbot/buffer.h"
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/runtime.h"
-
-#if defined(RARBOT_HAS_models) && defined(RARBOT_HAS_buffer)
-#include "rarbot/buffer.h"
 #include "test_robot.h"
 #include "test_support.h"
 
@@ -112,6 +110,39 @@ TEST_F(RuntimeLoad, EndToEndOnTheKinematicRobot) {
   }
 }
 
+// A TorchScript aligner exported with "goal_conditioned": false (make_test_models.py's
+// align_nogoal: d^E to a fixed pose) is given no goal, and loads without an encoder (BC-GUAPO).
+TEST_F(RuntimeLoad, ANonGoalConditionedAlignerNeedsNoGoalAndNoEncoder) {
+  EXPECT_TRUE(LoadAlignmentPredictor(Paths().alignment_model)->GoalConditioned());
+  auto aligner = LoadAlignmentPredictor(dir_->path() / "align_nogoal");
+  EXPECT_FALSE(aligner->GoalConditioned());
+  const Pose4 target{0.41, -0.05, 0.2, -0.3};  // make_test_models.py NOGOAL_TARGET
+  const RgbdImage live = testing::EncodeView({0.3, 0.1, 0.3, 0.5}, 1);
+  const Pose4 got = aligner->Predict(live, RgbdImage{});
+  const Pose4 want = DisplacementInEndEffector({0.3, 0.1, 0.3, 0.5}, target);
+  EXPECT_NEAR(got.x, want.x, 1e-5);
+  EXPECT_NEAR(got.theta, want.theta, 1e-5);
+  RuntimeConfig config;
+  config.replay = false;
+  auto rt = Runtime::Load({Paths().buffer, dir_->path() / "align_nogoal", {}}, config);
+  EXPECT_FALSE(rt->has_encoder());
+  EXPECT_TRUE(rt->memory().demos.empty());
+  testing::KinematicRobot robot;
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_LT((robot.pose.Translation() - target.Translation()).norm(), 5e-3);
+  try {
+    Runtime::Load({Paths().buffer, Paths().alignment_model, {}}, config);
+    FAIL() << "a goal-conditioned aligner without an encoder";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find((Paths().alignment_model / "manifest.json").string() +
+                        ": field 'goal_conditioned'"),
+              std::string::npos)
+        << what;
+  }
+}
+
 TEST_F(RuntimeLoad, EachDemoCarriesItsRotationalSymmetry) {
   const auto encoder = LoadEncoder(Paths().encoder_model);
   const Memory m = LoadMemory(Paths().buffer, encoder->EncoderName(), encoder->WeightsHash());
@@ -151,6 +182,44 @@ TEST_F(RuntimeLoad, DemosWithoutFeaturesAreRefusedUnlessAllowed) {
                   .demos_without_features.empty());
 }
 
+// demos_per_object keeps the first N demos of each object (buffer order): a second demo of an
+// object, here one with features and one without, is not in the memory at N = 1.
+TEST_F(RuntimeLoad, DemosPerObjectKeepsTheFirstOfEachObject) {
+  rarbot::testing::TempDir copy;
+  std::filesystem::copy(Paths().buffer, copy.path() / "buffer",
+                        std::filesystem::copy_options::recursive);
+  MemoryBuffer buffer = MemoryBuffer::Open(copy.path() / "buffer");
+  const std::string extra = buffer.Append(buffer.Load("demo_00001"));  // no features
+  const auto encoder = LoadEncoder(Paths().encoder_model);
+  const Memory one =
+      LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), {}, 1);
+  EXPECT_EQ(one.demos.size(), 3u);
+  EXPECT_TRUE(one.demos_without_features.empty());
+  // Move demo_00001's features to the copy: at N = 1 the first of the object wins.
+  FeatureSet fs = buffer.ReadFeatures(encoder->EncoderName(), encoder->WeightsHash());
+  FeatureSet moved;
+  for (std::size_t k = 0; k < fs.num_demos(); ++k) {
+    std::vector<float> obs;
+    const std::size_t d = static_cast<std::size_t>(fs.dim);
+    for (std::size_t r = 0; r < fs.rows(); ++r)
+      if (fs.row_demo[r] == static_cast<std::int32_t>(k))
+        obs.insert(obs.end(), fs.obs.begin() + static_cast<long>(r * d),
+                   fs.obs.begin() + static_cast<long>((r + 1) * d));
+    const std::vector<float> b(fs.bottleneck.begin() + static_cast<long>(k * d),
+                               fs.bottleneck.begin() + static_cast<long>((k + 1) * d));
+    moved.Add(fs.demo_names[k] == "demo_00001" ? extra : fs.demo_names[k], obs, b);
+  }
+  buffer.WriteFeatures(encoder->EncoderName(), encoder->WeightsHash(), moved);
+  const Memory all =
+      LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), {}, 0);
+  EXPECT_EQ(all.demos.size(), 4u);
+  const Memory first =
+      LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), {}, 1);
+  ASSERT_EQ(first.demos.size(), 3u);
+  for (const Demo& d : first.demos) EXPECT_NE(d.name, extra);
+  EXPECT_EQ(first.index->Size(), one.index->Size());
+}
+
 // Deployment on the catalog of another seed is refused, naming the demo and both seeds; demos
 // that recorded no seed are not checked.
 TEST_F(RuntimeLoad, CatalogSeedOfTheDemosIsCheckedAgainstTheDeployment) {
@@ -183,4 +252,3 @@ TEST_F(RuntimeLoad, MissingFeaturesForTheEncoderAreAnError) {
 
 }  // namespace
 }  // namespace rarbot::runtime
-#endif

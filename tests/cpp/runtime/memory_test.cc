@@ -34,5 +34,15 @@ TEST(Memory, InconsistenciesNameTheDemoAndField) {
   expect_error(std::move(e), "no demonstrations");
 }
 
+// The first N demos of each object in the buffer's order, wherever the object's demos are.
+TEST(Memory, FirstDemosPerObjectKeepsTheBuffersOrder) {
+  const std::vector<std::string> ids = {"a", "b", "a", "a", "c", "b"};
+  EXPECT_EQ(FirstDemosPerObject(ids, 1),
+            (std::vector<bool>{true, true, false, false, true, false}));
+  EXPECT_EQ(FirstDemosPerObject(ids, 2), (std::vector<bool>{true, true, true, false, true, true}));
+  EXPECT_EQ(FirstDemosPerObject(ids, 0), std::vector<bool>(6, true));
+  EXPECT_THROW(FirstDemosPerObject(ids, -1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rarbot::runtime

@@ -8,13 +8,10 @@
 #include <cmath>
 #include <filesystem>
 
+#include "rarbot/buffer.h"
 #include "rarbot/runtime/judged_episode.h"
 #include "test_robot.h"
-
-#if defined(RARBOT_HAS_buffer)
-#include "rarbot/buffer.h"
 #include "test_support.h"
-#endif
 
 #if defined(RARBOT_HAS_sim)
 #include "rarbot/sim/catalog.h"
@@ -245,7 +242,6 @@ TEST(PolicyRunner, JudgedLikeTheMethod) {
   EXPECT_TRUE(EpisodeSucceeded(r));
 }
 
-#if defined(RARBOT_HAS_buffer)
 // The frame memory from a real buffer: rows of the buffer's frame features, their steps and the
 // trajectories' actions; a buffer without frame features is refused naming what to run.
 TEST(FrameMemory, LoadsTheBuffersFrameFeatures) {
@@ -299,7 +295,77 @@ TEST(FrameMemory, LoadsTheBuffersFrameFeatures) {
     EXPECT_NE(std::string(e.what()).find("fixed@0123456789ab"), std::string::npos) << e.what();
   }
 }
-#endif
+
+// The approach's frame features become rows whose actions are the approach's twists (steps
+// -A .. -1 relative to b^W), and demos_per_object keeps the first N demos of each object.
+TEST(FrameMemory, HoldsTheApproachAndTheFirstDemosOfEachObject) {
+  rarbot::testing::TempDir dir;
+  MemoryBuffer buffer = MemoryBuffer::Create(dir.path());
+  FrameFeatureSet fs;
+  const char* objects[] = {"thing_0", "thing_0", "thing_1"};
+  for (int d = 0; d < 3; ++d) {
+    Demonstration demo;
+    demo.object_id = objects[d];
+    demo.object_class = "thing";
+    demo.task = "grasp";
+    demo.split = "train";
+    demo.bottleneck = RgbdImage(kSize, kSize);
+    demo.obs_rgb.assign(kSize * kSize * 3, 0);
+    demo.obs_depth.assign(kSize * kSize, 0.5f);
+    demo.obs_pose = {Pose4{}};
+    demo.obs_label = {Pose4{}};
+    for (int s = 0; s < 3; ++s) {
+      Twist t;
+      t.v = Vec3(0, 0, 0.01 * (s + 1));
+      demo.traj_twist.push_back(t);
+      demo.traj_gripper.push_back(1.0);
+    }
+    demo.traj_rgb.assign(3 * kSize * kSize * 3, 0);
+    demo.traj_depth.assign(3 * kSize * kSize, 0.5f);
+    std::vector<float> approach;
+    if (d == 0) {  // two approach steps, down at 0.1 m/s and 0.2 m/s, gripper open
+      for (int s = 0; s < 2; ++s) {
+        Twist t;
+        t.v = Vec3(0, 0, -0.1 * (s + 1));
+        demo.approach_twist.push_back(t);
+        demo.approach_gripper.push_back(0.0);
+        approach.push_back(0.0f);
+        approach.push_back(1.0f + static_cast<float>(s));
+      }
+      demo.approach_rgb.assign(2 * kSize * kSize * 3, 0);
+      demo.approach_depth.assign(2 * kSize * kSize, 0.5f);
+    }
+    const std::string name = buffer.Append(demo);
+    std::vector<float> rows;
+    for (int s = 0; s < 3; ++s) {
+      rows.push_back(1.0f);
+      rows.push_back(static_cast<float>(s + 3 * d));
+    }
+    fs.Add(name, rows, 2, approach);
+  }
+  buffer.WriteFrameFeatures("fixed", "0123456789abcdef", fs);
+  FrameMemory all = LoadFrameMemory(dir.path(), "fixed", "0123456789abcdef", {}, 0);
+  EXPECT_EQ(all.demos.size(), 3u);
+  EXPECT_EQ(all.index->Size(), 11);
+  FrameMemory m = LoadFrameMemory(dir.path(), "fixed", "0123456789abcdef", {}, 1);
+  ASSERT_EQ(m.demos.size(), 2u);  // the second thing_0 is left out
+  EXPECT_EQ(m.demos[1].object_id, "thing_1");
+  EXPECT_EQ(m.index->Size(), 8);
+  EXPECT_EQ(m.row_step, (std::vector<int>{-2, -1, 0, 1, 2, 0, 1, 2}));
+  ASSERT_EQ(m.row_twist.size(), 8u);
+  EXPECT_DOUBLE_EQ(m.row_twist[1].v.z(), -0.2);
+  EXPECT_EQ(m.row_gripper, (std::vector<double>{0, 0, 1, 1, 1, 1, 1, 1}));
+  auto enc = std::make_shared<FixedEncoder>();
+  enc->feature = {0.0f, 1.0f};  // nearest: the first approach row (0, 1)
+  VinnPolicy vinn(enc, std::move(m), VinnConfig{1, 1.0});
+  const PolicyAction a = vinn.Act(RgbdImage(kSize, kSize));
+  EXPECT_EQ(a.demo, 0);
+  EXPECT_EQ(a.step, -2);
+  EXPECT_NEAR(a.twist.v.z(), -0.1, 1e-12);
+  EXPECT_EQ(a.gripper, 0.0);
+  EXPECT_THROW(LoadFrameMemory(dir.path(), "fixed", "0123456789abcdef", {}, -1),
+               std::invalid_argument);
+}
 
 #if defined(RARBOT_HAS_sim)
 // The wrist depth mean-pooled to 16 x 16: near views of the same scene are near features.
@@ -374,6 +440,66 @@ TEST(VinnPolicy, InTheSimulatorFollowsTheDemonstrationFromTheBottleneck) {
     EXPECT_LT(st.demo_step, 24) << "step " << st.step;
     EXPECT_LT((st.twist.ToVector() - d.traj_twist[0].ToVector()).norm(), 1e-9) << st.step;
     EXPECT_DOUBLE_EQ(st.gripper, d.traj_gripper[0]);
+  }
+}
+
+// With the approach in its memory, VINN from the scene's start pose (where the protocol's
+// episodes begin) recognises the approach's first frames and commands the approach's twists.
+TEST(VinnPolicy, InTheSimulatorFollowsTheApproachFromTheStartPose) {
+  const sim::Catalog catalog = sim::Catalog::Procedural(0);
+  sim::CollectionConfig cfg;
+  cfg.observations = 2;
+  cfg.seed = 3;
+  cfg.demo_settle = 0.1;
+  const Demonstration d = sim::CollectObject(catalog.Get("can_train_0"), cfg).demo;
+  ASSERT_TRUE(d.has_approach());
+  auto encoder = std::make_shared<PooledDepthEncoder>();
+  FrameMemory m;
+  m.source = "<collected>";
+  m.image_height = d.height();
+  m.image_width = d.width();
+  m.encoder_name = encoder->EncoderName();
+  m.weights_hash = encoder->WeightsHash();
+  Demo demo;
+  demo.name = "demo_00000";
+  demo.object_id = d.object_id;
+  demo.trajectory = {d.dt, d.traj_twist, d.traj_gripper};
+  m.demos.push_back(demo);
+  const std::size_t px = static_cast<std::size_t>(d.height()) * d.width();
+  const std::size_t a = d.num_approach_steps(), n = a + d.num_steps();
+  RowMajorMatrixXf features(static_cast<Eigen::Index>(n), encoder->Dim());
+  for (std::size_t r = 0; r < n; ++r) {
+    const bool approach = r < a;
+    const std::size_t t = approach ? r : r - a;
+    RgbdImage frame(d.height(), d.width());
+    std::copy_n((approach ? d.approach_depth : d.traj_depth).begin() + static_cast<long>(t * px),
+                px, frame.depth.begin());
+    std::vector<float> f(static_cast<std::size_t>(encoder->Dim()));
+    encoder->Encode(frame, f);
+    features.row(static_cast<Eigen::Index>(r)) =
+        Eigen::Map<const Eigen::RowVectorXf>(f.data(), encoder->Dim());
+    m.row_step.push_back(approach ? static_cast<int>(r) - static_cast<int>(a)
+                                  : static_cast<int>(t));
+    m.row_twist.push_back(approach ? d.approach_twist[t] : d.traj_twist[t]);
+    m.row_gripper.push_back(approach ? d.approach_gripper[t] : d.traj_gripper[t]);
+  }
+  m.index = std::make_unique<ExactCosineIndex>(std::move(features), std::vector<int>(n, 0));
+  auto vinn = std::make_shared<VinnPolicy>(encoder, std::move(m), VinnConfig{1, 1.0});
+
+  auto world = std::make_shared<sim::World>(catalog.Get("can_train_0"));
+  sim::SimRobot robot(world);
+  robot.ResetEpisode(cfg.seed);  // the start pose, above the table centre
+  const int steps = 10;
+  PolicyRunner runner(vinn, Quick(steps), LimitsForRobot(SafetyLimits{}, robot.info()));
+  const EpisodeRecord r = runner.RunEpisode(robot);
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  ASSERT_EQ(r.policy_steps.size(), static_cast<std::size_t>(steps));
+  // One of the first frames (the approach starts from rest: its first views barely differ).
+  EXPECT_LE(r.policy_steps.front().demo_step, -static_cast<int>(a) + 5);
+  for (const PolicyStepRecord& st : r.policy_steps) {
+    ASSERT_LT(st.demo_step, 0) << "step " << st.step << ": not an approach frame";
+    const auto k = static_cast<std::size_t>(st.demo_step + static_cast<int>(a));
+    EXPECT_LT((st.twist.ToVector() - d.approach_twist[k].ToVector()).norm(), 1e-9) << st.step;
   }
 }
 #endif

@@ -103,6 +103,175 @@ TEST(Runtime, DisagreementsAreAllNamed) {
   }
 }
 
+double Distance(const Pose4& a, const Pose4& b) {
+  return (a.Translation() - b.Translation()).norm();
+}
+
+TEST(Runtime, AnOracleGoalReplaysThatDemoAndIsRecorded) {
+  auto rt = Make();
+  KinematicRobot robot;
+  robot.object = 0;  // retrieval would pick demo 0 (object_0)
+  EpisodeRecord r = rt->RunEpisode(robot, 0, {"demo_00002"});
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_EQ(r.demo, 2);
+  EXPECT_EQ(r.demo_name, "demo_00002");
+  EXPECT_EQ(r.demo_object, "object_2");
+  EXPECT_EQ(r.extra["goal"], "oracle");
+  EXPECT_EQ(r.replay_steps, 8);
+  for (const auto& it : r.iterations) EXPECT_EQ(it.demo, 2);
+  r = rt->RunEpisode(robot, 1);
+  EXPECT_EQ(r.demo, 0);
+  EXPECT_EQ(r.extra["goal"], "retrieved");
+}
+
+TEST(Runtime, AnUnknownOracleGoalIsRefusedBeforeAnythingMoves) {
+  auto rt = Make();
+  KinematicRobot robot;
+  try {
+    rt->RunEpisode(robot, 0, {"demo_00009"});
+    FAIL() << "a demo the memory does not have";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("demo 'demo_00009' is not in the memory of <test>"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("demo_00000 (object_0), demo_00001 (object_1), demo_00002 (object_2)"),
+              std::string::npos)
+        << what;
+  }
+  EXPECT_EQ(robot.moves, 0);
+  EXPECT_TRUE(robot.twists.empty());
+}
+
+// An episode that ends after the aligner predicts no displacement: the policy's steps start
+// from the pose the alignment reached.
+class ScriptedPolicy : public Policy {
+ public:
+  Twist twist;
+  std::vector<Pose4> seen;  // the pose each observation encodes
+  int resets = 0;
+  void Reset() override { ++resets; }
+  PolicyAction Act(const RgbdImage& observation) override {
+    seen.push_back(testing::DecodePose(observation));
+    PolicyAction a;
+    a.twist = twist;
+    a.gripper = seen.size() > 2 ? 1.0 : 0.0;
+    return a;
+  }
+  int ImageHeight() const override { return testing::kSize; }
+  int ImageWidth() const override { return testing::kSize; }
+  double Dt() const override { return 0.05; }
+  std::string Name() const override { return "scripted"; }
+  std::string Method() const override { return "bc"; }
+};
+
+std::unique_ptr<Runtime> NoGoalRuntime(const Pose4& target, RuntimeConfig config = {},
+                                       bool with_encoder = false) {
+  config.handle_sigint = false;
+  auto aligner = std::make_shared<testing::NoGoalAligner>(target);
+  if (with_encoder)
+    return std::make_unique<Runtime>(std::make_shared<OneHotEncoder>(3), aligner, MakeMemory(3),
+                                     config);
+  Memory none;
+  none.source = "<none>";
+  return std::make_unique<Runtime>(nullptr, aligner, std::move(none), config);
+}
+
+TEST(Runtime, BcGuapoAlignsWithoutAGoalThenRunsThePolicyFromTheAlignedPose) {
+  const Pose4 target{0.45, 0.02, 0.25, 0.1};
+  for (const bool with_encoder : {false, true}) {
+    SCOPED_TRACE(with_encoder ? "with an encoder" : "no encoder");
+    auto rt = NoGoalRuntime(target, {}, with_encoder);
+    auto policy = std::make_shared<ScriptedPolicy>();
+    policy->twist.v = Vec3(0, 0, 0.02);
+    PolicyRunConfig pc;
+    pc.max_steps = 6;
+    rt->SetInteractionPolicy(policy, pc);
+    KinematicRobot robot;
+    const EpisodeRecord r = rt->RunEpisode(robot, 4);
+    ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+    EXPECT_EQ(r.method, "bc-guapo");
+    EXPECT_TRUE(r.aligned);
+    EXPECT_EQ(r.demo, -1);
+    EXPECT_EQ(r.extra["goal"], "none");
+    EXPECT_GT(robot.moves, 0);
+    ASSERT_EQ(r.policy_steps.size(), 6u);
+    EXPECT_EQ(r.replay_steps, 6);
+    EXPECT_EQ(robot.twists.size(), 6u);
+    EXPECT_EQ(robot.gripper_commands, (std::vector<double>{0.0, 1.0}));
+    ASSERT_EQ(policy->seen.size(), 6u);
+    EXPECT_LT(Distance(policy->seen[0], target), 5e-3);  // the policy starts where alignment ended
+    // z_E points down; the views encode the pose in float32 depth
+    EXPECT_NEAR(policy->seen[0].z - robot.pose.z, 6 * 0.05 * 0.02, 1e-5);
+    EXPECT_EQ(policy->resets, 1);
+    EXPECT_EQ(robot.stops, 0);
+  }
+}
+
+TEST(Runtime, BcGuapoPolicyStepsAreCheckedLikeThePolicyRunnersAndStopTheArm) {
+  auto rt = NoGoalRuntime({0.45, 0.02, 0.25, 0.1});
+  auto policy = std::make_shared<ScriptedPolicy>();
+  policy->twist.v = Vec3(0, 0, 5.0);  // far above the speed limit
+  rt->SetInteractionPolicy(policy);
+  KinematicRobot robot;
+  const EpisodeRecord r = rt->RunEpisode(robot);
+  EXPECT_TRUE(r.aligned);
+  EXPECT_EQ(r.outcome, Outcome::kSpeedLimit) << r.detail;
+  EXPECT_NE(r.detail.find("(policy step 0)"), std::string::npos) << r.detail;
+  EXPECT_EQ(r.policy_steps.size(), 1u);
+  EXPECT_TRUE(robot.twists.empty());
+  EXPECT_EQ(robot.stops, 1);
+  // Back to replay: a non-goal aligner has nothing to replay, refused before moving.
+  rt->SetInteractionPolicy(nullptr);
+  KinematicRobot still;
+  EXPECT_THROW(rt->RunEpisode(still), std::invalid_argument);
+  EXPECT_EQ(still.moves, 0);
+  PolicyRunConfig bad;
+  bad.max_steps = 0;
+  EXPECT_THROW(rt->SetInteractionPolicy(policy, bad), std::invalid_argument);
+}
+
+TEST(Runtime, ANonGoalAlignerWithoutAPolicyAlignsOnlyOrToAnOracleDemo) {
+  const Pose4 target{0.45, 0.02, 0.25, 0.1};
+  RuntimeConfig align_only;
+  align_only.replay = false;
+  auto rt = NoGoalRuntime(target, align_only);
+  KinematicRobot robot;
+  EpisodeRecord r = rt->RunEpisode(robot);
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_EQ(r.method, "rar");
+  EXPECT_EQ(r.extra["goal"], "none");
+  EXPECT_LT(Distance(robot.pose, target), 5e-3);
+  // With a memory: the oracle demo's trajectory is replayed after the goal-less alignment.
+  auto with_memory = NoGoalRuntime(target, {}, true);
+  KinematicRobot other;
+  r = with_memory->RunEpisode(other, 0, {"demo_00001"});
+  ASSERT_EQ(r.outcome, Outcome::kSuccess) << r.detail;
+  EXPECT_EQ(r.demo, 1);
+  EXPECT_EQ(r.replay_steps, 5);
+  EXPECT_EQ(r.extra["goal"], "oracle");
+}
+
+TEST(Runtime, ComponentsANonGoalAlignerRefuses) {
+  // A goal-conditioned aligner needs the encoder.
+  EXPECT_THROW(Runtime(nullptr, std::make_shared<AnalyticAligner>(), Memory{}, {}),
+               std::invalid_argument);
+  RuntimeConfig refine;
+  refine.align.refine.enabled = true;
+  EXPECT_THROW(NoGoalRuntime({0.45, 0, 0.25, 0}, refine), std::invalid_argument);
+  auto rt = NoGoalRuntime({0.45, 0, 0.25, 0});
+  EXPECT_THROW(rt->SetAlignConfig(refine.align), std::invalid_argument);
+  EXPECT_FALSE(rt->config().align.refine.enabled);  // the refused config is not kept
+  RuntimeConfig negative;
+  negative.demos_per_object = -1;
+  try {
+    Make(negative);
+    FAIL() << "demos_per_object -1";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("RuntimeConfig.demos_per_object = -1"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rarbot::runtime
 

@@ -234,6 +234,75 @@ TEST(ServoLoop, RejectsBadConfig) {
                std::invalid_argument);
 }
 
+// Counts the encodes: retrieval runs exactly when this changes.
+class CountingEncoder : public OneHotEncoder {
+ public:
+  CountingEncoder() : OneHotEncoder(3) {}
+  int encodes = 0;
+  void Encode(const RgbdImage& image, std::span<float> out) override {
+    ++encodes;
+    OneHotEncoder::Encode(image, out);
+  }
+};
+
+// The oracle goal (eval-align's): the named demo's bottleneck, whatever retrieval would find.
+TEST(ServoLoop, AnOracleGoalAlignsToThatDemoWithoutRetrieval) {
+  Fixture f;
+  CountingEncoder encoder;
+  f.robot.object = 0;  // retrieval would pick demo 0
+  ServoLoop loop(encoder, *f.memory.index, f.memory.demos, f.aligner, {}, {});
+  ASSERT_EQ(loop.Run(f.robot, f.record, 2).outcome, Outcome::kAligned);
+  EXPECT_EQ(encoder.encodes, 0);
+  EXPECT_EQ(f.record.demo, 2);
+  EXPECT_EQ(f.record.similarity, 0.0f);
+  for (const auto& it : f.record.iterations) EXPECT_EQ(it.demo, 2);
+  // demo 2's bottleneck is 2 cm from demo 0's: the loop went to the one it was given
+  EXPECT_LT(Distance(f.robot.pose, f.memory.demos[2].bottleneck_pose), 5e-3);
+  EXPECT_THROW(loop.Run(f.robot, f.record, 3), std::invalid_argument);  // 3 demos
+}
+
+// BC-GUAPO's aligner: no retrieval, no goal image, the record names no demo.
+TEST(ServoLoop, ANonGoalAlignerIsGivenNoGoalAndRetrievesNothing) {
+  Fixture f;
+  CountingEncoder encoder;
+  const Pose4 target{0.45, 0.02, 0.25, 0.1};
+  testing::NoGoalAligner aligner(target);
+  ServoLoop loop(encoder, *f.memory.index, f.memory.demos, aligner, {}, {});
+  ASSERT_EQ(loop.Run(f.robot, f.record).outcome, Outcome::kAligned);
+  EXPECT_GT(aligner.calls, 1);
+  EXPECT_EQ(aligner.goals_seen, 0);
+  EXPECT_EQ(encoder.encodes, 0);
+  EXPECT_EQ(f.record.demo, -1);
+  for (const auto& it : f.record.iterations) EXPECT_EQ(it.demo, -1);
+  EXPECT_LT(Distance(f.robot.pose, target), 5e-3);
+  // Without an encoder at all (the runtime of --method bc-guapo).
+  KinematicRobot robot;
+  EpisodeRecord record;
+  ServoLoop bare(f.memory.demos, aligner, {}, {});
+  ASSERT_EQ(bare.Run(robot, record).outcome, Outcome::kAligned);
+  EXPECT_LT(Distance(robot.pose, target), 5e-3);
+  // A goal-conditioned aligner without retrieval has nothing to align to but an oracle goal.
+  ServoLoop oracle_only(f.memory.demos, f.aligner, {}, {});
+  EXPECT_THROW(oracle_only.Run(robot, record), std::invalid_argument);
+  EXPECT_EQ(oracle_only.Run(robot, record, 1).outcome, Outcome::kAligned);
+}
+
+TEST(ServoLoop, RefinementIsRefusedForANonGoalAligner) {
+  Fixture f;
+  testing::NoGoalAligner aligner({0.45, 0.02, 0.25, 0.1});
+  AlignConfig c;
+  c.refine.enabled = true;
+  try {
+    ServoLoop(f.encoder, *f.memory.index, f.memory.demos, aligner, c, {});
+    FAIL() << "refine with an aligner that has no goal image";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("AlignConfig.refine.enabled"), std::string::npos) << what;
+    EXPECT_NE(what.find("no-goal (goal_conditioned false)"), std::string::npos) << what;
+  }
+  EXPECT_NO_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}));
+}
+
 #if defined(RARBOT_HAS_sim)
 
 // The failure mode of the trained networks near the bottleneck (README): the turn is read at

@@ -105,6 +105,25 @@ class AnalyticAligner : public AlignmentPredictor {
   std::string Name() const override { return "analytic"; }
 };
 
+// BC-GUAPO's kind of aligner: not goal-conditioned, it predicts the displacement from the live
+// view to one fixed bottleneck pose (the task's, learnt without a goal). It must be given an
+// empty goal; goals_seen counts those that were not.
+class NoGoalAligner : public AlignmentPredictor {
+ public:
+  explicit NoGoalAligner(const Pose4& target) : target(target) {}
+  Pose4 target;
+  int calls = 0, goals_seen = 0;
+  Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) override {
+    ++calls;
+    if (!goal.empty()) ++goals_seen;
+    return DisplacementInEndEffector(DecodePose(live), target);
+  }
+  bool GoalConditioned() const override { return false; }
+  int ImageHeight() const override { return kSize; }
+  int ImageWidth() const override { return kSize; }
+  std::string Name() const override { return "no-goal"; }
+};
+
 // One-hot of the object in view (K objects): retrieval finds the demo of the same object.
 class OneHotEncoder : public Encoder {
  public:

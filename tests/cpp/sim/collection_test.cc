@@ -113,12 +113,25 @@ TEST(Collection, RecordsOneFramePerStepAndChangesNothingElse) {
   cfg.observations = 4;
   cfg.seed = 5;
   cfg.demo_settle = 0.1;
-  const CollectionResult with = CollectObject(c.Get("can_train_0"), cfg);
+  const CollectionResult with = CollectObject(c.Get("can_train_0"), cfg);  // and the approach
+  cfg.record_approach = false;
+  const CollectionResult no_approach = CollectObject(c.Get("can_train_0"), cfg);
   cfg.record_frames = false;
+  cfg.record_approach = true;  // ignored without frames
   const CollectionResult without = CollectObject(c.Get("can_train_0"), cfg);
   const Demonstration& d = with.demo;
   ASSERT_TRUE(d.has_frames());
+  ASSERT_TRUE(d.has_approach());
   EXPECT_FALSE(without.demo.has_frames());
+  EXPECT_FALSE(without.demo.has_approach());
+  EXPECT_FALSE(no_approach.demo.has_approach());
+  // The approach's rehearsal is rewound: bottleneck image and trajectory frames are the same
+  // bytes as without it (and everything below is compared with the run without frames).
+  EXPECT_EQ(d.bottleneck.rgb, no_approach.demo.bottleneck.rgb);
+  EXPECT_EQ(d.bottleneck.depth, no_approach.demo.bottleneck.depth);
+  EXPECT_EQ(d.traj_rgb, no_approach.demo.traj_rgb);
+  EXPECT_EQ(d.traj_depth, no_approach.demo.traj_depth);
+  EXPECT_EQ(d.obs_rgb, no_approach.demo.obs_rgb);
   const std::size_t px = static_cast<std::size_t>(d.height()) * d.width();
   ASSERT_EQ(d.traj_rgb.size(), d.num_steps() * px * 3);
   ASSERT_EQ(d.traj_depth.size(), d.num_steps() * px);
@@ -148,6 +161,90 @@ TEST(Collection, RecordsOneFramePerStepAndChangesNothingElse) {
   const Demonstration loaded = buffer.Load(buffer.Append(d));
   EXPECT_EQ(loaded.traj_rgb, d.traj_rgb);
   EXPECT_EQ(loaded.traj_depth, d.traj_depth);
+  EXPECT_EQ(loaded.approach_rgb, d.approach_rgb);
+  EXPECT_EQ(loaded.approach_gripper, d.approach_gripper);
+  ASSERT_EQ(loaded.num_approach_steps(), d.num_approach_steps());
+  for (std::size_t k = 0; k < d.num_approach_steps(); ++k)
+    EXPECT_EQ(loaded.approach_twist[k].ToVector(), d.approach_twist[k].ToVector()) << k;
+}
+
+TEST(Collection, RecordsTheApproachFromTheEpisodeStartPose) {
+  const Catalog c = Catalog::Procedural(0);
+  CollectionConfig cfg;
+  cfg.observations = 2;
+  cfg.seed = 5;
+  cfg.demo_settle = 0.1;
+  const ObjectSpec& spec = c.Get("can_train_0");
+  const Demonstration d = CollectObject(spec, cfg).demo;
+  ASSERT_TRUE(d.has_approach());
+  d.Validate("<test>");
+  const std::size_t a = d.num_approach_steps(),
+                    px = static_cast<std::size_t>(d.height()) * d.width();
+  ASSERT_EQ(d.approach_depth.size(), a * px);
+  // From the scene's start pose (where the protocol's episodes begin), integrated at the
+  // demo's dt, the twists end at b^W, within the simulator's speed limits, from rest to rest.
+  World w(spec);
+  w.Reset(cfg.seed);
+  SE3 T = EndEffectorToSE3(w.StartPose());
+  double peak = 0;
+  for (std::size_t k = 0; k < a; ++k) {
+    T = IntegrateTwist(T, d.approach_twist[k], d.dt);
+    peak = std::max(peak, d.approach_twist[k].v.norm());
+    EXPECT_LT(d.approach_twist[k].w.norm(), 1.5);
+    EXPECT_EQ(d.approach_gripper[k], 0.0);  // a grasp object: open all the way
+  }
+  EXPECT_LT((T.translation() - EndEffectorToSE3(d.bottleneck_pose).translation()).norm(), 1e-9);
+  EXPECT_GT(peak, 0.1);
+  EXPECT_LT(peak, 0.25);
+  EXPECT_LT(d.approach_twist.front().v.norm(), 0.02);
+  EXPECT_LT(d.approach_twist.back().v.norm(), 0.02);
+  // Frame 0 is the start pose's view (the whole table, far below): not the bottleneck image;
+  // the last frame, one small step before b^W, nearly is.
+  auto mean_depth_diff = [&](std::size_t frame) {
+    double sum = 0;
+    for (std::size_t i = 0; i < px; ++i)
+      sum += std::abs(d.approach_depth[frame * px + i] - d.bottleneck.depth[i]);
+    return sum / static_cast<double>(px);
+  };
+  EXPECT_GT(mean_depth_diff(0), 0.2);
+  EXPECT_LT(mean_depth_diff(a - 1), 0.01);
+  const auto attrs = nlohmann::json::parse(d.attributes_json);
+  EXPECT_EQ(attrs["approach_steps"], a);
+  EXPECT_LT(attrs["approach_final_gap_m"].get<double>(), 0.005);
+}
+
+TEST(Collection, DemosPerObjectCollectsOnePlacementEach) {
+  EXPECT_EQ(PlacementSeed(7, 0), 7u);
+  EXPECT_NE(PlacementSeed(7, 1), PlacementSeed(8, 0));
+  EXPECT_NE(PlacementSeed(7, 1), PlacementSeed(7, 2));
+  EXPECT_THROW(PlacementSeed(7, -1), std::invalid_argument);
+  const Catalog c = Catalog::Procedural(0);
+  CollectionConfig cfg;
+  cfg.observations = 2;
+  cfg.seed = 3;
+  cfg.demo_settle = 0.1;
+  cfg.record_frames = false;
+  cfg.demos_per_object = 2;
+  rarbot::testing::TempDir dir;
+  const auto names = CollectToBuffer({c.Get("can_train_0")}, dir.path() / "buf", cfg);
+  ASSERT_EQ(names.size(), 2u);
+  const MemoryBuffer buffer = MemoryBuffer::Open(dir.path() / "buf");
+  const Demonstration d0 = buffer.Load(names[0]), d1 = buffer.Load(names[1]);
+  EXPECT_EQ(d0.object_id, d1.object_id);
+  const auto a0 = nlohmann::json::parse(d0.attributes_json),
+             a1 = nlohmann::json::parse(d1.attributes_json);
+  EXPECT_EQ(a0["placement_index"], 0);
+  EXPECT_EQ(a1["placement_index"], 1);
+  EXPECT_EQ(a0["seed"], 3u);
+  EXPECT_EQ(a1["seed"], PlacementSeed(3, 1));
+  EXPECT_NE(a0["placement"], a1["placement"]);
+  EXPECT_GT((d0.bottleneck_pose.Translation() - d1.bottleneck_pose.Translation()).norm(), 1e-3);
+  // Placement 0 is exactly the one-per-object collection of the same seed.
+  cfg.demos_per_object = 1;
+  EXPECT_EQ(CollectObject(c.Get("can_train_0"), cfg).demo.obs_rgb, d0.obs_rgb);
+  cfg.demos_per_object = 0;
+  EXPECT_THROW(CollectToBuffer({c.Get("can_train_0")}, dir.path() / "buf", cfg),
+               std::invalid_argument);
 }
 
 TEST(Collection, HeldObjectsTravelWithTheGripper) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "rarbot/sim/catalog.h"
 
 namespace rarbot::sim {
@@ -21,6 +23,38 @@ TEST(Demonstrator, TwistsReproduceThePlan) {
   for (std::size_t i = 0; i < t.size(); ++i) T = IntegrateTwist(T, t.twist[i], t.dt);
   EXPECT_LT((T.translation() - plan.back().pose.translation()).norm(), 1e-9);
   EXPECT_LT((T.linear() - plan.back().pose.linear()).norm(), 1e-9);
+}
+
+// The approach: straight line and slerp on a cosine profile, from rest to rest, ending at the
+// goal, its speeds the profile's peaks at most; the turn sets the duration when it is the slower.
+TEST(Demonstrator, ApproachTrajectoryEndsAtTheGoalWithinThePeakSpeeds) {
+  const SE3 start = EndEffectorToSE3({0.1, -0.2, 0.8, 0.3});
+  const SE3 goal = EndEffectorToSE3({-0.1, 0.1, 0.2, -1.2});
+  const ApproachProfile p;
+  const Trajectory t = ApproachTrajectory(start, goal, 1.0, 0.05, p);
+  const double distance = (goal.translation() - start.translation()).norm();
+  EXPECT_EQ(t.size(),
+            static_cast<std::size_t>(std::ceil(M_PI / 2 * distance / p.peak_linear / 0.05)));
+  SE3 T = start;
+  double v_max = 0, w_max = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    T = IntegrateTwist(T, t.twist[i], t.dt);
+    v_max = std::max(v_max, t.twist[i].v.norm());
+    w_max = std::max(w_max, t.twist[i].w.norm());
+    EXPECT_EQ(t.gripper[i], 1.0);
+  }
+  EXPECT_LT((T.translation() - goal.translation()).norm(), 1e-9);
+  EXPECT_LT((T.linear() - goal.linear()).norm(), 1e-9);
+  EXPECT_LE(v_max, p.peak_linear * 1.001);
+  EXPECT_GT(v_max, p.peak_linear * 0.95);
+  EXPECT_LE(w_max, p.peak_angular * 1.001);
+  EXPECT_LT(t.twist.front().v.norm(), 0.05 * p.peak_linear);
+  // A pure turn: the angular peak sets the duration.
+  const Trajectory turn = ApproachTrajectory(
+      start, start * ExpSE3((Vec6() << 0, 0, 0, 0, 0, 2.0).finished()), 0.0, 0.05, p);
+  EXPECT_EQ(turn.size(),
+            static_cast<std::size_t>(std::ceil(M_PI / 2 * 2.0 / p.peak_angular / 0.05)));
+  EXPECT_THROW(ApproachTrajectory(start, goal, 0.0, 0.0), std::invalid_argument);
 }
 
 TEST(Demonstrator, BottleneckSeesTheObjectFromAbove) {

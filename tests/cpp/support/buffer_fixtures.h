@@ -60,6 +60,26 @@ inline void AddRandomFrames(Demonstration& d, unsigned seed) {
   for (auto& v : d.traj_depth) v = depth(gen);
 }
 
+// An approach of `steps` random twists (gripper 0/1 alternating) and frames; needs frames.
+inline void AddRandomApproach(Demonstration& d, size_t steps, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_real_distribution<float> depth(0.1f, 1.0f);
+  d.approach_twist.resize(steps);
+  d.approach_gripper.resize(steps);
+  for (size_t k = 0; k < steps; ++k) {
+    d.approach_twist[k].v = Vec3(u(gen), u(gen), u(gen));
+    d.approach_twist[k].w = Vec3(u(gen), u(gen), u(gen));
+    d.approach_gripper[k] = static_cast<double>(k % 2);
+  }
+  const size_t n = steps * static_cast<size_t>(d.height()) * static_cast<size_t>(d.width());
+  d.approach_rgb.resize(n * 3);
+  for (auto& v : d.approach_rgb) v = static_cast<std::uint8_t>(byte(gen));
+  d.approach_depth.resize(n);
+  for (auto& v : d.approach_depth) v = depth(gen);
+}
+
 // Field-by-field, bit-exact comparison (EXPECTs name the field).
 inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b,
                            bool observations = true) {
@@ -79,7 +99,13 @@ inline void ExpectSameDemo(const Demonstration& a, const Demonstration& b,
     EXPECT_EQ(a.obs_label, b.obs_label);
     EXPECT_EQ(a.traj_rgb, b.traj_rgb);
     EXPECT_EQ(a.traj_depth, b.traj_depth);
+    EXPECT_EQ(a.approach_rgb, b.approach_rgb);
+    EXPECT_EQ(a.approach_depth, b.approach_depth);
   }
+  ASSERT_EQ(a.approach_twist.size(), b.approach_twist.size());
+  for (size_t k = 0; k < a.approach_twist.size(); ++k)
+    EXPECT_EQ(a.approach_twist[k].ToVector(), b.approach_twist[k].ToVector()) << "approach " << k;
+  EXPECT_EQ(a.approach_gripper, b.approach_gripper);
   ASSERT_EQ(a.traj_twist.size(), b.traj_twist.size());
   for (size_t k = 0; k < a.traj_twist.size(); ++k) {
     EXPECT_EQ(a.traj_twist[k].v, b.traj_twist[k].v) << "twist " << k;

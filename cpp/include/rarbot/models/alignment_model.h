@@ -22,13 +22,16 @@ class AlignmentModel {
   static AlignmentModel Load(const std::filesystem::path& dir, const ModelOptions& options = {});
 
   // One live observation and the goal (bottleneck) observation, both image_size of the
-  // manifest, finite depth. Throws ModelError on bad input or a non-finite output.
+  // manifest, finite depth. Throws ModelError on bad input or a non-finite output. A model
+  // whose manifest says goal_conditioned false takes an empty goal (RgbdImage{}): its forward
+  // ignores the goal inputs, which get a blank image of the manifest's size.
   Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) const;
   // Batched: live[i] against goal[i].
   std::vector<Pose4> PredictBatch(const std::vector<RgbdImage>& live,
                                   const std::vector<RgbdImage>& goal) const;
 
   const ModelManifest& manifest() const;
+  bool GoalConditioned() const { return manifest().goal_conditioned; }
 
  private:
   struct Impl;

@@ -59,6 +59,10 @@ struct ModelManifest {
   std::optional<PolicyInfo> policy;    // required when kind == "policy"
   std::string backbone;                // optional, informational
   bool weights_random = false;         // optional: a frozen backbone with random weights
+  // kind "alignment" only (optional, default true): false for an aligner that predicts the
+  // displacement to the bottleneck from the live observation alone (BC-GUAPO's, paper Sec.
+  // IV-A); its forward keeps the four inputs and ignores the goal's.
+  bool goal_conditioned = true;
 
   // Reads <dir>/manifest.json (or the file itself when given a .json path) and validates it.
   static ModelManifest Load(const std::filesystem::path& dir_or_file);

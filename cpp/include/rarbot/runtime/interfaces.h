@@ -15,7 +15,12 @@ namespace rarbot::runtime {
 class AlignmentPredictor {
  public:
   virtual ~AlignmentPredictor() = default;
+  // A non-goal-conditioned aligner (GoalConditioned() false, BC-GUAPO's) is given an empty
+  // goal (RgbdImage{}) and predicts the displacement to the bottleneck from the live view alone.
   virtual Pose4 Predict(const RgbdImage& live, const RgbdImage& goal) = 0;
+  // Whether Predict needs the goal (the retrieved bottleneck): false for an aligner trained on
+  // one task's observations without a goal (the manifest's goal_conditioned).
+  virtual bool GoalConditioned() const { return true; }
   virtual int ImageHeight() const = 0;
   virtual int ImageWidth() const = 0;
   virtual std::string Name() const = 0;

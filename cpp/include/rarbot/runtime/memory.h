@@ -56,6 +56,12 @@ struct Memory {
 // non-finite twists, gripper outside [0, 1].
 void ValidateMemory(const Memory& memory);
 
+// The memory restriction "the first N demonstrations of each object" (RuntimeConfig::
+// demos_per_object): for each demo (object ids in the buffer's order) whether it is among the
+// first `per_object` of its object; per_object = 0 keeps all. Throws std::invalid_argument for
+// per_object < 0.
+std::vector<bool> FirstDemosPerObject(const std::vector<std::string>& object_ids, int per_object);
+
 // Deployment on the procedural catalog generated from `catalog_seed`: throws
 // std::invalid_argument naming the first demo collected on another seed (under it, the object
 // of the same name is another object). Demos that recorded no seed are not checked.

@@ -66,6 +66,16 @@ struct PolicyRunConfig {
 // Throws std::invalid_argument naming the field.
 void ValidatePolicyRunConfig(const PolicyRunConfig& config);
 
+// The closed loop itself, the one both PolicyRunner and the Runtime's interaction phase
+// (BC-GUAPO's last inch after the alignment) run: policy.Reset(), then up to max_steps steps on
+// `robot` (guarded and interruptible as the caller set it up) with the checks PolicyRunner
+// describes, the arm at rest at the first step. Appends one PolicyStepRecord per step; sets
+// replay_steps, replay_clipped_steps, replay_max_clip, and replay_s / replay_robot_s (the
+// loop's wall and robot time). Returns Ok after max_steps, the failure otherwise, naming the
+// step (the robot is NOT stopped: the caller decides). Never throws for robot or model errors.
+Status RunPolicySteps(Policy& policy, int max_steps, const SafetyLimits& limits, Robot& robot,
+                      EpisodeRecord& record);
+
 // Runs a policy closed loop: observe (CheckObservation, fitted to the policy's image size),
 // act, check the twist (finite, speed and acceleration limits against the previous command,
 // the workspace box for where it leads) and the gripper command (finite, in [0, 1]), send
@@ -105,14 +115,21 @@ struct VinnConfig {
 
 void ValidateVinnConfig(const VinnConfig& config);
 
-// The frames' memory: features [N, D] (rows tagged with demos[row_demo] and the step in its
-// trajectory), plus the demos' trajectories (their actions).
+// The frames' memory: features [N, D] (rows tagged with demos[row_demo] and the step), plus the
+// action the demonstrator took at each row's frame. The rows cover the demonstrations' approach
+// (from the episode's start pose to b^W, when recorded) and their trajectory (from b^W on).
 struct FrameMemory {
   std::string source;  // the buffer directory (for messages)
   int image_height = 0, image_width = 0;
   std::string encoder_name, weights_hash;
   std::vector<Demo> demos;  // trajectory and identity (bottleneck unused)
+  // Per row: the step relative to b^W: 0 .. T-1 the trajectory's, -A .. -1 the approach's (-1
+  // the last approach step before b^W).
   std::vector<int> row_step;
+  // Per row: the action at that frame (twist, gripper). Empty: VinnPolicy takes them from
+  // demos[row's demo].trajectory at row_step (a memory of trajectory rows only).
+  std::vector<Twist> row_twist;
+  std::vector<double> row_gripper;
   std::unique_ptr<FeatureIndex> index;  // rows tagged with indices into demos
 };
 
@@ -150,10 +167,13 @@ class VinnPolicy final : public Policy {
 // The buffer's frame features of (encoder_name, weights_hash) (MemoryBuffer::ReadFrameFeatures)
 // and the trajectories of the demos they describe, into a FrameMemory with the configured index.
 // Throws naming the buffer and what is missing: no frame features for this encoder (listing
-// the keys there are, and how to extract them), no rows.
+// the keys there are, and how to extract them), no rows. The approach's features, when the
+// buffer has them, become rows too, their actions the approach's twists and gripper commands.
+// demos_per_object > 0 keeps the first N demonstrations of each object (the buffer's order;
+// RuntimeConfig::demos_per_object); 0 keeps all.
 FrameMemory LoadFrameMemory(const std::filesystem::path& buffer_dir,
                             const std::string& encoder_name, const std::string& weights_hash,
-                            const IndexConfig& index = {});
+                            const IndexConfig& index = {}, int demos_per_object = 0);
 
 // VINN from a buffer and an encoder export (models/<name>/): the encoder loaded by LibTorch,
 // the buffer's frame features for its name and weights hash.
@@ -166,6 +186,6 @@ std::shared_ptr<Policy> LoadTorchPolicy(const std::filesystem::path& model_dir,
 std::shared_ptr<VinnPolicy> LoadVinnPolicy(const std::filesystem::path& buffer_dir,
                                            const std::filesystem::path& encoder_dir,
                                            const VinnConfig& config, const IndexConfig& index = {},
-                                           int intra_op_threads = 0);
+                                           int intra_op_threads = 0, int demos_per_object = 0);
 
 }  // namespace rarbot::runtime

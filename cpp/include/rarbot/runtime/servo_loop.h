@@ -49,13 +49,25 @@ void ValidateAlignConfig(const AlignConfig& config);
 class ServoLoop {
  public:
   // References must outlive the loop. Scratch memory is allocated here, not per step.
+  // A non-goal-conditioned aligner (AlignmentPredictor::GoalConditioned() false) retrieves
+  // nothing (the encoder and index are unused) and cannot refine (the registration needs a
+  // goal image): config.refine.enabled with it is refused (std::invalid_argument naming both).
   ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
             AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits);
+  // Without retrieval: a non-goal-conditioned aligner, or oracle goals only (Run's goal_demo).
+  ServoLoop(const std::vector<Demo>& demos, AlignmentPredictor& aligner, AlignConfig config,
+            SafetyLimits limits);
 
   // Runs the alignment phase on the robot; fills record.iterations / demo / similarity.
+  // goal_demo >= 0 (an index into demos): the oracle goal, that demo's bottleneck, with no
+  // retrieval (similarity 0). A non-goal-conditioned aligner is given an empty goal image and
+  // retrieves nothing (record.demo stays goal_demo: -1 without one).
   // Returns kAligned on convergence, a failure Outcome otherwise (the robot is NOT stopped here;
   // the caller decides). Never throws for model or robot errors (they become Outcomes).
-  Status Run(Robot& robot, EpisodeRecord& record);
+  Status Run(Robot& robot, EpisodeRecord& record, int goal_demo = -1);
+
+  // Whether Run can retrieve (the loop has an encoder and an index).
+  bool retrieves() const { return encoder_ != nullptr; }
 
   const AlignConfig& config() const { return config_; }
 
@@ -66,8 +78,8 @@ class ServoLoop {
   // The registration steps after the network's stop, on demonstration `demo`'s bottleneck.
   Status Refine(Robot& robot, int demo, int first_iteration, double start, EpisodeRecord& record);
 
-  Encoder& encoder_;
-  FeatureIndex& index_;
+  Encoder* encoder_ = nullptr;  // both null: no retrieval
+  FeatureIndex* index_ = nullptr;
   const std::vector<Demo>& demos_;
   AlignmentPredictor& aligner_;
   AlignConfig config_;

@@ -38,7 +38,23 @@ struct CollectionConfig {
   // the baselines BC and VINN learn from). Rendering reads the state only: the poses, the
   // observations and the trajectory are the same with or without.
   bool record_frames = true;
+  // Also record the approach (Demonstration::approach_*): the demonstrator's path from the
+  // episode's start pose to b^W, as twists at the demonstration's dt with a wrist frame before
+  // each step (RecordApproach). Only with record_frames. It is recorded in a rehearsal from the
+  // state right after the reset, which is then restored: the bottleneck, the observations, the
+  // trajectory, its frames and the outcome are byte-identical with and without it.
+  bool record_approach = true;
+  // CollectToBuffer: demonstrations per object, each at its own placement (placement 0 .. N-1).
+  int demos_per_object = 1;
+  // CollectObject: which placement to collect at. Placement 0 is the reset with `seed` (what a
+  // one-per-object collection writes); placement k > 0 resets with PlacementSeed(seed, k), and
+  // its observation poses are drawn from that seed too. Recorded as placement_index.
+  int placement = 0;
 };
+
+// The seed of an object's placement k (k = 0: `seed` itself; k > 0: a SplitMix64 mix of both,
+// so the placements of neighbouring seeds do not overlap).
+std::uint64_t PlacementSeed(std::uint64_t seed, int placement);
 
 // The world's sampling region: the table (minus the sampler's margin), up to max_height above it,
 // the wrist camera's geometry.
@@ -51,10 +67,11 @@ std::vector<Pose4> SamplePoses(const World& world, const Pose4& bottleneck, int 
 using CollectionProgress = std::function<void(int, int)>;
 
 struct CollectionResult {
-  Demonstration demo;          // ready for MemoryBuffer::Append
-  TaskStatus status;           // outcome of the demonstration
-  double collect_seconds = 0;  // wall time of the observation loop
-  double demo_seconds = 0;     // wall time of the demonstration (with its frames' renders)
+  Demonstration demo;           // ready for MemoryBuffer::Append
+  TaskStatus status;            // outcome of the demonstration
+  double collect_seconds = 0;   // wall time of the observation loop
+  double demo_seconds = 0;      // wall time of the demonstration (with its frames' renders)
+  double approach_seconds = 0;  // wall time of the approach's rehearsal (0 when not recorded)
 };
 
 // Runs Algorithm 1 for one object (throws std::runtime_error on drift, a failed motion or a
@@ -62,8 +79,9 @@ struct CollectionResult {
 CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig& config,
                                const CollectionProgress& progress = {});
 
-// Collects every object and appends one demonstration each to the buffer at `buffer_dir`
-// (created when missing). Returns the demo names written.
+// Collects every object and appends config.demos_per_object demonstrations each (placements
+// 0 .. N-1, consecutively per object) to the buffer at `buffer_dir` (created when missing).
+// Returns the demo names written.
 std::vector<std::string> CollectToBuffer(
     const std::vector<ObjectSpec>& objects, const std::filesystem::path& buffer_dir,
     const CollectionConfig& config,

@@ -70,6 +70,36 @@ struct RecordedDemo {
 RecordedDemo RecordDemonstration(SimRobot& robot, const ExpertPerturbation& perturbation = {},
                                  double settle_after = 0.5, bool record_frames = false);
 
+// The approach: how the demonstrator got from an episode's start pose (World::StartPose, the
+// wrist camera 70 cm above the table, where the protocol's episodes start) to b^W. The memory's
+// trajectory starts at b^W; the baselines BC and VINN, which run from the start pose, need
+// this segment too. A straight line with the turn slerped over it (the path of
+// SimRobot::move_to) on a cosine speed profile, at rest at both ends: at most `peak_linear`
+// m/s and `peak_angular` rad/s (mean 2/pi of those: ScriptedHand's unhurried 10 cm/s), at
+// least `min_seconds`, one twist per dt. Integrated from `start` with IntegrateTwist it ends
+// at `goal` (up to rounding).
+struct ApproachProfile {
+  double peak_linear = 0.15;   // m/s (SimRobot's limit 0.25, the runtime's SafetyLimits 0.5)
+  double peak_angular = 0.75;  // rad/s (SimRobot 1.5, SafetyLimits 3.0)
+  double min_seconds = 1.0;
+};
+Trajectory ApproachTrajectory(const SE3& start, const SE3& goal, double gripper, double dt = 0.05,
+                              const ApproachProfile& profile = {});
+
+// Records the approach in the robot's current episode: from the commanded pose (after a reset,
+// the start pose) to b^W of the current object pose, with the gripper held at its current
+// command (open, or closed on a held object); with record_frames the wrist observation before
+// each step; then a blocking move_to(b^W), so the arm ends where RecordDemonstration starts.
+// final_gap is the end-effector's distance from b^W before that move (m): the weld's lag.
+struct RecordedApproach {
+  Trajectory trajectory;
+  std::vector<RgbdImage> frames;  // one per step, or empty
+  MoveResult motion;
+  double final_gap = 0;
+};
+RecordedApproach RecordApproach(SimRobot& robot, bool record_frames = true, double dt = 0.05,
+                                const ApproachProfile& profile = {});
+
 // The simulator's stand-in for a person's hand in teach mode: the poses (world T_WE) the hand
 // puts the end-effector at, one per dt, with the gripper command during each step. Phase
 // "bottleneck": from `start` to b^W of the current object pose (gripper open); phase

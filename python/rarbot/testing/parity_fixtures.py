@@ -1,7 +1,7 @@
 """Artefacts for the C++ parity tests (tests/cpp/models): TorchScript models with manifests plus
 raw inputs and the outputs Python computed for them, eager and TorchScript.
 
-    python -m rarbot.align.fixtures OUT_DIR
+    python -m rarbot.testing.parity_fixtures OUT_DIR
 
 writes OUT_DIR/{alignment, reversed, trained, encoder}/ (model.ts, manifest.json) and, per model,
 inputs/outputs as raw little-endian files: <model>_rgb_live.u8, <model>_depth_live.f32, ...,
@@ -22,8 +22,9 @@ from torch import nn
 
 from rarbot import constants as C
 from rarbot.align.config import AlignConfig
-from rarbot.align.export import example_inputs, export_network, script_network, sha256_file
+from rarbot.align.export import example_inputs, export_network, script_network
 from rarbot.align.model import build_network
+from rarbot.weights.hashing import sha256_file
 
 SIZE = 32
 
@@ -104,11 +105,11 @@ def main(argv: list[str]) -> int:
     _alignment_case(out, "reversed", rnet, rcfg, rinfo, summary)
 
     # 2) trained for 2 epochs on a tiny synthetic buffer, end to end through train_alignment
-    from rarbot.align.synthetic import write_synthetic_buffer
     from rarbot.align.train import train_alignment
+    from rarbot.testing.align_scenes import write_alignment_buffer
 
     with tempfile.TemporaryDirectory() as tmp:
-        write_synthetic_buffer(
+        write_alignment_buffer(
             Path(tmp) / "buf", num_train=2, num_intra=1, num_observations=8, size=SIZE
         )
         tcfg = AlignConfig.from_dict(

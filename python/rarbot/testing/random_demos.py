@@ -56,6 +56,11 @@ def assert_demos_equal(a: Demonstration, b: Demonstration, observations: bool = 
         assert a.has_frames == b.has_frames, "has_frames"
         if a.has_frames:
             arrays += ["traj_rgb", "traj_depth"]
+    assert a.has_approach == b.has_approach, "has_approach"
+    if a.has_approach:
+        arrays += ["approach_twist", "approach_gripper"]
+        if observations:
+            arrays += ["approach_rgb", "approach_depth"]
     for f in arrays:
         x, y = getattr(a, f), getattr(b, f)
         assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), f

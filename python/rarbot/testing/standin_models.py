@@ -10,13 +10,13 @@ loaders (rarbot::AlignmentModel, rarbot::EncoderModel) read them unchanged.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 import torch
 
 from rarbot import constants as C
+from rarbot.weights.hashing import sha256_file
 
 STANDIN_SIZE, STANDIN_DIM = C.IMAGE_SIZE, 256
 
@@ -46,6 +46,15 @@ def encoder_io(size: int, dim: int) -> tuple[list[dict], list[dict]]:
     )
 
 
+def policy_io(size: int) -> tuple[list[dict], list[dict]]:
+    """(inputs, outputs) of the policy contract (kind "policy") at size x size."""
+    rgb, depth = ["B", size, size, 3], ["B", size, size]
+    return (
+        [spec("rgb", "uint8", rgb), spec("depth", "float32", depth)],
+        [spec("twist", "float32", ["B", 6]), spec("gripper", "float32", ["B", 1])],
+    )
+
+
 def write_model(
     module: torch.nn.Module,
     out: Path,
@@ -55,8 +64,10 @@ def write_model(
     outputs: list[dict],
     encoder: dict | None = None,
     config_hash: str = "standin",
+    extra: dict | None = None,
 ) -> Path:
-    """Scripts `module` to out/model.ts and writes out/manifest.json; returns out."""
+    """Scripts `module` to out/model.ts and writes out/manifest.json; returns out. `extra`: more
+    manifest fields (e.g. {"goal_conditioned": False}, {"policy": {"method": "bc", "dt": 0.05}})."""
     out.mkdir(parents=True, exist_ok=True)
     artifact = out / C.MODEL_ARTIFACT_NAME
     torch.jit.script(module.eval()).save(str(artifact))
@@ -65,7 +76,7 @@ def write_model(
         "kind": kind,
         "name": out.name,
         "artifact": C.MODEL_ARTIFACT_NAME,
-        "sha256": hashlib.sha256(artifact.read_bytes()).hexdigest(),
+        "sha256": sha256_file(artifact),
         "config_hash": config_hash,
         "image_size": [size, size],
         "inputs": inputs,
@@ -73,6 +84,7 @@ def write_model(
     }
     if encoder:
         manifest["encoder"] = encoder
+    manifest.update(extra or {})
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
     return out
 

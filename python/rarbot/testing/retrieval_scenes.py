@@ -1,5 +1,7 @@
-"""Synthetic RGB-D wrist views of simple objects on a table, as real rarbot buffers, for tests,
-the notebook's offline run and benchmarks when no simulator buffer is at hand.
+"""Synthetic RGB-D wrist views of simple object classes on a table, as real rarbot buffers, for
+tests, the notebook's offline run and benchmarks when no simulator buffer is at hand. (Not the
+alignment scene of rarbot.testing.align_scenes: here the labels are random and what varies is
+the object's class and instance.)
 
 Each class has a shape (disc, box, bar, ring), a hue and a height; each object instance jitters
 them; each observation moves, rotates and scales the object in the view (the poses of the
@@ -74,7 +76,7 @@ def _render(
     return rgb, depth + view.normal(0, 1e-3, depth.shape).astype(np.float32)
 
 
-def synthetic_demonstration(
+def object_class_demonstration(
     cls: ObjectClass,
     instance: int,
     split: str,
@@ -82,6 +84,8 @@ def synthetic_demonstration(
     num_observations: int = 6,
     seed: int = 0,
 ) -> Demonstration:
+    """Instance `instance` of class `cls`: the bottleneck view and `num_observations` views from
+    random poses; labels and trajectory are random stubs (retrieval does not read them)."""
     inst = np.random.default_rng([seed, instance, sum(map(ord, cls.name))])
     hue_jit, size_jit, h_jit = (
         inst.uniform(-0.08, 0.08),
@@ -120,7 +124,7 @@ def synthetic_demonstration(
     )
 
 
-def make_synthetic_buffer(
+def make_retrieval_buffer(
     path: str | Path,
     split: str,
     instances: range,
@@ -133,11 +137,11 @@ def make_synthetic_buffer(
     buf = MemoryBuffer.create(path)
     for cls in classes:
         for i in instances:
-            buf.append(synthetic_demonstration(cls, i, split, size, num_observations, seed))
+            buf.append(object_class_demonstration(cls, i, split, size, num_observations, seed))
     return buf
 
 
-def make_synthetic_pair(
+def make_retrieval_pair(
     root: str | Path,
     train_instances: int = 3,
     query_instances: int = 2,
@@ -146,10 +150,10 @@ def make_synthetic_pair(
 ) -> tuple[MemoryBuffer, MemoryBuffer]:
     """(memory buffer of training objects, buffer of unseen intra-class query objects)."""
     root = Path(root)
-    memory = make_synthetic_buffer(
+    memory = make_retrieval_buffer(
         root / "memory", "train", range(train_instances), size, num_observations
     )
-    queries = make_synthetic_buffer(
+    queries = make_retrieval_buffer(
         root / "queries", "intra", range(100, 100 + query_instances), size, num_observations
     )
     return memory, queries

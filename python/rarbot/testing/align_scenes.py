@@ -1,6 +1,7 @@
-"""Learnable synthetic alignment data (no simulator): a textured blob and an oriented bar drawn
+"""A learnable toy alignment scene (no simulator): a textured blob and an oriented bar drawn
 where the displacement d^E would put the object, so that (o_i, o_b) -> d^E_i is a real mapping.
-For tests and smoke runs; real data comes from `rarbot collect`."""
+For tests and benchmarks; real data comes from `rarbot collect`. (Not the retrieval scenes of
+rarbot.testing.retrieval_scenes, whose labels are random and whose views vary by object class.)"""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def render(d: np.ndarray, size: int, seed: int) -> tuple[np.ndarray, np.ndarray]
     return np.clip(rgb, 0, 255).astype(np.uint8), depth.astype(np.float32)
 
 
-def synthetic_demonstration(
+def alignment_demonstration(
     index: int,
     num_observations: int = 32,
     size: int = 32,
@@ -37,7 +38,8 @@ def synthetic_demonstration(
     object_class: str = "mug",
     seed: int = 0,
 ):
-    """A valid rarbot.buffer.Demonstration with learnable alignment labels."""
+    """A valid rarbot.buffer.Demonstration of one toy object whose observations are rendered
+    from their labels d^E (so an aligner can learn them); the trajectory is a stub."""
     from rarbot.buffer import Demonstration
 
     rng = np.random.default_rng(seed * 1000 + index)
@@ -71,7 +73,7 @@ def synthetic_demonstration(
     )
 
 
-def write_synthetic_buffer(
+def write_alignment_buffer(
     path,
     num_train: int = 3,
     num_intra: int = 1,
@@ -79,10 +81,11 @@ def write_synthetic_buffer(
     size: int = 32,
     seed: int = 0,
 ):
+    """A buffer of `num_train` train and `num_intra` intra demonstrations of the toy scene."""
     from rarbot.buffer import MemoryBuffer
 
     buf = MemoryBuffer.create(path)
     for i in range(num_train + num_intra):
         split = "train" if i < num_train else "intra"
-        buf.append(synthetic_demonstration(i, num_observations, size, split, seed=seed))
+        buf.append(alignment_demonstration(i, num_observations, size, split, seed=seed))
     return buf

@@ -1,0 +1,242 @@
+"""Runs an experiment's episodes: every (variant, test object) is a shard of N episodes, run by
+the C++ runtime through `rarbot.eval.protocol` in worker processes, locally or on Ray.
+
+- Seeds: episode e of the object at rank r of a variant's test list has the scene seed
+  `episode_seed(1000 + seed, r * N + e)` (the formula rarbot-deploy uses; the 1000 keeps test
+  placements apart from the collection's), whatever worker runs it: results do not depend on
+  how the shards are spread.
+- Records: the driver process appends each finished shard's rows to `episodes.jsonl` at once,
+  so an interrupted run loses at most the shards in flight and a rerun skips every shard
+  already recorded.
+- Workers: a local pool of `workers` processes (spawned, one LibTorch and MuJoCo thread each), or
+  with `ray_address` Ray actors (`""`: a local Ray on this machine; `auto` or `ray://HOST:PORT`:
+  a running cluster whose nodes see the same paths). Each worker loads a variant's memory and
+  models once and keeps them for the variant's next shards."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+EPISODES_FILE = "episodes.jsonl"
+TEST_SEED_OFFSET = 1000
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One configuration of one method, evaluated on its test objects."""
+
+    label: str  # the figure's and table's name, e.g. "vinn (k=5)"
+    method: str  # experiments.config.METHODS
+    demos: int  # demonstrations per training object it learnt from
+    seed: int
+    buffer: str
+    align_model: str = ""
+    encoder_model: str = ""
+    policy_model: str = ""
+    vinn_k: int = 5
+    task: str = ""  # replay-vs-policy: the task trained and tested in isolation
+    objects: tuple[str, ...] = ()
+    episodes: int = 10
+    max_policy_steps: int = 400
+
+    def key(self) -> tuple:
+        return (self.label, self.demos, self.seed, self.task)
+
+
+@dataclass(frozen=True)
+class Shard:
+    variant: Variant
+    object: str
+    rank: int  # the object's position in the variant's test list (its seeds)
+
+    def key(self) -> tuple:
+        return (*self.variant.key(), self.object)
+
+
+def shards_of(variants: Iterable[Variant]) -> list[Shard]:
+    return [Shard(v, obj, r) for v in variants for r, obj in enumerate(v.objects)]
+
+
+def row_key(row: dict) -> tuple:
+    return (row["label"], row["demos"], row["seed"], row["trained_task"], row["object"])
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The recorded rows; a line cut short by a kill is dropped (its shard reruns)."""
+    if not path.exists():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return rows
+
+
+def pending(shards: list[Shard], rows: list[dict]) -> list[Shard]:
+    """Shards without all their episodes recorded (a shard's rows are written together)."""
+    counts: dict[tuple, int] = {}
+    for r in rows:
+        counts[row_key(r)] = counts.get(row_key(r), 0) + 1
+    return [s for s in shards if counts.get(s.key(), 0) < s.variant.episodes]
+
+
+# ---- the worker side ----
+
+
+def _eval_config(v: Variant, obj: str, rank: int):
+    from rarbot.eval.protocol import EvalConfig, episode_seed
+
+    method = "rar" if v.method == "replay-oracle" else v.method
+    opt = lambda p: Path(p) if p else None  # noqa: E731
+    cfg = EvalConfig(
+        buffer=Path(v.buffer),
+        align_model=opt(v.align_model),
+        encoder_model=opt(v.encoder_model),
+        method=method,
+        policy_model=opt(v.policy_model),
+        vinn_k=v.vinn_k,
+        goal="oracle" if v.method == "replay-oracle" else "retrieved",
+        max_policy_steps=v.max_policy_steps,
+        objects=[obj],
+        episodes=v.episodes,
+        seed=episode_seed(TEST_SEED_OFFSET + v.seed, rank * v.episodes),
+    )
+    cfg.runtime.intra_op_threads = 1
+    return cfg
+
+
+_RUNNERS: dict[tuple, object] = {}  # this worker's loaded variants (memory and models)
+
+
+def run_shard(shard: Shard) -> list[dict]:
+    """Runs one shard's episodes in this process; rows carry the variant's fields (the
+    variant's task is `trained_task`: a row's `task` is the catalog object's)."""
+    from rarbot.eval.protocol import make_episode_runner, run_protocol
+
+    v = shard.variant
+    cfg = _eval_config(v, shard.object, shard.rank)
+    runner = _RUNNERS.get(v.key())
+    if runner is None:
+        cfg.validate()
+        runner = _RUNNERS[v.key()] = make_episode_runner(cfg)
+    rows = run_protocol(cfg, progress=False, runner=runner)
+    extra = {"label": v.label, "method": v.method, "demos": v.demos, "seed": v.seed}
+    extra |= {"trained_task": v.task, "rank": shard.rank}
+    # the row's "seed" is the scene's; "seed" here is the variant's (collection, training)
+    return [
+        {**{k: v for k, v in row.items() if k != "seed"}, "scene_seed": row["seed"], **extra}
+        for row in rows
+    ]
+
+
+def _init_worker() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+
+
+class ShardActor:
+    """A Ray actor: one worker process (one LibTorch thread) that keeps its loaded variants."""
+
+    def __init__(self) -> None:
+        _init_worker()
+
+    def run(self, shard: Shard) -> list[dict]:
+        return run_shard(shard)
+
+
+# ---- the driver side ----
+
+
+def run_shards(
+    shards: list[Shard],
+    episodes_path: Path,
+    workers: int = 2,
+    ray_address: str | None = None,
+    on_rows: Callable[[list[dict]], None] | None = None,
+    progress: bool = True,
+) -> int:
+    """Runs the shards not yet in `episodes_path`; returns how many ran."""
+    from tqdm import tqdm
+
+    todo = pending(shards, read_rows(episodes_path))
+    if not todo:
+        return 0
+    episodes_path.parent.mkdir(parents=True, exist_ok=True)
+    total = sum(s.variant.episodes for s in todo)
+    bar = tqdm(total=total, unit="ep", disable=not progress, desc=episodes_path.parent.name)
+    with open(episodes_path, "a") as out:
+
+        def record(rows: list[dict]) -> None:
+            for row in rows:
+                out.write(json.dumps(row) + "\n")
+            out.flush()
+            os.fsync(out.fileno())
+            ok = sum(bool(r["success"]) for r in rows)
+            if rows:
+                bar.set_postfix_str(f"{rows[0]['label']} {rows[0]['object']} {ok}/{len(rows)}")
+            bar.update(len(rows))
+            if on_rows:
+                on_rows(rows)
+
+        try:
+            if ray_address is not None:
+                _run_on_ray(todo, workers, ray_address, record)
+            elif workers <= 1:
+                _init_worker()
+                for s in todo:
+                    record(run_shard(s))
+            else:
+                _run_in_pool(todo, workers, record)
+        finally:
+            bar.close()
+    return len(todo)
+
+
+def _run_in_pool(todo: list[Shard], workers: int, record) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    ctx = mp.get_context("spawn")  # a fork of a process holding LibTorch/GL state is unsafe
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as ex:
+        futures = [ex.submit(run_shard, s) for s in todo]
+        try:
+            for f in as_completed(futures):
+                record(f.result())
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _run_on_ray(todo: list[Shard], workers: int, address: str, record) -> None:
+    import ray
+    from ray.util import ActorPool
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:  # a local Ray with `workers` CPUs
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        actor = ray.remote(num_cpus=1)(ShardActor)
+        n = max(1, min(workers, len(todo)))
+        pool = ActorPool([actor.remote() for _ in range(n)])
+        for rows in pool.map_unordered(lambda a, s: a.run.remote(s), todo):
+            record(rows)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def variant_dict(v: Variant) -> dict:
+    d = asdict(v)
+    d["objects"] = list(v.objects)
+    return d
