@@ -34,8 +34,9 @@ build: venv .stamps/cmake-configure  ## C++ core, rarbot._core, deploy binary, g
 
 # One build tree: the extension is build/cpp's, linked into the source package, and the
 # editable install adds the package's metadata and the `rarbot` script without compiling
-# (wheel.cmake=false). `pip install .` / `pip wheel .` build the extension themselves.
-CORE_SO := rarbot/_core$(shell $(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))' 2>/dev/null)
+# (wheel.cmake=false). `pip install .` / `pip wheel .` build the extension themselves. CORE_SO
+# is expanded when used, once the venv exists (a fresh clone has none when make starts).
+CORE_SO = rarbot/_core$(shell $(PY) -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))' 2>/dev/null)
 .stamps/pip-install: pyproject.toml | venv
 	@mkdir -p .stamps
 	.venv/bin/pip --disable-pip-version-check -q install --no-build-isolation --no-deps \

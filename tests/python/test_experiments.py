@@ -172,3 +172,34 @@ def test_table_one_tasks_map_to_catalog_classes_with_unseen_objects():
 def test_shard_keys_distinguish_every_variant_field_that_changes_results():
     a, b = _variant(), _variant(seed=1)
     assert Shard(a, "a", 0).key() != Shard(b, "a", 0).key()
+
+
+def test_replay_vs_policy_in_isolation_or_over_every_task(monkeypatch):
+    seen = []
+
+    def fake_variants(cfg, art, train, test, demos, seed, methods, task=""):
+        seen.append((task, tuple(train), tuple(test), demos, tuple(methods)))
+        return [Variant(m, m, demos, seed, "B", task=task, objects=tuple(test)) for m in methods]
+
+    monkeypatch.setattr(replay_vs_policy, "method_variants", fake_variants)
+    fields = {
+        "name": "replay-vs-policy",
+        "tasks": ["grasp_can", "pour"],
+        "demos_per_object": [1, 10],
+    }
+    fields["methods"] = ["replay-oracle", "bc-guapo"]
+    variants = replay_vs_policy.plan(ExperimentConfig.from_dict(fields), art=None)
+    assert {v.label for v in variants} == {"replay-oracle", "bc-guapo-1", "bc-guapo-10"}
+    # replay learns from one demonstration only; each task's memory is its training object
+    assert ("grasp_can", ("can_train_0",), ("can_intra_0",), 10, ("bc-guapo",)) in seen
+    assert all(
+        train == (task_train,)
+        for (_, train, *_), task_train in zip(
+            seen, ["can_train_0"] * 2 + ["bowl_train_0"] * 2, strict=True
+        )
+    )
+    seen.clear()
+    replay_vs_policy.plan(ExperimentConfig.from_dict(fields | {"isolation": False}), art=None)
+    assert {train for _, train, *_ in seen} == {("can_train_0", "bowl_train_0")}
+    with pytest.raises(ValueError, match="isolation"):
+        ExperimentConfig.from_dict(fields | {"isolation": "yes"})

@@ -30,7 +30,6 @@ DEFAULT = {
     "test_objects": ["can_train_0", "box_train_0", "can_intra_0", "box_intra_0"],
     "methods": ["rar"],
     "observations": 100,
-    "episodes": 2,
     "encoder": "imagenet_effnet_lite0",
     "align_config": "training/configs/align_demo_quick.yaml",
 }
@@ -45,7 +44,14 @@ def time_engine(shards, path: Path, **kw) -> tuple[float, int]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m rarbot.bench.experiment_engine_bench")
     p.add_argument("--config", type=Path, default=None, help="an experiment config (rar only)")
-    p.add_argument("--quick", action="store_true", help="1 episode per object")
+    p.add_argument("--quick", action="store_true", help="2 episodes per object")
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=6,
+        help="per object (a worker's start, about 10 s of imports and loading, must be small "
+        "against its shards for the parallel figures to mean anything)",
+    )
     p.add_argument("--root", type=Path, default=Path("out/bench/experiments"))
     p.add_argument("--out", type=Path, default=Path("out/bench"))
     args = p.parse_args(argv)
@@ -56,8 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         else ExperimentConfig.from_dict(dict(DEFAULT), source="experiment_engine_bench")
     )
     cfg.methods = ["rar"]
-    if args.quick:
-        cfg.episodes = 1
+    cfg.episodes = 2 if args.quick else args.episodes
     module = importlib.import_module("rarbot.experiments.general_objects")
     shards = shards_of(module.plan(cfg, Artefacts(args.root)))
     results = {"cpu": cpu, "shards": len(shards), "episodes_per_shard": cfg.episodes}

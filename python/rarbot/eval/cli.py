@@ -78,6 +78,7 @@ def main(args: argparse.Namespace) -> int:
         cfg.validate()
     except ValueError as exc:  # a wrong flag combination: say which, without a traceback
         raise SystemExit(f"rarbot eval: {exc}") from None
+    args.out.mkdir(parents=True, exist_ok=True)
     rows = run_protocol(cfg, records_path=args.out / "episodes.jsonl")
     paths = write_tables(rows, args.out)
     png = plot_success(rows, args.out / "success_per_object.png")

@@ -42,6 +42,11 @@ class ExperimentConfig:
     guapo_config: str = "training/configs/guapo_compact.yaml"
     # replay-vs-policy: the paper's Table I tasks, each a catalog class (see its module)
     tasks: list[str] = field(default_factory=list)
+    # replay-vs-policy: true, each task's memory and models from its training object alone (the
+    # paper's "each task in isolation"); false, one memory and models over every task's training
+    # object, the task then chosen by the oracle goal (BC-GUAPO's aligner sees the one object
+    # in the scene)
+    isolation: bool = True
     # retrieval-backbones: encoders compared and query observations per unseen object
     encoders: list[str] = field(default_factory=list)
     query_observations: int = 100
@@ -115,6 +120,8 @@ class ExperimentConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 fail(name, "an integer >= 1")
+        if not isinstance(self.isolation, bool):
+            fail("isolation", "true or false")
         for name in ("tasks", "encoders"):
             v = getattr(self, name)
             if not isinstance(v, list) or any(not isinstance(x, str) for x in v):

@@ -224,6 +224,9 @@ def _run_on_ray(todo: list[Shard], workers: int, address: str, record) -> None:
         if address:
             ray.init(address=address, log_to_driver=False)
         else:  # a local Ray with `workers` CPUs
+            # Ray nices its workers (15) to favour its own daemons; here the workers are the
+            # job, as the local pool's processes are, so they run at the driver's priority.
+            os.environ.setdefault("RAY_worker_niceness", "0")
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         actor = ray.remote(num_cpus=1)(ShardActor)

@@ -50,13 +50,15 @@ def plan(cfg: ExperimentConfig, art: Artefacts) -> list[Variant]:
             f"{cfg.source}: field 'tasks': expected some of {list(TASK_CLASS)}, got {cfg.tasks}"
         )
     out: list[Variant] = []
+    every_task = [task_objects(t)[0] for t in cfg.tasks]
     for seed in cfg.seeds:
         for task in cfg.tasks:
             train, test = task_objects(task)
+            memory = [train] if cfg.isolation else every_task
             for n in cfg.demos_per_object:
                 methods = [m for m in cfg.methods if m == "bc-guapo" or n == 1]
                 suffix = f"-{n}" if "bc-guapo" in methods else ""
-                for v in method_variants(cfg, art, [train], [test], n, seed, methods, task=task):
+                for v in method_variants(cfg, art, memory, [test], n, seed, methods, task=task):
                     label = f"bc-guapo{suffix}" if v.method == "bc-guapo" else v.label
                     out.append(replace(v, label=label))
     return out
@@ -65,7 +67,9 @@ def plan(cfg: ExperimentConfig, art: Artefacts) -> list[Variant]:
 def report(rows: list[dict], cfg: ExperimentConfig, out: Path) -> dict[str, Path]:
     per = rates(rows, ("label", "trained_task", "seed"))
     csv = write_csv(out / "results.csv", per)
-    labels = list(dict.fromkeys(r["label"] for r in rows))
+    # the paper's row order: replay first, then BC-GUAPO by its number of demonstrations
+    demos = {r["label"]: (r["method"] != "replay-oracle", r["demos"]) for r in rows}
+    labels = sorted(demos, key=demos.get)
     tasks = [t for t in paper.TABLE_I_TASKS if any(r["trained_task"] == t for r in rows)]
     lines = []
     for lab in labels:
@@ -87,11 +91,16 @@ def report(rows: list[dict], cfg: ExperimentConfig, out: Path) -> dict[str, Path
         if len(cfg.seeds) > 1
         else f"Seed {cfg.seeds[0]}; "
     )
+    scope = (
+        "each task trained in isolation"
+        if cfg.isolation
+        else "one memory and its models over every task's training object"
+    )
     objs = ", ".join(f"{t}: {task_objects(t)[0]} → {task_objects(t)[1]}" for t in tasks)
     md = out / "report.md"
     md.write_text(
         f"# replay-vs-policy (paper Table I)\n\n{len(rows)} episodes, {cfg.episodes} per task, "
-        f"method and seed; config `{cfg.source}`. {seeds_note}the ± is the standard deviation "
+        f"method and seed; {scope}; config `{cfg.source}`. {seeds_note}the ± is the standard deviation "
         f"over tasks, as in the paper. Trained on → tested on: {objs}.\n\n{table}\n\n"
         f"![replay vs policy](figure.png)\n"
     )

@@ -5,6 +5,10 @@ name: replay-vs-policy
 methods: [replay-oracle, bc-guapo]
 tasks: [grasp_can, grasp_mug, unscrew_bottle, pour, close_bottle, insert_bread]
 demos_per_object: [1, 10]
+# true: each task's memory and models from its training object alone ("in isolation"); false:
+# one memory and models over every task's training object, the task chosen by the oracle goal
+# (docs/results.md: an aligner trained on one object missed the unseen object's height)
+isolation: true
 observations: 1000
 episodes: 10
 seeds: [0, 1, 2]
