@@ -258,16 +258,14 @@ def _encoder_stages(cfg: DemoConfig, py: list[str], buffer: Path, enc_dir: Path,
 
 
 def _protocol_objects(cfg: DemoConfig) -> list[str]:
-    from rarbot.sim.catalog import catalog_objects
+    """--test-objects as object names: 'protocol', 'split:NAME' or comma-separated names (one
+    resolver with `rarbot experiment`'s, rarbot.experiments.methods.resolve_objects)."""
+    from rarbot.experiments.methods import resolve_objects
 
-    if cfg.test_objects == "protocol":
-        return paper_protocol(catalog_objects(0))
-    if not cfg.test_objects.startswith("split:"):
-        return cfg.test_objects.split(",")
-
-    split = cfg.test_objects.split(":", 1)[1]
-    splits = ("train", "intra", "inter") if split == "all" else (split,)
-    return [o.name for sp in splits for o in catalog_objects(0, sp)]
+    spec = cfg.test_objects
+    if spec == "protocol" or spec.startswith("split:"):
+        return resolve_objects(spec)
+    return resolve_objects(spec.split(","))
 
 
 def paper_protocol(objects: list) -> list[str]:
