@@ -62,9 +62,10 @@ test-sanitize: venv  ## gtests under AddressSanitizer + UBSan (build/asan)
 	# DemoFile.RandomCorruptionNeverCrashes feeds random corruptions to libhdf5 itself, and
 	# Debian's HDF5 1.10.8 has a heap-use-after-free in H5Aexists on some of them (inside the
 	# library, not rarbot); the buffer's guard against damaged files is the manifest sha256 +
-	# chunk checksums. That one test runs in the normal build only.
+	# chunk checksums. That one test runs in the normal build only, as does AotiBackend.* (it
+	# compiles an AOTInductor package, 30-45 s of Python and g++ the sanitizer does not see).
 	cd build/asan && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure -j $(JOBS) --timeout 900 -E 'RandomCorruptionNeverCrashes' 
+	  ctest --output-on-failure -j $(JOBS) --timeout 900 -E 'RandomCorruptionNeverCrashes|AotiBackend' 
 
 robot-build: venv  ## rarbot-deploy for a robot's computer: no MuJoCo, GL or Python (build/robot), checked
 	$(CMAKE) -S . -B build/robot -G Ninja -DCMAKE_BUILD_TYPE=Release -DRARBOT_WITH_SIM=OFF \
@@ -73,6 +74,7 @@ robot-build: venv  ## rarbot-deploy for a robot's computer: no MuJoCo, GL or Pyt
 	bash scripts/check_robot_only.sh build/robot/cpp/apps/rarbot-deploy
 
 bench: build install  ## benchmarks: printed figures with same-run reference ratios
+	$(PY) -m pip install -q -r requirements/bench.txt  # ONNX Runtime, the servo step's reference
 	$(PY) -m rarbot.bench --build-dir $(BUILD)
 
 demo: build install  ## the main job (paper protocol, 350 episodes; ~17 min from a fresh clone on 2 cores)

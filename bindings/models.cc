@@ -21,11 +21,12 @@ namespace py = pybind11;
 namespace rarbot::bindings {
 namespace {
 
-ModelOptions Options(int threads, bool verify_sha256) {
+ModelOptions Options(int threads, bool verify_sha256, bool use_backend) {
   if (threads < 0) throw py::value_error("threads: expected >= 0 (0 = LibTorch's default)");
   ModelOptions o;
   o.intra_op_threads = threads;
   o.verify_sha256 = verify_sha256;
+  o.use_backend = use_backend;
   return o;
 }
 
@@ -56,10 +57,11 @@ void BindModels(py::module_& m) {
                              "LibTorch (models/<name>/ with manifest.json).")
       .def_static(
           "load",
-          [](const std::filesystem::path& dir, int threads, bool verify_sha256) {
-            return AlignmentModel::Load(dir, Options(threads, verify_sha256));
+          [](const std::filesystem::path& dir, int threads, bool verify_sha256, bool use_backend) {
+            return AlignmentModel::Load(dir, Options(threads, verify_sha256, use_backend));
           },
           py::arg("dir"), py::arg("threads") = 0, py::arg("verify_sha256") = true,
+          py::arg("use_backend") = true,
           "Loads and checks the manifest (kind, sha256, input spec); ModelError names the file "
           "and field.")
       .def(
@@ -83,6 +85,9 @@ void BindModels(py::module_& m) {
             return self.PredictBatch(live, goal);
           },
           py::arg("live"), py::arg("goal"))
+      .def_property_readonly("backend", &AlignmentModel::BackendName,
+                             "What predict runs: \"aoti\" (the manifest's backend) or "
+                             "\"torchscript\".")
       .def_property_readonly(
           "manifest", [](const AlignmentModel& self) { return ManifestDict(self.manifest()); });
 
@@ -91,10 +96,11 @@ void BindModels(py::module_& m) {
                            "LibTorch (models/<name>/ with manifest.json).")
       .def_static(
           "load",
-          [](const std::filesystem::path& dir, int threads, bool verify_sha256) {
-            return EncoderModel::Load(dir, Options(threads, verify_sha256));
+          [](const std::filesystem::path& dir, int threads, bool verify_sha256, bool use_backend) {
+            return EncoderModel::Load(dir, Options(threads, verify_sha256, use_backend));
           },
-          py::arg("dir"), py::arg("threads") = 0, py::arg("verify_sha256") = true)
+          py::arg("dir"), py::arg("threads") = 0, py::arg("verify_sha256") = true,
+          py::arg("use_backend") = true)
       .def(
           "encode",
           [](const EncoderModel& self, const RgbdImage& image) {
@@ -109,6 +115,9 @@ void BindModels(py::module_& m) {
       .def_property_readonly("dim", &EncoderModel::Dim)
       .def_property_readonly("encoder_name", &EncoderModel::EncoderName)
       .def_property_readonly("weights_hash", &EncoderModel::WeightsHash)
+      .def_property_readonly("backend", &EncoderModel::BackendName,
+                             "What encode runs: \"aoti\" (the manifest's backend) or "
+                             "\"torchscript\".")
       .def_property_readonly(
           "manifest", [](const EncoderModel& self) { return ManifestDict(self.manifest()); });
 }

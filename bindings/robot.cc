@@ -104,6 +104,12 @@ class PyRobot : public Robot,
   void set_gripper(double command) override {
     PYBIND11_OVERRIDE_PURE(void, Robot, set_gripper, command);
   }
+  // Optional in Python: a driver that senses its gripper returns a GripperState.
+  GripperState gripper_state() override {
+    if (auto g = CallIfOverridden<GripperState>("gripper_state", "rarbot._core.GripperState"))
+      return *g;
+    return Robot::gripper_state();
+  }
   // Optional in Python: a driver of a simulator returns its simulated time; otherwise wall time.
   double now() override {
     if (auto t = CallIfOverridden<double>("now", "float (seconds)")) return *t;
@@ -466,6 +472,26 @@ void BindRobot(py::module_& m) {
             return ImageFromNumpy(t[0], t[1]);
           }));
 
+  py::class_<GripperState>(m, "GripperState",
+                           "What the gripper holds, as the driver senses it. known=False: the "
+                           "driver cannot tell (retrieval is then not filtered by it).")
+      .def(py::init([](bool known, bool holding, double width_m) {
+             if (!(std::isnan(width_m) || (std::isfinite(width_m) && width_m >= 0)))
+               throw py::value_error("GripperState: width_m: expected >= 0 metres or NaN, got " +
+                                     std::to_string(width_m));
+             return GripperState{known, holding, width_m};
+           }),
+           py::arg("known") = false, py::arg("holding") = false,
+           py::arg("width_m") = std::numeric_limits<double>::quiet_NaN())
+      .def_readonly("known", &GripperState::known)
+      .def_readonly("holding", &GripperState::holding)
+      .def_readonly("width_m", &GripperState::width_m, "metres between the fingers, or NaN")
+      .def("__repr__", [](const GripperState& g) {
+        return "GripperState(known=" + std::string(g.known ? "True" : "False") +
+               ", holding=" + std::string(g.holding ? "True" : "False") +
+               ", width_m=" + std::string(py::repr(py::float_(g.width_m))) + ")";
+      });
+
   py::class_<MoveResult>(
       m, "MoveResult",
       "Outcome of a motion command; ok=False carries a reason a person can act on.")
@@ -518,6 +544,8 @@ void BindRobot(py::module_& m) {
            py::call_guard<py::gil_scoped_release>(), "Gripper command in [0, 1]: 0 open, 1 closed.")
       .def("stop", &Robot::stop, py::call_guard<py::gil_scoped_release>(),
            "Stops all motion now; never raises.")
+      .def("gripper_state", &Robot::gripper_state, py::call_guard<py::gil_scoped_release>(),
+           "GripperState: what the gripper holds (optional to override; default unknown).")
       .def("now", &Robot::now, py::call_guard<py::gil_scoped_release>(),
            "The robot's clock in seconds (watchdog and time limits): wall time unless a driver "
            "overrides it (a simulator returns simulated time).")

@@ -157,6 +157,23 @@ void BindRuntime(py::module_& m) {
       "only, for continuously symmetric objects). ValueError for images of different sizes, "
       "images that are not observations (check_observation) or an invalid config.");
 
+  py::class_<StateRetrievalConfig>(
+      m, "StateRetrievalConfig",
+      "Retrieval by the robot's state: filter 'off', 'holding' (holding / empty) or "
+      "'holding-width' (also the fingers' width within width_tolerance_m).")
+      .def(py::init<>())
+      .def_property(
+          "filter",
+          [](const StateRetrievalConfig& c) { return std::string(StateFilterName(c.filter)); },
+          [](StateRetrievalConfig& c, const std::string& name) {
+            try {
+              c.filter = StateFilterFromName(name);
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error(std::string("StateRetrievalConfig.filter: ") + e.what());
+            }
+          })
+      .def_readwrite("width_tolerance_m", &StateRetrievalConfig::width_tolerance_m);
+
   py::class_<AlignConfig>(m, "AlignConfig", "Alignment phase of Algorithm 2 (servo loop) settings.")
       .def(py::init<>())
       .def_readwrite("gain", &AlignConfig::gain)
@@ -168,7 +185,10 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("rotation_settle_iterations", &AlignConfig::rotation_settle_iterations)
       .def_readwrite("time_limit_s", &AlignConfig::time_limit_s)
       .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration)
-      .def_readwrite("refine", &AlignConfig::refine);
+      .def_readwrite("refine", &AlignConfig::refine)
+      .def_readwrite("state", &AlignConfig::state,
+                     "StateRetrievalConfig: retrieval among the demos that started in the robot's "
+                     "gripper state");
 
   py::class_<SafetyLimits>(m, "SafetyLimits",
                            "Workspace box, speed/acceleration limits and watchdog of the runtime.")
@@ -220,6 +240,15 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("allow_demos_without_features", &IndexConfig::allow_demos_without_features);
   m.def("faiss_available", &FaissAvailable, "Whether this build has the FAISS index.");
 
+  py::class_<CallDeadlines>(m, "CallDeadlines",
+                            "Wall-clock deadlines of the runtime's call guard (seconds): a call "
+                            "past its deadline ends the episode as a watchdog stop.")
+      .def(py::init<>())
+      .def_readwrite("query_s", &CallDeadlines::query_s)
+      .def_readwrite("observe_s", &CallDeadlines::observe_s)
+      .def_readwrite("motion_s", &CallDeadlines::motion_s)
+      .def_readwrite("twist_margin_s", &CallDeadlines::twist_margin_s);
+
   py::class_<RuntimeConfig>(m, "RuntimeConfig",
                             "Runtime settings: align, safety, index, replay on/off, SIGINT "
                             "handling.")
@@ -228,6 +257,7 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("safety", &RuntimeConfig::safety)
       .def_readwrite("index", &RuntimeConfig::index)
       .def_readwrite("replay", &RuntimeConfig::replay)
+      .def_readwrite("deadlines", &RuntimeConfig::deadlines)
       .def_readwrite("handle_sigint", &RuntimeConfig::handle_sigint)
       .def_readwrite("intra_op_threads", &RuntimeConfig::intra_op_threads)
       .def_property(

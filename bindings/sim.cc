@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -83,7 +84,86 @@ ObjectSpec LookUpObject(const std::string& name, std::uint64_t catalog_seed) {
   return sim::Catalog::Procedural(catalog_seed).Get(name);
 }
 
+// ObjectSpec.params as a live mapping: pybind11 would convert the std::map to a fresh dict on
+// every access, so `spec.params["lift_height"] = 0.3` changed a copy and was lost.
+struct ParamsView {
+  ObjectSpec* spec;
+};
+
+void BindParamsView(py::module_& m) {
+  auto cls =
+      py::class_<ParamsView>(m, "ObjectSpecParams",
+                             "ObjectSpec.params: a live str -> float mapping of the spec's task "
+                             "parameters (assignments change the spec).")
+          .def("__getitem__",
+               [](const ParamsView& v, const std::string& k) {
+                 const auto it = v.spec->params.find(k);
+                 if (it == v.spec->params.end()) throw py::key_error(k);
+                 return it->second;
+               })
+          .def("__setitem__",
+               [](ParamsView& v, const std::string& k, double x) { v.spec->params[k] = x; })
+          .def("__delitem__",
+               [](ParamsView& v, const std::string& k) {
+                 if (!v.spec->params.erase(k)) throw py::key_error(k);
+               })
+          .def("__contains__",
+               [](const ParamsView& v, const py::object& k) {
+                 return py::isinstance<py::str>(k) &&
+                        v.spec->params.count(k.cast<std::string>()) > 0;
+               })
+          .def("__len__", [](const ParamsView& v) { return v.spec->params.size(); })
+          .def("__iter__",
+               [](const ParamsView& v) {
+                 py::list keys;
+                 for (const auto& kv : v.spec->params) keys.append(kv.first);
+                 return py::iter(keys);
+               })
+          .def("keys",
+               [](const ParamsView& v) {
+                 py::list keys;
+                 for (const auto& kv : v.spec->params) keys.append(kv.first);
+                 return keys;
+               })
+          .def("values",
+               [](const ParamsView& v) {
+                 py::list out;
+                 for (const auto& kv : v.spec->params) out.append(kv.second);
+                 return out;
+               })
+          .def("items",
+               [](const ParamsView& v) {
+                 py::list out;
+                 for (const auto& kv : v.spec->params)
+                   out.append(py::make_tuple(kv.first, kv.second));
+                 return out;
+               })
+          .def(
+              "get",
+              [](const ParamsView& v, const std::string& k,
+                 const py::object& fallback) -> py::object {
+                const auto it = v.spec->params.find(k);
+                return it == v.spec->params.end() ? fallback : py::float_(it->second);
+              },
+              py::arg("key"), py::arg("default") = py::none())
+          .def("__eq__",
+               [](const ParamsView& v, const py::object& other) {
+                 if (py::isinstance<ParamsView>(other))
+                   return v.spec->params == other.cast<ParamsView>().spec->params;
+                 try {
+                   return v.spec->params == other.cast<std::map<std::string, double>>();
+                 } catch (const py::cast_error&) {
+                   return false;
+                 }
+               })
+          .def("__repr__",
+               [](const ParamsView& v) { return std::string(py::repr(py::cast(v.spec->params))); });
+  // isinstance(spec.params, collections.abc.MutableMapping), as for the dict it replaces
+  py::module_::import("collections.abc").attr("MutableMapping").attr("register")(cls);
+}
+
 void BindSimCatalog(py::module_& m) {
+  BindParamsView(m);
   py::class_<ObjectSpec>(
       m, "ObjectSpec",
       "What the simulated world needs to know about one object (MJCF fragments, task, "
@@ -102,7 +182,16 @@ void BindSimCatalog(py::module_& m) {
       .def_readwrite("bottleneck_in_object", &ObjectSpec::bottleneck_in_object)
       .def_readwrite("rotational_symmetry", &ObjectSpec::rotational_symmetry,
                      "1 none, n >= 2 n-fold, 0 continuous (about the object's z axis)")
-      .def_readwrite("params", &ObjectSpec::params)
+      .def_property(
+          "params",
+          // The view keeps its spec alive (keep_alive<0, 1>).
+          py::cpp_function([](ObjectSpec& s) { return ParamsView{&s}; }, py::keep_alive<0, 1>()),
+          py::cpp_function([](ObjectSpec& s, const py::object& p) {
+            s.params = py::isinstance<ParamsView>(p) ? p.cast<ParamsView>().spec->params
+                                                     : p.cast<std::map<std::string, double>>();
+          }),
+          "Task parameters: a live mapping (spec.params[\"lift_height\"] = 0.3 changes the "
+          "spec); assign a dict to replace them all")
       .def_readwrite("catalog_seed", &ObjectSpec::catalog_seed,
                      "seed of the procedural catalog it came from; None for a user object")
       .def("__repr__", [](const ObjectSpec& s) {
@@ -128,7 +217,12 @@ void BindSimCatalog(py::module_& m) {
   m.def("catalog_object", &LookUpObject, py::arg("name"), py::arg("catalog_seed") = 0,
         "The ObjectSpec of a procedural catalog object by name.");
   m.def("load_user_object", &sim::LoadUserObject, py::arg("spec_path"),
-        "An ObjectSpec from a user JSON spec file.");
+        "An ObjectSpec from a user JSON spec file (docs/objects.md); RuntimeError naming the "
+        "file and the field when the spec is wrong.");
+  m.def("resolve_objects", &sim::ResolveObjects, py::arg("items"), py::arg("catalog_seed") = 0,
+        "ObjectSpecs of catalog names, split:NAME / split:all, spec .json files and directories "
+        "of them, in order (every command's --objects). ValueError for an unknown name or path, "
+        "RuntimeError for a bad spec.");
 }
 
 // An ObjectSpec from a name (procedural catalog), or the spec itself.
@@ -138,8 +232,15 @@ ObjectSpec SpecArg(const py::object& object, std::uint64_t catalog_seed) {
     empty.name = "empty";
     return empty;
   }
-  if (py::isinstance<py::str>(object))
-    return LookUpObject(object.cast<std::string>(), catalog_seed);
+  if (py::isinstance<py::str>(object)) {
+    // A catalog name or a spec path (the resolver of every --objects).
+    const std::string item = object.cast<std::string>();
+    std::vector<ObjectSpec> specs = sim::ResolveObjects({item}, catalog_seed);
+    if (specs.size() != 1)
+      throw py::value_error("World: object '" + item + "' selects " + std::to_string(specs.size()) +
+                            " objects; expected one");
+    return specs.front();
+  }
   try {
     return object.cast<ObjectSpec>();
   } catch (const py::cast_error&) {

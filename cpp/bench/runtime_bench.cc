@@ -7,6 +7,8 @@
 //  - ServoStep: one servo iteration of the real ServoLoop (observe, encode, retrieve, align,
 //    command), its split into encode / retrieve / align / command ms, and heap allocations per
 //    step MEASURED by counting every global operator new in this binary, split by phase.
+//    The label names what each network ran ("encoder:aoti,align:torchscript": a manifest's
+//    AOTInductor backend, or the TorchScript artefact).
 //    With --models DIR (DIR/encoder, DIR/align: TorchScript exports, e.g. written by
 //    python -m rarbot.bench.runtime_bench), or --encoder-model DIR --align-model DIR (what
 //    make demo writes: out/demo/models/enc_<encoder>, out/demo/models/align), the LibTorch models
@@ -14,6 +16,7 @@
 // The CPU model is in the context header and in the summaries.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <atomic>
 #include <bit>
 #include <chrono>
@@ -31,6 +34,8 @@
 #include <vector>
 
 #include "bench_cpu.h"
+#include "rarbot/models/alignment_model.h"
+#include "rarbot/models/encoder_model.h"
 #include "rarbot/runtime/adapters.h"
 #include "rarbot/runtime/faiss_index.h"
 #include "rarbot/runtime/feature_index.h"
@@ -80,6 +85,7 @@ using namespace rarbot::runtime;
 using Clock = std::chrono::steady_clock;
 
 std::string g_encoder_dir, g_align_dir;  // TorchScript model directories (empty: analytic)
+int g_threads = 1;                       // --threads: the models' intra-op threads
 constexpr int kImage = 128;
 
 RowMajorMatrixXf RandomFeatures(Eigen::Index n, Eigen::Index d) {
@@ -415,6 +421,7 @@ constexpr int kStepsPerRun = 20;
 
 void BM_ServoStep(benchmark::State& state) {
   const bool torch = !g_encoder_dir.empty() || !g_align_dir.empty();
+  std::string label = "analytic";
   std::shared_ptr<Encoder> encoder;
   std::shared_ptr<AlignmentPredictor> aligner;
   if (torch) {
@@ -422,8 +429,11 @@ void BM_ServoStep(benchmark::State& state) {
       state.SkipWithError("--encoder-model and --align-model go together");
       return;
     }
-    encoder = LoadEncoder(g_encoder_dir, 1);
-    aligner = LoadAlignmentPredictor(g_align_dir, 1);
+    encoder = LoadEncoder(g_encoder_dir, g_threads);
+    aligner = LoadAlignmentPredictor(g_align_dir, g_threads);
+    // What each network runs (its manifest's AOTInductor backend, or TorchScript), for the label
+    label = std::string("encoder:") + EncoderModel::Load(g_encoder_dir).BackendName() +
+            ",align:" + AlignmentModel::Load(g_align_dir).BackendName();
   } else {
     encoder = std::make_shared<AnalyticEncoder>();
     aligner = std::make_shared<AnalyticAligner>();
@@ -469,14 +479,15 @@ void BM_ServoStep(benchmark::State& state) {
   state.counters["allocs_runtime"] =
       total_allocs - double(phase.encode + phase.align + phase.robot) / n;
   state.counters["step_ms"] = (enc + ret + ali + cmd) / n;
-  state.SetLabel(torch ? "torchscript" : "analytic");
+  state.SetLabel(label);
 }
 BENCHMARK(BM_ServoStep)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  // --models DIR, --encoder-model DIR, --align-model DIR and --ann-full are ours; everything
+  // --models DIR, --encoder-model DIR, --align-model DIR, --threads N (the models' intra-op
+  // threads, default 1) and --ann-full are ours; everything
   // else goes to Google Benchmark.
   std::vector<char*> rest;
   std::string models_dir;
@@ -488,6 +499,8 @@ int main(int argc, char** argv) {
       g_encoder_dir = argv[++i];
     } else if (arg == "--align-model" && i + 1 < argc) {
       g_align_dir = argv[++i];
+    } else if (arg == "--threads" && i + 1 < argc) {
+      g_threads = std::max(1, std::atoi(argv[++i]));
     } else if (arg == "--ann-full") {
       benchmark::RegisterBenchmark(
           "BM_RetrieveApproximate/rows:1000000/kind:1",

@@ -31,6 +31,9 @@ ATTRS_WRIST_CAMERA_IN_YAW_FRAME = "wrist_camera_in_yaw_frame"
 # the procedural catalog's seed of the object (absent for a user object); deployment on the
 # catalog refuses another --catalog-seed (the same name is another object under another seed)
 ATTRS_CATALOG_SEED = "catalog_seed"
+# The gripper at the bottleneck as the robot sensed it (Robot.gripper_state): holding, width (m)
+ATTRS_START_HOLDING = "start_holding"
+ATTRS_START_GRIPPER_WIDTH = "start_gripper_width_m"
 # which of an object's placements the demo was collected at (rarbot collect --demos-per-object
 # N: 0 .. N-1; 0 is the placement of --seed itself)
 ATTRS_PLACEMENT_INDEX = "placement_index"
@@ -136,3 +139,10 @@ SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"
 # ---- simulator (its defaults: rarbot._core.WorldConfig(), SimRobotConfig(), VideoConfig()) ----
 SIM_GL_ENV = "RARBOT_GL"  # "egl" (default) or "osmesa" (read by cpp/src/sim/renderer.cc)
 SIM_GL_BACKENDS = ("egl", "osmesa")
+
+# The help of every command's --objects (one resolver: rarbot.sim.catalog.resolve_objects, and
+# rarbot-deploy's C++ sim::ResolveObjects behind it).
+OBJECTS_HELP = (
+    "catalog object names, split:NAME / split:all, user spec .json files or directories of them "
+    "(docs/objects.md), mixed"
+)

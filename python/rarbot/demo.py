@@ -45,6 +45,9 @@ class DemoConfig:
     deploy_binary: Path = Path("build/cpp/cpp/apps/rarbot-deploy")
     # rarbot-deploy --refine: image registration after the network's stop (AlignConfig.refine)
     refine: bool = False
+    # rarbot-deploy --retrieval-state: retrieve among the demonstrations that started in the
+    # robot's gripper state (None: the runtime's default, holding-width)
+    retrieval_state: str | None = None
     force: bool = False
     workers: int = 2  # rarbot-deploy processes, one per core
     # None: every object of the split (collect) / of the protocol (deploy)
@@ -85,6 +88,8 @@ class DemoConfig:
             cfg.refine = args.refine
         if getattr(args, "memory_from", ""):
             cfg.memory_from = args.memory_from
+        if getattr(args, "retrieval_state", None):
+            cfg.retrieval_state = args.retrieval_state
         return cfg
 
 
@@ -114,6 +119,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="deploy with registration refinement after the network's stop (default: "
         f"{'on' if DemoConfig.refine else 'off'})",
+    )
+    parser.add_argument(
+        "--retrieval-state",
+        choices=("off", "holding", "holding-width"),
+        default=None,
+        help="retrieve among the demonstrations that started in the robot's gripper state "
+        "(default: the runtime's, holding-width); off: by image alone, as the paper",
     )
     parser.add_argument(
         "--memory-from",
@@ -319,6 +331,7 @@ def deploy_in_parallel(
             "--records",
             str(results.with_name(f"episodes.part{k}.jsonl")),
             *(["--refine"] if cfg.refine else []),
+            *(["--retrieval-state", cfg.retrieval_state] if cfg.retrieval_state else []),
         ]
         print(f"\n[demo] deploy worker {k}: {shlex.join(argv)}", flush=True)
         procs.append(subprocess.Popen(argv))

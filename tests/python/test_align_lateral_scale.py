@@ -53,6 +53,9 @@ def _block_object(tmp_path, k):
         "mjcf": f"block_{k}.xml",
         "free": False,
         "bottleneck": [0.0, 0.0, 0.2, 0.0],
+        # a grasp across the block's narrow side (user specs are refused when their grasp
+        # would not fit the gripper; docs/objects.md)
+        "params": {"grasp_x": 0.0, "grasp_y": 0.0, "grasp_z": 0.02, "grasp_yaw": 1.5707963},
     }
     path = tmp_path / f"block_{k}.json"
     path.write_text(json.dumps(spec))

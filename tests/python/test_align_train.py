@@ -249,3 +249,44 @@ def test_demo_recipe_coarse_fine_goal_swap_and_time_budget(buffer, tmp_path):
     assert man["config"]["model"]["fine_radius_m"] == 0.05
     x = [torch.from_numpy(np.zeros((1, SIZE, SIZE, 3), np.uint8)), torch.full((1, SIZE, SIZE), 0.3)]
     assert module(x[0], x[1], x[0], x[1]).shape == (1, 4)
+
+
+def test_cross_object_goals_show_another_objects_bottleneck_with_the_live_objects_label(
+    buffer, tmp_path
+):
+    """data.cross_object_goal_fraction: a share of the bottleneck-goal pairs takes another
+    training object's bottleneck (same task) as the goal; the labels stay the live object's."""
+    from rarbot.align.config import AlignConfig
+    from rarbot.align.train import AlignmentRun, load_demos, pair_index
+
+    def batch(fraction: float):
+        cfg = AlignConfig.from_dict(
+            {
+                "name": "x",
+                "image_size": SIZE,
+                "data": {"cross_object_goal_fraction": fraction},
+                "model": {"backbone": "compact-cnn", "compact_channels": [8], "hidden": [8]},
+                "train": {"batch_size": 32},
+            }
+        )
+        demos = load_demos(buffer, cfg, False)
+        run = AlignmentRun(cfg, demos, pair_index(demos, cfg), tmp_path, False, 0.0)
+        sel = np.arange(32)
+        (_, _, rg, _), _, lab, _, _, demo_i = run.compact_train_batch(sel)
+        own = np.stack([run.img_demos[i].goal_rgb for i in demo_i])
+        return run, rg.numpy(), own, lab, demo_i
+
+    run, rg, own, lab, demo_i = batch(0.5)
+    foreign = [k for k in range(len(demo_i)) if not np.array_equal(rg[k], own[k])]
+    assert len(foreign) == 16  # half the batch, every row's goal being o_b here
+    goals = {i: run.img_demos[i].goal_rgb for i in range(len(run.img_demos))}
+    for k in foreign:  # another training object's bottleneck, never the row's own
+        match = [i for i, g in goals.items() if np.array_equal(rg[k], g)]
+        assert match and match[0] != demo_i[k]
+        assert run.img_demos[match[0]].task == run.img_demos[demo_i[k]].task
+    _, rg0, own0, lab0, demo_i0 = batch(0.0)
+    assert np.array_equal(rg0, own0)
+    np.testing.assert_array_equal(demo_i0, demo_i)
+    np.testing.assert_allclose(lab0, lab)  # the label is the live object's own bottleneck
+    with pytest.raises(ValueError, match="cross_object_goal_fraction"):
+        AlignConfig.from_dict({"name": "y", "data": {"cross_object_goal_fraction": 1.5}})

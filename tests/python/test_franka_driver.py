@@ -226,8 +226,13 @@ def test_twist_replay_matches_its_integral(driver):
 def test_gripper_open_close(driver):
     driver.set_gripper(1.0)
     assert driver.gripper_command() > 0.9
+    closed = driver.gripper_state()  # closed on nothing: sensed, not holding, fingers together
+    assert closed.known and not closed.holding and closed.width_m < 0.01, closed
     driver.set_gripper(0.0)
     assert driver.gripper_command() < 0.1
+    opened = driver.gripper_state()
+    assert opened.known and not opened.holding and opened.width_m > 0.07, opened
+    assert "gripper_state" in driver.info().capabilities
 
 
 def test_stop_mid_motion(driver):

@@ -349,7 +349,7 @@ def test_client_refuses_a_server_of_another_major_version(monkeypatch):
     with serve(NoWorkspaceArm(), "127.0.0.1:0") as server:
         with pytest.raises(RuntimeError) as err:
             _core.GrpcRobot(server.address)
-    assert "2.3" in str(err.value) and "1.1" in str(err.value)
+    assert "2.3" in str(err.value) and "1.2" in str(err.value)
 
 
 def test_an_oversized_observation_is_refused_naming_the_method():
@@ -424,3 +424,91 @@ def test_stop_from_another_thread_interrupts_a_remote_blocking_move():
         mover.join(timeout=10)
     assert not mover.is_alive()
     assert not result["r"].ok and "stopped" in result["r"].reason
+
+
+class HoldingArm(NoWorkspaceArm):
+    """A driver that senses its gripper (as franky's Gripper.is_grasped / width)."""
+
+    def __init__(self, state):
+        super().__init__()
+        self.state = state
+
+    def info(self):
+        i = _core.RobotInfo()
+        i.capabilities = ["gripper", "gripper_state"]
+        return i
+
+    def gripper_state(self):
+        return self.state
+
+
+def test_the_gripper_state_crosses_the_bridge_and_an_unsensing_driver_reports_unknown():
+    from rarbot.robots import serve
+
+    with serve(HoldingArm(_core.GripperState(True, True, 0.0597)), "127.0.0.1:0") as server:
+        g = _core.GrpcRobot(server.address).gripper_state()
+    assert (g.known, g.holding) == (True, True) and abs(g.width_m - 0.0597) < 1e-12
+    # A driver that measures no width: NaN crosses as NaN.
+    with serve(HoldingArm(_core.GripperState(True, False)), "127.0.0.1:0") as server:
+        g = _core.GrpcRobot(server.address).gripper_state()
+    assert (g.known, g.holding) == (True, False) and np.isnan(g.width_m)
+    # No capability: the client does not ask, and the state is unknown (retrieval unfiltered).
+    with serve(NoWorkspaceArm(), "127.0.0.1:0") as server:
+        assert not _core.GrpcRobot(server.address).gripper_state().known
+    with pytest.raises(ValueError, match="width_m: expected >= 0 metres or NaN"):
+        _core.GripperState(True, True, -0.01)
+
+
+def test_the_simulator_senses_what_its_gripper_holds():
+    from rarbot.sim.world import SimSetup, make_robot
+
+    pour = make_robot("mug_train_0", seed=None, setup=SimSetup())
+    pour.reset_episode(1)  # a pour starts with the cup in the hand
+    g = pour.gripper_state()
+    assert g.known and g.holding and 0.03 < g.width_m < 0.085, g
+    grasp = make_robot("can_train_0", seed=None, setup=SimSetup())
+    grasp.reset_episode(1)
+    assert not grasp.gripper_state().holding  # open
+    grasp.set_gripper(1.0)  # closed on nothing: the pads meet
+    g = grasp.gripper_state()
+    assert not g.holding and g.width_m < 0.003, g
+
+
+class SlowMoveArm(NoWorkspaceArm):
+    """move_to takes 0.6 s: past a 0.3 s motion deadline, within the default 60 s."""
+
+    def move_to(self, target):
+        time.sleep(0.6)
+        return super().move_to(target)
+
+
+def test_the_verbs_deadline_flags_reach_the_grpc_client_and_the_runtimes_guard():
+    import argparse
+
+    from rarbot.robots import serve
+    from rarbot.robots.open import add_robot_arguments, open_robot, spec_from_args
+    from rarbot.runtime import RuntimeSettings
+
+    parser = argparse.ArgumentParser()
+    add_robot_arguments(parser)
+    with serve(SlowMoveArm(), "127.0.0.1:0") as server:
+        url = f"grpc://{server.address}"
+        args = parser.parse_args(
+            ["--robot", url, "--motion-deadline", "0.3", "--twist-margin", "2"]
+        )
+        spec = spec_from_args(args)
+        robot = open_robot(spec)
+        result = robot.move_to(_core.Pose4(0.01, 0.0, 0.4, 0.0))
+        assert not result.ok and result.timed_out, result.reason  # the client gave up at 0.3 s
+        assert (
+            open_robot(spec_from_args(parser.parse_args(["--robot", url])))
+            .move_to(_core.Pose4(0.02, 0.0, 0.4, 0.0))
+            .ok
+        )  # the default deadline waits for it
+    settings = RuntimeSettings()
+    spec.apply_deadlines(settings.deadlines)
+    core = settings.to_core().deadlines
+    assert (core.motion_s, core.twist_margin_s, core.query_s) == (0.3, 2.0, 2.0)
+    bad = spec_from_args(parser.parse_args(["--robot", "grpc://x:1", "--query-deadline", "0"]))
+    with pytest.raises(ValueError, match=r"--query-deadline: expected seconds > 0, got 0"):
+        bad.grpc_options()

@@ -76,7 +76,7 @@ def pose_tuple(p) -> tuple[float, float, float, float]:
 
 
 def assert_version(reply) -> None:
-    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 1)
+    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 2)
 
 
 def rpc_error(call, *args, **kwargs) -> grpc.RpcError:

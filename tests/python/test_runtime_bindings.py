@@ -296,7 +296,12 @@ def test_runtime_settings_cover_the_cpp_config_and_convert_to_its_defaults():
     each bound field has a setting, and the defaults convert back to a default RuntimeConfig."""
     from dataclasses import fields
 
-    from rarbot.runtime.config import AlignSettings, IndexSettings, SafetySettings
+    from rarbot.runtime.config import (
+        AlignSettings,
+        DeadlineSettings,
+        IndexSettings,
+        SafetySettings,
+    )
 
     def bound(obj) -> set[str]:
         return {n for n in dir(obj) if not n.startswith("_") and not callable(getattr(obj, n))}
@@ -307,6 +312,7 @@ def test_runtime_settings_cover_the_cpp_config_and_convert_to_its_defaults():
         ("align", AlignSettings),
         ("safety", SafetySettings),
         ("index", IndexSettings),
+        ("deadlines", DeadlineSettings),
     ):
         assert {f.name for f in fields(settings)} == bound(getattr(default, part)), part
         for name in bound(getattr(default, part)):
@@ -316,6 +322,11 @@ def test_runtime_settings_cover_the_cpp_config_and_convert_to_its_defaults():
             )
             if name == "refine":  # the registration's settings; the Python side switches it on
                 got, want = got.enabled, want.enabled
+            if name == "state":  # retrieval by the robot's state
+                got, want = (
+                    (got.filter, got.width_tolerance_m),
+                    (want.filter, want.width_tolerance_m),
+                )
             np.testing.assert_array_equal(got, want, err_msg=f"{part}.{name}")
     for name in ("replay", "handle_sigint", "intra_op_threads"):
         assert getattr(converted, name) == getattr(default, name), name
@@ -338,3 +349,15 @@ def test_register_to_goal_checks_its_images_and_distrusts_a_view_without_structu
         _core.register_to_goal(table, table, config)
     r = _core.register_to_goal(table, table)  # a flat table: nothing to register
     assert not r.ok and r.reason
+
+
+def test_retrieval_state_settings_reach_the_runtime_and_a_bad_filter_is_named():
+    from rarbot.runtime import StateSettings
+
+    settings = RuntimeSettings()
+    assert settings.align.state.filter == "holding-width"  # the C++ default
+    settings.align.state = StateSettings(filter="off", width_tolerance_m=0.02)
+    state = settings.to_core().align.state
+    assert (state.filter, state.width_tolerance_m) == ("off", 0.02)
+    with pytest.raises(ValueError, match="expected off, holding or holding-width"):
+        StateSettings(filter="gripper")

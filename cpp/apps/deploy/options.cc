@@ -28,7 +28,8 @@ std::optional<int> ParseOptions(int argc, char** argv, DeployOptions& o) {
                  "(m); required for a robot whose driver states none")
       ->expected(6);
   app.add_option("--objects", o.robot.objects,
-                 "--robot sim: comma-separated object names or split:all|train|intra|inter");
+                 "--robot sim: comma-separated catalog names, split:all|train|intra|inter, user "
+                 "spec .json files or directories of them (docs/objects.md)");
   app.add_option("--max-objects", o.robot.max_objects,
                  "--robot sim: use only the first N selected objects (0: all)")
       ->check(CLI::NonNegativeNumber);
@@ -52,6 +53,13 @@ std::optional<int> ParseOptions(int argc, char** argv, DeployOptions& o) {
                  "stop after this many iterations in a row within the translation threshold, "
                  "whatever the predicted rotation (0: both thresholds required)");
   app.add_option("--time-limit", config.align.time_limit_s, "alignment time limit (s)");
+  std::string retrieval_state(runtime::StateFilterName(config.align.state.filter));
+  app.add_option("--retrieval-state", retrieval_state,
+                 "retrieve among the demonstrations that started in the robot's gripper state: "
+                 "holding / empty (holding), also the fingers' width (holding-width), or all (off)")
+      ->check(CLI::IsMember({"off", "holding", "holding-width"}));
+  app.add_option("--state-width-tolerance", config.align.state.width_tolerance_m,
+                 "--retrieval-state holding-width: finger width tolerance (m)");
   app.add_flag("--refine", config.align.refine.enabled,
                "after the network's stop, refine by registering the live view to the bottleneck "
                "image (ECC; the camera model of --fovy / --camera-xy)");
@@ -81,6 +89,15 @@ std::optional<int> ParseOptions(int argc, char** argv, DeployOptions& o) {
                  "physics seconds after a completed episode before judging the task");
   app.add_option("--workspace-margin", o.robot.workspace_margin,
                  "--robot sim: workspace box margin around the table (m)");
+  app.add_option("--query-deadline", o.robot.query_deadline_s,
+                 "seconds a query (pose, clock, gripper) may take before the episode ends as a "
+                 "watchdog stop (the gRPC client's deadline and the runtime's guard)");
+  app.add_option("--observe-deadline", o.robot.observe_deadline_s,
+                 "seconds an observation may take (gRPC and the runtime's guard)");
+  app.add_option("--motion-deadline", o.robot.motion_deadline_s,
+                 "seconds a blocking motion (move_to, move_by) may take (gRPC and the guard)");
+  app.add_option("--twist-margin", o.robot.twist_margin_s,
+                 "seconds a streamed twist may take beyond its dt (gRPC and the guard)");
   AddMethodOptions(app, o.method);  // --method rar (default) or a baseline policy (policies.h)
   try {
     app.parse(argc, argv);
@@ -91,6 +108,11 @@ std::optional<int> ParseOptions(int argc, char** argv, DeployOptions& o) {
   config.align.refine.camera_y_m = camera_xy[1];
   config.align.retrieve_every_iteration = retrieve == "every";
   config.index.kind = IndexKindFromName(index_kind);
+  config.align.state.filter = runtime::StateFilterFromName(retrieval_state);
+  config.deadlines.query_s = o.robot.query_deadline_s;
+  config.deadlines.observe_s = o.robot.observe_deadline_s;
+  config.deadlines.motion_s = o.robot.motion_deadline_s;
+  config.deadlines.twist_margin_s = o.robot.twist_margin_s;
   o.fovy_given = fovy->count() > 0;
   o.camera_xy_given = camera_xy_option->count() > 0;
   return std::nullopt;

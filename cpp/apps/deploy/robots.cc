@@ -15,40 +15,6 @@
 #endif
 
 namespace rarbot::deploy {
-namespace {
-
-#if defined(RARBOT_HAS_sim)
-std::vector<sim::ObjectSpec> SelectObjects(const sim::Catalog& catalog,
-                                           const std::string& selection) {
-  std::vector<sim::ObjectSpec> out;
-  std::stringstream ss(selection);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item.empty()) continue;
-    if (item.rfind("split:", 0) == 0) {
-      const std::string split = item.substr(6);
-      if (split == "all") {
-        for (const auto& o : catalog.objects()) out.push_back(o);
-      } else {
-        sim::CheckSplit(split);
-        for (const auto& o : catalog.Split(split)) out.push_back(o);
-      }
-    } else {
-      if (!catalog.Contains(item)) {
-        std::string names;
-        for (const auto& n : catalog.Names()) names += (names.empty() ? "" : ", ") + n;
-        throw std::invalid_argument("--objects: unknown object '" + item +
-                                    "' (expected one of: " + names + ")");
-      }
-      out.push_back(catalog.Get(item));
-    }
-  }
-  if (out.empty()) throw std::invalid_argument("--objects '" + selection + "' selects no object");
-  return out;
-}
-#endif
-
-}  // namespace
 
 std::vector<std::function<OpenedRobot()>> RobotOpeners(const RobotOptions& o) {
   std::vector<std::function<OpenedRobot()>> openers;
@@ -60,8 +26,10 @@ std::vector<std::function<OpenedRobot()>> RobotOpeners(const RobotOptions& o) {
         o.url + " serves its own scene");
   if (in_process_sim) {
 #if defined(RARBOT_HAS_sim)
-    const sim::Catalog catalog = sim::Catalog::Procedural(o.catalog_seed);
-    std::vector<sim::ObjectSpec> selected = SelectObjects(catalog, o.objects);
+    // Catalog names, split:NAME, spec files and directories of specs (the resolver every
+    // command's --objects shares).
+    std::vector<sim::ObjectSpec> selected =
+        sim::ResolveObjects(sim::SplitObjectList(o.objects), o.catalog_seed);
     if (o.max_objects > 0 && static_cast<int>(selected.size()) > o.max_objects)
       selected.resize(static_cast<std::size_t>(o.max_objects));
     for (const sim::ObjectSpec& spec : selected) {
@@ -86,8 +54,14 @@ std::vector<std::function<OpenedRobot()>> RobotOpeners(const RobotOptions& o) {
   if (o.url.rfind("grpc://", 0) == 0) {
 #if defined(RARBOT_HAS_robot_grpc)
     const std::string address = GrpcAddressFromUrl(o.url);
-    openers.push_back([address, url = o.url] {
-      return OpenedRobot{url, std::make_shared<GrpcRobot>(address)};
+    GrpcRobotOptions grpc;
+    grpc.query_deadline_s = o.query_deadline_s;
+    grpc.observe_deadline_s = o.observe_deadline_s;
+    grpc.motion_deadline_s = o.motion_deadline_s;
+    grpc.twist_margin_s = o.twist_margin_s;
+    ValidateGrpcRobotOptions(grpc);  // before any connection: a bad flag is named at once
+    openers.push_back([address, url = o.url, grpc] {
+      return OpenedRobot{url, std::make_shared<GrpcRobot>(address, grpc)};
     });
     return openers;
 #else

@@ -24,6 +24,12 @@ struct RobotOptions {
   int max_objects = 0;
   std::uint64_t catalog_seed = 0;
   double workspace_margin = 0.05;  // sim in process: margin of the workspace box (m)
+  // Wall-clock deadlines of the calls (s): the gRPC client's, and the runtime's call guard
+  // (RuntimeConfig::deadlines) for every robot. A slow simulator or a long reach needs more.
+  double query_deadline_s = 2.0;    // ee_pose, now, info, set_gripper, gripper_state
+  double observe_deadline_s = 5.0;  // observe
+  double motion_deadline_s = 60.0;  // move_to, move_by, connect
+  double twist_margin_s = 1.0;      // apply_twist: dt + this
 };
 
 struct OpenedRobot {

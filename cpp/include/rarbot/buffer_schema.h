@@ -41,6 +41,11 @@ inline constexpr std::string_view kAttrsCatalogSeed = "catalog_seed";
 // Which of an object's placements the demonstration was collected at (rarbot collect
 // --demos-per-object N: 0 .. N-1; 0 is the placement of --seed itself).
 inline constexpr std::string_view kAttrsPlacementIndex = "placement_index";
+// The gripper's state at the bottleneck, as the robot sensed it when the demonstration was
+// recorded (Robot::gripper_state): whether it held something, and the fingers' distance (m).
+// Retrieval by robot state compares them with the live state (servo_loop.h, StateFilter).
+inline constexpr std::string_view kAttrsStartHolding = "start_holding";
+inline constexpr std::string_view kAttrsStartGripperWidth = "start_gripper_width_m";
 
 // groups and datasets of a demonstration file
 inline constexpr std::string_view kBottleneck = "bottleneck";

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -37,9 +38,9 @@ struct MoveResult {
   static MoveResult Timeout(std::string why) { return {false, std::move(why), true}; }
 };
 
-// A query (observe, ee_pose, now, info, set_gripper) that did not return within its deadline:
-// thrown by the runtime's call guard (runtime/guarded_robot.h); the runtime ends the episode as
-// a watchdog stop.
+// A query (observe, ee_pose, now, info, set_gripper, gripper_state) that did not return within its
+// deadline: thrown by the runtime's call guard (runtime/guarded_robot.h); the runtime ends the
+// episode as a watchdog stop.
 class RobotCallTimeout : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -128,6 +129,18 @@ std::string ToString(const MoveResult& result);
 // "move_to target") and the offending pose. Drivers call it before commanding motion.
 MoveResult ValidatePose4(const Pose4& pose, std::string_view what);
 
+// What the gripper holds, as the driver senses it (Franka: the Hand's width with the fingers
+// commanded closed; Robotiq: the object-detection status; the simulator: fingers commanded
+// closed and stopped apart by something). Retrieval uses it to pick among demonstrations that start
+// in the same state (a pour starts holding a cup, a grasp with empty fingers), which the wrist
+// image cannot show when the held object is out of view. `known` false: the driver cannot tell.
+struct GripperState {
+  bool known = false;
+  bool holding = false;  // closed on an object
+  // Distance between the fingers (m); NaN when the driver does not measure it.
+  double width_m = std::numeric_limits<double>::quiet_NaN();
+};
+
 // Throws std::invalid_argument naming `source` unless `image` is non-empty, its buffers hold
 // height * width * 3 RGB bytes and height * width depths, and every depth is finite and >= 0.
 void CheckObservation(const RgbdImage& image, std::string_view source);
@@ -160,6 +173,8 @@ class Robot {
   virtual MoveResult apply_twist(const Twist& twist_ee, double dt) = 0;
   // Gripper command in [0, 1]: 0 fully open, 1 fully closed.
   virtual void set_gripper(double command) = 0;
+  // What the gripper holds now; the default: unknown (retrieval is then not filtered by it).
+  virtual GripperState gripper_state() { return {}; }
   // Stops all motion now (safety path; must never throw). Must be thread-safe: the runtime's
   // call guard calls it from the waiting thread while another call (a hung move_to, a blocking
   // move_by interrupted by SIGINT / SIGTERM) is still running on the driver's worker thread.

@@ -41,7 +41,8 @@
 // RARBOT_ROBOT_ABI_VERSION: bump it whenever rarbot::Robot's virtual table (a method added,
 // removed, reordered or given another signature) or a struct in robot.h / geometry.h / image.h
 // that crosses the boundary (MoveResult, RobotInfo, CameraModel, TaskOutcome, RgbdImage, Pose4,
-// Twist, EpisodeControl) changes. The loader refuses a plugin of another version naming both.
+// Twist, EpisodeControl, GripperState) changes. The loader refuses a plugin of another version
+// naming both. 2: Robot::gripper_state() (retrieval by the robot's state).
 #pragma once
 
 #include <algorithm>
@@ -54,7 +55,7 @@
 
 #include "rarbot/robot.h"
 
-#define RARBOT_ROBOT_ABI_VERSION 1
+#define RARBOT_ROBOT_ABI_VERSION 2
 
 // Default visibility even when the plugin builds with -fvisibility=hidden.
 #define RARBOT_PLUGIN_EXPORT __attribute__((visibility("default")))

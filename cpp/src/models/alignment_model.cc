@@ -1,15 +1,13 @@
 #include "rarbot/models/alignment_model.h"
 
-#include <c10/core/InferenceMode.h>
-#include <torch/script.h>
-
 #include "image_tensor.h"
+#include "runner.h"
 
 namespace rarbot {
 
 struct AlignmentModel::Impl {
   ModelManifest manifest;
-  mutable torch::jit::script::Module module;  // forward() is not const in LibTorch
+  std::unique_ptr<models_internal::Runner> runner;
   RgbdImage blank_goal;  // the goal inputs of a non-goal-conditioned model (ignored by it)
 
   // The goal a non-goal-conditioned model is given when the caller has none.
@@ -26,14 +24,15 @@ AlignmentModel AlignmentModel::Load(const std::filesystem::path& dir, const Mode
   impl->manifest.RequireKind(kModelKindAlignment);
   models_internal::CheckSpecs(impl->manifest, {"uint8", "float32", "uint8", "float32"});
   if (options.verify_sha256) impl->manifest.VerifyArtifact();
-  if (options.intra_op_threads > 0) at::set_num_threads(options.intra_op_threads);
-  impl->module = models_internal::LoadScript(impl->manifest);
+  models_internal::SetIntraOpThreads(options.intra_op_threads);
+  impl->runner = std::make_unique<models_internal::Runner>(impl->manifest, options, 2);
   if (!impl->manifest.goal_conditioned)
     impl->blank_goal = RgbdImage(impl->manifest.image_height, impl->manifest.image_width);
   return AlignmentModel(std::move(impl));
 }
 
 const ModelManifest& AlignmentModel::manifest() const { return impl_->manifest; }
+const char* AlignmentModel::BackendName() const { return impl_->runner->BackendName(); }
 
 std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& live,
                                                 const std::vector<RgbdImage>& goal) const {
@@ -51,17 +50,13 @@ std::vector<Pose4> AlignmentModel::PredictBatch(const std::vector<RgbdImage>& li
     lp.push_back(&live[i]);
     gp.push_back(&g);
   }
-  c10::InferenceMode guard;
   auto [rgb_l, depth_l] = models_internal::ToTensors(lp);
   auto [rgb_g, depth_g] = models_internal::ToTensors(gp);
-  c10::IValue out;
-  try {
-    out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
-  } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() +
-                     ": forward() failed: " + e.what_without_backtrace());
-  }
-  auto t = models_internal::CheckOutput(out, m, static_cast<int64_t>(live.size()), 4);
+  const auto out = impl_->runner->RunBatch({rgb_l, depth_l, rgb_g, depth_g});
+  if (out.size() != 1)
+    throw ModelError(m.ArtifactPath().string() + ": forward() returned " +
+                     std::to_string(out.size()) + " outputs, expected 1 (displacement)");
+  auto t = models_internal::CheckOutput(out[0], m, static_cast<int64_t>(live.size()), 4);
   const float* p = t.data_ptr<float>();
   std::vector<Pose4> result(live.size());
   for (size_t i = 0; i < live.size(); ++i)
@@ -74,17 +69,11 @@ Pose4 AlignmentModel::Predict(const RgbdImage& live, const RgbdImage& goal) cons
   models_internal::CheckImage(live, m, "live image");
   const RgbdImage& g = impl_->Goal(goal);
   models_internal::CheckImage(g, m, "goal image");
-  c10::InferenceMode guard;
-  auto [rgb_l, depth_l] = models_internal::ToTensors({&live});
-  auto [rgb_g, depth_g] = models_internal::ToTensors({&g});
-  c10::IValue out;
-  try {
-    out = impl_->module.forward({rgb_l, depth_l, rgb_g, depth_g});
-  } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() +
-                     ": forward() failed: " + e.what_without_backtrace());
-  }
-  auto t = models_internal::CheckOutput(out, m, 1, 4);
+  const auto out = impl_->runner->RunOne({&live, &g});
+  if (out.size() != 1)
+    throw ModelError(m.ArtifactPath().string() + ": forward() returned " +
+                     std::to_string(out.size()) + " outputs, expected 1 (displacement)");
+  auto t = models_internal::CheckOutput(out[0], m, 1, 4);
   const float* p = t.data_ptr<float>();
   return {p[0], p[1], p[2], p[3]};
 }

@@ -1,17 +1,15 @@
 #include "rarbot/models/encoder_model.h"
 
-#include <c10/core/InferenceMode.h>
-#include <torch/script.h>
-
 #include <cstring>
 
 #include "image_tensor.h"
+#include "runner.h"
 
 namespace rarbot {
 
 struct EncoderModel::Impl {
   ModelManifest manifest;
-  mutable torch::jit::script::Module module;
+  std::unique_ptr<models_internal::Runner> runner;
 };
 
 EncoderModel::EncoderModel(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -22,8 +20,8 @@ EncoderModel EncoderModel::Load(const std::filesystem::path& dir, const ModelOpt
   impl->manifest.RequireKind(kModelKindEncoder);
   models_internal::CheckSpecs(impl->manifest, {"uint8", "float32"});
   if (options.verify_sha256) impl->manifest.VerifyArtifact();
-  if (options.intra_op_threads > 0) at::set_num_threads(options.intra_op_threads);
-  impl->module = models_internal::LoadScript(impl->manifest);
+  models_internal::SetIntraOpThreads(options.intra_op_threads);
+  impl->runner = std::make_unique<models_internal::Runner>(impl->manifest, options, 1);
   return EncoderModel(std::move(impl));
 }
 
@@ -33,6 +31,7 @@ const std::string& EncoderModel::WeightsHash() const {
   return impl_->manifest.encoder->weights_hash;
 }
 const ModelManifest& EncoderModel::manifest() const { return impl_->manifest; }
+const char* EncoderModel::BackendName() const { return impl_->runner->BackendName(); }
 
 void EncoderModel::Encode(const RgbdImage& image, std::span<float> out) const {
   const auto& m = impl_->manifest;
@@ -41,16 +40,11 @@ void EncoderModel::Encode(const RgbdImage& image, std::span<float> out) const {
                      std::to_string(out.size()) +
                      " floats, expected encoder.dim = " + std::to_string(Dim()));
   models_internal::CheckImage(image, m, "image");
-  c10::InferenceMode guard;
-  auto [rgb, depth] = models_internal::ToTensors({&image});
-  c10::IValue result;
-  try {
-    result = impl_->module.forward({rgb, depth});
-  } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() +
-                     ": forward() failed: " + e.what_without_backtrace());
-  }
-  auto t = models_internal::CheckOutput(result, m, 1, Dim());
+  const auto result = impl_->runner->RunOne({&image});
+  if (result.size() != 1)
+    throw ModelError(m.ArtifactPath().string() + ": forward() returned " +
+                     std::to_string(result.size()) + " outputs, expected 1 (features)");
+  auto t = models_internal::CheckOutput(result[0], m, 1, Dim());
   std::memcpy(out.data(), t.data_ptr<float>(), out.size() * sizeof(float));
 }
 

@@ -35,7 +35,8 @@ inline void CheckImage(const RgbdImage& img, const ModelManifest& m, const std::
                        "] is not finite (NaN or Inf); expected metres");
 }
 
-// Stacks images into rgb u8[B,H,W,3] and depth f32[B,H,W] (copies; the images may be temporaries).
+// Stacks images into rgb u8[B,H,W,3] and depth f32[B,H,W] (copies; the images may be
+// temporaries). For batches: a single image goes through Runner::RunOne's reused tensors.
 inline std::pair<torch::Tensor, torch::Tensor> ToTensors(
     const std::vector<const RgbdImage*>& imgs) {
   const int64_t b = static_cast<int64_t>(imgs.size());
@@ -50,32 +51,21 @@ inline std::pair<torch::Tensor, torch::Tensor> ToTensors(
   return {rgb, depth};
 }
 
-// Loads the artefact as TorchScript on CPU in eval mode.
-inline torch::jit::script::Module LoadScript(const ModelManifest& m) {
-  try {
-    auto module = torch::jit::load(m.ArtifactPath().string(), torch::kCPU);
-    module.eval();
-    return module;
-  } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() +
-                     ": cannot load as TorchScript: " + e.what_without_backtrace());
-  }
-}
-
-// Checks a model output: float32 [B, cols], finite.
-inline torch::Tensor CheckOutput(const c10::IValue& out, const ModelManifest& m, int64_t batch,
+// Checks a model output: float32 [B, cols], finite. Reads the values in place (no tensor
+// operations, so no allocation for a contiguous output).
+inline torch::Tensor CheckOutput(const torch::Tensor& out, const ModelManifest& m, int64_t batch,
                                  int64_t cols) {
-  if (!out.isTensor())
-    throw ModelError(m.ArtifactPath().string() + ": forward() returned a non-tensor");
-  auto t = out.toTensor().contiguous();
+  auto t = out.contiguous();
   if (t.scalar_type() != torch::kFloat32 || t.dim() != 2 || t.size(0) != batch ||
       (cols > 0 && t.size(1) != cols))
     throw ModelError(m.ArtifactPath().string() + ": forward() returned " +
                      std::string(c10::toString(t.scalar_type())) + " of shape " +
                      c10::str(t.sizes()) + ", expected float32 [" + std::to_string(batch) + ", " +
                      (cols > 0 ? std::to_string(cols) : std::string("D")) + "]");
-  if (!torch::isfinite(t).all().item<bool>())
-    throw ModelError(m.ArtifactPath().string() + ": forward() returned non-finite values");
+  const float* p = t.data_ptr<float>();
+  for (int64_t i = 0, n = t.numel(); i < n; ++i)
+    if (!std::isfinite(p[i]))
+      throw ModelError(m.ArtifactPath().string() + ": forward() returned non-finite values");
   return t;
 }
 

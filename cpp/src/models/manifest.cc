@@ -146,6 +146,39 @@ ModelManifest ModelManifest::Parse(const std::string& json_text,
       Fail(file, "goal_conditioned", "expected true or false, got " + j["goal_conditioned"].dump());
     m.goal_conditioned = j["goal_conditioned"].get<bool>();
   }
+  if (j.contains("backend")) {
+    const json& b = j["backend"];
+    if (!b.is_object())
+      Fail(file, "backend",
+           "expected an object {format, artifact, sha256[, batch, threads]}, got " + b.dump());
+    BackendInfo info;
+    info.format = RequireString(b, "format", file, "backend.");
+    if (info.format != kModelBackendAoti)
+      Fail(file, "backend.format",
+           std::string("expected \"") + kModelBackendAoti +
+               "\" (an AOTInductor package; the TorchScript artefact is 'artifact'), got \"" +
+               info.format + "\"");
+    info.artifact = RequireString(b, "artifact", file, "backend.");
+    if (std::filesystem::path(info.artifact).is_absolute() ||
+        info.artifact.find("..") != std::string::npos || info.artifact.empty())
+      Fail(file, "backend.artifact",
+           "expected a file name relative to the manifest's directory, got \"" + info.artifact +
+               "\"");
+    info.sha256 = RequireString(b, "sha256", file, "backend.");
+    if (!IsLowerHex64(info.sha256))
+      Fail(file, "backend.sha256", "expected 64 lowercase hex digits, got \"" + info.sha256 + "\"");
+    auto count = [&](const char* key, int min, int& dst) {
+      if (!b.contains(key)) return;
+      const json& v = b[key];
+      if (!v.is_number_integer() || v.get<std::int64_t>() < min || v.get<std::int64_t>() > 65536)
+        Fail(file, std::string("backend.") + key,
+             "expected an integer in " + std::to_string(min) + "..65536, got " + v.dump());
+      dst = v.get<int>();
+    };
+    count("batch", 1, info.batch);
+    count("threads", 0, info.threads);
+    m.backend = info;
+  }
   if (m.kind == kModelKindEncoder) {
     const json& e = Require(j, "encoder", file);
     if (!e.is_object()) Fail(file, "encoder", "expected an object {name, weights_hash, dim}");
@@ -174,15 +207,31 @@ ModelManifest ModelManifest::Parse(const std::string& json_text,
 
 std::filesystem::path ModelManifest::ArtifactPath() const { return file.parent_path() / artifact; }
 
-void ModelManifest::VerifyArtifact() const {
-  const auto path = ArtifactPath();
+std::filesystem::path ModelManifest::BackendPath() const {
+  if (!backend) throw ModelError(file.string() + ": field 'backend': missing");
+  return file.parent_path() / backend->artifact;
+}
+
+namespace {
+void VerifyFile(const std::filesystem::path& file, const std::filesystem::path& path,
+                const std::string& expected, const std::string& artifact_field,
+                const std::string& sha_field) {
   if (!std::filesystem::is_regular_file(path))
-    Fail(file, "artifact", "file " + path.string() + " does not exist");
+    Fail(file, artifact_field, "file " + path.string() + " does not exist");
   const std::string actual = Sha256File(path);
-  if (actual != sha256)
-    Fail(file, "sha256",
-         "expected " + sha256 + " (manifest), but " + path.string() + " hashes to " + actual +
+  if (actual != expected)
+    Fail(file, sha_field,
+         "expected " + expected + " (manifest), but " + path.string() + " hashes to " + actual +
              "; the artefact does not match its manifest (re-export the model)");
+}
+}  // namespace
+
+void ModelManifest::VerifyArtifact() const {
+  VerifyFile(file, ArtifactPath(), sha256, "artifact", "sha256");
+}
+
+void ModelManifest::VerifyBackend() const {
+  VerifyFile(file, BackendPath(), backend->sha256, "backend.artifact", "backend.sha256");
 }
 
 void ModelManifest::RequireKind(const std::string& expected_kind) const {

@@ -1,15 +1,13 @@
 #include "rarbot/models/policy_model.h"
 
-#include <c10/core/InferenceMode.h>
-#include <torch/script.h>
-
 #include "image_tensor.h"
+#include "runner.h"
 
 namespace rarbot {
 
 struct PolicyModel::Impl {
   ModelManifest manifest;
-  mutable torch::jit::script::Module module;
+  std::unique_ptr<models_internal::Runner> runner;
 };
 
 PolicyModel::PolicyModel(std::shared_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -35,8 +33,8 @@ PolicyModel PolicyModel::Load(const std::filesystem::path& dir, const ModelOptio
   impl->manifest.RequireKind(kModelKindPolicy);
   CheckPolicySpecs(impl->manifest);
   if (options.verify_sha256) impl->manifest.VerifyArtifact();
-  if (options.intra_op_threads > 0) at::set_num_threads(options.intra_op_threads);
-  impl->module = models_internal::LoadScript(impl->manifest);
+  models_internal::SetIntraOpThreads(options.intra_op_threads);
+  impl->runner = std::make_unique<models_internal::Runner>(impl->manifest, options, 1);
   return PolicyModel(std::move(impl));
 }
 
@@ -45,19 +43,10 @@ const ModelManifest& PolicyModel::manifest() const { return impl_->manifest; }
 PolicyModel::Action PolicyModel::Act(const RgbdImage& image) const {
   const auto& m = impl_->manifest;
   models_internal::CheckImage(image, m, "image");
-  c10::InferenceMode guard;
-  auto [rgb, depth] = models_internal::ToTensors({&image});
-  c10::IValue result;
-  try {
-    result = impl_->module.forward({rgb, depth});
-  } catch (const c10::Error& e) {
-    throw ModelError(m.ArtifactPath().string() +
-                     ": forward() failed: " + e.what_without_backtrace());
-  }
-  if (!result.isTuple() || result.toTupleRef().elements().size() != 2)
+  const auto out = impl_->runner->RunOne({&image});
+  if (out.size() != 2)
     throw ModelError(m.ArtifactPath().string() +
                      ": forward() returned no (twist, gripper) pair (expected kind \"policy\")");
-  const auto& out = result.toTupleRef().elements();
   const torch::Tensor twist = models_internal::CheckOutput(out[0], m, 1, 6);
   const torch::Tensor grip = models_internal::CheckOutput(out[1], m, 1, 1);
   const float* t = twist.data_ptr<float>();

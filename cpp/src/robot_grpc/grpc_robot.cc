@@ -313,6 +313,22 @@ void GrpcRobot::set_gripper(double command) {
   RARBOT_GRPC_QUERY(SetGripper, request, reply, options_.motion_deadline_s);
 }
 
+GripperState GrpcRobot::gripper_state() {
+  if (!info_.Has("gripper_state")) return {};
+  pb::Empty request;
+  pb::GripperStateReply reply;
+  RARBOT_GRPC_QUERY(GripperState, request, reply, options_.query_deadline_s);
+  GripperState out;
+  out.known = true;
+  out.holding = reply.holding();
+  out.width_m = reply.width_m();  // NaN: not measured
+  if (std::isinf(out.width_m) || out.width_m < 0)
+    throw std::invalid_argument("gRPC Robot.GripperState from " + address_ +
+                                ": width_m: expected >= 0 metres or NaN, got " +
+                                std::to_string(out.width_m));
+  return out;
+}
+
 TeachControl* GrpcRobot::teach_control() { return info_.Has("teach_mode") ? this : nullptr; }
 
 void GrpcRobot::SetTeachMode(bool on) {

@@ -182,6 +182,15 @@ int FaissIndex::Size() const { return impl_->rows; }
 int FaissIndex::Dim() const { return impl_->dim; }
 std::string FaissIndex::Kind() const { return impl_->hnsw ? "faiss_hnsw_flat" : "faiss_ivf_flat"; }
 
+std::unique_ptr<FeatureIndex> FaissIndex::Subset(const std::vector<bool>& keep_demo) {
+  Impl& m = *impl_;
+  if (m.ivf && !m.ivf->direct_map.type) m.ivf->make_direct_map();  // reconstruct needs it
+  faiss::Index* storage = m.hnsw ? m.hnsw->storage : m.index.get();
+  return ExactSubset(
+      m.rows, m.dim, m.row_demo, keep_demo,
+      [storage](int i, float* out) { storage->reconstruct(i, out); }, "FaissIndex");
+}
+
 void FaissIndex::SetEfSearch(int ef_search) {
   if (!impl_->hnsw)
     throw std::invalid_argument("FaissIndex::SetEfSearch: this is an IVF index (use SetNprobe)");
@@ -264,6 +273,7 @@ std::string FaissIndex::Kind() const { return "faiss_unavailable"; }
 void FaissIndex::SetEfSearch(int) {}
 void FaissIndex::SetNprobe(int) {}
 int FaissIndex::Search(std::span<const float>, int, std::span<SearchHit>) { return 0; }
+std::unique_ptr<FeatureIndex> FaissIndex::Subset(const std::vector<bool>&) { return nullptr; }
 
 #endif
 

@@ -114,4 +114,37 @@ int ExactCosineIndex::Search(std::span<const float> query, int k, std::span<Sear
   return n;
 }
 
+std::unique_ptr<FeatureIndex> ExactSubset(int rows, int dim, const std::vector<int>& row_demo,
+                                          const std::vector<bool>& keep_demo,
+                                          const std::function<void(int, float*)>& row,
+                                          const std::string& who) {
+  std::vector<int> kept;
+  for (int i = 0; i < rows; ++i) {
+    const int d = row_demo[static_cast<std::size_t>(i)];
+    if (d < 0 || d >= static_cast<int>(keep_demo.size()))
+      throw std::invalid_argument(who + "::Subset: row " + std::to_string(i) + " names demo " +
+                                  std::to_string(d) + ", keep_demo covers " +
+                                  std::to_string(keep_demo.size()) + " demos");
+    if (keep_demo[static_cast<std::size_t>(d)]) kept.push_back(i);
+  }
+  if (kept.empty())
+    throw std::invalid_argument(who +
+                                "::Subset: keep_demo keeps no row (expected at least one "
+                                "demonstration with features)");
+  RowMajorMatrixXf features(static_cast<Eigen::Index>(kept.size()), dim);
+  std::vector<int> demos(kept.size());
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    row(kept[j], features.row(static_cast<Eigen::Index>(j)).data());
+    demos[j] = row_demo[static_cast<std::size_t>(kept[j])];
+  }
+  return std::make_unique<ExactCosineIndex>(std::move(features), std::move(demos));
+}
+
+std::unique_ptr<FeatureIndex> ExactCosineIndex::Subset(const std::vector<bool>& keep_demo) {
+  return ExactSubset(
+      Size(), Dim(), row_demo_, keep_demo,
+      [this](int i, float* out) { std::copy_n(features_.row(i).data(), features_.cols(), out); },
+      "ExactCosineIndex");
+}
+
 }  // namespace rarbot::runtime

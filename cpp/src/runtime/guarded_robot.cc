@@ -251,6 +251,11 @@ void GuardedRobot::set_gripper(double command) {
   Call<void>("set_gripper", deadlines_.query_s, [&r = inner_, command] { r.set_gripper(command); });
 }
 
+GripperState GuardedRobot::gripper_state() {
+  return Call<GripperState>("gripper_state", deadlines_.query_s,
+                            [&r = inner_] { return r.gripper_state(); });
+}
+
 void GuardedRobot::stop() { StopQuietly(inner_); }
 
 double GuardedRobot::now() {

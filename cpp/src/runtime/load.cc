@@ -1,6 +1,7 @@
 // Runtime::Load and the adapters to the TorchScript loaders (rarbot_models) and the memory buffer
 // (rarbot_buffer), which every configuration of the build has: the robot-only build leaves out
 // the simulator and Python, not these.
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -93,6 +94,25 @@ Demo DemoFromBuffer(const std::filesystem::path& buffer_dir, const std::string& 
                                   std::string(schema::kAttrsCatalogSeed) + " is " + seed->dump() +
                                   " (expected an integer >= 0)");
     demo.catalog_seed = seed->get<std::uint64_t>();
+  }
+  const auto holding = attrs.find(std::string(schema::kAttrsStartHolding));
+  if (holding != attrs.end()) {
+    if (!holding->is_boolean())
+      throw std::invalid_argument(buffer_dir.string() + "/" + name + ": attribute " +
+                                  std::string(schema::kAttrsStartHolding) + " is " +
+                                  holding->dump() + " (expected true or false)");
+    demo.start_holding = holding->get<bool>();
+    demo.start_state_recorded = true;
+  } else {
+    demo.start_holding = !d.traj_gripper.empty() && d.traj_gripper.front() >= 0.5;
+  }
+  const auto width = attrs.find(std::string(schema::kAttrsStartGripperWidth));
+  if (width != attrs.end() && !width->is_null()) {
+    if (!width->is_number() || !std::isfinite(width->get<double>()) || width->get<double>() < 0)
+      throw std::invalid_argument(buffer_dir.string() + "/" + name + ": attribute " +
+                                  std::string(schema::kAttrsStartGripperWidth) + " is " +
+                                  width->dump() + " (expected a width >= 0 in metres, or null)");
+    demo.start_width_m = width->get<double>();
   }
   return demo;
 }

@@ -1,5 +1,6 @@
 #include "rarbot/runtime/servo_loop.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -35,6 +36,52 @@ Status Observe(Robot& robot, RgbdImage& live) {
 
 }  // namespace
 
+std::string_view StateFilterName(StateFilter filter) {
+  switch (filter) {
+    case StateFilter::kOff:
+      return "off";
+    case StateFilter::kHolding:
+      return "holding";
+    case StateFilter::kHoldingWidth:
+      return "holding-width";
+  }
+  return "?";
+}
+
+StateFilter StateFilterFromName(std::string_view name) {
+  for (StateFilter f : {StateFilter::kOff, StateFilter::kHolding, StateFilter::kHoldingWidth})
+    if (StateFilterName(f) == name) return f;
+  throw std::invalid_argument("retrieval state filter '" + std::string(name) +
+                              "' (expected off, holding or holding-width)");
+}
+
+std::vector<bool> DemosInState(const std::vector<Demo>& demos, const GripperState& state,
+                               const StateRetrievalConfig& config, std::string* why) {
+  std::vector<bool> keep(demos.size(), true);
+  if (why) why->clear();
+  if (config.filter == StateFilter::kOff || !state.known) return keep;
+  const bool widths =
+      config.filter == StateFilter::kHoldingWidth && state.holding && std::isfinite(state.width_m);
+  bool any = false;
+  for (std::size_t i = 0; i < demos.size(); ++i) {
+    const Demo& d = demos[i];
+    bool ok = d.start_holding == state.holding;
+    if (ok && widths && std::isfinite(d.start_width_m))
+      ok = std::abs(d.start_width_m - state.width_m) <= config.width_tolerance_m;
+    keep[i] = ok;
+    any = any || ok;
+  }
+  if (!any) {
+    std::fill(keep.begin(), keep.end(), true);
+    if (why)
+      *why = std::string("no demonstration starts ") +
+             (state.holding ? "holding something" : "with empty fingers") +
+             (widths ? " at width " + std::to_string(state.width_m) + " m" : "") +
+             ": retrieval over all of them";
+  }
+  return keep;
+}
+
 void ValidateAlignConfig(const AlignConfig& c) {
   auto check = [](bool ok, const char* field, double v, const char* expected) {
     if (!ok)
@@ -50,6 +97,8 @@ void ValidateAlignConfig(const AlignConfig& c) {
   check(c.rotation_settle_iterations >= 0, "rotation_settle_iterations",
         c.rotation_settle_iterations, ">= 0");
   check(c.time_limit_s > 0, "time_limit_s", c.time_limit_s, "> 0");
+  check(c.state.width_tolerance_m >= 0 && std::isfinite(c.state.width_tolerance_m),
+        "state.width_tolerance_m", c.state.width_tolerance_m, ">= 0, finite");
   ValidateRegistrationConfig(c.refine);
 }
 
@@ -77,6 +126,47 @@ ServoLoop::ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<De
   hits_.resize(1);
 }
 
+Status ServoLoop::IndexForState(Robot& robot, EpisodeRecord& record, FeatureIndex*& index) {
+  index = index_;
+  if (config_.state.filter == StateFilter::kOff) return Status::Ok();
+  GripperState state;
+  try {
+    state = robot.gripper_state();
+  } catch (const RobotCallTimeout& e) {
+    return Status::Fail(Outcome::kWatchdog, std::string("gripper_state() timed out: ") + e.what());
+  } catch (const std::exception& e) {
+    return Status::Fail(Outcome::kRobotFailure, std::string("gripper_state() threw: ") + e.what());
+  }
+  std::string why;
+  const std::vector<bool> keep = DemosInState(demos_, state, config_.state, &why);
+  const auto kept = std::count(keep.begin(), keep.end(), true);
+  nlohmann::json j = {{"filter", StateFilterName(config_.state.filter)},
+                      {"known", state.known},
+                      {"demos", kept},
+                      {"of", demos_.size()}};
+  if (state.known) {
+    j["holding"] = state.holding;
+    if (std::isfinite(state.width_m)) j["width_m"] = state.width_m;
+  }
+  if (!why.empty()) j["note"] = why;
+  record.extra["retrieval_state"] = std::move(j);
+  if (kept == static_cast<std::ptrdiff_t>(demos_.size())) return Status::Ok();
+  for (auto& [mask, sub] : state_indexes_)
+    if (mask == keep) {
+      index = sub.get();
+      return Status::Ok();
+    }
+  try {
+    state_indexes_.emplace_back(keep, index_->Subset(keep));
+  } catch (const std::exception& e) {
+    return Status::Fail(
+        Outcome::kModelError,
+        std::string("retrieval restricted to the robot's state threw: ") + e.what());
+  }
+  index = state_indexes_.back().second.get();
+  return Status::Ok();
+}
+
 Status ServoLoop::Run(Robot& robot, EpisodeRecord& record, int goal_demo) {
   if (goal_demo >= static_cast<int>(demos_.size()))
     throw std::invalid_argument("ServoLoop::Run: goal_demo " + std::to_string(goal_demo) + " of " +
@@ -93,6 +183,10 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record, int goal_demo) {
   if (Status s = ReadRobotClock(robot, start); !s.ok()) return s;
   // The oracle goal, else what retrieval finds (nothing for a non-goal-conditioned aligner).
   const bool retrieve = goal_demo < 0 && goal_conditioned;
+  // The gripper does not change during alignment: one index for the whole phase.
+  FeatureIndex* index = index_;
+  if (retrieve)
+    if (Status s = IndexForState(robot, record, index); !s.ok()) return s;
   int demo = goal_demo;
   float similarity = 0.0f;
   int translated_in_a_row = 0;  // iterations in a row within stop_translation_m
@@ -140,7 +234,7 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record, int goal_demo) {
               "encoder output is not finite (iteration " + std::to_string(it) + ")");
       int n = 0;
       try {
-        n = index_->Search(feature_, 1, hits_);
+        n = index->Search(feature_, 1, hits_);
       } catch (const std::exception& e) {
         return Status::Fail(Outcome::kModelError, std::string("retrieval threw: ") + e.what());
       }

@@ -19,13 +19,19 @@
 //   unscrew:  "cap_z", "unscrew_angle" (pi)
 #include "rarbot/sim/catalog.h"
 
+#include <mujoco/mujoco.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <iostream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -801,6 +807,11 @@ void Catalog::Add(ObjectSpec spec) {
 }
 
 // ---------------- user objects ----------------
+//
+// The spec format is documented field by field in docs/objects.md. The loader is strict: an
+// unknown field or parameter, a wrong type, a file that is not there, a mesh MuJoCo refuses, an
+// object below the table or too wide for the open fingers is an error naming the spec file and
+// the field, because each of these otherwise shows up much later as a failed episode.
 
 namespace {
 
@@ -821,10 +832,353 @@ std::string PrefixNames(std::string text, const std::string& prefix) {
   return std::regex_replace(text, kName, "$1=\"" + prefix + "$2\"");
 }
 
+// What a JSON value is, for "expected a number, got a string".
+std::string JsonKind(const nlohmann::json& v) {
+  if (v.is_string()) return "a string";
+  if (v.is_boolean()) return "a boolean";
+  if (v.is_number()) return "a number";
+  if (v.is_array()) return "an array";
+  if (v.is_object()) return "an object";
+  return "null";
+}
+
+// The closest of `known` when `key` looks like a typo of it, else "".
+std::string Suggest(const std::string& key, const std::vector<std::string>& known) {
+  std::string best;
+  size_t best_d = std::string::npos;
+  for (const auto& k : known) {
+    const size_t d = EditDistance(key, k);
+    if (d < best_d) best_d = d, best = k;
+  }
+  return best_d <= std::max<size_t>(2, key.size() / 3) ? best : "";
+}
+
+std::string DidYouMean(const std::string& key, const std::vector<std::string>& known) {
+  const std::string s = Suggest(key, known);
+  return s.empty() ? "" : " (did you mean " + s + "?)";
+}
+
+const std::vector<std::string> kSpecFields = {"name",
+                                              "class",
+                                              "task",
+                                              "split",
+                                              "bottleneck",
+                                              "mesh",
+                                              "mjcf",
+                                              "mjcf_assets",
+                                              "scale",
+                                              "units",
+                                              "up_axis",
+                                              "pos",
+                                              "quat",
+                                              "rgba",
+                                              "mass",
+                                              "free",
+                                              "rotational_symmetry",
+                                              "params",
+                                              "comment"};
+// Fields only the "mesh" route reads: an MJCF fragment sets its own sizes, masses and colours.
+const std::vector<std::string> kMeshOnlyFields = {"scale", "units", "up_axis", "pos",
+                                                  "quat",  "rgba",  "mass"};
+// Parameters of every task (the grasp point, see the header comment of this file) and of each
+// task (tasks.cc checks success with them, demonstrator.cc plans with them).
+const std::vector<std::string> kGraspParams = {"grasp_x", "grasp_y", "grasp_z", "grasp_yaw",
+                                               "grasp_width"};
+const std::map<std::string, std::vector<std::string>>& TaskParams() {
+  static const std::map<std::string, std::vector<std::string>> k = {
+      {"grasp", {"lift_height", "hold_time"}},
+      {"pour",
+       {"rim_z", "opening_radius", "inner_radius_bottom", "pour_fraction", "particles",
+        "particle_radius", "cup_height", "cup_inner_radius"}},
+      {"close_bottle",
+       {"neck_top_z", "neck_radius", "cap_inner_depth", "radial_clearance", "cap_height"}},
+      {"insert_bread",
+       {"top_z", "slot_half_length", "slot_half_width", "insert_depth", "slice_height"}},
+      {"unscrew", {"cap_z", "cap_radius", "unscrew_angle"}}};
+  return k;
+}
+// What a held object is for each task that needs one (a spec cannot give one yet).
+const std::map<std::string, std::string> kHeldObjectOfTask = {
+    {"pour", "the cup with its particles"},
+    {"close_bottle", "the cap"},
+    {"insert_bread", "the bread slice"}};
+
+// Reads fields of one spec, each error naming the file and the field.
+class SpecReader {
+ public:
+  SpecReader(std::string who, const nlohmann::json& j) : who_(std::move(who)), j_(j) {}
+  const std::string& who() const { return who_; }
+  [[noreturn]] void Fail(const std::string& field, const std::string& message) const {
+    throw std::runtime_error(who_ + ": field " + field + ": " + message);
+  }
+  [[noreturn]] void Expected(const std::string& field, const std::string& what,
+                             const nlohmann::json& v) const {
+    Fail(field, "expected " + what + ", got " + JsonKind(v) + " (" + v.dump() + ")");
+  }
+  bool Has(const char* key) const { return j_.contains(key); }
+  const nlohmann::json& At(const char* key) const {
+    if (!j_.contains(key)) throw std::runtime_error(who_ + ": missing field " + key);
+    return j_.at(key);
+  }
+  std::string String(const char* key) const {
+    const auto& v = At(key);
+    if (!v.is_string()) Expected(key, "a string", v);
+    return v.get<std::string>();
+  }
+  // A number (JSON has no inf or nan); `positive`: > 0.
+  double Number(const std::string& field, const nlohmann::json& v, bool positive = false) const {
+    if (!v.is_number()) Expected(field, "a number", v);
+    const double x = v.get<double>();
+    if (positive && !(x > 0)) Fail(field, "expected a number > 0, got " + v.dump());
+    return x;
+  }
+  double NumberOr(const char* key, double fallback, bool positive = false) const {
+    return Has(key) ? Number(std::string(key), At(key), positive) : fallback;
+  }
+  std::vector<double> Numbers(const char* key, size_t n, const std::string& what) const {
+    const auto& v = At(key);
+    if (!v.is_array() || v.size() != n) Expected(key, what, v);
+    std::vector<double> out;
+    for (size_t i = 0; i < n; ++i)
+      out.push_back(Number(std::string(key) + "[" + std::to_string(i) + "]", v[i]));
+    return out;
+  }
+
+ private:
+  std::string who_;
+  const nlohmann::json& j_;
+};
+
+// The rotation taking the mesh axis that points up ("z", "y", "-x", ...) to the object's +z.
+Eigen::Quaterniond UpAxisRotation(const SpecReader& r, const std::string& up) {
+  static const std::map<std::string, Vec3> kAxes = {
+      {"x", Vec3::UnitX()}, {"+x", Vec3::UnitX()}, {"-x", -Vec3::UnitX()},
+      {"y", Vec3::UnitY()}, {"+y", Vec3::UnitY()}, {"-y", -Vec3::UnitY()},
+      {"z", Vec3::UnitZ()}, {"+z", Vec3::UnitZ()}, {"-z", -Vec3::UnitZ()}};
+  const auto it = kAxes.find(up);
+  if (it == kAxes.end())
+    r.Fail("up_axis", "expected one of x, y, z, -x, -y, -z (the mesh axis that points up), got \"" +
+                          up + "\"");
+  if (up == "-z") return Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Vec3::UnitX()));
+  return Eigen::Quaterniond::FromTwoVectors(it->second, Vec3::UnitZ());
+}
+
+// Rewrites every file="..." of an MJCF text read from `source` to an absolute path against
+// `source`'s directory, checking that the file exists: the world compiles its MJCF from memory,
+// so MuJoCo would resolve a relative path against the working directory.
+std::string ResolveFiles(const std::string& text, const std::filesystem::path& source,
+                         const SpecReader& r, const std::string& field) {
+  static const std::regex kFile("\\bfile=\"([^\"]*)\"");
+  const std::filesystem::path dir = std::filesystem::absolute(source).parent_path();
+  std::string out;
+  auto last = text.cbegin();
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), kFile);
+       it != std::sregex_iterator(); ++it) {
+    const std::string raw = (*it)[1].str();
+    const bool absolute = std::filesystem::path(raw).is_absolute();
+    const std::filesystem::path p = absolute ? std::filesystem::path(raw) : dir / raw;
+    // A path with XML entities in it cannot be checked without unescaping; MuJoCo will say.
+    if (raw.find('&') == std::string::npos && !std::filesystem::exists(p))
+      r.Fail(field, source.string() + " refers to file \"" + raw + "\", resolved against " +
+                        dir.string() + ": not found");
+    out.append(last, (*it)[0].first);
+    out += "file=\"" + (absolute ? raw : mjcf::XmlAttribute(dir.string()) + "/" + raw) + "\"";
+    last = (*it)[0].second;
+  }
+  out.append(last, text.cend());
+  return out;
+}
+
+// Triangles of one geom in its own frame (meshes: MuJoCo's compiled vertices and faces;
+// primitives: a coarse tessellation, enough to measure widths to a few mm).
+std::vector<std::array<Vec3, 3>> GeomTriangles(const mjModel* m, int g) {
+  std::vector<std::array<Vec3, 3>> t;
+  const mjtNum* sz = m->geom_size + 3 * g;
+  auto quad = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    t.push_back({a, b, c});
+    t.push_back({a, c, d});
+  };
+  switch (m->geom_type[g]) {
+    case mjGEOM_MESH: {
+      const int id = m->geom_dataid[g];
+      const float* v = m->mesh_vert + 3 * m->mesh_vertadr[id];
+      const int* f = m->mesh_face + 3 * m->mesh_faceadr[id];
+      auto vert = [&](int k) { return Vec3(v[3 * k], v[3 * k + 1], v[3 * k + 2]); };
+      for (int i = 0; i < m->mesh_facenum[id]; ++i)
+        t.push_back({vert(f[3 * i]), vert(f[3 * i + 1]), vert(f[3 * i + 2])});
+      break;
+    }
+    case mjGEOM_BOX:
+    case mjGEOM_ELLIPSOID:
+    case mjGEOM_SPHERE: {
+      const Vec3 h =
+          m->geom_type[g] == mjGEOM_SPHERE ? Vec3(sz[0], sz[0], sz[0]) : Vec3(sz[0], sz[1], sz[2]);
+      auto c = [&](int i) {
+        return Vec3((i & 1 ? 1 : -1) * h.x(), (i & 2 ? 1 : -1) * h.y(), (i & 4 ? 1 : -1) * h.z());
+      };
+      quad(c(0), c(1), c(3), c(2));
+      quad(c(4), c(5), c(7), c(6));
+      quad(c(0), c(1), c(5), c(4));
+      quad(c(2), c(3), c(7), c(6));
+      quad(c(0), c(2), c(6), c(4));
+      quad(c(1), c(3), c(7), c(5));
+      break;
+    }
+    case mjGEOM_CYLINDER:
+    case mjGEOM_CAPSULE: {
+      const double r = sz[0], h = sz[1] + (m->geom_type[g] == mjGEOM_CAPSULE ? sz[0] : 0);
+      constexpr int n = 24;
+      for (int i = 0; i < n; ++i) {
+        const double a = 2 * kPi * i / n, b = 2 * kPi * (i + 1) / n;
+        const Vec3 p(r * std::cos(a), r * std::sin(a), 0), q(r * std::cos(b), r * std::sin(b), 0);
+        const Vec3 up(0, 0, h);
+        quad(p - up, q - up, q + up, p + up);
+        t.push_back({-up, p - up, q - up});
+        t.push_back({up, p + up, q + up});
+      }
+      break;
+    }
+    default:
+      break;  // planes and height fields: not object parts
+  }
+  return t;
+}
+
+// The collision surface of the compiled object (every colliding geom of the body "object" and
+// its descendants), sampled about every 2 mm, in the object frame: one point set per geom.
+std::vector<std::vector<Vec3>> ObjectSurface(const World& world) {
+  const mjModel* m = world.model();
+  const int object = mj_name2id(m, mjOBJ_BODY, kObjectBody);
+  std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
+  mj_kinematics(m, d.get());
+  auto frame = [](const mjtNum* pos, const mjtNum* mat) {
+    SE3 T = SE3::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) T.linear()(r, c) = mat[3 * r + c];
+    T.translation() = Vec3(pos[0], pos[1], pos[2]);
+    return T;
+  };
+  const SE3 world_to_object = frame(d->xpos + 3 * object, d->xmat + 9 * object).inverse();
+  std::vector<std::vector<Vec3>> out;
+  for (int g = 0; g < m->ngeom; ++g) {
+    int b = m->geom_bodyid[g];
+    while (b != 0 && b != object) b = m->body_parentid[b];
+    if (b != object || (m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0)) continue;
+    const SE3 T = world_to_object * frame(d->geom_xpos + 3 * g, d->geom_xmat + 9 * g);
+    std::vector<Vec3> pts;
+    for (const auto& tri : GeomTriangles(m, g)) {
+      const Vec3 a = T * tri[0], e1 = T * tri[1] - a, e2 = T * tri[2] - a;
+      const int n =
+          std::max(1, static_cast<int>(std::ceil(std::max(e1.norm(), e2.norm()) / 0.002)));
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; i + j <= n; ++j)
+          pts.push_back(a + e1 * (double(i) / n) + e2 * (double(j) / n));
+    }
+    if (!pts.empty()) out.push_back(std::move(pts));
+  }
+  return out;
+}
+
+// Why a mesh will not collide as it looks, or "" when it will: MuJoCo collides every mesh as
+// its convex hull (mesh_graph, built by the compiler), so a concave mesh (a bowl, a mug's
+// handle) collides as a solid, and an open one also gets its mass from a wrong volume.
+std::string MeshCollisionNote(const mjModel* m, int mesh) {
+  const float* v = m->mesh_vert + 3 * m->mesh_vertadr[mesh];
+  auto vert = [&](int k) { return Vec3(v[3 * k], v[3 * k + 1], v[3 * k + 2]); };
+  auto volume = [&](const int* faces, int n) {
+    double six_v = 0;
+    for (int i = 0; i < n; ++i)
+      six_v += vert(faces[3 * i]).dot(vert(faces[3 * i + 1]).cross(vert(faces[3 * i + 2])));
+    return std::abs(six_v) / 6;
+  };
+  const int* f = m->mesh_face + 3 * m->mesh_faceadr[mesh];
+  const int nf = m->mesh_facenum[mesh];
+  // Edges by vertex position: MuJoCo's OBJ reader may give each face corner its own vertex.
+  using Key = std::array<long long, 3>;
+  auto key = [&](int k) {
+    const Vec3 p = vert(k) * 1e6;  // micrometres
+    return Key{std::llround(p.x()), std::llround(p.y()), std::llround(p.z())};
+  };
+  std::map<std::pair<Key, Key>, int> edges;
+  for (int i = 0; i < nf; ++i)
+    for (int e = 0; e < 3; ++e) {
+      const Key a = key(f[3 * i + e]), b = key(f[3 * i + (e + 1) % 3]);
+      ++edges[{std::min(a, b), std::max(a, b)}];
+    }
+  const auto open =
+      std::count_if(edges.begin(), edges.end(), [](const auto& kv) { return kv.second != 2; });
+  if (open > 0)
+    return "the mesh is not closed (" + std::to_string(open) +
+           " edges not shared by exactly two faces): MuJoCo collides it as its convex hull and "
+           "computes its inertia from a wrong volume";
+  if (m->mesh_graphadr[mesh] < 0) return "";
+  // mesh_graph: numvert, numface, vert_edgeadr[numvert], vert_globalid[numvert],
+  // edge_localid[numvert + 3 numface], face_globalid[3 numface] (MuJoCo 2.2's mjCMesh).
+  const int* g = m->mesh_graph + m->mesh_graphadr[mesh];
+  const int hv = g[0], hf = g[1];
+  const double hull = volume(g + 2 + 2 * hv + hv + 3 * hf, hf), own = volume(f, nf);
+  if (hull > 0 && own < 0.8 * hull)
+    return "the mesh is concave (its volume is " + std::to_string(int(100 * own / hull)) +
+           "% of its convex hull's): MuJoCo collides it as the hull, so a cavity or a handle's "
+           "opening is solid (docs/objects.md#what-a-spec-cannot-express-yet)";
+  return "";
+}
+
+std::string Cm(double metres) {
+  std::ostringstream s;
+  s.precision(3);
+  s << metres * 100 << " cm";
+  return s.str();
+}
+
 }  // namespace
 
+std::string GraspFitProblem(const ObjectSpec& spec, const std::vector<std::vector<Vec3>>& surface,
+                            const GripperFit& gripper) {
+  const double gx = spec.params.at("grasp_x"), gy = spec.params.at("grasp_y");
+  const double gz = spec.params.at("grasp_z"), yaw = spec.params.at("grasp_yaw");
+  const Vec3 u(std::cos(yaw), std::sin(yaw), 0), v(-std::sin(yaw), std::cos(yaw), 0);
+  // The pads span the finger length above the fingertips and are 2.4 cm wide (world.cc); a
+  // point within 2 mm of that band counts, sampling is every 2 mm.
+  constexpr double kBandHalfWidth = 0.012 + 0.002, kPadThickness = 0.012;
+  const double h = gripper.max_grasp_width / 2;
+  std::vector<std::pair<double, double>> spans;  // per geom: its extent along u in the slab
+  for (const auto& pts : surface) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Vec3& p : pts) {
+      const Vec3 q = p - Vec3(gx, gy, 0);
+      if (p.z() < gz - 0.002 || p.z() > gz + gripper.finger_length ||
+          std::abs(q.dot(v)) > kBandHalfWidth)
+        continue;
+      lo = std::min(lo, q.dot(u)), hi = std::max(hi, q.dot(u));
+    }
+    if (lo <= hi) spans.emplace_back(lo, hi);
+  }
+  bool between = false;
+  for (const auto& [lo, hi] : spans) {
+    if (hi > -h && lo < h) between = true;
+    // A part where a descending pad is: the fingers land on it.
+    const bool on_pad = (hi > -h - kPadThickness && lo < -h) || (lo < h + kPadThickness && hi > h);
+    if (on_pad)
+      return "the open fingers (" + Cm(gripper.max_grasp_width) +
+             " apart) land on the object: at the grasp height (" + Cm(gz) + " to " +
+             Cm(gz + gripper.finger_length) + " above the base) it spans " + Cm(lo) + " to " +
+             Cm(hi) + " across the grasp point along the closing axis (grasp_yaw " +
+             mjcf::Num(yaw) + " rad): " + Cm(hi - lo) + " wide";
+  }
+  if (!between)
+    return "nothing of the object is between the open fingers at the grasp point (" +
+           mjcf::Num(gx) + ", " + mjcf::Num(gy) + ", " + mjcf::Num(gz) +
+           ") m: check grasp_x / grasp_y / grasp_z against the mesh";
+  return "";
+}
+
+std::vector<std::vector<Vec3>> ObjectSurfacePoints(const ObjectSpec& spec) {
+  return ObjectSurface(World(spec));
+}
+
 ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
-  const std::string who = "user object spec " + spec_path.string();
+  const std::string who = spec_path.string();
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ReadText(spec_path, who));
@@ -832,137 +1186,352 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
     throw std::runtime_error(who + ": invalid JSON: " + e.what());
   }
   if (!j.is_object()) throw std::runtime_error(who + ": expected a JSON object at the top level");
-  auto field = [&](const char* key) -> const nlohmann::json& {
-    if (!j.contains(key)) throw std::runtime_error(who + ": missing field \"" + key + "\"");
-    return j.at(key);
-  };
-  auto str = [&](const char* key) {
-    const auto& v = field(key);
-    if (!v.is_string())
-      throw std::runtime_error(who + ": field \"" + std::string(key) + "\" must be a string, got " +
-                               v.dump());
-    return v.get<std::string>();
-  };
-  // An optional positive number: a type error names the field (nlohmann's would not).
-  auto positive = [&](const char* key, double fallback) {
-    if (!j.contains(key)) return fallback;
-    const auto& v = j.at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || !(v.get<double>() > 0))
-      throw std::runtime_error(who + ": field \"" + std::string(key) +
-                               "\" must be a finite number > 0, got " + v.dump());
-    return v.get<double>();
-  };
+  const SpecReader r(who, j);
+  // Names users reach for that the format spells otherwise.
+  static const std::map<std::string, std::string> kAliases = {
+      {"colour", "rgba"},
+      {"color", "rgba"},
+      {"symmetry", "rotational_symmetry"},
+      {"position", "pos"},
+      {"offset", "pos"},
+      {"rotation", "quat"},
+      {"orientation", "quat"},
+      {"unit", "units"},
+      {"up", "up_axis"},
+      {"weight", "mass"},
+      {"file", "mesh"},
+      {"grasp", "params.grasp_x/y/z/yaw"},
+      {"grasp_z", "params.grasp_z"},
+      {"lift_height", "params.lift_height"}};
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (std::find(kSpecFields.begin(), kSpecFields.end(), it.key()) == kSpecFields.end())
+      throw std::runtime_error(who + ": unknown field " + it.key() +
+                               (kAliases.count(it.key())
+                                    ? " (did you mean " + kAliases.at(it.key()) + "?)"
+                                    : DidYouMean(it.key(), kSpecFields)) +
+                               "; known fields: " + JoinNames(kSpecFields) + " (docs/objects.md)");
+
   ObjectSpec s;
-  s.name = str("name");
-  s.object_class = str("class");
-  s.task = str("task");
-  s.split = j.contains("split") ? str("split") : "train";
-  try {
-    CheckTask(s.task);
-    CheckSplit(s.split);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(who + ": " + e.what());
+  s.name = r.String("name");
+  if (s.name.empty()) r.Fail("name", "expected a non-empty string");
+  s.object_class = r.String("class");
+  // A catalog class gives the task; a new class needs one. A near miss of a catalog class is
+  // taken for a typo (a new class named "mugg" would be grouped apart from the mugs).
+  std::vector<std::string> classes;
+  for (const auto& c : Classes()) classes.push_back(c.name);
+  const bool known_class =
+      std::find(classes.begin(), classes.end(), s.object_class) != classes.end();
+  if (!known_class && !Suggest(s.object_class, classes).empty())
+    r.Fail("class", "unknown class \"" + s.object_class + "\"" +
+                        DidYouMean(s.object_class, classes) +
+                        "; catalog classes: " + JoinNames(classes));
+  if (r.Has("task")) {
+    s.task = r.String("task");
+  } else if (known_class) {
+    s.task = TaskOfClass(s.object_class);
+  } else {
+    r.Fail("task", "missing: class \"" + s.object_class +
+                       "\" is not a catalog class, so the spec must give its task (" +
+                       JoinNames(kTasks) + ")");
   }
-  const auto& bn = field("bottleneck");
-  if (!bn.is_array() || bn.size() != 4 ||
-      !std::all_of(bn.begin(), bn.end(), [](const auto& x) { return x.is_number(); }))
-    throw std::runtime_error(
-        who + ": field \"bottleneck\" must be [x, y, z, theta] (4 numbers, object frame, m/rad)");
-  s.bottleneck_in_object = {bn[0].get<double>(), bn[1].get<double>(), bn[2].get<double>(),
-                            bn[3].get<double>()};
-  const double scale = positive("scale", 1.0);
-  if (j.contains("free")) {
-    if (!j.at("free").is_boolean())
-      throw std::runtime_error(who + ": field \"free\" must be true or false, got " +
-                               j.at("free").dump());
-    s.free_joint = j.at("free").get<bool>();
+  if (std::find(kTasks.begin(), kTasks.end(), s.task) == kTasks.end())
+    r.Fail("task", "unknown task \"" + s.task + "\"" + DidYouMean(s.task, kTasks) +
+                       "; expected one of " + JoinNames(kTasks));
+  if (kHeldObjectOfTask.count(s.task))
+    r.Fail("task", "task " + s.task + " starts with an object in the gripper (" +
+                       kHeldObjectOfTask.at(s.task) +
+                       "), which a spec cannot give yet; a spec can express grasp and unscrew "
+                       "(docs/objects.md#what-a-spec-cannot-express-yet)");
+  s.split = r.Has("split") ? r.String("split") : "train";
+  if (std::find(kSplits.begin(), kSplits.end(), s.split) == kSplits.end())
+    r.Fail("split", "unknown split \"" + s.split + "\"" + DidYouMean(s.split, kSplits) +
+                        "; expected one of " + JoinNames(kSplits));
+  if (r.Has("free")) {
+    if (!r.At("free").is_boolean()) r.Expected("free", "true or false", r.At("free"));
+    s.free_joint = r.At("free").get<bool>();
   }
-  if (j.contains("rotational_symmetry")) {
+  if (r.Has("rotational_symmetry")) {
     // Compared as a 64-bit integer: a value read into an int would wrap into the range (one
     // above 2^63 reads as negative, also refused).
-    const auto& v = j.at("rotational_symmetry");
+    const auto& v = r.At("rotational_symmetry");
+    const std::string what = "an integer: 0 (continuous), 1 (none, the default) or an order 2.." +
+                             std::to_string(kMaxRotationalSymmetry);
     if (!v.is_number_integer() || v.get<std::int64_t>() < 0 ||
         v.get<std::int64_t>() > kMaxRotationalSymmetry)
-      throw std::runtime_error(who +
-                               ": field \"rotational_symmetry\" must be an integer: 0 "
-                               "(continuous), 1 (none, the default) or an order 2.." +
-                               std::to_string(kMaxRotationalSymmetry) + ", got " + v.dump());
+      r.Expected("rotational_symmetry", what, v);
     s.rotational_symmetry = static_cast<int>(v.get<std::int64_t>());
   }
-  Eigen::Vector4d rgba(0.7, 0.7, 0.7, 1);
-  if (j.contains("rgba")) {
-    const auto& c = j.at("rgba");
-    const bool ok =
-        c.is_array() && c.size() == 4 && std::all_of(c.begin(), c.end(), [](const auto& x) {
-          return x.is_number() && x.template get<double>() >= 0 && x.template get<double>() <= 1;
-        });
-    if (!ok)
-      throw std::runtime_error(who +
-                               ": field \"rgba\" must be [r, g, b, a], 4 numbers in [0, 1], "
-                               "got " +
-                               c.dump());
-    for (int i = 0; i < 4; ++i) rgba[i] = c[i].get<double>();
+  if (r.Has("comment") && !r.At("comment").is_string())
+    r.Expected("comment", "a string", r.At("comment"));
+
+  // Task parameters: every key known for the task, every value a number.
+  if (r.Has("params")) {
+    const auto& p = r.At("params");
+    if (!p.is_object())
+      r.Expected("params", "an object of numbers, e.g. {\"lift_height\": 0.1}", p);
+    std::vector<std::string> known = kGraspParams;
+    const auto& own = TaskParams().at(s.task);
+    known.insert(known.end(), own.begin(), own.end());
+    for (auto it = p.begin(); it != p.end(); ++it) {
+      const std::string field = "params." + it.key();
+      if (std::find(known.begin(), known.end(), it.key()) == known.end()) {
+        std::string other;
+        for (const auto& [task, names] : TaskParams())
+          if (std::find(names.begin(), names.end(), it.key()) != names.end()) other = task;
+        r.Fail(field, (other.empty() ? "unknown parameter" + DidYouMean(it.key(), known)
+                                     : "a parameter of task " + other + ", not of " + s.task) +
+                          "; parameters of task " + s.task + ": " + JoinNames(known));
+      }
+      s.params[it.key()] = r.Number(field, it.value());
+    }
   }
-  const std::filesystem::path dir = spec_path.parent_path();
-  const bool has_mesh = j.contains("mesh"), has_mjcf = j.contains("mjcf");
+  if (s.task == "grasp") {
+    s.params.emplace("lift_height", 0.10);
+    s.params.emplace("hold_time", 2.0);
+  }
+  if (s.task == "unscrew") s.params.emplace("unscrew_angle", kPi);
+
+  // Geometry: a mesh file, or an MJCF body fragment (and its assets). Paths are relative to the
+  // spec file's directory.
+  const std::filesystem::path dir = std::filesystem::absolute(spec_path).parent_path();
+  const bool has_mesh = r.Has("mesh"), has_mjcf = r.Has("mjcf");
   if (has_mesh == has_mjcf)
     throw std::runtime_error(who +
-                             ": give exactly one of \"mesh\" (an .obj or .stl file) or \"mjcf\" "
+                             ": give exactly one of the fields mesh (an .obj or .stl file) or mjcf "
                              "(an MJCF body fragment file)");
+  std::string geometry_field = has_mesh ? "mesh" : "mjcf";
+  Vec3 pos(0, 0, 0);
   if (has_mesh) {
-    const std::filesystem::path mesh = std::filesystem::absolute(dir / str("mesh"));
+    if (r.Has("mjcf_assets"))
+      r.Fail("mjcf_assets", "used with mjcf only (a mesh spec's assets are its mesh)");
+    const std::filesystem::path mesh = (dir / r.String("mesh")).lexically_normal();
     std::string ext = mesh.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext != ".obj" && ext != ".stl")
-      throw std::runtime_error(who + ": field \"mesh\": expected an .obj or .stl file, got " +
-                               mesh.string());
-    if (!std::filesystem::exists(mesh))
-      throw std::runtime_error(who + ": field \"mesh\": file not found: " + mesh.string());
-    const double mass = positive("mass", 0.2);
+      r.Fail("mesh", "expected an .obj or .stl file, got " + mesh.string());
+    if (!std::filesystem::exists(mesh)) r.Fail("mesh", "file not found: " + mesh.string());
+    static const std::map<std::string, double> kUnits = {{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}};
+    const std::string units = r.Has("units") ? r.String("units") : "m";
+    if (!kUnits.count(units))
+      r.Fail("units",
+             "expected one of m, cm, mm (the mesh file's length unit), got \"" + units + "\"");
+    const double scale = r.NumberOr("scale", 1.0, true) * kUnits.at(units);
+    const double mass = r.NumberOr("mass", 0.2, true);
+    Eigen::Vector4d rgba(0.7, 0.7, 0.7, 1);
+    if (r.Has("rgba")) {
+      const auto c = r.Numbers("rgba", 4, "[r, g, b, a], 4 numbers in [0, 1]");
+      for (int i = 0; i < 4; ++i) {
+        if (c[i] < 0 || c[i] > 1)
+          r.Fail("rgba", "expected [r, g, b, a], 4 numbers in [0, 1], got " + r.At("rgba").dump());
+        rgba[i] = c[i];
+      }
+    }
+    // The mesh's pose in the object frame: first its up axis turned to +z, then `quat`, then
+    // `pos` (metres).
+    Eigen::Quaterniond q = UpAxisRotation(r, r.Has("up_axis") ? r.String("up_axis") : "z");
+    if (r.Has("quat")) {
+      const auto v = r.Numbers("quat", 4, "[w, x, y, z], a unit quaternion");
+      const Eigen::Quaterniond user(v[0], v[1], v[2], v[3]);
+      if (!(user.norm() > 1e-9)) r.Fail("quat", "expected a non-zero quaternion [w, x, y, z]");
+      q = user.normalized() * q;
+    }
+    if (r.Has("pos")) {
+      const auto v = r.Numbers("pos", 3, "[x, y, z], metres in the object frame");
+      pos = Vec3(v[0], v[1], v[2]);
+    }
     // MuJoCo uses the mesh's convex hull for contacts; the visual keeps the full mesh. The path
     // is the user's: escaped, so that a quote or an ampersand in it cannot break the MJCF.
     s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mjcf::XmlAttribute(mesh.string()) +
                     "\" scale=\"" + mjcf::Num(scale) + " " + mjcf::Num(scale) + " " +
                     mjcf::Num(scale) + "\"/>\n<material name=\"object_user_mat\" rgba=\"" +
                     mjcf::Rgba(rgba) + "\"/>\n";
-    s.mjcf_body =
-        "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" "
-        "material=\"object_user_mat\" mass=\"" +
-        mjcf::Num(mass) + "\"/>\n";
+    std::ostringstream quat;
+    quat.precision(9);
+    quat << q.w() << " " << q.x() << " " << q.y() << " " << q.z();
+    s.mjcf_body = "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" pos=\"" +
+                  mjcf::Vec(pos) + "\" quat=\"" + quat.str() +
+                  "\" material=\"object_user_mat\" mass=\"" + mjcf::Num(mass) + "\"/>\n";
   } else {
-    const std::filesystem::path frag = dir / str("mjcf");
-    s.mjcf_body = PrefixNames(ReadText(frag, who + ": field \"mjcf\""), "object_");
-    if (j.contains("mjcf_assets"))
-      s.mjcf_assets = PrefixNames(ReadText(dir / str("mjcf_assets"), who), "object_");
-  }
-  if (j.contains("params")) {
-    const auto& p = j.at("params");
-    if (!p.is_object())
-      throw std::runtime_error(who + ": field \"params\" must be an object of numbers");
-    for (auto it = p.begin(); it != p.end(); ++it) {
-      if (!it.value().is_number())
-        throw std::runtime_error(who + ": params." + it.key() + " must be a number");
-      s.params[it.key()] = it.value().get<double>();
+    for (const auto& f : kMeshOnlyFields)
+      if (r.Has(f.c_str()))
+        r.Fail(f,
+               "used with mesh only: an mjcf fragment sets its own sizes, pose, masses and "
+               "colours (write them in the fragment, or use mesh)");
+    const std::filesystem::path frag = dir / r.String("mjcf");
+    if (!std::filesystem::exists(frag)) r.Fail("mjcf", "file not found: " + frag.string());
+    s.mjcf_body = PrefixNames(ResolveFiles(ReadText(frag, who), frag, r, "mjcf"), "object_");
+    if (r.Has("mjcf_assets")) {
+      const std::filesystem::path assets = dir / r.String("mjcf_assets");
+      if (!std::filesystem::exists(assets))
+        r.Fail("mjcf_assets", "file not found: " + assets.string());
+      s.mjcf_assets =
+          PrefixNames(ResolveFiles(ReadText(assets, who), assets, r, "mjcf_assets"), "object_");
+      geometry_field = "mjcf / mjcf_assets";
     }
   }
-  // Defaults of the task parameters that need no geometry.
-  if (s.task == "grasp") {
-    s.params.emplace("lift_height", 0.10);
-    s.params.emplace("hold_time", 2.0);
+
+  // The grasp point and the bottleneck follow the catalog's convention (SetGrasp): the grasp
+  // point is the object-frame point between the fingertips; the bottleneck puts the end-effector
+  // kFingerLength + kBottleneckAbove above it with the WRIST CAMERA straight above it (the
+  // camera is 7 cm beside the finger line), so the object is centred in the bottleneck view.
+  // A spec gives either and gets the other; a grasp parameter it gives is kept.
+  const bool has_bottleneck = r.Has("bottleneck");
+  if (has_bottleneck) {
+    const auto b = r.Numbers("bottleneck", 4, "[x, y, z, theta] (4 numbers, object frame, m/rad)");
+    s.bottleneck_in_object = {b[0], b[1], b[2], b[3]};
+    const Vec3 camera = WristCameraPosition(s.bottleneck_in_object);
+    s.params.emplace("grasp_x", camera.x());
+    s.params.emplace("grasp_y", camera.y());
+    s.params.emplace("grasp_z", std::max(0.008, b[2] - kFingerLength - kBottleneckAbove));
+    s.params.emplace("grasp_yaw", b[3]);
+  } else {
+    if (!s.params.count("grasp_z"))
+      throw std::runtime_error(
+          who +
+          ": missing the grasp point or the bottleneck: give params.grasp_z (and grasp_x, "
+          "grasp_y, grasp_yaw where not 0; docs/objects.md#grasp-point-and-bottleneck) or "
+          "the field bottleneck");
+    s.params.emplace("grasp_x", 0.0);
+    s.params.emplace("grasp_y", 0.0);
+    s.params.emplace("grasp_yaw", 0.0);
+    s.bottleneck_in_object = EndEffectorWithCameraAbove(
+        s.params.at("grasp_x"), s.params.at("grasp_y"),
+        s.params.at("grasp_z") + kFingerLength + kBottleneckAbove, s.params.at("grasp_yaw"));
   }
-  if (!s.params.count("grasp_z")) {
-    s.params["grasp_x"] = s.bottleneck_in_object.x;
-    s.params["grasp_y"] = s.bottleneck_in_object.y;
-    s.params["grasp_z"] =
-        std::max(0.008, s.bottleneck_in_object.z - kFingerLength - kBottleneckAbove);
-    s.params["grasp_yaw"] = s.bottleneck_in_object.theta;
-  }
+  if (s.params.at("grasp_z") < 0) r.Fail("params.grasp_z", "expected >= 0 (the table is z = 0)");
+
   try {
     ValidateObjectSpec(s);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(who + ": " + e.what());
   }
+
+  // Compiled here, at load: what MuJoCo refuses (a mesh with inconsistent face orientation, a
+  // degenerate mesh, a fragment that does not parse) is reported against the spec, not from
+  // inside a world of a later command.
+  std::unique_ptr<World> world;
+  try {
+    world = std::make_unique<World>(s);
+  } catch (const std::runtime_error& e) {
+    r.Fail(geometry_field, std::string("MuJoCo refuses the object: ") + e.what());
+  }
+  if (s.task == "unscrew") {
+    const int jid = mj_name2id(world->model(), mjOBJ_JOINT, "object_cap_hinge");
+    if (jid < 0 || world->model()->jnt_type[jid] != mjJNT_HINGE)
+      r.Fail(geometry_field,
+             "task unscrew turns a hinge joint named cap_hinge (the cap's, "
+             "about the bottle's axis); the fragment has none");
+  }
+  if (has_mesh) {
+    // Not an error (grasping a bowl from outside works with its hull), but said at load.
+    const std::string note = MeshCollisionNote(
+        world->model(), mj_name2id(world->model(), mjOBJ_MESH, "object_user_mesh"));
+    if (!note.empty()) std::cerr << who << ": field mesh: note: " << note << "\n";
+  }
+  const auto surface = ObjectSurface(*world);
+  if (surface.empty())
+    r.Fail(geometry_field, "the object has no colliding geometry (every geom contype 0)");
+  double zmin = INFINITY;
+  for (const auto& pts : surface)
+    for (const Vec3& p : pts) zmin = std::min(zmin, p.z());
+  // The object frame's origin is on the table under the base: a mesh centred on its bounding
+  // box would start half inside the table and be pushed out of it, or fall off it, at reset.
+  if (zmin < -0.002) {
+    if (has_mesh)
+      r.Fail("pos", "the mesh starts " + Cm(-zmin) + " below the table (its lowest point at z " +
+                        mjcf::Num(zmin) +
+                        " m in the object frame, whose origin is on the table under the base); "
+                        "give \"pos\": [" +
+                        mjcf::Num(pos.x()) + ", " + mjcf::Num(pos.y()) + ", " +
+                        mjcf::Num(pos.z() - zmin) + "]");
+    r.Fail(geometry_field, "the object reaches " + Cm(-zmin) + " below the table (z " +
+                               mjcf::Num(zmin) +
+                               " m in the object frame, whose origin is on the table under the "
+                               "base): raise the fragment's geoms");
+  }
+  if (s.task == "grasp" || s.task == "unscrew") {
+    GripperFit fit;
+    fit.max_grasp_width = world->config().gripper.max_opening;
+    fit.finger_length = world->config().gripper.finger_length;
+    std::string problem = GraspFitProblem(s, surface, fit);
+    if (!problem.empty() && has_bottleneck && problem.rfind("nothing", 0) == 0)
+      problem +=
+          " (the grasp point came from the bottleneck: the end-effector pose whose wrist "
+          "camera, 7 cm beside the fingers, is straight above the grasp point; "
+          "docs/objects.md#grasp-point-and-bottleneck)";
+    if (!problem.empty())
+      r.Fail(s.task == "grasp" ? geometry_field + " / params.grasp_*" : "params.grasp_*", problem);
+  }
   return s;
+}
+
+namespace {
+bool LooksLikePath(const std::string& item) {
+  return item.find('/') != std::string::npos || item.find('\\') != std::string::npos ||
+         (item.size() > 5 && item.compare(item.size() - 5, 5, ".json") == 0) ||
+         std::filesystem::is_directory(item);
+}
+}  // namespace
+
+std::vector<std::string> SplitObjectList(const std::string& comma_separated) {
+  std::vector<std::string> out;
+  std::stringstream ss(comma_separated);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<ObjectSpec> ResolveObjects(const std::vector<std::string>& items,
+                                       std::uint64_t catalog_seed) {
+  std::optional<Catalog> catalog;
+  auto procedural = [&]() -> const Catalog& {
+    if (!catalog) catalog = Catalog::Procedural(catalog_seed);
+    return *catalog;
+  };
+  std::vector<ObjectSpec> out;
+  std::map<std::string, std::string> source;  // name -> the item that gave it
+  auto add = [&](ObjectSpec spec, const std::string& from) {
+    const auto [it, fresh] = source.emplace(spec.name, from);
+    if (!fresh)
+      throw std::invalid_argument("objects: two objects named '" + spec.name + "' (from " +
+                                  it->second + " and " + from + ")");
+    out.push_back(std::move(spec));
+  };
+  for (const auto& item : items) {
+    if (item.empty()) continue;
+    if (item.rfind("split:", 0) == 0) {
+      const std::string split = item.substr(6);
+      if (split != "all") CheckSplit(split);
+      for (const auto& o : procedural().objects())
+        if (split == "all" || o.split == split) add(o, item);
+    } else if (LooksLikePath(item)) {
+      const std::filesystem::path p(item);
+      if (std::filesystem::is_directory(p)) {
+        std::vector<std::filesystem::path> specs;
+        for (const auto& e : std::filesystem::directory_iterator(p))
+          if (e.is_regular_file() && e.path().extension() == ".json") specs.push_back(e.path());
+        if (specs.empty())
+          throw std::invalid_argument("objects: directory " + item + " holds no .json spec");
+        std::sort(specs.begin(), specs.end());
+        for (const auto& f : specs) add(LoadUserObject(f), f.string());
+      } else {
+        if (!std::filesystem::exists(p))
+          throw std::invalid_argument("objects: no such spec file or directory: " + item);
+        add(LoadUserObject(p), item);
+      }
+    } else {
+      if (!procedural().Contains(item))
+        throw std::invalid_argument(
+            "unknown object '" + item + "': not a catalog object (closest: " +
+            JoinNames(ClosestNames(item, procedural().Names(), 5)) +
+            "; `rarbot sim catalog` lists them), split:NAME, a spec .json or a directory of "
+            "specs");
+      add(procedural().Get(item), item);
+    }
+  }
+  if (out.empty()) throw std::invalid_argument("objects: the selection is empty");
+  return out;
 }
 
 }  // namespace rarbot::sim

@@ -157,6 +157,8 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
   }
 
   // Back at b^W: the expert demonstrates; its trajectory is what replay will stream.
+  // The gripper as the robot senses it where the replay will start (retrieval by robot state).
+  const GripperState start_gripper = robot.gripper_state();
   const auto t1 = std::chrono::steady_clock::now();
   const RecordedDemo rec = RecordDemonstration(robot, {}, config.demo_settle, config.record_frames);
   result.demo_seconds =
@@ -207,6 +209,11 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     attrs["approach_seconds"] = result.approach_seconds;
   }
   if (object.catalog_seed) attrs[std::string(schema::kAttrsCatalogSeed)] = *object.catalog_seed;
+  if (start_gripper.known) {
+    attrs[std::string(schema::kAttrsStartHolding)] = start_gripper.holding;
+    if (std::isfinite(start_gripper.width_m))
+      attrs[std::string(schema::kAttrsStartGripperWidth)] = start_gripper.width_m;
+  }
   demo.attributes_json = attrs.dump();
   return result;
 }

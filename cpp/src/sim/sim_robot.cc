@@ -144,7 +144,7 @@ RobotInfo SimRobot::info() {
   info.workspace_max = box.max();
   info.max_linear_speed = config_.max_linear_speed;
   info.max_angular_speed = config_.max_angular_speed;
-  info.capabilities = {"gripper", "episode_control", "teach_mode"};
+  info.capabilities = {"gripper", "gripper_state", "episode_control", "teach_mode"};
   return info;
 }
 
@@ -295,6 +295,16 @@ void SimRobot::set_gripper(double command) {
     Step();
     still = (i > 20 && world_->FingerSpeed() < config_.gripper_settle_speed) ? still + 1 : 0;
   }
+}
+
+GripperState SimRobot::gripper_state() {
+  std::lock_guard lock(mutex_);
+  GripperState g;
+  g.known = true;
+  g.width_m = std::max(0.0, world_->GripperOpening());  // pads pressed together read < 0
+  // Closed empty, the pads meet (opening ~0); anything held keeps them apart.
+  g.holding = world_->GripperCommand() >= 0.5 && g.width_m > kHoldingMinWidthM;
+  return g;
 }
 
 void SimRobot::stop() { stop_generation_.fetch_add(1); }

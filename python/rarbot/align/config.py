@@ -100,6 +100,11 @@ class DataConfig:
     goal_swap_fraction: float = 0.0
     goal_swap_radius_m: float = 0.06
     goal_swap_neighbours: int = 24
+    # compact-cnn: this fraction of each batch's bottleneck-goal pairs takes as goal the
+    # bottleneck of ANOTHER training object of the same task, the label unchanged (the live
+    # object's own bottleneck). At deployment on an unseen object the goal always shows another
+    # object; without these pairs the network has only seen a goal of the live object itself.
+    cross_object_goal_fraction: float = 0.0
 
 
 @dataclass
@@ -187,6 +192,7 @@ class AlignConfig:
             for key, value, off in (
                 ("model.reverse_average", self.model.reverse_average, False),
                 ("data.goal_swap_fraction", self.data.goal_swap_fraction, 0.0),
+                ("data.cross_object_goal_fraction", self.data.cross_object_goal_fraction, 0.0),
                 ("augment.reverse_pairs", self.augment.reverse_pairs, 0.0),
             ):
                 if value != off:
@@ -199,6 +205,8 @@ class AlignConfig:
             raise ValueError("train.num_threads: expected >= 1")
         if not 0.0 <= self.data.goal_swap_fraction <= 1.0:
             raise ValueError("data.goal_swap_fraction: expected in [0, 1]")
+        if not 0.0 <= self.data.cross_object_goal_fraction <= 1.0:
+            raise ValueError("data.cross_object_goal_fraction: expected in [0, 1]")
         if not 0.0 <= self.augment.background_swap <= 1.0:
             raise ValueError("augment.background_swap: expected in [0, 1]")
         if not 0.0 < self.model.table_quantile <= 1.0:

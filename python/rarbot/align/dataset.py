@@ -50,6 +50,7 @@ class AlignDemo:
     targets: np.ndarray | None = None
     # the wrist camera's (x, y) in the end-effector's yaw frame, when recorded (camera turns)
     camera_xy: np.ndarray | None = None
+    task: str = ""  # the demonstration's task (cross-object goals pair demos of one task)
 
     def __post_init__(self):
         if self.targets is None:
@@ -171,6 +172,7 @@ def from_demonstration(
         order,
         axis,
         camera_xy=wrist_camera_xy(demo, where),
+        task=str(getattr(demo, "task", "") or ""),
     )
 
 

@@ -13,6 +13,7 @@ the simulator's true end-effector pose against the scene's true bottleneck b^W a
 from __future__ import annotations
 
 import json
+import os
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -243,8 +244,20 @@ def evaluate_in_sim(
 
     buf = MemoryBuffer.open(buffer)
     entries = [e for e in buf.entries if e.split in splits]
+    # `objects`: object ids or classes of the buffer, and user spec files / directories (the
+    # scenes of a user object need its spec; the buffer records only its name).
+    user: dict[str, str] = {}  # object id -> its spec file
     if objects:
-        entries = [e for e in entries if e.object_id in objects or e.object_class in objects]
+        from rarbot.sim.catalog import expand_object_items
+
+        for item in expand_object_items(list(objects)):
+            if item.endswith(".json") or os.sep in item:
+                user[_core.load_user_object(item).name] = item
+        entries = [
+            e
+            for e in entries
+            if e.object_id in objects or e.object_class in objects or e.object_id in user
+        ]
     if not entries:
         raise ValueError(
             f"{buffer}: no demonstrations with split in {splits}"
@@ -258,7 +271,7 @@ def evaluate_in_sim(
         encoder_model=Path(encoder_model),
         method=C.EVAL_METHOD_RAR,
         goal=C.EVAL_GOAL_ORACLE,
-        objects=list(dict.fromkeys(e.object_id for e in entries)),
+        objects=list(dict.fromkeys(user.get(e.object_id, e.object_id) for e in entries)),
         episodes=trials,
         seed=seed,
         catalog_seed=catalog_seed,
@@ -272,10 +285,12 @@ def evaluate_in_sim(
     run, goal_of = make_episode_runner(config)
     # Each object's goal must be its own demonstration (the oracle rule's fallback, another
     # object of the task, would measure the wrong bottleneck image).
-    catalog = _core.Catalog.procedural(catalog_seed)
+    from rarbot.sim.catalog import resolve_objects
+
     goals: dict[str, tuple[str, np.ndarray | None]] = {}
-    for name in config.objects:
-        goal = goal_of(catalog.get(name))
+    for spec in resolve_objects(config.objects, catalog_seed):
+        name = spec.name
+        goal = goal_of(spec)
         if buf.entry(goal).object_id != name:
             raise ValueError(
                 f"{buffer}: the runtime's memory holds no demonstration of {name} (its oracle "

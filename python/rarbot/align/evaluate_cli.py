@@ -34,7 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="default: the C++ runtime's (AlignConfig)",
     )
     parser.add_argument(
-        "--objects", nargs="*", default=None, help="only these object ids or classes (default: all)"
+        "--objects",
+        nargs="*",
+        default=None,
+        help="only these object ids or classes of the buffer, or user spec .json files / "
+        "directories (a user object's scenes need its spec; default: all)",
     )
     parser.add_argument(
         "--refine",
@@ -71,7 +75,7 @@ def main(args: argparse.Namespace) -> int:
             records_path=out.with_suffix(".jsonl") if out else None,
             threads=args.threads,
         )
-    except (ValueError, OSError, IndexError) as exc:  # a wrong flag, artefact or object name
+    except (ValueError, OSError, IndexError, RuntimeError) as exc:  # a flag, artefact, object
         print(f"rarbot eval-align: {exc}", file=sys.stderr)
         return 2
     print(json.dumps({k: v for k, v in res.items() if k != "trials"}, indent=2))

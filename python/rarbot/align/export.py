@@ -75,8 +75,12 @@ def export_network(
     out_dir: str | Path,
     name: str | None = None,
     metrics: dict | None = None,
+    aoti: bool = False,
+    aoti_threads: int = 1,
 ) -> Path:
-    """Writes <out>/model.ts and <out>/manifest.json; returns the manifest path."""
+    """Writes <out>/model.ts and <out>/manifest.json; returns the manifest path. aoti: also an
+    AOTInductor package for batch 1, <out>/model.pt2, named by the manifest's `backend`
+    (rarbot.retrieval.export_aoti; compiled for `aoti_threads` threads, tens of seconds)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     net.eval()
@@ -104,6 +108,12 @@ def export_network(
     man["parity_max_abs_err"] = max(err, err2)
     path = out / C.MODEL_MANIFEST_NAME
     path.write_text(json.dumps(man, indent=2, sort_keys=False, default=_json_default) + "\n")
+    if aoti:
+        from rarbot.retrieval.export_aoti import add_aoti_package
+
+        s = cfg.image_size
+        checks = [example_inputs(s, batch=1, seed=k) for k in (0, 1)]
+        add_aoti_package(net, out, checks, threads=aoti_threads)
     return path
 
 
@@ -115,12 +125,25 @@ def _json_default(o):
     raise TypeError(type(o).__name__)
 
 
-def export_checkpoint(checkpoint: str | Path, out_dir: str | Path, name: str | None = None) -> Path:
+def export_checkpoint(
+    checkpoint: str | Path,
+    out_dir: str | Path,
+    name: str | None = None,
+    aoti: bool = False,
+    aoti_threads: int = 1,
+) -> Path:
     from rarbot.align.checkpoint import load_checkpoint
 
     net, cfg, bundle = load_checkpoint(checkpoint)
     return export_network(
-        net, cfg, bundle.get("info", {}), out_dir, name, bundle.get("metrics", {})
+        net,
+        cfg,
+        bundle.get("info", {}),
+        out_dir,
+        name,
+        bundle.get("metrics", {}),
+        aoti=aoti,
+        aoti_threads=aoti_threads,
     )
 
 

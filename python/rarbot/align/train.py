@@ -209,6 +209,7 @@ class AlignmentRun:
                 cfg.data.goal_swap_radius_m,
                 cfg.data.goal_swap_neighbours,
             )
+        self.cross_goals = self.same_task_others(demos, idx[D.SPLIT_TRAIN])
         self.np_rng = np.random.default_rng(cfg.train.seed)
         params = [p for p in self.model.parameters() if p.requires_grad]
         self.opt = torch.optim.AdamW(params, lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
@@ -229,6 +230,38 @@ class AlignmentRun:
         self.gen = torch.Generator().manual_seed(cfg.train.seed)
 
     # ---- set-up ----
+    def same_task_others(self, demos: list, train_rows: np.ndarray) -> list[np.ndarray] | None:
+        """For data.cross_object_goal_fraction: per demo, the training demos of the same task
+        and another object (their bottlenecks are its cross-object goals); None when off."""
+        if self.frozen or self.cfg.data.cross_object_goal_fraction <= 0:
+            return None
+        trained = set(np.unique(train_rows[:, 0]).tolist())
+        return [
+            np.array(
+                [
+                    k
+                    for k, o in enumerate(demos)
+                    if k in trained and o.task == d.task and o.object_id != d.object_id
+                ],
+                dtype=np.int64,
+            )
+            for d in demos
+        ]
+
+    def cross_object_goal_demos(self, demo_i: np.ndarray, goal_j: np.ndarray) -> np.ndarray:
+        """Whose bottleneck each row's goal shows: its own demo, or for a random
+        cross_object_goal_fraction of the bottleneck-goal rows another object's of its task."""
+        goal_demo = demo_i.copy()
+        if self.cross_goals is None:
+            return goal_demo
+        has_other = np.array([len(self.cross_goals[i]) > 0 for i in demo_i]) & (goal_j < 0)
+        cand = np.nonzero(has_other)[0]
+        n = min(len(cand), int(round(self.cfg.data.cross_object_goal_fraction * len(demo_i))))
+        for k in self.np_rng.choice(cand, size=n, replace=False) if n else []:
+            others = self.cross_goals[demo_i[k]]
+            goal_demo[k] = others[self.np_rng.integers(len(others))]
+        return goal_demo
+
     def to_net(self, lab: np.ndarray) -> np.ndarray:
         """Labels d^E -> what the heads learn (the camera's displacement with camera_frame)."""
         return lab if self.camera is None else end_effector_to_camera(lab, self.camera)
@@ -331,8 +364,9 @@ class AlignmentRun:
             goal_j = np.concatenate([goal_j[:keep], gi])
             lab = np.concatenate([lab[:keep], rel])
         dm = [self.img_demos[i] for i in demo_i]
+        goal_demo = self.cross_object_goal_demos(demo_i, goal_j)
         pairs = list(zip(dm, live_j, strict=True))
-        goals = list(zip(dm, goal_j, strict=True))
+        goals = list(zip([self.img_demos[i] for i in goal_demo], goal_j, strict=True))
         rl = torch.from_numpy(np.stack([m.obs_rgb[j] for m, j in pairs]))
         dl = torch.from_numpy(np.stack([m.obs_depth[j] for m, j in pairs]))
         rg = torch.from_numpy(np.stack([m.goal_rgb if j < 0 else m.obs_rgb[j] for m, j in goals]))
@@ -343,7 +377,8 @@ class AlignmentRun:
         live_z = np.array([m.labels[j, 2] for m, j in pairs])
         goal_z = np.array([0.0 if j < 0 else m.labels[j, 2] for m, j in goals])
         t_live = torch.tensor(tg0 - live_z, dtype=torch.float32)
-        t_goal = torch.tensor(tg0 - goal_z, dtype=torch.float32)
+        # a cross-object goal shows the table at its own demo's bottleneck height
+        t_goal = torch.tensor(self.table_goal_of[goal_demo] - goal_z, dtype=torch.float32)
         a = cfg.augment
         if a.enabled and (a.camera_turn > 0 or a.lateral_scale > 0):
             lab = lab.copy()

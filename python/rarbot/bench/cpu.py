@@ -1,8 +1,10 @@
-"""The CPU model every benchmark prints beside its figures (lscpu's "Model name")."""
+"""The CPU every benchmark prints beside its figures (lscpu's "Model name"), and the same-run
+reference of compute-bound figures: a dense fp32 matmul's FLOP rate."""
 
 from __future__ import annotations
 
 import subprocess
+import time
 from pathlib import Path
 
 
@@ -29,3 +31,24 @@ def print_cpu(tag: str) -> str:
     model = cpu_model()
     print(f"[{tag}] CPU: {model}", flush=True)
     return model
+
+
+def seconds_per_call(fn, min_time: float) -> float:
+    """Seconds per call: one warm-up, then as many calls as fit in min_time (at least 2)."""
+    fn()
+    n, t0 = 0, time.perf_counter()
+    while True:
+        fn()
+        n += 1
+        dt = time.perf_counter() - t0
+        if n >= 2 and dt >= min_time:
+            return dt / n
+
+
+def matmul_gflops(n: int = 1024, min_time: float = 0.5) -> float:
+    """GFLOP/s of torch.mm on two n x n fp32 matrices at torch's current intra-op threads."""
+    import torch
+
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    with torch.no_grad():
+        return 2 * n**3 / seconds_per_call(lambda: torch.mm(a, b), min_time) / 1e9

@@ -9,35 +9,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
-from rarbot.bench.cpu import print_cpu
+from rarbot.bench.cpu import matmul_gflops, print_cpu, seconds_per_call
 from rarbot.retrieval.export import example_inputs
 from rarbot.retrieval.registry import available_encoders, build_encoder
 
 DEFAULT = "colour_shape,contrastive_rgbd,imagenet_effnet_lite0,dino_vits16,dino_vits8,dinov2_vits14,clip_vitb32,r3m_rn50,imagenet_rn50,dino_vitb16"
-
-
-def _time(fn, min_time: float) -> float:
-    """Seconds per call: warm-up, then as many calls as fit in min_time (at least 2)."""
-    fn()
-    n, t0 = 0, time.perf_counter()
-    while True:
-        fn()
-        n += 1
-        dt = time.perf_counter() - t0
-        if n >= 2 and dt >= min_time:
-            return dt / n
-
-
-@torch.no_grad()
-def matmul_gflops(n: int = 1024, min_time: float = 0.5) -> float:
-    a, b = torch.randn(n, n), torch.randn(n, n)
-    return 2 * n**3 / _time(lambda: torch.mm(a, b), min_time) / 1e9
 
 
 @torch.no_grad()
@@ -47,7 +28,7 @@ def bench_encoder(name: str, batch: int, min_time: float) -> dict:
     with FlopCounterMode(display=False) as counter:
         enc(rgb, depth)
     flops = counter.get_total_flops() / batch
-    sec = _time(lambda: enc(rgb, depth), min_time)
+    sec = seconds_per_call(lambda: enc(rgb, depth), min_time)
     return {
         "encoder": name,
         "dim": enc.dim,

@@ -84,7 +84,7 @@ def python_step_ms(enc, ali, dim: int, size: int, steps: int) -> dict[str, float
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def cpp_step_ms(binary: Path, encoder: Path, align: Path) -> dict[str, float]:
+def cpp_step_ms(binary: Path, encoder: Path, align: Path, threads: int = 1) -> dict[str, float]:
     out = subprocess.run(
         [
             str(binary),
@@ -92,6 +92,8 @@ def cpp_step_ms(binary: Path, encoder: Path, align: Path) -> dict[str, float]:
             str(encoder),
             "--align-model",
             str(align),
+            "--threads",
+            str(threads),
             "--benchmark_filter=BM_ServoStep",
             "--benchmark_format=json",
             "--benchmark_min_time=0.01",  # one iteration: 20 servo steps (libbenchmark 1.7: seconds)
@@ -101,10 +103,12 @@ def cpp_step_ms(binary: Path, encoder: Path, align: Path) -> dict[str, float]:
         text=True,
     ).stdout
     b = json.loads(out)["benchmarks"][0]
-    if b.get("label") != "torchscript":  # a binary that ignored the model flags ran analytic ones
+    if (
+        b.get("label", "analytic") == "analytic"
+    ):  # a binary that ignored the model flags ran analytic ones
         raise RuntimeError(f"{binary} ran {b.get('label')!r} models, not {encoder} and {align}")
     allocs = ("allocs_step", "allocs_runtime", "allocs_encode", "allocs_align", "allocs_robot")
-    return {k: b[f"{k}_ms"] for k in PHASES} | {k: b[k] for k in allocs}
+    return {k: b[f"{k}_ms"] for k in PHASES} | {k: b[k] for k in allocs} | {"label": b["label"]}
 
 
 def find_binary(build_dirs: list[Path]) -> Path | None:
@@ -155,7 +159,7 @@ def measure(enc, ali, dim: int, size: int, models: tuple[Path, Path], binary: Pa
         cpps.append(cpp_step_ms(binary, *models))
 
     def median(runs: list[dict]) -> dict:
-        return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+        return {k: statistics.median(r[k] for r in runs) for k in runs[0] if k != "label"}
 
     return median(pys), median(cpps)
 

@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--split", default=C.SPLIT_ALL, choices=[C.SPLIT_ALL, *C.SPLITS])
     parser.add_argument(
-        "--objects", nargs="*", default=[], help="explicit object names (override --split)"
+        "--objects", nargs="*", default=[], help=f"{C.OBJECTS_HELP} (override --split)"
     )
     parser.add_argument("--buffer", type=Path, required=True)
     parser.add_argument("--align-model", type=Path, default=None)
@@ -51,6 +51,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--retrieve-once", action="store_true", help="retrieve once instead of every iteration"
     )
+    parser.add_argument(
+        "--retrieval-state",
+        choices=["off", "holding", "holding-width"],
+        default=None,
+        help="retrieve among the demonstrations that started in the robot's gripper state "
+        "(default: the runtime's, holding-width)",
+    )
     parser.add_argument("--out", type=Path, default=Path("out/eval"))
 
 
@@ -70,6 +77,8 @@ def main(args: argparse.Namespace) -> int:
         catalog_seed=args.catalog_seed,
     )
     cfg.runtime.align.retrieve_every_iteration = not args.retrieve_once
+    if args.retrieval_state is not None:
+        cfg.runtime.align.state.filter = args.retrieval_state
     if args.max_steps is not None:
         cfg.max_policy_steps = args.max_steps
     if args.demos_per_object is not None:

@@ -90,6 +90,13 @@ class EvalConfig:
             raise ValueError(
                 f"EvalConfig.max_policy_steps: expected >= 1, got {self.max_policy_steps}"
             )
+        if self.objects:  # before any model loads: a wrong name or spec is a message
+            from rarbot.sim.catalog import resolve_objects
+
+            try:
+                resolve_objects(self.objects, self.catalog_seed)
+            except RuntimeError as exc:  # a wrong spec (its file and field)
+                raise ValueError(f"EvalConfig.objects: {exc}") from None
 
 
 def episode_seed(base: int, index: int) -> int:
@@ -97,9 +104,13 @@ def episode_seed(base: int, index: int) -> int:
     return _core.episode_seed(base, index)
 
 
-def select_objects(catalog, split: str, names: list[str]):
+def select_objects(catalog, split: str, names: list[str], catalog_seed: int = 0):
+    """`names` (catalog names, spec files, directories: rarbot.sim.catalog.resolve_objects) when
+    given, else the catalog's `split`."""
     if names:
-        return [catalog.get(n) for n in names]
+        from rarbot.sim.catalog import resolve_objects
+
+        return resolve_objects(names, catalog_seed)
     if split == C.SPLIT_ALL:
         return list(catalog.objects())
     return list(catalog.split(split))
@@ -208,7 +219,7 @@ def run_protocol(
     config.validate()
     run, _ = runner if runner is not None else make_episode_runner(config)
     catalog = _core.Catalog.procedural(config.catalog_seed)
-    specs = select_objects(catalog, config.split, config.objects)
+    specs = select_objects(catalog, config.split, config.objects, config.catalog_seed)
     rows: list[dict] = []
     records = open(records_path, "w") if records_path else None
     bar = tqdm(total=len(specs) * config.episodes, disable=not progress, unit="ep")

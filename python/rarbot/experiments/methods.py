@@ -59,18 +59,17 @@ def method_variants(
 
 
 def resolve_objects(spec: list[str] | str, catalog_seed: int = 0) -> list[str]:
-    """'protocol' (the paper's 35 objects), 'split:NAME' / 'split:all', or explicit names
-    (checked against the catalog)."""
+    """'protocol' (the paper's 35 objects), 'split:NAME' / 'split:all', or a list of catalog
+    names, user spec files and directories of them (each directory as its spec files: one item
+    per object, since experiments shard by object), checked by loading them."""
     from rarbot.demo import paper_protocol
-    from rarbot.sim.catalog import catalog_objects
+    from rarbot.sim.catalog import catalog_objects, expand_object_items, resolve_objects
 
     objects = catalog_objects(catalog_seed)
     if isinstance(spec, list):
-        known = {o.name for o in objects}
-        unknown = [n for n in spec if n not in known]
-        if unknown:
-            raise ValueError(f"unknown catalog object(s) {unknown}; see `rarbot sim catalog`")
-        return list(spec)
+        items = expand_object_items(spec)
+        resolve_objects(items, catalog_seed)  # unknown names and wrong specs fail here
+        return items
     if spec == "protocol":
         return paper_protocol(objects)
     if spec.startswith("split:"):

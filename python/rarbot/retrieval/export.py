@@ -50,8 +50,12 @@ def export_encoder(
     weights: str | Path | None = None,
     tiny: bool = False,
     encoder: Encoder | None = None,
+    aoti: bool = False,
+    aoti_threads: int = 1,
 ) -> Path:
-    """Writes out_dir/model.ts and out_dir/manifest.json; returns the manifest path."""
+    """Writes out_dir/model.ts and out_dir/manifest.json; returns the manifest path. aoti: also
+    an AOTInductor package for batch 1, out_dir/model.pt2, named by the manifest's `backend`
+    (rarbot.retrieval.export_aoti; compiled for `aoti_threads` threads, tens of seconds)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     enc = encoder if encoder is not None else build_encoder(name, weights=weights, tiny=tiny)
@@ -79,4 +83,9 @@ def export_encoder(
     }
     path = out_dir / C.MODEL_MANIFEST_NAME
     path.write_text(json.dumps(manifest, indent=2) + "\n")
+    if aoti:
+        from rarbot.retrieval.export_aoti import add_aoti_package
+
+        checks = [example_inputs(1, size, seed=k) for k in (0, 1)]
+        add_aoti_package(enc, out_dir, checks, threads=aoti_threads)
     return path

@@ -70,7 +70,7 @@ def _make_driver(args: argparse.Namespace):
             return make_sim_driver(
                 args.object, catalog_seed=args.catalog_seed, seed=args.seed, backend=args.gl_backend
             )
-        except (IndexError, KeyError, ValueError, OSError) as exc:  # an unknown name, a bad spec
+        except (IndexError, KeyError, ValueError, RuntimeError, OSError) as exc:  # name, spec
             raise SystemExit(f"rarbot robot serve: --object {args.object}: {exc}") from exc
     raise SystemExit(
         f"rarbot robot serve: --driver: expected one of {DRIVERS}, got {args.driver!r}"

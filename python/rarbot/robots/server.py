@@ -598,6 +598,21 @@ class _RobotServicer(pb_grpc.RobotServicer):
 
         return self.s._run(context, "ReadTeach", body)
 
+    def GripperState(self, request, context):
+        def body():
+            with self.s._driver() as d:
+                state = d.gripper_state()
+            if not state.known:
+                raise _Unsupported(
+                    f"driver {type(d).__name__} cannot sense its gripper "
+                    "(capability 'gripper_state')"
+                )
+            return pb.GripperStateReply(
+                version=_version(), holding=bool(state.holding), width_m=float(state.width_m)
+            )
+
+        return self.s._run(context, "GripperState", body)
+
 
 class _SimControlServicer(pb_grpc.SimControlServicer):
     def __init__(self, server: RobotServer) -> None:

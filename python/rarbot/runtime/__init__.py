@@ -8,13 +8,22 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from rarbot.runtime.config import AlignSettings, IndexSettings, RuntimeSettings, SafetySettings
+from rarbot.runtime.config import (
+    AlignSettings,
+    DeadlineSettings,
+    IndexSettings,
+    RuntimeSettings,
+    SafetySettings,
+    StateSettings,
+)
 
 __all__ = [
     "AlignSettings",
+    "DeadlineSettings",
     "IndexSettings",
     "RuntimeSettings",
     "SafetySettings",
+    "StateSettings",
     "load_runtime",
 ]
 

@@ -59,6 +59,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gain", type=float, default=None)
     parser.add_argument("--time-limit", type=float, default=None, help="alignment time limit (s)")
     parser.add_argument("--refine", action="store_true", help="registration after the network")
+    parser.add_argument(
+        "--retrieval-state",
+        choices=("off", "holding", "holding-width"),
+        default=None,
+        help="retrieve among the demonstrations that started in the robot's gripper state "
+        "(default: the runtime's)",
+    )
     parser.add_argument("--threads", type=int, default=0, help="LibTorch intra-op threads")
     parser.add_argument(
         "--settle",
@@ -89,6 +96,8 @@ def main(args: argparse.Namespace) -> int:
     settings.index.allow_demos_without_features = args.allow_demos_without_features
     settings.align.retrieve_every_iteration = args.retrieve == "every"
     settings.align.refine = args.refine
+    if args.retrieval_state is not None:
+        settings.align.state.filter = args.retrieval_state
     if args.max_iterations is not None:
         settings.align.max_iterations = args.max_iterations
     if args.gain is not None:
@@ -97,6 +106,12 @@ def main(args: argparse.Namespace) -> int:
         settings.align.time_limit_s = args.time_limit
     if args.episodes < 1:
         print(f"rarbot deploy: --episodes: expected >= 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    spec = spec_from_args(args)
+    try:
+        spec.apply_deadlines(settings.deadlines)  # the runtime's guard, as the gRPC client's
+    except ValueError as exc:
+        print(f"rarbot deploy: {exc}", file=sys.stderr)
         return 2
     config = EvalConfig(
         buffer=args.buffer,
@@ -115,7 +130,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         config.validate()  # what the method needs and refuses, naming the flag's field
         run, _ = make_episode_runner(config)
-        robot = open_robot(spec_from_args(args))
+        robot = open_robot(spec)
     except (ValueError, RuntimeError, OSError) as exc:
         print(f"rarbot deploy: {_flag_names(str(exc))}", file=sys.stderr)
         return 2

@@ -31,6 +31,20 @@ def _workspace_default(corner) -> tuple[float, float, float] | None:
 
 
 @dataclass
+class StateSettings:
+    """Retrieval by the robot's gripper state (StateRetrievalConfig, servo_loop.h)."""
+
+    filter: str = _ALIGN.state.filter  # "off", "holding" or "holding-width"
+    width_tolerance_m: float = _ALIGN.state.width_tolerance_m
+
+    def __post_init__(self) -> None:
+        try:  # the C++ names are the only list of filters
+            _core.StateRetrievalConfig().filter = self.filter
+        except ValueError as exc:
+            raise ValueError(f"StateSettings.filter = {self.filter!r}: {exc}") from None
+
+
+@dataclass
 class AlignSettings:
     gain: float = _ALIGN.gain
     max_step_m: float = _ALIGN.max_step_m
@@ -44,6 +58,8 @@ class AlignSettings:
     # after the network's stop, refine by image registration (rarbot._core.RegistrationConfig,
     # the runtime's defaults: the simulator's wrist camera)
     refine: bool = _ALIGN.refine.enabled
+    # retrieval among the demonstrations that started in the robot's gripper state
+    state: StateSettings = field(default_factory=StateSettings)
 
 
 @dataclass
@@ -78,11 +94,25 @@ class IndexSettings:
             raise ValueError(f"IndexSettings.kind = {self.kind!r}: {exc}") from None
 
 
+_DEADLINES = _RUNTIME.deadlines
+
+
+@dataclass
+class DeadlineSettings:
+    """The runtime's call guard (seconds); a call past its deadline is a watchdog stop."""
+
+    query_s: float = _DEADLINES.query_s
+    observe_s: float = _DEADLINES.observe_s
+    motion_s: float = _DEADLINES.motion_s
+    twist_margin_s: float = _DEADLINES.twist_margin_s
+
+
 @dataclass
 class RuntimeSettings:
     align: AlignSettings = field(default_factory=AlignSettings)
     safety: SafetySettings = field(default_factory=SafetySettings)
     index: IndexSettings = field(default_factory=IndexSettings)
+    deadlines: DeadlineSettings = field(default_factory=DeadlineSettings)
     replay: bool = _RUNTIME.replay
     handle_sigint: bool = _RUNTIME.handle_sigint
     intra_op_threads: int = _RUNTIME.intra_op_threads
@@ -97,6 +127,11 @@ class RuntimeSettings:
                 refine = align.refine
                 refine.enabled = value
                 align.refine = refine
+            elif name == "state":
+                state = _core.StateRetrievalConfig()
+                state.filter = value.filter  # ValueError naming the valid filters
+                state.width_tolerance_m = value.width_tolerance_m
+                align.state = state
             else:
                 setattr(align, name, value)
         safety = _core.SafetyLimits()
@@ -109,9 +144,13 @@ class RuntimeSettings:
         index = _core.IndexConfig()
         for name, value in vars(self.index).items():
             setattr(index, name, value)
+        deadlines = _core.CallDeadlines()
+        for name, value in vars(self.deadlines).items():
+            setattr(deadlines, name, value)
         cfg.align = align
         cfg.safety = safety
         cfg.index = index
+        cfg.deadlines = deadlines
         cfg.replay = self.replay
         cfg.handle_sigint = self.handle_sigint
         cfg.intra_op_threads = self.intra_op_threads

@@ -11,13 +11,14 @@ import time
 from tqdm import tqdm
 
 from rarbot import _core
-from rarbot.sim.catalog import catalog_objects
+from rarbot import constants as C
+from rarbot.sim.catalog import catalog_objects, resolve_objects
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--poses", type=int, default=10, help="new object poses per object")
     parser.add_argument(
-        "--objects", nargs="*", default=None, help="object names (default: the train split)"
+        "--objects", nargs="*", default=None, help=f"{C.OBJECTS_HELP} (default: --split)"
     )
     parser.add_argument("--split", default="train")
     parser.add_argument("--catalog-seed", type=int, default=0)
@@ -25,10 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    specs = catalog_objects(args.catalog_seed, args.split)
     if args.objects:
-        catalog = _core.Catalog.procedural(args.catalog_seed)
-        specs = [catalog.get(n) for n in args.objects]
+        specs = resolve_objects(args.objects, args.catalog_seed)
+    else:
+        specs = catalog_objects(args.catalog_seed, args.split)
     rows = []
     total_ok = total = 0
     for spec in tqdm(specs, desc="replay"):

@@ -12,7 +12,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from rarbot import _core
-from rarbot.sim.catalog import catalog_objects
+from rarbot.sim.catalog import catalog_objects, resolve_objects
 
 
 @dataclass(frozen=True)
@@ -77,11 +77,7 @@ def main(args: argparse.Namespace) -> int:
     """The kinematic path of `rarbot collect` (its flags: rarbot.teach.cli_collect)."""
     try:
         if args.objects:
-            catalog = _core.Catalog.procedural(args.catalog_seed)
-            specs = [
-                _core.load_user_object(n) if n.endswith(".json") else catalog.get(n)
-                for n in args.objects
-            ]
+            specs = resolve_objects(args.objects, args.catalog_seed)
         else:
             specs = catalog_objects(args.catalog_seed, args.split)
         results = collect(

@@ -76,10 +76,14 @@ def object_spec(obj: ObjectLike, catalog_seed: int = 0):
     if obj is None or isinstance(obj, core.ObjectSpec):
         return obj
     if isinstance(obj, (str, os.PathLike)):
-        text = os.fspath(obj)
-        if text.endswith(".json") or os.path.sep in text:
-            return core.load_user_object(text)
-        return core.catalog_object(text, catalog_seed)
+        from rarbot.sim.catalog import resolve_objects
+
+        specs = resolve_objects([os.fspath(obj)], catalog_seed)
+        if len(specs) != 1:
+            raise ValueError(
+                f"object {os.fspath(obj)!r} selects {len(specs)} objects; expected one"
+            )
+        return specs[0]
     raise TypeError(
         f"expected a catalog object name, a spec path or an ObjectSpec, got {type(obj).__name__}"
     )

@@ -17,6 +17,7 @@ import json
 import sys
 from pathlib import Path
 
+from rarbot.constants import OBJECTS_HELP
 from rarbot.robots.open import add_robot_arguments, open_robot, spec_from_args
 
 
@@ -52,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--objects",
         nargs="*",
         default=None,
-        help="kinematic: object names or user spec .json files",
+        help=f"kinematic: {OBJECTS_HELP}",
     )
     parser.add_argument(
         "--no-frames",

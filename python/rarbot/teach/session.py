@@ -102,6 +102,9 @@ class Taught:
     fidelity: Fidelity
     tilt_rad: float
     driver: str
+    # The gripper as the robot sensed it at the bottleneck (_core.GripperState): what retrieval
+    # by robot state compares the live state with.
+    gripper: Any = None
     plot: Path | None = None
     problems: list[str] = field(default_factory=list)
 
@@ -308,6 +311,7 @@ def teach_once(robot: Any, config: TeachConfig, person: Person) -> Taught:
             )
         bottleneck = robot.observe()
         _core.check_observation(bottleneck, f"the bottleneck observation of '{info.driver}'")
+        gripper = robot.gripper_state()
         done = threading.Event()
         person.start_demonstration(done)
         recording = record(
@@ -326,6 +330,7 @@ def teach_once(robot: Any, config: TeachConfig, person: Person) -> Taught:
         fidelity=fid,
         tilt_rad=tilt,
         driver=info.driver,
+        gripper=gripper,
     )
     if not fid.within(config.position_tolerance_m, math.radians(config.rotation_tolerance_deg)):
         taught.problems.append(
@@ -369,6 +374,11 @@ def taught_demonstration(taught: Taught, config: TeachConfig) -> Any:
         },
         ATTRS_COLLECTION: "none yet (the bottleneck observation only; run rarbot collect)",
     }
+    g = taught.gripper
+    if g is not None and g.known:
+        attrs[C.ATTRS_START_HOLDING] = bool(g.holding)
+        if math.isfinite(g.width_m):
+            attrs[C.ATTRS_START_GRIPPER_WIDTH] = float(g.width_m)
     cam = taught.camera
     if config.rotational_symmetry != 1:
         if config.axis_xy is not None:

@@ -65,6 +65,32 @@ def _alignment_case(out: Path, prefix: str, net, cfg, info, summary: dict) -> No
     }
 
 
+def write_tiny_encoder(model_dir: Path) -> tuple[nn.Module, torch.jit.ScriptModule]:
+    """The fixture encoder (seed 0) as model_dir/model.ts + manifest.json; (eager, scripted)."""
+    torch.manual_seed(0)
+    enc = TinyEncoder().eval()
+    ts = script_network(enc)
+    model_dir.mkdir(parents=True, exist_ok=True)
+    ts.save(str(model_dir / C.MODEL_ARTIFACT_NAME))
+    man = {
+        "format": "rarbot.model",
+        "kind": C.MODEL_KIND_ENCODER,
+        "name": "fixture-encoder",
+        "artifact": C.MODEL_ARTIFACT_NAME,
+        "sha256": sha256_file(model_dir / C.MODEL_ARTIFACT_NAME),
+        "config_hash": "fixture",
+        "image_size": [SIZE, SIZE],
+        "inputs": [
+            {"name": "rgb", "dtype": "uint8", "shape": ["B", SIZE, SIZE, 3]},
+            {"name": "depth", "dtype": "float32", "shape": ["B", SIZE, SIZE]},
+        ],
+        "outputs": [{"name": "embedding", "dtype": "float32", "shape": ["B", 16]}],
+        "encoder": {"name": "tiny", "weights_hash": "0123456789ab", "dim": 16},
+    }
+    (model_dir / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man, indent=2))
+    return enc, ts
+
+
 def main(argv: list[str]) -> int:
     if len(argv) != 1:
         print(__doc__, file=sys.stderr)
@@ -140,27 +166,7 @@ def main(argv: list[str]) -> int:
     summary["trained"]["epochs_run"] = res.metrics["epochs_run"]
 
     # 3) an encoder with the retrieval contract
-    torch.manual_seed(0)
-    enc = TinyEncoder().eval()
-    ts = script_network(enc)
-    (out / "encoder").mkdir(exist_ok=True)
-    ts.save(str(out / "encoder" / C.MODEL_ARTIFACT_NAME))
-    man = {
-        "format": "rarbot.model",
-        "kind": C.MODEL_KIND_ENCODER,
-        "name": "fixture-encoder",
-        "artifact": C.MODEL_ARTIFACT_NAME,
-        "sha256": sha256_file(out / "encoder" / C.MODEL_ARTIFACT_NAME),
-        "config_hash": "fixture",
-        "image_size": [SIZE, SIZE],
-        "inputs": [
-            {"name": "rgb", "dtype": "uint8", "shape": ["B", SIZE, SIZE, 3]},
-            {"name": "depth", "dtype": "float32", "shape": ["B", SIZE, SIZE]},
-        ],
-        "outputs": [{"name": "embedding", "dtype": "float32", "shape": ["B", 16]}],
-        "encoder": {"name": "tiny", "weights_hash": "0123456789ab", "dim": 16},
-    }
-    (out / "encoder" / C.MODEL_MANIFEST_NAME).write_text(json.dumps(man, indent=2))
+    enc, ts = write_tiny_encoder(out / "encoder")
     rgb, depth, _, _ = example_inputs(SIZE, batch=1, seed=3)
     with torch.no_grad():
         e = enc(rgb, depth)

@@ -140,6 +140,66 @@ TEST(ModelManifest, LoadFromDirectoryAndVerifySha256) {
   EXPECT_THROW(m.VerifyArtifact(), ModelError);
 }
 
+TEST(ModelManifest, BackendNamesAnAotiPackage) {
+  json j = ValidManifest();
+  EXPECT_FALSE(ModelManifest::Parse(j.dump(), "/x/manifest.json").backend);
+  j["backend"] = {{"format", "aoti"},
+                  {"artifact", "model.pt2"},
+                  {"sha256", std::string(64, 'b')},
+                  {"threads", 2}};
+  const auto m = ModelManifest::Parse(j.dump(), "/x/manifest.json");
+  ASSERT_TRUE(m.backend);
+  EXPECT_EQ(m.backend->format, "aoti");
+  EXPECT_EQ(m.backend->batch, 1);  // absent: the servo step's
+  EXPECT_EQ(m.backend->threads, 2);
+  EXPECT_EQ(m.BackendPath(), std::filesystem::path("/x/model.pt2"));
+  EXPECT_EQ(m.ArtifactPath(), std::filesystem::path("/x/model.ts"));  // TorchScript stays
+}
+
+TEST(ModelManifest, RejectsABadBackendNamingTheField) {
+  auto with = [](const std::string& key, const json& value) {
+    json j = ValidManifest();
+    j["backend"] = {
+        {"format", "aoti"}, {"artifact", "model.pt2"}, {"sha256", std::string(64, 'b')}};
+    j["backend"][key] = value;
+    return ErrorOf(j);
+  };
+  const std::string onnx = with("format", "onnx");
+  EXPECT_THAT(onnx, HasSubstr("/x/manifest.json"));
+  EXPECT_THAT(onnx, HasSubstr("'backend.format'"));
+  EXPECT_THAT(onnx, HasSubstr("expected \"aoti\""));
+  EXPECT_THAT(onnx, HasSubstr("got \"onnx\""));
+  EXPECT_THAT(with("format", "torchscript"), HasSubstr("'backend.format'"));
+  EXPECT_THAT(with("artifact", "../model.pt2"), HasSubstr("'backend.artifact'"));
+  EXPECT_THAT(with("sha256", "abc"), HasSubstr("'backend.sha256'"));
+  EXPECT_THAT(with("batch", 0), HasSubstr("'backend.batch'"));
+  EXPECT_THAT(with("threads", "two"), HasSubstr("'backend.threads'"));
+  json j = ValidManifest();
+  j["backend"] = {{"artifact", "model.pt2"}, {"sha256", std::string(64, 'b')}};
+  EXPECT_THAT(ErrorOf(j), HasSubstr("'backend.format': missing"));
+  j["backend"] = "aoti";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("'backend'"));
+}
+
+TEST(ModelManifest, VerifyBackendChecksThePackagesHash) {
+  testing::TempDir dir;
+  { std::ofstream(dir.path() / "model.pt2") << "abc"; }
+  json j = ValidManifest();
+  j["backend"] = {{"format", "aoti"},
+                  {"artifact", "model.pt2"},
+                  {"sha256", "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"}};
+  { std::ofstream(dir.path() / "manifest.json") << j.dump(); }
+  const auto m = ModelManifest::Load(dir.path());
+  EXPECT_NO_THROW(m.VerifyBackend());
+  { std::ofstream(dir.path() / "model.pt2") << "abd"; }
+  try {
+    m.VerifyBackend();
+    ADD_FAILURE();
+  } catch (const ModelError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'backend.sha256'"));
+  }
+}
+
 TEST(ModelManifest, MissingDirectory) {
   try {
     ModelManifest::Load("/nonexistent/rarbot-model");

@@ -293,7 +293,7 @@ TEST(SimRobotPlugin, UserObjectSpecAndTwoRobotsAndReloading) {
   WriteFile(dir.path() / "can.xml",
             R"(<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/>)");
   WriteFile(dir.path() / "can.json",
-            R"({"name": "my_can", "class": "can", "task": "grasp", "bottleneck": [0, 0, 0.26, 0],
+            R"({"name": "my_can", "class": "can", "task": "grasp", "params": {"grasp_z": 0.06},
                 "mjcf": "can.xml", "rotational_symmetry": 0})");
   const auto config = dir.path() / "robot.json";
   WriteFile(config, R"({"object_spec": ")" + (dir.path() / "can.json").string() + R"("})");

@@ -68,6 +68,36 @@ TEST_F(FaissIndexTest, HnswRecallAt1AgainstTheExactIndex) {
   EXPECT_LT(RecallAt1(index, exact, 300, 2), 0.9);
 }
 
+// A state-restricted search on a FAISS index is exact over the kept demos' rows.
+TEST_F(FaissIndexTest, SubsetIsTheExactIndexOverTheKeptRows) {
+  const RowMajorMatrixXf f = RandomFeatures(kRows, kDim, 7);
+  const std::vector<bool> keep{true, false, false, true, false, false, true};
+  RowMajorMatrixXf kept_rows(0, kDim);
+  std::vector<int> kept_demo;
+  for (int i = 0; i < kRows; ++i)
+    if (keep[size_t(i % 7)]) {
+      kept_rows.conservativeResize(kept_rows.rows() + 1, kDim);
+      kept_rows.row(kept_rows.rows() - 1) = f.row(i);
+      kept_demo.push_back(i % 7);
+    }
+  ExactCosineIndex expected(kept_rows, kept_demo);
+  for (const FaissIndexConfig& c : {Hnsw(), Ivf(4)}) {
+    FaissIndex index(f, RowDemo(kRows), c);
+    const auto sub = index.Subset(keep);
+    EXPECT_EQ(sub->Kind(), "exact_cosine");
+    ASSERT_EQ(sub->Size(), expected.Size());
+    const RowMajorMatrixXf q = RandomFeatures(50, kDim, 8);
+    std::vector<SearchHit> a(1), e(1);
+    for (int j = 0; j < q.rows(); ++j) {
+      const std::span<const float> row(q.row(j).data(), size_t(kDim));
+      sub->Search(row, 1, a);
+      expected.Search(row, 1, e);
+      EXPECT_EQ(a[0].demo, e[0].demo);
+      EXPECT_NEAR(a[0].score, e[0].score, 1e-5f) << index.Kind();
+    }
+  }
+}
+
 TEST_F(FaissIndexTest, IvfRecallAt1AndExactWhenEveryListIsProbed) {
   const RowMajorMatrixXf f = RandomFeatures(kRows, kDim, 3);
   FaissIndex index(f, RowDemo(kRows), Ivf(16));  // nlist = sqrt(5000) = 71

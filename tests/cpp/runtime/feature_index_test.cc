@@ -137,6 +137,35 @@ TEST(ExactCosineIndex, KLargerThanSizeReturnsAllRows) {
   EXPECT_EQ(index.Search(std::vector<float>{1, 0, 0, 0}, 10, hits), 3);
 }
 
+// Retrieval restricted to some demos (the robot's state): the subset's hits are the full index's
+// best rows among the kept demos, with the full index's demo numbers.
+TEST(ExactCosineIndex, SubsetSearchesOnlyTheKeptDemosRows) {
+  const int n = 300, d = 16;
+  std::vector<int> row_demo(n);
+  for (int i = 0; i < n; ++i) row_demo[size_t(i)] = i % 6;
+  const RowMajorMatrixXf raw = RandomFeatures(n, d, 5);
+  ExactCosineIndex index(raw, row_demo);
+  const std::vector<bool> keep{false, true, false, true, true, false};
+  const auto sub = index.Subset(keep);
+  EXPECT_EQ(sub->Size(), n / 2);
+  const RowMajorMatrixXf q = RandomFeatures(20, d, 6);
+  std::vector<SearchHit> all(static_cast<size_t>(n)), got(5);
+  for (int j = 0; j < q.rows(); ++j) {
+    const std::span<const float> query(q.row(j).data(), size_t(d));
+    ASSERT_EQ(sub->Search(query, 5, got), 5);
+    index.Search(query, n, all);
+    std::vector<SearchHit> expected;
+    for (const SearchHit& h : all)
+      if (keep[size_t(h.demo)] && expected.size() < 5) expected.push_back(h);
+    for (int i = 0; i < 5; ++i) {
+      EXPECT_EQ(got[size_t(i)].demo, expected[size_t(i)].demo) << "query " << j << " rank " << i;
+      EXPECT_NEAR(got[size_t(i)].score, expected[size_t(i)].score, 1e-5f);
+    }
+  }
+  EXPECT_THROW(index.Subset(std::vector<bool>(6, false)), std::invalid_argument);  // no row
+  EXPECT_THROW(index.Subset({true, true}), std::invalid_argument);  // demo 2..5 not covered
+}
+
 TEST(ExactCosineIndex, RejectsBadInput) {
   EXPECT_THROW(ExactCosineIndex(RandomFeatures(3, 4, 2), {0, 1}),
                std::invalid_argument);  // row_demo size

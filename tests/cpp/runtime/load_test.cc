@@ -2,6 +2,8 @@
 // venv's python, tests/cpp/runtime/make_test_models.py) and a real HDF5 memory buffer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -42,10 +44,13 @@ class RuntimeLoad : public ::testing::Test {
       demo.bottleneck = d.bottleneck;
       // the collection's rotational_symmetry attribute: 2, 0, then absent (read as 1); the
       // first demo also records the catalog seed 7 (a user object's or an old one's: none)
+      // and that it started holding something 6 cm wide
       const int k = static_cast<int>(&d - src.demos.data());
       if (k < 2)
         demo.attributes_json = "{\"rotational_symmetry\": " + std::to_string(2 - 2 * k) +
-                               (k == 0 ? ", \"catalog_seed\": 7}" : "}");
+                               (k == 0 ? ", \"catalog_seed\": 7, \"start_holding\": true, "
+                                         "\"start_gripper_width_m\": 0.06}"
+                                       : "}");
       std::vector<float> obs_features;
       for (int i = 0; i < 2; ++i) {
         const Pose4 p{d.bottleneck_pose.x + 0.05 * (i + 1), d.bottleneck_pose.y,
@@ -150,6 +155,58 @@ TEST_F(RuntimeLoad, EachDemoCarriesItsRotationalSymmetry) {
   EXPECT_EQ(m.demos[0].rotational_symmetry, 2);
   EXPECT_EQ(m.demos[1].rotational_symmetry, 0);  // the refinement then translates only
   EXPECT_EQ(m.demos[2].rotational_symmetry, 1);
+}
+
+// The gripper at the bottleneck: as recorded, else inferred from the trajectory's first command
+// (a demonstration that starts closed starts holding something); a bad value is refused.
+TEST_F(RuntimeLoad, EachDemoCarriesItsStartState) {
+  const auto encoder = LoadEncoder(Paths().encoder_model);
+  const Memory m = LoadMemory(Paths().buffer, encoder->EncoderName(), encoder->WeightsHash());
+  ASSERT_EQ(m.demos.size(), 3u);
+  EXPECT_TRUE(m.demos[0].start_holding);
+  EXPECT_TRUE(m.demos[0].start_state_recorded);
+  EXPECT_DOUBLE_EQ(m.demos[0].start_width_m, 0.06);
+  EXPECT_FALSE(m.demos[1].start_holding);  // its trajectory starts open
+  EXPECT_FALSE(m.demos[1].start_state_recorded);
+  EXPECT_TRUE(std::isnan(m.demos[1].start_width_m));
+
+  // demo_00001 again, starting closed (and then with a bad attribute), its features moved over.
+  for (const std::string& attrs :
+       {std::string("{}"), std::string("{\"start_holding\": \"yes\"}")}) {
+    rarbot::testing::TempDir copy;
+    std::filesystem::copy(Paths().buffer, copy.path() / "buffer",
+                          std::filesystem::copy_options::recursive);
+    MemoryBuffer buffer = MemoryBuffer::Open(copy.path() / "buffer");
+    Demonstration closed = buffer.Load("demo_00001");
+    std::fill(closed.traj_gripper.begin(), closed.traj_gripper.end(), 1.0);
+    closed.attributes_json = attrs;
+    const std::string name = buffer.Append(closed);
+    FeatureSet fs = buffer.ReadFeatures(encoder->EncoderName(), encoder->WeightsHash());
+    for (auto& n : fs.demo_names)
+      if (n == "demo_00001") n = name;
+    buffer.WriteFeatures(encoder->EncoderName(), encoder->WeightsHash(), fs);
+    IndexConfig allow;
+    allow.allow_demos_without_features = true;
+    if (attrs == "{}") {
+      const Memory c =
+          LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), allow);
+      const auto d = std::find_if(c.demos.begin(), c.demos.end(),
+                                  [&](const Demo& x) { return x.name == name; });
+      ASSERT_NE(d, c.demos.end());
+      EXPECT_TRUE(d->start_holding);
+      EXPECT_FALSE(d->start_state_recorded);
+    } else {
+      try {
+        LoadMemory(copy.path() / "buffer", encoder->EncoderName(), encoder->WeightsHash(), allow);
+        FAIL() << "start_holding \"yes\" loaded";
+      } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(name + ": attribute start_holding is \"yes\" (expected true or false)"),
+                  std::string::npos)
+            << what;
+      }
+    }
+  }
 }
 
 // A demo appended after the features were extracted has none: retrieval could never pick it, so

@@ -234,6 +234,122 @@ TEST(ServoLoop, RejectsBadConfig) {
                std::invalid_argument);
 }
 
+// Retrieval by robot state: demos 0 and 1 start with empty fingers, demo 2 holding something
+// 6 cm wide, demo 3 something 1 cm wide (a cup and a bread slice).
+Memory StateMemory() {
+  Memory m = MakeMemory(4);
+  m.demos[2].start_holding = true;
+  m.demos[2].start_width_m = 0.06;
+  m.demos[3].start_holding = true;
+  m.demos[3].start_width_m = 0.01;
+  return m;
+}
+
+GripperState Holding(double width) { return {true, true, width}; }
+
+TEST(StateRetrieval, KeepsTheDemosThatStartInTheRobotsState) {
+  const Memory m = StateMemory();
+  StateRetrievalConfig c;
+  EXPECT_EQ(c.filter, StateFilter::kHoldingWidth);  // the default
+  c.filter = StateFilter::kHolding;
+  EXPECT_EQ(DemosInState(m.demos, {true, false, 0.0}, c), (std::vector<bool>{1, 1, 0, 0}));
+  EXPECT_EQ(DemosInState(m.demos, Holding(0.059), c), (std::vector<bool>{0, 0, 1, 1}));
+  c.filter = StateFilter::kHoldingWidth;
+  EXPECT_EQ(DemosInState(m.demos, Holding(0.059), c), (std::vector<bool>{0, 0, 1, 0}));
+  EXPECT_EQ(DemosInState(m.demos, Holding(0.012), c), (std::vector<bool>{0, 0, 0, 1}));
+  // A width the driver does not measure matches every holding demo; so does a demo's unknown one.
+  EXPECT_EQ(DemosInState(m.demos, Holding(std::nan("")), c), (std::vector<bool>{0, 0, 1, 1}));
+  Memory unknown_width = StateMemory();
+  unknown_width.demos[3].start_width_m = std::nan("");
+  EXPECT_EQ(DemosInState(unknown_width.demos, Holding(0.059), c), (std::vector<bool>{0, 0, 1, 1}));
+  // Unknown state or the filter off: everything.
+  EXPECT_EQ(DemosInState(m.demos, GripperState{}, c), (std::vector<bool>{1, 1, 1, 1}));
+  c.filter = StateFilter::kOff;
+  EXPECT_EQ(DemosInState(m.demos, Holding(0.059), c), (std::vector<bool>{1, 1, 1, 1}));
+}
+
+TEST(StateRetrieval, AStateNoDemoStartedInKeepsAllAndSaysSo) {
+  const Memory m = StateMemory();
+  StateRetrievalConfig c;
+  c.filter = StateFilter::kHoldingWidth;
+  std::string why;
+  EXPECT_EQ(DemosInState(m.demos, Holding(0.035), c, &why), (std::vector<bool>{1, 1, 1, 1}));
+  EXPECT_NE(why.find("no demonstration starts holding something at width 0.035"), std::string::npos)
+      << why;
+  DemosInState(m.demos, Holding(0.06), c, &why);
+  EXPECT_TRUE(why.empty()) << why;
+}
+
+TEST(StateRetrieval, FilterNamesRoundTripAndABadOneIsRefused) {
+  for (StateFilter f : {StateFilter::kOff, StateFilter::kHolding, StateFilter::kHoldingWidth})
+    EXPECT_EQ(StateFilterFromName(StateFilterName(f)), f);
+  try {
+    StateFilterFromName("gripper");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected off, holding or holding-width"),
+              std::string::npos);
+  }
+  AlignConfig c;
+  c.state.width_tolerance_m = -1;
+  EXPECT_THROW(ValidateAlignConfig(c), std::invalid_argument);
+}
+
+// The view shows object 0 (retrieval by image picks demo 0), but the robot holds a cup: only
+// the holding demos may be retrieved, and the record says how many were in play.
+TEST(ServoLoop, RetrievesOnlyAmongDemosThatStartInTheRobotsState) {
+  Memory m = StateMemory();
+  OneHotEncoder encoder(4);
+  AnalyticAligner aligner;
+  for (StateFilter filter :
+       {StateFilter::kOff, StateFilter::kHolding, StateFilter::kHoldingWidth}) {
+    KinematicRobot robot;
+    robot.object = 3;
+    robot.gripper = Holding(0.058);
+    EpisodeRecord record;
+    AlignConfig c;
+    c.state.filter = filter;
+    ServoLoop loop(encoder, *m.index, m.demos, aligner, c, {});
+    const Status s = loop.Run(robot, record);
+    ASSERT_EQ(s.outcome, Outcome::kAligned) << s.detail;
+    // off: the image's demo 3; holding: 3 is a holding demo too; width: only demo 2 is 6 cm.
+    EXPECT_EQ(record.demo, filter == StateFilter::kHoldingWidth ? 2 : 3) << StateFilterName(filter);
+    for (const auto& it : record.iterations) EXPECT_EQ(it.demo, record.demo);
+    if (filter == StateFilter::kOff) {
+      EXPECT_FALSE(record.extra.contains("retrieval_state"));
+    } else {
+      const auto& j = record.extra.at("retrieval_state");
+      EXPECT_EQ(j.at("demos"), filter == StateFilter::kHolding ? 2 : 1);
+      EXPECT_EQ(j.at("of"), 4);
+      EXPECT_EQ(j.at("holding"), true);
+      EXPECT_NEAR(j.at("width_m").get<double>(), 0.058, 1e-12);
+    }
+  }
+  // Empty fingers and the view of object 3 (a holding demo): one of the empty-fingered ones.
+  KinematicRobot robot;
+  robot.object = 3;
+  robot.gripper = {true, false, 0.0};
+  EpisodeRecord record;
+  ServoLoop loop(encoder, *m.index, m.demos, aligner, {}, {});
+  ASSERT_EQ(loop.Run(robot, record).outcome, Outcome::kAligned);
+  EXPECT_LT(record.demo, 2);
+}
+
+TEST(ServoLoop, AGripperStateThatFailsEndsTheEpisodeWithAReason) {
+  Memory m = StateMemory();
+  OneHotEncoder encoder(4);
+  AnalyticAligner aligner;
+  KinematicRobot robot;
+  robot.gripper_throws = true;
+  EpisodeRecord record;
+  ServoLoop loop(encoder, *m.index, m.demos, aligner, {}, {});
+  const Status s = loop.Run(robot, record);
+  EXPECT_EQ(s.outcome, Outcome::kRobotFailure);
+  EXPECT_NE(s.detail.find("gripper_state() threw: gripper state unavailable"), std::string::npos)
+      << s.detail;
+  EXPECT_EQ(robot.moves, 0);
+}
+
 // Counts the encodes: retrieval runs exactly when this changes.
 class CountingEncoder : public OneHotEncoder {
  public:

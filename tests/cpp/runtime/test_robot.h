@@ -80,6 +80,13 @@ class KinematicRobot : public Robot {
     return MoveResult::Ok();
   }
   void set_gripper(double command) override { gripper_commands.push_back(command); }
+  // What gripper_state() reports (default: unknown); gripper_throws makes it throw.
+  GripperState gripper;
+  bool gripper_throws = false;
+  GripperState gripper_state() override {
+    if (gripper_throws) throw std::runtime_error("gripper state unavailable (test)");
+    return gripper;
+  }
   void stop() override { ++stops; }
   double now() override {
     if (clock_throws) throw std::runtime_error("clock unavailable (test)");

@@ -217,114 +217,412 @@ TEST(Catalog, HeldObjectIsOutOfTheWristViewAtTheBottleneck) {
   EXPECT_GE(checked, 10);  // every pour target, bottle and toaster of the catalog
 }
 
-TEST(Catalog, LoadsUserObjects) {
+// ---------------- user objects (docs/objects.md) ----------------
+
+// A box mesh written as OBJ: half extents (hx, hy, hz), base at z0, every length times `unit`
+// (1000: a mesh in millimetres); `flip`: one face wound the other way (MuJoCo refuses it).
+void WriteBoxObj(const std::filesystem::path& p, double hx, double hy, double hz, double z0 = 0,
+                 bool flip = false, double unit = 1.0) {
+  std::ofstream f(p);
+  for (int k = 0; k < 8; ++k)
+    f << "v " << unit * (k & 1 ? hx : -hx) << " " << unit * (k & 2 ? hy : -hy) << " "
+      << unit * (z0 + (k & 4 ? 2 * hz : 0)) << "\n";
+  const int faces[6][4] = {{1, 3, 4, 2}, {5, 6, 8, 7}, {1, 2, 6, 5},
+                           {3, 7, 8, 4}, {1, 5, 7, 3}, {2, 4, 8, 6}};
+  for (int i = 0; i < 6; ++i) {
+    f << "f";
+    for (int j = 0; j < 4; ++j) f << " " << faces[i][flip && i == 0 ? 3 - j : j];
+    f << "\n";
+  }
+}
+
+// A binary STL tetrahedron, 4 cm, base on z = 0 (MuJoCo 2.2.2 reads binary STL only).
+void WriteTetStl(const std::filesystem::path& p) {
+  std::ofstream f(p, std::ios::binary);
+  const float v[4][3] = {{-0.02f, -0.02f, 0}, {0.02f, -0.02f, 0}, {0, 0.02f, 0}, {0, 0, 0.04f}};
+  const int t[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+  const char header[80] = {};
+  f.write(header, 80);
+  const std::uint32_t n = 4;
+  f.write(reinterpret_cast<const char*>(&n), 4);
+  for (auto& tri : t) {
+    const float normal[3] = {0, 0, 0};
+    f.write(reinterpret_cast<const char*>(normal), 12);
+    for (int k : tri) f.write(reinterpret_cast<const char*>(v[k]), 12);
+    const std::uint16_t attr = 0;
+    f.write(reinterpret_cast<const char*>(&attr), 2);
+  }
+}
+
+// Writes `json` to dir/name and returns the load's error ("" when it loads).
+std::string LoadError(const std::filesystem::path& dir, const std::string& json,
+                      const std::string& name = "bad.json") {
+  std::ofstream(dir / name) << json;
+  try {
+    LoadUserObject(dir / name);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+double MaxZ(const ObjectSpec& s) {
+  double z = -1;
+  for (const auto& pts : ObjectSurfacePoints(s))
+    for (const Vec3& p : pts) z = std::max(z, p.z());
+  return z;
+}
+
+constexpr const char* kBox =
+    R"("name": "ubox", "class": "box", "mesh": "box.obj", "params": {"grasp_z": 0.04})";
+
+TEST(Catalog, UserMeshLoadsWithTheCatalogsGraspConvention) {
   rarbot::testing::TempDir dir;
-  {
-    // A binary STL cube (MuJoCo 2.2.2 reads binary STL only), 5 cm, base on z = 0.
-    std::ofstream f(dir.path() / "cube.stl", std::ios::binary);
-    const float v[8][3] = {
-        {0, 0, 0},     {0.05f, 0, 0},     {0.05f, 0.05f, 0},     {0, 0.05f, 0},
-        {0, 0, 0.05f}, {0.05f, 0, 0.05f}, {0.05f, 0.05f, 0.05f}, {0, 0.05f, 0.05f}};
-    const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
-                          {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
-    const char header[80] = {};
-    f.write(header, 80);
-    const std::uint32_t n = 12;
-    f.write(reinterpret_cast<const char*>(&n), 4);
-    for (auto& tri : t) {
-      const float normal[3] = {0, 0, 0};
-      f.write(reinterpret_cast<const char*>(normal), 12);
-      for (int k : tri) {
-        const float p[3] = {v[k][0] - 0.025f, v[k][1] - 0.025f, v[k][2]};
-        f.write(reinterpret_cast<const char*>(p), 12);
-      }
-      const std::uint16_t attr = 0;
-      f.write(reinterpret_cast<const char*>(&attr), 2);
-    }
-  }
-  {
-    std::ofstream f(dir.path() / "cube.json");
-    f << R"({"name": "my_cube", "class": "box", "task": "grasp", "split": "train",
-             "bottleneck": [0, 0, 0.23, 0], "mesh": "cube.stl", "rgba": [0.9, 0.2, 0.2, 1]})";
-  }
-  const ObjectSpec s = LoadUserObject(dir.path() / "cube.json");
-  EXPECT_EQ(s.name, "my_cube");
+  WriteBoxObj(dir.path() / "box.obj", 0.025, 0.03, 0.04);
+  std::ofstream(dir.path() / "box.json") << "{" << kBox << "}";
+  const ObjectSpec s = LoadUserObject(dir.path() / "box.json");
+  EXPECT_EQ(s.task, "grasp");  // the class's task
+  EXPECT_EQ(s.split, "train");
   EXPECT_EQ(s.rotational_symmetry, 1);       // the default: no symmetry assumed
   EXPECT_FALSE(s.catalog_seed.has_value());  // not from the procedural catalog
+  EXPECT_DOUBLE_EQ(s.params.at("lift_height"), 0.10);
+  EXPECT_DOUBLE_EQ(s.params.at("grasp_x"), 0.0);
+  // Only a grasp point given: the bottleneck is the catalog's, the wrist camera straight above
+  // the grasp point (not the fingers: the view is centred on the object).
+  const Pose4 b = s.bottleneck_in_object;
+  const Vec3 camera = WristCameraPosition(b);
+  EXPECT_NEAR(camera.x(), 0.0, 1e-9);
+  EXPECT_NEAR(camera.y(), 0.0, 1e-9);
+  EXPECT_GT(std::hypot(b.x, b.y), 0.05);  // the end-effector is beside it
+  EXPECT_NEAR(b.z, 0.04 + 0.05 + 0.15, 1e-9);
   EXPECT_EQ(Catalog::Procedural(5).Get("can_train_0").catalog_seed,
             std::optional<std::uint64_t>(5));
-  EXPECT_DOUBLE_EQ(s.params.at("lift_height"), 0.10);
   World w(s);
   w.Reset(1);
   EXPECT_NEAR(w.ObjectPose4().z, 0.0, 0.003);
 
-  // An MJCF fragment with plain names gets the "object_" prefix.
-  {
-    std::ofstream f(dir.path() / "frag.xml");
-    f << R"(<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/>)";
-    std::ofstream g(dir.path() / "frag.json");
-    g << R"({"name": "my_can", "class": "can", "task": "grasp", "bottleneck": [0, 0, 0.26, 0], "mjcf": "frag.xml", "rotational_symmetry": 0})";
-  }
-  const ObjectSpec f = LoadUserObject(dir.path() / "frag.json");
-  EXPECT_EQ(f.rotational_symmetry, 0);
-  EXPECT_NE(f.mjcf_body.find("name=\"object_body\""), std::string::npos) << f.mjcf_body;
-  World w2(f);
-  w2.Reset(2);
+  // Only a bottleneck given: the grasp point is under its camera (7 cm beside its fingers),
+  // which is what the catalog's bottleneck of the same grasp point gives back.
+  std::ofstream(dir.path() / "bn.json")
+      << R"({"name": "ubox", "class": "box", "mesh": "box.obj", "bottleneck": [)" << b.x << ", "
+      << b.y << ", " << b.z << ", " << b.theta << "]}";
+  const ObjectSpec t = LoadUserObject(dir.path() / "bn.json");
+  EXPECT_NEAR(t.params.at("grasp_x"), 0.0, 1e-9);
+  EXPECT_NEAR(t.params.at("grasp_y"), 0.0, 1e-9);
+  EXPECT_NEAR(t.params.at("grasp_z"), 0.04, 1e-9);
+  // The old default (grasp under the end-effector) put it 7 cm off this box: now a message.
+  const std::string off = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "box.obj", "bottleneck": [0, 0, 0.24, 0]})");
+  EXPECT_NE(off.find("nothing of the object is between the open fingers"), std::string::npos)
+      << off;
+  EXPECT_NE(off.find("wrist camera"), std::string::npos) << off;
+}
 
-  auto expect_error = [&](const std::string& json, const std::string& needle) {
-    std::ofstream(dir.path() / "bad.json") << json;
-    try {
-      LoadUserObject(dir.path() / "bad.json");
-      ADD_FAILURE() << "expected an error for " << json;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
-    }
-  };
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "mesh": "cube.stl"})",
-               "bottleneck");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "juggle", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})",
-      "juggle");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2], "mesh": "cube.stl"})",
-      "bottleneck");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "nope.obj"})",
-      "nope.obj");
-  expect_error(R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0]})",
-               "mesh");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "pour", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl"})",
-      "rim_z");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl", "rotational_symmetry": "round"})",
-      "rotational_symmetry");
-  expect_error(
-      R"({"name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl", "rotational_symmetry": -1})",
-      "rotational_symmetry");
-  expect_error("{not json", "invalid JSON");
-  // Type errors of the optional fields name the field (not a bare nlohmann type_error), and
-  // values out of range are refused, not truncated or clamped.
-  const std::string cube =
-      R"("name": "x", "class": "box", "task": "grasp", "bottleneck": [0,0,0.2,0], "mesh": "cube.stl")";
-  for (const auto& [extra, needle] : std::vector<std::pair<std::string, std::string>>{
-           {R"("scale": "big")", "field \"scale\" must be a finite number > 0, got \"big\""},
-           {R"("scale": 0)", "field \"scale\""},
-           {R"("mass": "heavy")", "field \"mass\" must be a finite number > 0"},
-           {R"("mass": -1)", "field \"mass\""},
-           {R"("free": "yes")", "field \"free\" must be true or false, got \"yes\""},
-           {R"("rgba": ["red", 0, 0, 1])", "field \"rgba\" must be [r, g, b, a]"},
-           {R"("rgba": [2, 0, 0, 1])", "field \"rgba\""},
-           {R"("rgba": [1, 0, 0])", "field \"rgba\""},
+TEST(Catalog, UserSpecErrorsNameTheFileAndTheField) {
+  rarbot::testing::TempDir dir;
+  WriteBoxObj(dir.path() / "box.obj", 0.025, 0.03, 0.04);
+  std::ofstream(dir.path() / "frag.xml")
+      << R"(<geom name="body" type="box" size="0.02 0.02 0.04" pos="0 0 0.04"/>)";
+  const std::string frag =
+      R"("name": "x", "class": "box", "mjcf": "frag.xml", "params": {"grasp_z": 0.04})";
+  const std::string box = kBox;
+  const std::string no_params = R"("name": "x", "class": "box", "mesh": "box.obj")";
+  for (const auto& [json, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"{" + box + R"(, "rotatonal_symmetry": 2})",
+            "unknown field rotatonal_symmetry (did you mean rotational_symmetry?)"},
+           {"{" + box + R"(, "colour": [1, 0, 0, 1]})",
+            "unknown field colour (did you mean rgba?)"},
+           {"{" + no_params + R"(, "params": {"grasp_z": 0.04, "lift_hieght": 0.2}})",
+            "field params.lift_hieght: unknown parameter (did you mean lift_height?)"},
+           {"{" + no_params + R"(, "params": {"grasp_z": 0.04, "rim_z": 0.1}})",
+            "field params.rim_z: a parameter of task pour, not of grasp"},
+           {"{" + no_params + R"(, "params": {"grasp_z": "0.04"}})",
+            "field params.grasp_z: expected a number, got a string (\"0.04\")"},
+           {"{" + box + R"(, "mass": "0.3"})",
+            "field mass: expected a number, got a string (\"0.3\")"},
+           {"{" + box + R"(, "mass": -1})", "field mass: expected a number > 0, got -1"},
+           {"{" + box + R"(, "scale": 0})", "field scale: expected a number > 0"},
+           {"{" + box + R"(, "free": "yes"})", "field free: expected true or false, got a string"},
+           {"{" + box + R"(, "rgba": ["red", 0, 0, 1]})", "field rgba[0]: expected a number"},
+           {"{" + box + R"(, "rgba": [2, 0, 0, 1]})", "field rgba: expected [r, g, b, a]"},
+           {"{" + box + R"(, "rgba": [1, 0, 0]})", "field rgba: expected [r, g, b, a]"},
+           {"{" + box + R"(, "pos": [0, 0]})", "field pos: expected [x, y, z]"},
+           {"{" + box + R"(, "quat": [0, 0, 0, 0]})", "field quat: expected a non-zero quaternion"},
+           {"{" + box + R"(, "units": "inch"})", "field units: expected one of m, cm, mm"},
+           {"{" + box + R"(, "up_axis": "w"})", "field up_axis: expected one of x, y, z"},
            // 2^32 + 2 read into an int is 2: it must not pass as a 2-fold symmetry
-           {R"("rotational_symmetry": 4294967298)", "rotational_symmetry"},
-           {R"("rotational_symmetry": 25)", "rotational_symmetry"},
-           {R"("rotational_symmetry": 2.5)", "rotational_symmetry"},
-       })
-    expect_error("{" + cube + ", " + extra + "}", needle);
-  std::ofstream(dir.path() / "ok.json") << "{" + cube + R"(, "free": false, "mass": 0.3})";
-  EXPECT_FALSE(LoadUserObject(dir.path() / "ok.json").free_joint);
+           {"{" + box + R"(, "rotational_symmetry": 4294967298})", "field rotational_symmetry"},
+           {"{" + box + R"(, "rotational_symmetry": 25})", "field rotational_symmetry"},
+           {"{" + box + R"(, "rotational_symmetry": 2.5})", "field rotational_symmetry"},
+           {"{" + box + R"(, "rotational_symmetry": "round"})", "field rotational_symmetry"},
+           {R"({"name": "x", "class": "mugg", "mesh": "box.obj", "params": {"grasp_z": 0.04}})",
+            "field class: unknown class \"mugg\" (did you mean mug?)"},
+           {R"({"name": "x", "class": "apple", "mesh": "box.obj", "params": {"grasp_z": 0.04}})",
+            "field task: missing: class \"apple\" is not a catalog class"},
+           {"{" + box + R"(, "task": "grsap"})",
+            "field task: unknown task \"grsap\" (did you mean grasp?)"},
+           {"{" + box + R"(, "split": "test"})", "field split: unknown split \"test\""},
+           {"{" + box + R"(, "task": "pour"})",
+            "field task: task pour starts with an object in the gripper (the cup with its "
+            "particles)"},
+           {R"({"name": "x", "class": "box", "mesh": "nope.obj", "params": {"grasp_z": 0.04}})",
+            "field mesh: file not found"},
+           {R"({"name": "x", "class": "box", "mesh": "box.ply", "params": {"grasp_z": 0.04}})",
+            "field mesh: expected an .obj or .stl file"},
+           {"{" + no_params + "}", "missing the grasp point or the bottleneck"},
+           {"{" + no_params + R"(, "bottleneck": [0, 0, 0.2]})",
+            "field bottleneck: expected [x, y, z, theta]"},
+           {R"({"class": "box", "mesh": "box.obj"})", "missing field name"},
+           {R"({"name": "x", "class": "box", "params": {"grasp_z": 0.04}})", "give exactly one of"},
+           // The mjcf route sets its own sizes, masses and colours: the mesh fields are refused.
+           {"{" + frag + R"(, "scale": 2})", "field scale: used with mesh only"},
+           {"{" + frag + R"(, "mass": 0.3})", "field mass: used with mesh only"},
+           {"{" + frag + R"(, "rgba": [1, 0, 0, 1]})", "field rgba: used with mesh only"},
+           {"{" + box + R"(, "mjcf_assets": "a.xml"})", "field mjcf_assets: used with mjcf only"},
+           {"{not json", "invalid JSON"},
+       }) {
+    const std::string e = LoadError(dir.path(), json);
+    EXPECT_NE(e.find(needle), std::string::npos) << json << "\n  -> " << e;
+    EXPECT_NE(e.find("bad.json"), std::string::npos) << e;
+  }
+  // A new class with its task loads (grouped as its own class in the tables).
+  EXPECT_EQ(
+      LoadError(
+          dir.path(),
+          R"({"name": "x", "class": "apple", "task": "grasp", "mesh": "box.obj", "params": {"grasp_z": 0.04}, "comment": "a new class"})"),
+      "");
+  EXPECT_EQ(LoadError(dir.path(), "{" + frag + "}"), "");
+}
+
+TEST(Catalog, UserMeshesMuJoCoRefusesAreCaughtAtLoad) {
+  rarbot::testing::TempDir dir;
+  WriteBoxObj(dir.path() / "flip.obj", 0.025, 0.03, 0.04, 0, /*flip=*/true);
+  const std::string e = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "flip.obj", "params": {"grasp_z": 0.04}})");
+  EXPECT_NE(e.find("bad.json: field mesh: MuJoCo refuses"), std::string::npos) << e;
+  EXPECT_NE(e.find("inconsistent orientation"), std::string::npos) << e;
+  std::ofstream(dir.path() / "broken.xml") << R"(<geom name="a" type="box" size="0.02"/>)";
+  const std::string f = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mjcf": "broken.xml", "params": {"grasp_z": 0.04}})");
+  EXPECT_NE(f.find("field mjcf: MuJoCo refuses"), std::string::npos) << f;
+}
+
+// MuJoCo collides a mesh as its convex hull: a concave or an open mesh loads with a note
+// (grasping a bowl from outside works with its hull), a closed convex one without.
+TEST(Catalog, ConcaveAndOpenMeshesAreNotedAtLoad) {
+  rarbot::testing::TempDir dir;
+  {
+    // A U (a 6 x 6 cm block with a 4 x 5 cm notch from the top) extruded 4 cm along y.
+    const double outline[8][2] = {{-0.03, 0},   {0.03, 0},     {0.03, 0.06},  {0.02, 0.06},
+                                  {0.02, 0.01}, {-0.02, 0.01}, {-0.02, 0.06}, {-0.03, 0.06}};
+    std::ofstream f(dir.path() / "u.obj");
+    for (double y : {-0.02, 0.02})
+      for (const auto& p : outline) f << "v " << p[0] << " " << y << " " << p[1] << "\n";
+    for (int i = 0; i < 8; ++i) {
+      const int j = (i + 1) % 8;
+      f << "f " << i + 1 << " " << j + 1 << " " << j + 9 << "\nf " << i + 1 << " " << j + 9 << " "
+        << i + 9 << "\n";
+    }
+    for (const auto& q : {std::array<int, 4>{0, 1, 4, 5}, {0, 5, 6, 7}, {1, 2, 3, 4}}) {
+      f << "f " << q[0] + 1 << " " << q[2] + 1 << " " << q[1] + 1 << "\nf " << q[0] + 1 << " "
+        << q[3] + 1 << " " << q[2] + 1 << "\n";
+      f << "f " << q[0] + 9 << " " << q[1] + 9 << " " << q[2] + 9 << "\nf " << q[0] + 9 << " "
+        << q[2] + 9 << " " << q[3] + 9 << "\n";
+    }
+  }
+  WriteBoxObj(dir.path() / "box.obj", 0.025, 0.03, 0.04);
+  {
+    std::ifstream in(dir.path() / "box.obj");
+    std::ofstream out(dir.path() / "open.obj");
+    for (std::string line; std::getline(in, line);)
+      if (line != "f 5 6 8 7") out << line << "\n";  // no lid
+  }
+  auto note = [&](const std::string& mesh) {
+    ::testing::internal::CaptureStderr();
+    const std::string e = LoadError(dir.path(), R"({"name": "x", "class": "box", "mesh": ")" +
+                                                    mesh + R"(", "params": {"grasp_z": 0.03}})");
+    EXPECT_EQ(e, "") << mesh;
+    return ::testing::internal::GetCapturedStderr();
+  };
+  const std::string u = note("u.obj");
+  EXPECT_NE(u.find("bad.json: field mesh: note: the mesh is concave (its volume is 44% of its "
+                   "convex hull's)"),
+            std::string::npos)
+      << u;
+  EXPECT_NE(note("open.obj").find("not closed (4 edges"), std::string::npos);
+  EXPECT_EQ(note("box.obj"), "");
+}
+
+TEST(Catalog, UserMeshPoseUnitsAndUpAxis) {
+  rarbot::testing::TempDir dir;
+  // Centred on its bounding box: half of it would start inside the table. The message gives the
+  // pos that puts it on the table, and that pos loads and rests there.
+  WriteBoxObj(dir.path() / "centred.obj", 0.025, 0.03, 0.04, -0.04);
+  const std::string e = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "centred.obj", "params": {"grasp_z": 0.04}})");
+  EXPECT_NE(e.find("field pos: the mesh starts 4 cm below the table"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"pos\": [0, 0, 0.04]"), std::string::npos) << e;
+  std::ofstream(dir.path() / "placed.json")
+      << R"({"name": "x", "class": "box", "mesh": "centred.obj", "pos": [0, 0, 0.04], "params": {"grasp_z": 0.04}})";
+  const ObjectSpec placed = LoadUserObject(dir.path() / "placed.json");
+  EXPECT_NEAR(MaxZ(placed), 0.08, 0.001);
+  World w(placed);
+  w.Reset(3);
+  EXPECT_NEAR(w.ObjectPose4().z, 0.0, 0.003);
+
+  // A box exported in millimetres with y up: 5 cm along x, 6 cm tall along the mesh's y, 8 cm
+  // along its z (centred).
+  {
+    std::ofstream f(dir.path() / "yup.obj");
+    for (int k = 0; k < 8; ++k)
+      f << "v " << (k & 1 ? 25 : -25) << " " << (k & 4 ? 60 : 0) << " " << (k & 2 ? -40 : 40)
+        << "\n";
+    f << "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  }
+  // Read as z up, it lies 4 cm into the table.
+  const std::string lying = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "yup.obj", "units": "mm", "params": {"grasp_z": 0.03}})");
+  EXPECT_NE(lying.find("field pos: the mesh starts 4 cm below the table"), std::string::npos)
+      << lying;
+  std::ofstream(dir.path() / "yup.json")
+      << R"({"name": "x", "class": "box", "mesh": "yup.obj", "units": "mm", "up_axis": "y", "params": {"grasp_z": 0.03}})";
+  const ObjectSpec yup = LoadUserObject(dir.path() / "yup.json");
+  EXPECT_NEAR(MaxZ(yup), 0.06, 0.001);  // the mesh's y, in metres
+  World wy(yup);
+  wy.Reset(2);
+  EXPECT_NEAR(wy.ObjectPose4().z, 0.0, 0.003);
+
+  WriteBoxObj(dir.path() / "placed_box.obj", 0.02, 0.045, 0.04);
+  // 9 cm along y: fine across the closing axis x; turned a quarter, 9 cm along x: refused.
+  EXPECT_EQ(
+      LoadError(
+          dir.path(),
+          R"({"name": "x", "class": "box", "mesh": "placed_box.obj", "params": {"grasp_z": 0.04}})"),
+      "");
+  const std::string turned = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "placed_box.obj", "quat": [0.7071068, 0, 0, 0.7071068], "params": {"grasp_z": 0.04}})");
+  EXPECT_NE(turned.find("land on the object"), std::string::npos) << turned;
+  EXPECT_NE(turned.find("9 cm wide"), std::string::npos) << turned;
+  // ... and a grasp turned with it clears it again.
+  EXPECT_EQ(
+      LoadError(
+          dir.path(),
+          R"({"name": "x", "class": "box", "mesh": "placed_box.obj", "quat": [0.7071068, 0, 0, 0.7071068], "params": {"grasp_z": 0.04, "grasp_yaw": 1.5707963}})"),
+      "");
+}
+
+TEST(Catalog, UserObjectsTooWideForTheGripperAreRefused) {
+  rarbot::testing::TempDir dir;
+  WriteBoxObj(dir.path() / "wide.obj", 0.06, 0.03, 0.04);
+  const std::string e = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "wide.obj", "params": {"grasp_z": 0.04}})");
+  EXPECT_NE(
+      e.find("field mesh / params.grasp_*: the open fingers (8.5 cm apart) land on the object"),
+      std::string::npos)
+      << e;
+  EXPECT_NE(e.find("12 cm wide"), std::string::npos) << e;
+  WriteBoxObj(dir.path() / "box.obj", 0.025, 0.03, 0.04);
+  const std::string miss = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mesh": "box.obj", "params": {"grasp_z": 0.04, "grasp_x": 0.2}})");
+  EXPECT_NE(miss.find("nothing of the object is between the open fingers"), std::string::npos)
+      << miss;
+}
+
+// The check must not refuse what the catalog's own expert grasps.
+TEST(Catalog, EveryCatalogGraspFitsTheGripper) {
+  int checked = 0;
+  const Catalog catalog = Catalog::Procedural(0);
+  for (const auto& o : catalog.objects()) {
+    if (o.task != "grasp" && o.task != "unscrew") continue;
+    EXPECT_EQ(GraspFitProblem(o, ObjectSurfacePoints(o)), "") << o.name;
+    ++checked;
+  }
+  EXPECT_GE(checked, 20);
+}
+
+TEST(Catalog, UserPathsResolveAgainstTheSpecFile) {
+  rarbot::testing::TempDir dir;
+  const std::filesystem::path sub = dir.path() / "specs" / "cap";
+  std::filesystem::create_directories(sub / "meshes");
+  WriteTetStl(sub / "meshes" / "tet.stl");
+  // An unscrew target as an MJCF fragment: a bottle welded to the table, a cap on a hinge, the
+  // cap a mesh the assets file names relative to itself.
+  std::ofstream(sub / "assets.xml") << R"(<mesh name="tet" file="meshes/tet.stl"/>)";
+  std::ofstream(sub / "bottle.xml") << R"(
+<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/>
+<body name="cap" pos="0 0 0.1">
+  <joint name="cap_hinge" type="hinge" axis="0 0 1" frictionloss="0.03" damping="0.002"/>
+  <geom name="cap" type="cylinder" size="0.017 0.011" pos="0 0 0.011"/>
+  <geom name="mark" type="mesh" mesh="tet" contype="0" conaffinity="0" pos="0 0 0.022"/>
+</body>)";
+  const std::string unscrew =
+      R"({"name": "my_bottle", "class": "screwbottle", "mjcf": "cap/bottle.xml", "mjcf_assets": "cap/assets.xml", "free": false, "rotational_symmetry": 0, "params": {"grasp_z": 0.104, "cap_z": 0.1}})";
+  std::ofstream(dir.path() / "specs" / "bottle.json") << unscrew;
+  // From another working directory: the paths are the spec's, not the process's.
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  ObjectSpec s;
+  EXPECT_NO_THROW(s = LoadUserObject("specs/bottle.json"));
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(s.task, "unscrew");
+  EXPECT_NE(s.mjcf_assets.find((sub / "meshes/tet.stl").string()), std::string::npos)
+      << s.mjcf_assets;
+  World w(s);
+  w.Reset(1);
+  // A missing asset file names the field and the file that refers to it.
+  std::ofstream(sub / "assets.xml") << R"(<mesh name="tet" file="meshes/gone.stl"/>)";
+  const std::string e = LoadError(dir.path() / "specs", unscrew);
+  EXPECT_NE(e.find("field mjcf_assets:"), std::string::npos) << e;
+  EXPECT_NE(e.find("meshes/gone.stl"), std::string::npos) << e;
+  // Unscrew turns the hinge named cap_hinge: a fragment without it is refused.
+  std::ofstream(sub / "assets.xml") << R"(<mesh name="tet" file="meshes/tet.stl"/>)";
+  std::ofstream(sub / "bottle.xml")
+      << R"(<geom name="body" type="cylinder" size="0.03 0.05" pos="0 0 0.05"/><geom name="cap" type="cylinder" size="0.017 0.011" pos="0 0 0.111"/>)";
+  const std::string h = LoadError(dir.path() / "specs", unscrew);
+  EXPECT_NE(h.find("hinge joint named cap_hinge"), std::string::npos) << h;
+}
+
+TEST(Catalog, ResolveObjectsMixesNamesSplitsFilesAndDirectories) {
+  rarbot::testing::TempDir dir;
+  const std::filesystem::path mine = dir.path() / "mine";
+  std::filesystem::create_directories(mine);
+  WriteBoxObj(mine / "box.obj", 0.025, 0.03, 0.04);
+  std::ofstream(mine / "b.json")
+      << R"({"name": "b_box", "class": "box", "mesh": "box.obj", "params": {"grasp_z": 0.04}})";
+  std::ofstream(mine / "a.json")
+      << R"({"name": "a_box", "class": "box", "mesh": "box.obj", "params": {"grasp_z": 0.03}})";
+  const auto specs = ResolveObjects({"can_train_0", mine.string(), "split:inter"}, 0);
+  ASSERT_EQ(specs.size(), 1u + 2u + 10u);
+  EXPECT_EQ(specs[0].name, "can_train_0");
+  EXPECT_EQ(specs[1].name, "a_box");  // a directory's specs in file-name order
+  EXPECT_EQ(specs[2].name, "b_box");
+  EXPECT_EQ(specs[3].split, "inter");
+  EXPECT_EQ(SplitObjectList("can_train_0,,mine/a.json"),
+            (std::vector<std::string>{"can_train_0", "mine/a.json"}));
+  auto error = [](const std::vector<std::string>& items) -> std::string {
+    try {
+      ResolveObjects(items, 0);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error({"can_trian_0"}).find("closest: can_train_0"), std::string::npos);
+  EXPECT_NE(error({(mine / "a.json").string(), mine.string()}).find("two objects named 'a_box'"),
+            std::string::npos);
+  EXPECT_NE(error({(dir.path() / "none.json").string()}).find("no such spec file"),
+            std::string::npos);
+  std::filesystem::create_directories(dir.path() / "empty");
+  EXPECT_NE(error({(dir.path() / "empty").string()}).find("holds no .json spec"),
+            std::string::npos);
 }
 
 // The mesh path goes into the MJCF as an attribute: characters of XML in a directory name are
@@ -333,25 +631,9 @@ TEST(Catalog, UserMeshPathIsEscapedInTheMjcf) {
   rarbot::testing::TempDir dir;
   const std::filesystem::path odd = dir.path() / "a&b\"c<d>'e";
   std::filesystem::create_directories(odd);
-  {
-    // One binary STL tetrahedron, 4 cm, base on z = 0.
-    std::ofstream f(odd / "tet.stl", std::ios::binary);
-    const float v[4][3] = {{-0.02f, -0.02f, 0}, {0.02f, -0.02f, 0}, {0, 0.02f, 0}, {0, 0, 0.04f}};
-    const int t[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
-    const char header[80] = {};
-    f.write(header, 80);
-    const std::uint32_t n = 4;
-    f.write(reinterpret_cast<const char*>(&n), 4);
-    for (auto& tri : t) {
-      const float normal[3] = {0, 0, 0};
-      f.write(reinterpret_cast<const char*>(normal), 12);
-      for (int k : tri) f.write(reinterpret_cast<const char*>(v[k]), 12);
-      const std::uint16_t attr = 0;
-      f.write(reinterpret_cast<const char*>(&attr), 2);
-    }
-    std::ofstream(odd / "tet.json")
-        << R"({"name": "tet", "class": "box", "task": "grasp", "bottleneck": [0, 0, 0.22, 0], "mesh": "tet.stl"})";
-  }
+  WriteTetStl(odd / "tet.stl");
+  std::ofstream(odd / "tet.json")
+      << R"({"name": "tet", "class": "box", "mesh": "tet.stl", "params": {"grasp_z": 0.02}})";
   const ObjectSpec s = LoadUserObject(odd / "tet.json");
   EXPECT_NE(s.mjcf_assets.find("a&amp;b&quot;c&lt;d&gt;&apos;e/tet.stl"), std::string::npos)
       << s.mjcf_assets;

@@ -31,6 +31,9 @@ class AlignmentModel {
                                   const std::vector<RgbdImage>& goal) const;
 
   const ModelManifest& manifest() const;
+  // What Predict runs: "aoti" (the manifest's backend) or "torchscript" (PredictBatch always
+  // runs the TorchScript: the package is compiled for batch 1).
+  const char* BackendName() const;
   bool GoalConditioned() const { return manifest().goal_conditioned; }
 
  private:

@@ -1,5 +1,6 @@
 // A retrieval encoder (paper Sec. III-B): TorchScript forward(rgb u8[B,H,W,3], depth f32[B,H,W])
-// -> f32[B,D], L2-normalised, exported by python/rarbot/retrieval. Loaded through its manifest.
+// -> f32[B,D], L2-normalised, exported by python/rarbot/retrieval. Loaded through its manifest;
+// when that names an AOTInductor `backend` (rarbot export-encoder --aoti), Encode runs it.
 #pragma once
 
 #include <filesystem>
@@ -26,6 +27,8 @@ class EncoderModel {
   const std::string& EncoderName() const;
   const std::string& WeightsHash() const;
   const ModelManifest& manifest() const;
+  // What Encode runs: "aoti" (the manifest's backend) or "torchscript".
+  const char* BackendName() const;
 
  private:
   struct Impl;

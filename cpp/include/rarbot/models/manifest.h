@@ -23,6 +23,9 @@ inline constexpr const char* kModelManifestName = "manifest.json";
 inline constexpr const char* kModelKindAlignment = "alignment";
 inline constexpr const char* kModelKindEncoder = "encoder";
 inline constexpr const char* kModelKindPolicy = "policy";  // a closed-loop baseline (BC)
+// The compiled backends a manifest's optional `backend` may name (the TorchScript artefact,
+// `artifact`, is always there: it serves batches and Python).
+inline constexpr const char* kModelBackendAoti = "aoti";  // AOTInductor package (.pt2)
 
 // One input or output tensor. Symbolic dimensions ("B", or -1 in the JSON) are stored as -1.
 struct TensorSpec {
@@ -41,6 +44,17 @@ struct EncoderInfo {
 struct PolicyInfo {
   std::string method;  // "bc", ...
   double dt = 0.0;     // seconds per control step
+};
+
+// `backend`: a compiled form of the same network beside the TorchScript artefact, written by the
+// exporters' --aoti (python/rarbot/retrieval/export_aoti.py). Compiled for one batch size and
+// a number of threads (AOTInductor fixes both at compile time).
+struct BackendInfo {
+  std::string format;    // "aoti"
+  std::string artifact;  // relative to the manifest's directory, e.g. "model.pt2"
+  std::string sha256;
+  int batch = 1;    // the batch size it was compiled for; other batches run the TorchScript
+  int threads = 0;  // OpenMP threads of its fused kernels (0: not recorded)
 };
 
 struct ModelManifest {
@@ -63,6 +77,7 @@ struct ModelManifest {
   // displacement to the bottleneck from the live observation alone (BC-GUAPO's, paper Sec.
   // IV-A); its forward keeps the four inputs and ignores the goal's.
   bool goal_conditioned = true;
+  std::optional<BackendInfo> backend;  // optional: a compiled form, used by default when present
 
   // Reads <dir>/manifest.json (or the file itself when given a .json path) and validates it.
   static ModelManifest Load(const std::filesystem::path& dir_or_file);
@@ -70,8 +85,12 @@ struct ModelManifest {
   static ModelManifest Parse(const std::string& json_text, const std::filesystem::path& file);
 
   std::filesystem::path ArtifactPath() const;
+  // backend->artifact's path (requires backend).
+  std::filesystem::path BackendPath() const;
   // Throws ModelError unless the artefact exists and its sha256 equals `sha256`.
   void VerifyArtifact() const;
+  // The same for backend's artefact (requires backend).
+  void VerifyBackend() const;
   // Throws ModelError unless kind == expected_kind.
   void RequireKind(const std::string& expected_kind) const;
 };

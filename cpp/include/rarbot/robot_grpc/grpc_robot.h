@@ -27,7 +27,7 @@ class Status;
 namespace rarbot {
 
 inline constexpr std::uint32_t kRobotProtocolMajor = 1;
-inline constexpr std::uint32_t kRobotProtocolMinor = 1;
+inline constexpr std::uint32_t kRobotProtocolMinor = 2;
 
 struct GrpcRobotOptions {
   double connect_timeout_s = 5.0;    // the channel must be ready (and Info answered) within this
@@ -71,6 +71,9 @@ class GrpcRobot final : public Robot, public EpisodeControl, public TeachControl
   MoveResult move_by(const Pose4& displacement_ee) override;
   MoveResult apply_twist(const Twist& twist_ee, double dt) override;
   void set_gripper(double command) override;
+  // The server's sensed gripper state when its Info lists "gripper_state" (protocol 1.2);
+  // unknown otherwise. A reply that is not finite where it must be throws, naming the field.
+  GripperState gripper_state() override;
   void stop() override;  // never throws
   double now() override;
 

@@ -52,7 +52,11 @@ class FaissIndex final : public FeatureIndex {
   int Size() const override;
   int Dim() const override;
   int Search(std::span<const float> query, int k, std::span<SearchHit> out) override;
-  std::string Kind() const override;  // "faiss_hnsw_flat" or "faiss_ivf_flat"
+  std::string Kind() const override;
+  // Exact over the kept rows, reconstructed from the FAISS storage (a state's share of the
+  // memory is searched exactly).
+  std::unique_ptr<FeatureIndex> Subset(
+      const std::vector<bool>& keep_demo) override;  // "faiss_hnsw_flat" or "faiss_ivf_flat"
 
   // Query-time knobs, validated like the config.
   void SetEfSearch(int ef_search);

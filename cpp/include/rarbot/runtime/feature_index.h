@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -33,6 +34,11 @@ class FeatureIndex {
   // The query has Dim() floats; it need not be normalised.
   virtual int Search(std::span<const float> query, int k, std::span<SearchHit> out) = 0;
   virtual std::string Kind() const = 0;
+  // An exact index over the rows of the demonstrations with keep_demo[demo] true (hits keep
+  // the demo indices of this index): retrieval restricted to the demonstrations that start in
+  // the robot's state. keep_demo must cover every demo a row names. Throws
+  // std::invalid_argument when no row is kept, naming the field.
+  virtual std::unique_ptr<FeatureIndex> Subset(const std::vector<bool>& keep_demo) = 0;
 };
 
 using RowMajorMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -57,6 +63,7 @@ class ExactCosineIndex final : public FeatureIndex {
     return std::as_const(*this).Search(query, k, out);
   }
   std::string Kind() const override { return "exact_cosine"; }
+  std::unique_ptr<FeatureIndex> Subset(const std::vector<bool>& keep_demo) override;
 
   const RowMajorMatrixXf& features() const { return features_; }
   const std::vector<int>& row_demo() const { return row_demo_; }
@@ -69,6 +76,13 @@ class ExactCosineIndex final : public FeatureIndex {
   RowMajorMatrixXf features_;
   std::vector<int> row_demo_;
 };
+
+// The rows of `features` whose row_demo entry is kept, as an ExactCosineIndex (the
+// implementation of FeatureIndex::Subset; `row` yields row i as `dim` floats).
+std::unique_ptr<FeatureIndex> ExactSubset(int rows, int dim, const std::vector<int>& row_demo,
+                                          const std::vector<bool>& keep_demo,
+                                          const std::function<void(int, float*)>& row,
+                                          const std::string& who);
 
 // L2-normalises each row in place; throws std::invalid_argument for a zero or non-finite row.
 void NormaliseRows(RowMajorMatrixXf& features, const std::string& what);

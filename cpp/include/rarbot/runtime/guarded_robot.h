@@ -59,6 +59,7 @@ class GuardedRobot final : public Robot {
   MoveResult move_by(const Pose4& displacement_ee) override;
   MoveResult apply_twist(const Twist& twist_ee, double dt) override;
   void set_gripper(double command) override;
+  GripperState gripper_state() override;
   void stop() override;
   double now() override;
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -36,6 +37,13 @@ struct Demo {
   // none for a user object or a buffer collected before it was recorded).
   std::optional<std::uint64_t> catalog_seed;
   DemoTrajectory trajectory;
+  // The gripper at the bottleneck, where the replay starts (attributes start_holding and
+  // start_gripper_width_m, as the robot sensed them at recording). A buffer without them:
+  // holding when the trajectory's first gripper command is >= 0.5 (a demonstration that
+  // starts closed starts on something), width unknown (NaN).
+  bool start_holding = false;
+  double start_width_m = std::numeric_limits<double>::quiet_NaN();
+  bool start_state_recorded = false;  // from the attributes, not inferred
 };
 
 struct Memory {

@@ -4,7 +4,11 @@
 // (each ending in a named Outcome); then, when asked, image registration refines the pose.
 #pragma once
 
+#include <memory>
 #include <span>
+#include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "rarbot/robot.h"
@@ -15,6 +19,30 @@
 #include "rarbot/runtime/safety.h"
 
 namespace rarbot::runtime {
+
+// Retrieval by the robot's state. The wrist image alone cannot say whether a pour or a grasp
+// is due when the held cup is out of view; the gripper can (Robot::gripper_state). Before
+// similarity picks, retrieval keeps the demonstrations that started in the robot's state:
+// kHolding compares holding / empty; kHoldingWidth also the fingers' width, within
+// width_tolerance_m (a cup, a cap and a bread slice hold the fingers at different widths).
+// A driver that cannot sense its gripper, or a state no demonstration started in, leaves
+// retrieval unrestricted (the record says which).
+enum class StateFilter { kOff, kHolding, kHoldingWidth };
+// "off", "holding", "holding-width" (the rarbot-deploy --retrieval-state values).
+std::string_view StateFilterName(StateFilter filter);
+// Inverse of StateFilterName; throws std::invalid_argument listing the valid names.
+StateFilter StateFilterFromName(std::string_view name);
+
+struct StateRetrievalConfig {
+  StateFilter filter = StateFilter::kHoldingWidth;
+  double width_tolerance_m = 0.01;  // kHoldingWidth only
+};
+
+// One flag per demo: whether it may be retrieved in `state` (all true for kOff or an unknown
+// state). A demo whose width is unknown matches any width. When no demo matches, all are
+// allowed and *why (when given) says so; otherwise *why is left empty.
+std::vector<bool> DemosInState(const std::vector<Demo>& demos, const GripperState& state,
+                               const StateRetrievalConfig& config, std::string* why = nullptr);
 
 struct AlignConfig {
   // Fraction of the predicted displacement executed per step. Below 1 it damps the network's
@@ -41,6 +69,8 @@ struct AlignConfig {
   // time limit; a registration that is not trusted ends the refinement where the network left
   // the arm, still kAligned.
   RegistrationConfig refine;
+  // Which demonstrations retrieval may pick, by the robot's gripper state (above).
+  StateRetrievalConfig state;
 };
 
 // Throws std::invalid_argument naming the field.
@@ -84,8 +114,13 @@ class ServoLoop {
   AlignmentPredictor& aligner_;
   AlignConfig config_;
   SafetyLimits limits_;
+  // The index this episode searches: the full one, or the rows of the demos that start in
+  // the robot's state (built once per distinct set, then kept). Fills record.extra.
+  Status IndexForState(Robot& robot, EpisodeRecord& record, FeatureIndex*& index);
+
   std::vector<float> feature_;
   std::vector<SearchHit> hits_;
+  std::vector<std::pair<std::vector<bool>, std::unique_ptr<FeatureIndex>>> state_indexes_;
 };
 
 }  // namespace rarbot::runtime

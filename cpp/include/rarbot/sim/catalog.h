@@ -39,14 +39,33 @@ void CheckSplit(const std::string& split);
 ObjectSpec MakeObject(const std::string& object_class, const std::string& split, int index,
                       std::uint64_t seed = 0);
 
-// A user object from a JSON spec file (see docs in catalog.cc / README):
-//   {"name": "my_mug", "class": "mug", "task": "pour", "split": "train",
-//    "bottleneck": [x, y, z, theta],            // b^O, metres/radians, object frame
-//    "mesh": "my_mug.obj" | "mjcf": "my_mug.xml", // relative to the spec file
-//    "scale": 1.0, "rgba": [r, g, b, a], "mass": 0.2, "free": true,
-//    "params": {"lift_height": 0.1}}
-// Errors (std::runtime_error) name the file, the field and the expected value.
+// A user object from a JSON spec file; the format, field by field, is docs/objects.md:
+//   {"name": "my_can", "class": "can", "mesh": "my_can.obj", "units": "mm",
+//    "params": {"grasp_z": 0.06}}
+// Paths are relative to the spec file. Strict: unknown fields and parameters (with the closest
+// known one), wrong types, missing files, a mesh MuJoCo refuses, an object below the table or
+// too wide for the open gripper at its grasp point are errors (std::runtime_error) naming the
+// file and the field. A spec gives the grasp point (params.grasp_*) or the bottleneck and gets
+// the other by the catalog's convention (the wrist camera straight above the grasp point).
 ObjectSpec LoadUserObject(const std::filesystem::path& spec_path);
+
+// Catalog names, "split:NAME" / "split:all", user spec .json files and directories of them (each
+// *.json in it, sorted), in that order, as ObjectSpecs; the one resolver of every command's
+// --objects. Throws std::invalid_argument for an unknown name, a missing path, an empty
+// directory or two objects of one name; std::runtime_error for a bad spec.
+std::vector<ObjectSpec> ResolveObjects(const std::vector<std::string>& items,
+                                       std::uint64_t catalog_seed = 0);
+// "a,b,,c" -> {"a", "b", "c"} (rarbot-deploy's comma-separated --objects).
+std::vector<std::string> SplitObjectList(const std::string& comma_separated);
+
+// The colliding surface of `spec`'s object compiled in a World, sampled about every 2 mm, in the
+// object frame: one point set per geom (MuJoCo collides each as its convex hull).
+std::vector<std::vector<Vec3>> ObjectSurfacePoints(const ObjectSpec& spec);
+// Empty when the open fingers, descending onto the grasp point (params grasp_x/y/z/yaw), clear
+// the object and close on it; else what is wrong (an object part under a pad: too wide; nothing
+// between the pads: the grasp point misses the object).
+std::string GraspFitProblem(const ObjectSpec& spec, const std::vector<std::vector<Vec3>>& surface,
+                            const GripperFit& gripper = {});
 
 class Catalog {
  public:

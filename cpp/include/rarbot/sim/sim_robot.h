@@ -56,6 +56,10 @@ class SimRobot : public Robot, public EpisodeControl, public TeachControl {
   MoveResult move_to(const Pose4& target_world) override;
   MoveResult apply_twist(const Twist& twist_ee, double dt) override;
   void set_gripper(double command) override;
+  // Holding: fingers commanded closed and held apart by something (wider than
+  // kHoldingMinWidthM); the width is the pads' distance.
+  GripperState gripper_state() override;
+  static constexpr double kHoldingMinWidthM = 0.003;
   void stop() override;
   // Simulated time (World::time()): the runtime's watchdog and time limits then measure the
   // simulation, not how fast this machine runs it.

@@ -38,6 +38,9 @@ from rarbot import _core, geometry
 from rarbot.robots.franka import _ipc
 
 log = logging.getLogger("rarbot.robots.franka")
+# Closed empty, the Franka Hand's fingers stop about 1.6 mm apart (franky-sim); anything held keeps
+# them wider (a bread slice: ~10 mm).
+HOLDING_MIN_WIDTH_M = 0.003
 
 # franky's Cartesian limits at dynamics factor 1 (franky 2.0 Robot.translation_velocity_limit
 # etc.); the factors below are fractions of these.
@@ -331,7 +334,7 @@ class FrankaDriver(_core.Robot):
         i.max_linear_speed = c.max_linear_speed
         i.max_angular_speed = c.max_angular_speed
         i.max_linear_accel = c.max_linear_accel
-        caps = ["gripper"] if c.has_gripper else []
+        caps = ["gripper", "gripper_state"] if c.has_gripper else []
         if hasattr(_core, "TeachSample"):
             caps.append("teach_mode")
         if self.has_episode_control():
@@ -724,6 +727,23 @@ class FrankaDriver(_core.Robot):
             return 0.0
         width = float(self._gripper.width)
         return max(0.0, min(1.0, 1.0 - width / self._max_width))
+
+    def gripper_state(self) -> Any:
+        """What the Franka Hand holds: closed by command and stopped apart by something.
+
+        libfranka's ``is_grasped`` is not used: set_gripper grasps with 1 m epsilons (any width
+        ends the command without an error), under which is_grasped is true whatever the fingers
+        closed on, nothing included."""
+        if self._gripper is None:
+            return _core.GripperState()  # unknown: no gripper, or not connected
+        self._finish_gripper()
+        try:
+            width = max(0.0, float(self._gripper.width))
+        except self._franky.NetworkException as exc:
+            raise FrankaError(f"connection lost: {self._lose(exc, 'gripper_state')}") from exc
+        closed = (self._gripper_cmd or 0.0) > self.config.grasp_above
+        holding = closed and width > HOLDING_MIN_WIDTH_M
+        return _core.GripperState(known=True, holding=holding, width_m=width)
 
     def stop(self) -> None:
         self._stop_requested.set()

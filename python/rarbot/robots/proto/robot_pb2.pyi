@@ -232,6 +232,16 @@ class TeachReply(_message.Message):
     button: bool
     def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., pose_world: _Optional[_Union[Transform, _Mapping]] = ..., gripper: _Optional[float] = ..., robot_time_s: _Optional[float] = ..., button: _Optional[bool] = ...) -> None: ...
 
+class GripperStateReply(_message.Message):
+    __slots__ = ("version", "holding", "width_m")
+    VERSION_FIELD_NUMBER: _ClassVar[int]
+    HOLDING_FIELD_NUMBER: _ClassVar[int]
+    WIDTH_M_FIELD_NUMBER: _ClassVar[int]
+    version: ProtocolVersion
+    holding: bool
+    width_m: float
+    def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., holding: _Optional[bool] = ..., width_m: _Optional[float] = ...) -> None: ...
+
 class NowReply(_message.Message):
     __slots__ = ("version", "robot_time_s")
     VERSION_FIELD_NUMBER: _ClassVar[int]

@@ -109,6 +109,11 @@ class RobotStub:
                 request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
                 response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.FromString,
                 _registered_method=True)
+        self.GripperState = channel.unary_unary(
+                '/rarbot.robot.v1.Robot/GripperState',
+                request_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
+                response_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.GripperStateReply.FromString,
+                _registered_method=True)
 
 
 class RobotServicer:
@@ -205,6 +210,13 @@ class RobotServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def GripperState(self, request, context):
+        """Since 1.2. A driver that cannot sense its gripper answers FAILED_PRECONDITION.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_RobotServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -282,6 +294,11 @@ def add_RobotServicer_to_server(servicer, server):
                     servicer.ReadTeach,
                     request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.FromString,
                     response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.SerializeToString,
+            ),
+            'GripperState': grpc.unary_unary_rpc_method_handler(
+                    servicer.GripperState,
+                    request_deserializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.FromString,
+                    response_serializer=rarbot_dot_robot_dot_v1_dot_robot__pb2.GripperStateReply.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -689,6 +706,33 @@ class Robot:
             '/rarbot.robot.v1.Robot/ReadTeach',
             rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
             rarbot_dot_robot_dot_v1_dot_robot__pb2.TeachReply.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def GripperState(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/rarbot.robot.v1.Robot/GripperState',
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.Empty.SerializeToString,
+            rarbot_dot_robot_dot_v1_dot_robot__pb2.GripperStateReply.FromString,
             options,
             channel_credentials,
             insecure,
