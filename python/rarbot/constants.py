@@ -34,6 +34,14 @@ ATTRS_CATALOG_SEED = "catalog_seed"
 # The gripper at the bottleneck as the robot sensed it (Robot.gripper_state): holding, width (m)
 ATTRS_START_HOLDING = "start_holding"
 ATTRS_START_GRIPPER_WIDTH = "start_gripper_width_m"
+# --retrieval-state (servo_loop.h StateFilter): retrieve among the demonstrations that started in
+# the robot's gripper state; the C++ runtime's default is the last
+RETRIEVAL_STATES = ("off", "holding", "holding-width")
+RETRIEVAL_STATE_HELP = (
+    "retrieve among the demonstrations that started in the robot's gripper state: holding / "
+    "empty (holding), also the fingers' width (holding-width, the default), or by image alone "
+    "as the paper (off)"
+)
 # which of an object's placements the demo was collected at (rarbot collect --demos-per-object
 # N: 0 .. N-1; 0 is the placement of --seed itself)
 ATTRS_PLACEMENT_INDEX = "placement_index"

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rarbot import constants as C
 from rarbot.pipeline import run_stage
 
 PAPER_SUCCESS = {"train": 0.80, "intra": 0.73, "inter": 0.67}
@@ -121,11 +122,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"{'on' if DemoConfig.refine else 'off'})",
     )
     parser.add_argument(
-        "--retrieval-state",
-        choices=("off", "holding", "holding-width"),
-        default=None,
-        help="retrieve among the demonstrations that started in the robot's gripper state "
-        "(default: the runtime's, holding-width); off: by image alone, as the paper",
+        "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
     parser.add_argument(
         "--memory-from",

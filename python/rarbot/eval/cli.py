@@ -52,11 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--retrieve-once", action="store_true", help="retrieve once instead of every iteration"
     )
     parser.add_argument(
-        "--retrieval-state",
-        choices=["off", "holding", "holding-width"],
-        default=None,
-        help="retrieve among the demonstrations that started in the robot's gripper state "
-        "(default: the runtime's, holding-width)",
+        "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
     parser.add_argument("--out", type=Path, default=Path("out/eval"))
 

@@ -60,11 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, help="alignment time limit (s)")
     parser.add_argument("--refine", action="store_true", help="registration after the network")
     parser.add_argument(
-        "--retrieval-state",
-        choices=("off", "holding", "holding-width"),
-        default=None,
-        help="retrieve among the demonstrations that started in the robot's gripper state "
-        "(default: the runtime's)",
+        "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
     parser.add_argument("--threads", type=int, default=0, help="LibTorch intra-op threads")
     parser.add_argument(
