@@ -273,7 +273,9 @@ std::string FaissIndex::Kind() const { return "faiss_unavailable"; }
 void FaissIndex::SetEfSearch(int) {}
 void FaissIndex::SetNprobe(int) {}
 int FaissIndex::Search(std::span<const float>, int, std::span<SearchHit>) { return 0; }
-std::unique_ptr<FeatureIndex> FaissIndex::Subset(const std::vector<bool>&) { return nullptr; }
+std::unique_ptr<FeatureIndex> FaissIndex::Subset(const std::vector<bool>&) {
+  throw std::runtime_error("FaissIndex::Subset: this build has no FAISS");
+}
 
 #endif
 

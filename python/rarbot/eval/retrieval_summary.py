@@ -30,15 +30,19 @@ def demo_labels(buffer_dir: str | Path) -> dict[str, dict]:
         raise ValueError(f"{path}: expected a rarbot buffer manifest with demos[]: {exc}") from exc
 
 
-def object_class(object_id: str) -> str:
-    """The catalog's class of an object name (`mug_intra_0` -> `mug`)."""
-    return object_id.split("_")[0]
+def catalog_classes(catalog_seed: int = 0) -> dict[str, str]:
+    """{object name: class} of the procedural catalog the episodes ran on."""
+    from rarbot.sim.catalog import catalog_objects
+
+    return {o.name: o.object_class for o in catalog_objects(catalog_seed)}
 
 
-def summarise(records: list[dict], labels: dict[str, dict]) -> list[dict]:
+def summarise(records: list[dict], labels: dict[str, dict], classes: dict[str, str]) -> list[dict]:
     """One row per split (C.SPLITS order): episodes, successes, retrieved_same_task,
     retrieved_same_class, state_filtered (episodes whose retrieval was restricted by the robot's
-    state). Episodes without retrieval (oracle goals, policies) are not counted."""
+    state). `classes` gives each episode object's class (catalog_classes; an object it lacks,
+    a user object, never counts as the same class). Episodes without retrieval (oracle goals,
+    policies) are not counted."""
     acc: dict[str, dict] = defaultdict(
         lambda: {"episodes": 0, "successes": 0, "same_task": 0, "same_class": 0, "filtered": 0}
     )
@@ -53,7 +57,7 @@ def summarise(records: list[dict], labels: dict[str, dict]) -> list[dict]:
         # The task's verdict where the simulator judged it, else the runtime's outcome.
         a["successes"] += int(bool(extra.get("task_success", r.get("success"))))
         a["same_task"] += int(demo["task"] == extra.get("task"))
-        a["same_class"] += int(demo["object_class"] == object_class(r.get("object", "")))
+        a["same_class"] += int(demo["object_class"] == classes.get(r.get("object", ""), None))
         state = extra.get("retrieval_state") or {}
         a["filtered"] += int(state.get("demos", 0) < state.get("of", 0))
     order = {s: i for i, s in enumerate(C.SPLITS)}
@@ -93,8 +97,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--records", required=True, help="episodes.jsonl of rarbot-deploy / demo")
     p.add_argument("--buffer", required=True, help="the memory buffer the episodes retrieved from")
+    p.add_argument("--catalog-seed", type=int, default=0, help="the catalog the episodes ran on")
     args = p.parse_args(argv)
-    print(markdown(summarise(read_records(args.records), demo_labels(args.buffer))))
+    rows = summarise(
+        read_records(args.records), demo_labels(args.buffer), catalog_classes(args.catalog_seed)
+    )
+    print(markdown(rows))
     return 0
 
 

@@ -1,0 +1,58 @@
+"""rarbot.eval.retrieval_summary: per split, how often retrieval picked the episode's task and
+its object's class (the counts docs/retrieval.md and docs/results.md report)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rarbot.eval.retrieval_summary import demo_labels, markdown, read_records, summarise
+
+LABELS = {
+    "demo_00000": {"task": "grasp", "object_class": "can", "object_id": "can_train_0"},
+    "demo_00001": {"task": "pour", "object_class": "mug", "object_id": "mug_train_0"},
+    "demo_00002": {"task": "unscrew", "object_class": "screwbottle", "object_id": "sb_train_0"},
+}
+CLASSES = {"can_intra_0": "can", "mug_intra_0": "mug", "jar_inter_0": "jar"}
+
+
+def record(obj, split, task, demo, success, goal="retrieved", state=None):
+    extra = {"goal": goal, "split": split, "task": task, "task_success": success}
+    if state is not None:
+        extra["retrieval_state"] = state
+    return {"object": obj, "success": True, "retrieved": {"name": demo}, "extra": extra}
+
+
+def test_counts_the_right_task_and_class_per_split_and_skips_episodes_without_retrieval():
+    records = [
+        record("can_intra_0", "intra", "grasp", "demo_00000", True),
+        record("mug_intra_0", "intra", "pour", "demo_00002", False, state={"demos": 1, "of": 3}),
+        record("mug_intra_0", "intra", "pour", "demo_00001", True, state={"demos": 3, "of": 3}),
+        record("jar_inter_0", "inter", "grasp", "demo_00000", False),
+        record("soup_can", "inter", "grasp", "demo_00000", True),  # a user object: no class
+        record("can_intra_0", "intra", "grasp", "demo_00000", True, goal="oracle"),
+    ]
+    rows = {r["split"]: r for r in summarise(records, LABELS, CLASSES)}
+    assert list(rows) == ["intra", "inter"]
+    assert rows["intra"] == {
+        "split": "intra",
+        "episodes": 3,
+        "successes": 2,  # the task's verdict, not the runtime's outcome
+        "same_task": 2,
+        "same_class": 2,
+        "filtered": 1,
+    }
+    assert (rows["inter"]["episodes"], rows["inter"]["same_task"]) == (2, 2)
+    assert rows["inter"]["same_class"] == 0
+    assert "| intra | 3 | 0.67 | 2/3 | 2/3 |" in markdown(list(rows.values()))
+
+
+def test_bad_files_are_named(tmp_path):
+    (tmp_path / "manifest.json").write_text("{}")
+    with pytest.raises(ValueError, match="manifest.json: expected a rarbot buffer manifest"):
+        demo_labels(tmp_path)
+    bad = tmp_path / "episodes.jsonl"
+    bad.write_text(json.dumps({"a": 1}) + "\nnot json\n")
+    with pytest.raises(ValueError, match="episodes.jsonl:2: not a JSON episode record"):
+        read_records(bad)
