@@ -29,6 +29,11 @@ set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_core MODULE ${_sources})
 target_link_libraries(_core PRIVATE ${_libs} rarbot_project_options)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-# The extension finds libtorch_cpu.so inside the installed torch wheel at run time.
-set_target_properties(_core PROPERTIES INSTALL_RPATH "${RARBOT_TORCH_LIBDIR}" BUILD_RPATH "${RARBOT_TORCH_LIBDIR}")
-install(TARGETS _core LIBRARY DESTINATION rarbot)
+# The extension finds libtorch_cpu.so inside the torch wheel at run time. In the build tree
+# (make build, the editable install) that is the venv's torch. Installed (pip install . /
+# pip wheel .) the module sits in site-packages/rarbot/ beside site-packages/torch/: the torch
+# it was built against lived in pip's temporary build environment, gone after the build, so the
+# path is relative to the module (measured: an absolute one gave "libtorch_cpu.so: cannot open
+# shared object file" in a fresh venv).
+set_target_properties(_core PROPERTIES INSTALL_RPATH "\$ORIGIN/../torch/lib" BUILD_RPATH "${RARBOT_TORCH_LIBDIR}")
+install(TARGETS _core LIBRARY DESTINATION rarbot COMPONENT python)

@@ -310,6 +310,8 @@ void BindGeometry(py::module_& m) {
       .def_readwrite("near_sigma_z", &PoseSampler::near_sigma_z)
       .def_readwrite("near_sigma_theta", &PoseSampler::near_sigma_theta)
       .def_readwrite("far_yaw_range", &PoseSampler::far_yaw_range)
+      .def_readwrite("max_yaw_turn", &PoseSampler::max_yaw_turn,
+                     "rad: no pose's yaw further than this from the bottleneck's (0: no bound)")
       .def_readwrite("min_height_above_bottleneck", &PoseSampler::min_height_above_bottleneck)
       .def_readwrite("max_height", &PoseSampler::max_height)
       .def_readwrite("table_margin", &PoseSampler::table_margin)

@@ -19,11 +19,13 @@
 #include <exception>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "bindings.h"
 #include "numpy_checks.h"
+#include "rarbot/collection_poses.h"
 #include "rarbot/plugin_robot.h"
 
 namespace py = pybind11;
@@ -361,6 +363,9 @@ void BindRobotInfo(py::module_& m) {
       .def_readwrite("max_linear_speed", &RobotInfo::max_linear_speed)
       .def_readwrite("max_angular_speed", &RobotInfo::max_angular_speed)
       .def_readwrite("max_linear_accel", &RobotInfo::max_linear_accel)
+      .def_readwrite("max_yaw_turn", &RobotInfo::max_yaw_turn,
+                     "rad: the largest yaw turn either way from a taught pose the driver "
+                     "reaches (0: not stated, any yaw); collection samples within it")
       .def_readwrite("capabilities", &RobotInfo::capabilities)
       .def("has", &RobotInfo::Has, py::arg("capability"))
       .def("__repr__", [](const RobotInfo& i) {
@@ -368,6 +373,21 @@ void BindRobotInfo(py::module_& m) {
                ", image=" + std::to_string(i.image_height) + "x" + std::to_string(i.image_width) +
                ", camera=" + (i.camera ? Repr(*i.camera) : std::string("None")) + ")";
       });
+
+  // In collection_poses.h (geometry), bound here, where RobotInfo is: PoseSampler is bound by
+  // BindGeometry, which runs first.
+  m.def(
+      "limit_to_robot",
+      [](const PoseSampler& sampler, const RobotInfo& info) {
+        try {
+          return LimitToRobot(sampler, info);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("sampler"), py::arg("info"),
+      "The sampler within the driver's reach: yaws within info.max_yaw_turn of the bottleneck's "
+      "when stated (> 0); unchanged when 0.");
 
   py::class_<TeachSample>(m, "TeachSample",
                           "One reading of an arm in teach mode: pose (4x4 T_WE, world), gripper "

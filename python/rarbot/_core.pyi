@@ -81,6 +81,7 @@ class PoseSampler:
     near_sigma_z: float
     near_sigma_theta: float
     far_yaw_range: float
+    max_yaw_turn: float
     min_height_above_bottleneck: float
     max_height: float
     table_margin: float
@@ -103,6 +104,7 @@ class SamplingRegion:
 def sample_collection_poses(
     region: SamplingRegion, bottleneck: Pose4, count: int, seed: int = 0, sampler: PoseSampler = ...
 ) -> list[Pose4]: ...
+def limit_to_robot(sampler: PoseSampler, info: RobotInfo) -> PoseSampler: ...
 
 # ---------------------------------------------------------------------------------------------
 # robot (bindings/robot.cc). Robot is bound with pybind11's smart_holder: a C++ owner keeps a
@@ -200,6 +202,7 @@ class RobotInfo:
     max_linear_speed: float
     max_angular_speed: float
     max_linear_accel: float
+    max_yaw_turn: float  # rad, either way from a taught pose; 0: not stated (any yaw)
     capabilities: list[str]
     def __init__(self) -> None: ...
     def has(self, capability: str) -> bool: ...

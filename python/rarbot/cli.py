@@ -55,6 +55,14 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import rarbot
+
+    if rarbot._core is None:  # every verb needs the C++ extension: say why it did not load
+        raise SystemExit(
+            f"rarbot: the C++ extension rarbot._core did not load: {rarbot._core_import_error} "
+            "(in a checkout: make install; from a wheel: the Debian packages of "
+            "scripts/setup_system.sh and the torch it was built against, docs/development.md)"
+        )
     argv = list(sys.argv[1:] if argv is None else argv)
     only = argv[0] if argv and argv[0] in VERBS else None
     args = build_parser(only).parse_args(argv)

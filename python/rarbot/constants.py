@@ -142,6 +142,7 @@ EVAL_GOAL_RETRIEVED = "retrieved"  # the runtime's retrieval picks the goal demo
 EVAL_GOAL_ORACLE = "oracle"  # the right demo given (Runtime goal_demo; alignment in isolation)
 EVAL_GOALS = (EVAL_GOAL_RETRIEVED, EVAL_GOAL_ORACLE)
 EVAL_EPISODES_PER_OBJECT = 10  # the paper's protocol
+EVAL_RECORDS_FILE = "episodes.jsonl"  # rarbot eval --out DIR: every episode's record
 SPLIT_LABELS = {"train": "train", "intra": "intra-class", "inter": "inter-class"}
 
 # ---- simulator (its defaults: rarbot._core.WorldConfig(), SimRobotConfig(), VideoConfig()) ----

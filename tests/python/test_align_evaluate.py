@@ -28,6 +28,7 @@ from rarbot.align.evaluate import (
     displacement_in_ee,
     evaluate_in_sim,
     network_stop_pose,
+    within_bar,
 )
 from rarbot.buffer import Demonstration, MemoryBuffer
 from rarbot.eval.protocol import episode_seed
@@ -250,3 +251,13 @@ def test_displacement_round_trip():
         p = np.r_[rng.normal(size=3), rng.uniform(-np.pi, np.pi)]
         b = np.r_[rng.normal(size=3), rng.uniform(-np.pi, np.pi)]
         np.testing.assert_allclose(apply_displacement(p, displacement_in_ee(p, b)), b, atol=1e-12)
+
+
+def test_the_success_bar_is_a_json_bool():
+    """eval-align --out writes the trials as JSON: a trial within the bar must be a Python bool
+    (numpy's made the whole run end in a TypeError once any trial succeeded)."""
+    import json
+
+    assert json.dumps([within_bar(1.0, 0.5), within_bar(1.0, 5.0), within_bar(9.0, 0.5)]) == (
+        "[true, false, false]"
+    )

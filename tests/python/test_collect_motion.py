@@ -132,3 +132,58 @@ def test_an_object_that_moved_stops_the_collection(setup, tmp_path):
     robot.world.reset(SCENE + 1)
     with pytest.raises(ObjectMoved, match="the object seems to have moved"):
         collect_by_motion(robot, keep, "can", SMALL)
+
+
+class _StatesAYawTurn:
+    """The simulated arm, stating a yaw turn in its Info as a Franka does (the simulated hand
+    itself turns freely and states none); everything else is the arm's own."""
+
+    def __init__(self, robot, turn: float) -> None:
+        self._robot, self._turn = robot, turn
+
+    def info(self):
+        info = self._robot.info()
+        info.max_yaw_turn = self._turn
+        return info
+
+    def __getattr__(self, name):
+        return getattr(self._robot, name)
+
+
+def test_the_sampler_keeps_within_the_yaw_turn_the_driver_states():
+    full = CollectConfig().sampler()
+    assert (full.max_yaw_turn, full.far_yaw_range) == (0, _core.PoseSampler().far_yaw_range)
+    info = _core.RobotInfo()
+    assert CollectConfig().sampler(info).far_yaw_range == full.far_yaw_range  # 0: not stated
+    info.max_yaw_turn = 0.5
+    s = CollectConfig(near_sigma_xy=0.03).sampler(info)
+    assert (s.max_yaw_turn, s.far_yaw_range, s.near_sigma_xy) == (0.5, 0.5, 0.03)
+    info.driver, info.max_yaw_turn = "my_arm", -0.5
+    with pytest.raises(CollectError, match="my_arm.*max_yaw_turn"):
+        CollectConfig().sampler(info)
+
+
+def test_collection_draws_within_the_drivers_yaw_turn(setup):
+    robot, memory = setup
+    arm = _StatesAYawTurn(robot, 0.5)
+    config = CollectConfig(observations=300, seed=4)
+    with pytest.raises(KeyboardInterrupt):  # planned, nothing visited yet
+        collect_by_motion(arm, memory, "can", config, stop_after=0)
+    plan = json.loads((memory / C.STAGING_DIR / "can" / "plan.json").read_text())
+    assert plan["key"]["sampler"]["max_yaw_turn"] == 0.5
+    b = np.asarray(plan["key"]["bottleneck"])
+    poses = np.asarray(plan["poses"])
+    assert len(poses) == 300 + config.max_failed_moves
+    turns = np.abs(_core.wrap_angle(poses[:, 3] - b[3]))
+    assert turns.max() <= 0.5 + 1e-12 and turns.max() > 0.45, turns.max()
+    # The plan was made for this driver's reach: resuming it on one that states another (the
+    # arm itself states none) is refused, not silently continued.
+    with pytest.raises(CollectError, match="planned with"):
+        collect_by_motion(robot, memory, "can", config, resume=True)
+    # Without a stated turn the same plan spans the circle.
+    with pytest.raises(KeyboardInterrupt):
+        collect_by_motion(robot, memory, "can", config, restart=True, stop_after=0)
+    plan = json.loads((memory / C.STAGING_DIR / "can" / "plan.json").read_text())
+    assert "max_yaw_turn" not in plan["key"]["sampler"]
+    turns = np.abs(_core.wrap_angle(np.asarray(plan["poses"])[:, 3] - b[3]))
+    assert turns.max() > 3.0

@@ -36,7 +36,9 @@ if MISSING:
 
 from rarbot.robots.franka.cameras import SimWristCamera  # noqa: E402
 from rarbot.robots.franka.driver import (  # noqa: E402
+    WRIST_LIMIT_RAD,
     FrankaConfig,
+    FrankaDriver,
     FrankaError,
     FrankaSimDriver,
     make_franka_driver,
@@ -154,8 +156,41 @@ def test_connect_pose_and_info(driver):
     assert info.camera is not None and abs(info.camera.offset_y_m - 0.07) < 1e-9
     assert info.workspace_min is not None and info.workspace_max is not None
     assert info.max_linear_speed <= 0.5 and info.max_angular_speed <= 3.0  # the runtime's limits
+    assert info.max_yaw_turn == WRIST_LIMIT_RAD
     assert "gripper" in info.capabilities and "episode_control" in info.capabilities
     assert driver.has_episode_control()
+
+
+def test_the_stated_yaw_turn_is_what_the_wrist_model_reaches_from_q7_zero(monkeypatch):
+    """No scene: the driver unconnected, its joints and pose stubbed. info() states the wrist's
+    half range; from a pose with q7 = 0 every turn within it passes _wrist_waypoints' check both
+    ways and one past it does not. From q7 = -0.785 (franky-sim's home at yaw 0) one side has
+    only WRIST_LIMIT_RAD - 0.785: the stated figure is the best case, as info() says."""
+    from types import SimpleNamespace
+
+    driver = FrankaDriver(FrankaConfig())
+    assert driver.info().max_yaw_turn == WRIST_LIMIT_RAD
+    here = _core.Pose4(0.45, 0.0, 0.3, 0.2)  # the targets below: same place, so no azimuth change
+    monkeypatch.setattr(driver, "ee_pose", lambda: here)
+
+    def reached(q7: float, turn: float) -> bool:
+        state = SimpleNamespace(q=[0.0] * 6 + [q7])
+        monkeypatch.setattr(driver, "_require", lambda: SimpleNamespace(state=state))
+        target = _core.Pose4(here.x, here.y, here.z, geometry.wrap_angle(here.theta + turn))
+        try:
+            driver._wrist_waypoints(target)
+            return True
+        except FrankaError as exc:
+            assert "unreachable: yaw" in str(exc)
+            return False
+
+    w = WRIST_LIMIT_RAD
+    for turn in (-w + 1e-6, -1.0, 1.0, w - 1e-6):
+        assert reached(0.0, turn), turn
+    for turn in (-w - 0.02, w + 0.02):
+        assert not reached(0.0, turn), turn
+    assert reached(-0.785, -w + 1e-6) and reached(-0.785, w - 0.785 - 0.01)
+    assert not reached(-0.785, w - 0.785 + 0.01)
 
 
 def test_observe_renders_metric_depth(driver):

@@ -56,3 +56,31 @@ def test_bad_files_are_named(tmp_path):
     bad.write_text(json.dumps({"a": 1}) + "\nnot json\n")
     with pytest.raises(ValueError, match="episodes.jsonl:2: not a JSON episode record"):
         read_records(bad)
+
+
+def test_by_height_bands_the_unseen_right_task_episodes_by_the_height_difference():
+    from rarbot.eval.retrieval_summary import by_height, catalog_heights, height_markdown
+
+    labels = {**LABELS, "demo_00003": {"task": "grasp", "object_class": "cup", "object_id": "c0"}}
+    heights = {"can_train_0": 0.30, "c0": 0.23, "can_intra_0": 0.29, "jar_inter_0": 0.20}
+    heights |= {"mug_intra_0": 0.30, "mug_train_0": 0.36}
+    records = [
+        record("can_intra_0", "intra", "grasp", "demo_00000", True),  # 1 cm
+        record("can_intra_0", "intra", "grasp", "demo_00003", True),  # 6 cm: the top band
+        record("jar_inter_0", "inter", "grasp", "demo_00000", False),  # 10 cm
+        record("jar_inter_0", "inter", "grasp", "demo_00002", False),  # another task: out
+        record("mug_intra_0", "intra", "pour", "demo_00001", False),  # 6 cm, pour
+        record("can_train_0", "train", "grasp", "demo_00000", True),  # training: out
+        record("soup_can", "inter", "grasp", "demo_00000", True),  # not in the catalog: out
+    ]
+    rows = by_height(records, labels, heights)
+    assert [(r["band"], r["episodes"], r["successes"]) for r in rows] == [
+        ("under 2 cm", 1, 1),
+        ("2-5 cm", 0, 0),
+        ("5 cm or more", 3, 1),
+    ]
+    grasp = by_height(records, labels, heights, task="grasp")
+    assert [r["episodes"] for r in grasp] == [1, 0, 2]
+    assert "| 2-5 cm | 0 | - |" in height_markdown(grasp)
+    real = catalog_heights(0)
+    assert 0.1 < real["can_train_0"] < 0.6 and len(real) >= 35

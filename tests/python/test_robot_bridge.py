@@ -349,7 +349,7 @@ def test_client_refuses_a_server_of_another_major_version(monkeypatch):
     with serve(NoWorkspaceArm(), "127.0.0.1:0") as server:
         with pytest.raises(RuntimeError) as err:
             _core.GrpcRobot(server.address)
-    assert "2.3" in str(err.value) and "1.2" in str(err.value)
+    assert "2.3" in str(err.value) and "1.3" in str(err.value)
 
 
 def test_an_oversized_observation_is_refused_naming_the_method():
@@ -457,6 +457,39 @@ def test_the_gripper_state_crosses_the_bridge_and_an_unsensing_driver_reports_un
         assert not _core.GrpcRobot(server.address).gripper_state().known
     with pytest.raises(ValueError, match="width_m: expected >= 0 metres or NaN"):
         _core.GripperState(True, True, -0.01)
+
+
+class StatingArm(NoWorkspaceArm):
+    """A driver that states its limits, the wrist's yaw turn among them (as the Franka's)."""
+
+    def info(self):
+        i = _core.RobotInfo()
+        i.driver = "stating"
+        i.max_linear_speed, i.max_angular_speed, i.max_linear_accel = 0.3, 0.9, 4.5
+        i.max_yaw_turn = 2.6473
+        return i
+
+
+def test_the_drivers_limits_cross_the_bridge_and_a_server_before_1_3_states_no_yaw_turn(
+    monkeypatch,
+):
+    import rarbot.robots.server as server_module
+    from rarbot.robots import serve
+
+    with serve(StatingArm(), "127.0.0.1:0") as server:
+        info = _core.GrpcRobot(server.address).info()
+    assert info.driver == "stating"
+    assert (info.max_linear_speed, info.max_angular_speed, info.max_linear_accel) == (0.3, 0.9, 4.5)
+    assert info.max_yaw_turn == 2.6473
+    # What collection makes of it on the client's side: the far yaws within the stated turn.
+    assert _core.limit_to_robot(_core.PoseSampler(), info).far_yaw_range == 2.6473
+    # A 1.2 server has no such field, and proto3 does not send a 0: both read as 0 = not stated,
+    # and the client of 1.3 accepts the older minor version.
+    monkeypatch.setattr(server_module, "PROTOCOL_MINOR", 2)
+    with serve(NoWorkspaceArm(), "127.0.0.1:0") as server:
+        info = _core.GrpcRobot(server.address).info()
+    assert info.max_yaw_turn == 0
+    assert _core.limit_to_robot(_core.PoseSampler(), info).far_yaw_range == 3.14159
 
 
 def test_the_simulator_senses_what_its_gripper_holds():

@@ -76,7 +76,7 @@ def pose_tuple(p) -> tuple[float, float, float, float]:
 
 
 def assert_version(reply) -> None:
-    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 2)
+    assert (reply.version.major, reply.version.minor) == PROTOCOL_VERSION == (1, 3)
 
 
 def rpc_error(call, *args, **kwargs) -> grpc.RpcError:
@@ -110,6 +110,7 @@ def test_info_observe_ee_pose_match_the_driver(served):
         mine.workspace_max
     )
     assert info.max_linear_speed == mine.max_linear_speed
+    assert info.max_yaw_turn == mine.max_yaw_turn == 0  # the simulated hand turns freely
     assert list(info.capabilities) == list(mine.capabilities)
     assert "episode_control" in info.capabilities
     assert info.deadman_ms == 250

@@ -197,3 +197,144 @@ def test_rarbot_deploy_takes_spec_files_and_directories(objects_dir, tmp_path):
     good = run(f"{objects_dir},can_train_0")
     assert good.returncode == 2 and "unknown object" not in good.stderr
     assert "manifest" in good.stderr  # the next check: the (empty) model directory
+
+
+# ---------------- rarbot sim decompose: convex collision parts (docs/objects.md) ----------------
+
+
+def write_tray_obj(
+    path: Path, a: float = 0.03, b: float = 0.025, h: float = 0.05, t: float = 0.005
+) -> None:
+    """An open-top box (a tray) as one closed triangle mesh, outward faces: outer half width a,
+    inner half width b, h tall, its cavity's floor at t. Concave: 37.5% of its hull's volume."""
+    squares = [(a, 0.0), (a, h), (b, h), (b, t)]  # outer bottom/top, rim's inner edge, floor
+    corners = [(-1, -1), (1, -1), (1, 1), (-1, 1)]  # counter-clockwise from above
+    v = [(cx * r, cy * r, z) for r, z in squares for cx, cy in corners]
+    quads = [(0, 3, 2, 1), (12, 13, 14, 15)]  # outer bottom (down), cavity floor (up)
+    for i in range(4):
+        j = (i + 1) % 4
+        quads += [
+            (i, j, 4 + j, 4 + i),
+            (4 + i, 4 + j, 8 + j, 8 + i),
+            (8 + i, 8 + j, 12 + j, 12 + i),
+        ]
+    lines = [f"v {x} {y} {z}" for x, y, z in v]
+    for q in quads:
+        lines += [f"f {q[0] + 1} {q[1] + 1} {q[2] + 1}", f"f {q[0] + 1} {q[2] + 1} {q[3] + 1}"]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def ball_rest_height(spec) -> float:
+    """Where an 8 mm ball dropped onto the object's centre from 12 cm comes to rest (its
+    centre's height above the table)."""
+    spec.mjcf_world = (
+        '<body name="probe" pos="0 0 0.12"><freejoint/>'
+        '<geom type="sphere" size="0.008" mass="0.01"/></body>'
+    )
+    world = _core.World(spec)
+    world.step(500)  # 1 s
+    return float(world.body_pose("probe")[2, 3]) - world.table_height
+
+
+def test_sim_decompose_gives_a_concave_mesh_convex_collision_parts(tmp_path, capsys):
+    import hashlib
+    import time
+
+    import trimesh
+
+    from rarbot.sim.catalog import resolve_objects
+    from rarbot.sim.decompose import SCHEMA
+
+    write_tray_obj(tmp_path / "tray.obj")
+    spec_path = write_spec(
+        tmp_path / "tray.json",
+        name="tray",
+        mesh="tray.obj",
+        free=False,
+        mass=0.3,
+        params={"grasp_z": 0.03},
+        comment="an open-top box",
+    )
+    keys = list(json.loads(spec_path.read_text()))
+    mesh = trimesh.load(tmp_path / "tray.obj", force="mesh")
+    assert mesh.is_watertight and mesh.volume < 0.5 * mesh.convex_hull.volume  # concave
+    # Without parts the tray collides as its hull: a ball rests on top of it.
+    hull_spec = _core.load_user_object(spec_path)
+    assert ball_rest_height(hull_spec) == pytest.approx(0.05 + 0.008, abs=0.003)
+
+    start = time.perf_counter()
+    assert cli.main(["sim", "decompose", str(spec_path), "--threshold", "0.2"]) == 0
+    elapsed = time.perf_counter() - start
+    assert elapsed < 20, f"rarbot sim decompose took {elapsed:.1f} s"
+    out = capsys.readouterr().out
+    assert f'{spec_path}: set "collision_parts": "tray.parts"' in out
+    assert "convex part(s) in tray.parts/" in out
+
+    # The spec: every key kept in its order, collision_parts added last.
+    spec = json.loads(spec_path.read_text())
+    assert list(spec) == [*keys, "collision_parts"] and spec["collision_parts"] == "tray.parts"
+    assert spec["params"] == {"grasp_z": 0.03} and spec["comment"] == "an open-top box"
+    # The manifest and the parts: each convex, together about the mesh's volume.
+    parts_dir = tmp_path / "tray.parts"
+    manifest = json.loads((parts_dir / "parts.json").read_text())
+    assert manifest["schema"] == SCHEMA and manifest["source"] == "tray.obj"
+    sha = hashlib.sha256((tmp_path / "tray.obj").read_bytes()).hexdigest()
+    assert manifest["source_sha256"] == sha and manifest["threshold"] == 0.2
+    parts = manifest["parts"]
+    assert len(parts) >= 2
+    assert sorted(p.name for p in parts_dir.iterdir()) == sorted(
+        ["parts.json"] + [p["file"] for p in parts]
+    )
+    total = 0.0
+    for p in parts:
+        part = trimesh.load(parts_dir / p["file"], force="mesh")
+        assert part.volume >= 0.95 * part.convex_hull.volume, p["file"]
+        assert p["volume"] == pytest.approx(part.volume, rel=1e-3)
+        total += part.volume
+    assert abs(total - mesh.volume) <= 0.3 * mesh.volume, (total, mesh.volume)
+
+    # It loads in the simulator through the one resolver: the mesh renders without contacts or
+    # mass, every part is a colliding geom, and a ball dropped in rests on the tray's floor.
+    (loaded,) = resolve_objects([str(spec_path)])
+    mjcf = _core.World(loaded).mjcf
+    assert mjcf.count('<geom name="object_user_part') == len(parts)
+    assert mjcf.count('group="3"') >= len(parts)
+    visual = next(line for line in mjcf.splitlines() if 'name="object_user"' in line)
+    assert 'contype="0" conaffinity="0" mass="0"' in visual
+    assert ball_rest_height(loaded) == pytest.approx(0.005 + 0.008, abs=0.004)
+
+
+def test_sim_decompose_errors_name_the_spec_and_the_field(tmp_path, capsys):
+    (tmp_path / "frag.xml").write_text('<geom type="box" size="0.02 0.02 0.02"/>')
+    mjcf = tmp_path / "frag.json"
+    mjcf.write_text(json.dumps({"name": "f", "class": "box", "mjcf": "frag.xml"}))
+    no_mesh = tmp_path / "none.json"
+    no_mesh.write_text(json.dumps({"name": "n", "class": "box"}))
+    write_box_obj(tmp_path / "box.obj", 0.025, 0.03, 0.04)
+    gone = write_spec(tmp_path / "gone.json", name="g", mesh="gone.obj")
+    assert cli.main(["sim", "decompose", str(mjcf), str(no_mesh), str(gone)]) == 2
+    err = capsys.readouterr().err
+    assert (
+        f"decompose: {mjcf}: field mesh: expected a mesh spec (mjcf fragments give their own "
+        "geoms)" in err
+    )
+    assert f"decompose: {no_mesh}: field mesh: missing" in err
+    assert f"decompose: {gone}: field mesh: file not found" in err
+    assert "collision_parts" not in json.loads(mjcf.read_text())
+    # A mesh edited after its decomposition: the loader refuses the stale parts.
+    spec = write_spec(tmp_path / "box.json", name="b", collision_parts="box.parts")
+    (tmp_path / "box.parts").mkdir()
+    (tmp_path / "box.parts" / "parts.json").write_text(
+        json.dumps(
+            {
+                "schema": "rarbot.collision_parts",
+                "source": "box.obj",
+                "source_sha256": "0" * 64,
+                "threshold": 0.05,
+                "parts": [{"file": "part_000.obj", "volume": 1.0}],
+            }
+        )
+    )
+    write_box_obj(tmp_path / "box.parts" / "part_000.obj", 0.025, 0.03, 0.04)
+    with pytest.raises(RuntimeError, match="field collision_parts: .* made from another version"):
+        _core.load_user_object(spec)

@@ -9,6 +9,8 @@
 
 namespace rarbot {
 
+struct RobotInfo;  // rarbot/robot.h
+
 // Distribution of the visited poses: a mixture of a Gaussian around b^W (denser near the
 // bottleneck) and a uniform region covering every start pose of the test protocol (the table
 // area, up to max_height above the viewed surface, any yaw) from which b^W stays in view.
@@ -24,6 +26,9 @@ struct PoseSampler {
   // Far poses put b^W's view centre within this fraction of the half field of view (so the
   // object is in sight); 1 = anywhere in the inscribed circle of the image.
   double far_view_fraction = 0.8;
+  // rad: no pose's yaw further than this from b^W's (0: no bound). Far yaws are drawn within
+  // min(far_yaw_range, max_yaw_turn), near ones (a Gaussian) redrawn until within it.
+  double max_yaw_turn = 0;
 };
 
 // The space the poses are drawn in, from the robot's side: the box the end-effector may visit
@@ -42,6 +47,13 @@ struct SamplingRegion {
 // Throws std::invalid_argument naming the field unless the region is a non-empty box with a
 // positive field of view, and the sampler's fractions are in range.
 void ValidateSampling(const SamplingRegion& region, const PoseSampler& sampler);
+
+// The sampler within the driver's reach: when `info` states max_yaw_turn (> 0), max_yaw_turn,
+// far_yaw_range and near_sigma_theta become at most it (an arm whose last joint cannot turn the
+// hand over the circle would refuse the poses beyond it, and collection would skip them); 0
+// returns `sampler` unchanged. Throws std::invalid_argument naming the driver and the field when
+// info.max_yaw_turn is negative or not finite.
+PoseSampler LimitToRobot(PoseSampler sampler, const RobotInfo& info);
 
 // Draws `count` poses for bottleneck b (deterministic from seed), inside the region: z in
 // [b.z + min_height_above_bottleneck, z_max]. Throws std::invalid_argument when that range is

@@ -78,6 +78,13 @@ struct RobotInfo {
   double max_angular_speed = 0;           // rad/s
   double max_linear_accel = 0;            // m/s^2
   std::vector<std::string> capabilities;  // e.g. "gripper", "teach_mode", "episode_control"
+  // rad: the largest yaw turn, either way, from a taught pose that the driver reaches (0: not
+  // stated, any yaw). rarbot's yaw is free over the circle, an arm's last joint often is not (a
+  // Franka's spans +-2.9 rad): collection draws its poses within this of the bottleneck's yaw
+  // (LimitToRobot, rarbot/collection_poses.h) instead of having them refused and skipped. A
+  // driver whose reach depends on the taught pose (a Franka's on its last joint there) states
+  // the best case; what it still refuses, collection skips.
+  double max_yaw_turn = 0;
   bool Has(std::string_view capability) const;
 };
 

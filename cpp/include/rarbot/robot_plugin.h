@@ -42,7 +42,8 @@
 // removed, reordered or given another signature) or a struct in robot.h / geometry.h / image.h
 // that crosses the boundary (MoveResult, RobotInfo, CameraModel, TaskOutcome, RgbdImage, Pose4,
 // Twist, EpisodeControl, GripperState) changes. The loader refuses a plugin of another version
-// naming both. 2: Robot::gripper_state() (retrieval by the robot's state).
+// naming both. 2: Robot::gripper_state() (retrieval by the robot's state). 3:
+// RobotInfo::max_yaw_turn (collection within the wrist's reach).
 #pragma once
 
 #include <algorithm>
@@ -55,7 +56,7 @@
 
 #include "rarbot/robot.h"
 
-#define RARBOT_ROBOT_ABI_VERSION 2
+#define RARBOT_ROBOT_ABI_VERSION 3
 
 // Default visibility even when the plugin builds with -fvisibility=hidden.
 #define RARBOT_PLUGIN_EXPORT __attribute__((visibility("default")))

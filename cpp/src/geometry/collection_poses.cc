@@ -6,6 +6,7 @@
 #include <string>
 
 #include "rarbot/random.h"
+#include "rarbot/robot.h"  // RobotInfo's fields only: no link dependency on rarbot_robot
 
 namespace rarbot {
 namespace {
@@ -34,6 +35,25 @@ void ValidateSampling(const SamplingRegion& r, const PoseSampler& s) {
           s.far_view_fraction);
   Require(s.near_sigma_xy >= 0 && s.near_sigma_z >= 0 && s.near_sigma_theta >= 0, "near_sigma_*",
           ">= 0", std::min({s.near_sigma_xy, s.near_sigma_z, s.near_sigma_theta}));
+  Require(std::isfinite(s.far_yaw_range) && s.far_yaw_range >= 0, "far_yaw_range", ">= 0 rad",
+          s.far_yaw_range);
+  Require(std::isfinite(s.max_yaw_turn) && s.max_yaw_turn >= 0, "max_yaw_turn",
+          ">= 0 rad (0: no bound)", s.max_yaw_turn);
+}
+
+PoseSampler LimitToRobot(PoseSampler s, const RobotInfo& info) {
+  const double turn = info.max_yaw_turn;
+  if (!std::isfinite(turn) || turn < 0)
+    throw std::invalid_argument("collection poses: driver '" + info.driver +
+                                "': RobotInfo.max_yaw_turn: expected >= 0 rad (0: not stated), "
+                                "got " +
+                                std::to_string(turn));
+  if (turn == 0) return s;
+  s.max_yaw_turn = s.max_yaw_turn > 0 ? std::min(s.max_yaw_turn, turn) : turn;
+  s.far_yaw_range = std::min(s.far_yaw_range, s.max_yaw_turn);
+  // The sampler caps the near spread too; set here, the settings say what is drawn.
+  s.near_sigma_theta = std::min(s.near_sigma_theta, s.max_yaw_turn);
+  return s;
 }
 
 std::vector<Pose4> SampleCollectionPoses(const SamplingRegion& region, const Pose4& b, int count,
@@ -52,17 +72,28 @@ std::vector<Pose4> SampleCollectionPoses(const SamplingRegion& region, const Pos
   // distractors to retrieval. The test protocol's start pose (70 cm above the table centre, which
   // sees the whole table) is inside this region.
   const Vec3 cam_b = YawFrameToSE3(b) * region.camera_in_yaw_frame;
+  // The yaw bound (0: none): far yaws uniform within it, near ones a Gaussian truncated to it
+  // (redrawn past it; its spread at most the bound, so that >= 68 % of the draws are kept).
+  // Without a bound each pose makes the draws it always made: unbounded samples are unchanged.
+  const double yaw_bound = s.max_yaw_turn;
+  const double far_yaw = yaw_bound > 0 ? std::min(s.far_yaw_range, yaw_bound) : s.far_yaw_range;
+  const double sigma_yaw =
+      yaw_bound > 0 ? std::min(s.near_sigma_theta, yaw_bound) : s.near_sigma_theta;
+  auto near_yaw_offset = [&] {
+    double d = sigma_yaw * rng.Gaussian();
+    while (yaw_bound > 0 && std::abs(d) > yaw_bound) d = sigma_yaw * rng.Gaussian();
+    return d;
+  };
   std::vector<Pose4> out;
   out.reserve(count);
   for (int i = 0; i < count; ++i) {
     Pose4 p;
     if (rng.Uniform(0, 1) < s.near_fraction) {
       p = {b.x + s.near_sigma_xy * rng.Gaussian(), b.y + s.near_sigma_xy * rng.Gaussian(),
-           b.z + s.near_sigma_z * rng.Gaussian(),
-           WrapAngle(b.theta + s.near_sigma_theta * rng.Gaussian())};
+           b.z + s.near_sigma_z * rng.Gaussian(), WrapAngle(b.theta + near_yaw_offset())};
     } else {
       const double z = rng.Uniform(z_lo, z_hi);
-      const double yaw = WrapAngle(b.theta + rng.Uniform(-s.far_yaw_range, s.far_yaw_range));
+      const double yaw = WrapAngle(b.theta + rng.Uniform(-far_yaw, far_yaw));
       const Vec3 off = YawFrameToSE3({0, 0, 0, yaw}).linear() * region.camera_in_yaw_frame;
       // Camera height above the viewed surface: where the view is narrowest.
       const double h = std::max(z + off.z() - region.view_surface_z, 0.02);

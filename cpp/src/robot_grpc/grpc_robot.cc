@@ -248,6 +248,7 @@ RobotInfo GrpcRobot::info() {
   info.max_linear_speed = reply.max_linear_speed();
   info.max_angular_speed = reply.max_angular_speed();
   info.max_linear_accel = reply.max_linear_accel();
+  info.max_yaw_turn = reply.max_yaw_turn();  // a server before 1.3 sends none: 0, not stated
   info.capabilities.assign(reply.capabilities().begin(), reply.capabilities().end());
   deadman_ms_ = reply.deadman_ms();
   return info;

@@ -36,6 +36,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../buffer/file_ops.h"  // private header of the buffer component: Sha256File
 #include "mjcf_builder.h"
 #include "rarbot/sim/world.h"
 
@@ -858,28 +859,14 @@ std::string DidYouMean(const std::string& key, const std::vector<std::string>& k
   return s.empty() ? "" : " (did you mean " + s + "?)";
 }
 
-const std::vector<std::string> kSpecFields = {"name",
-                                              "class",
-                                              "task",
-                                              "split",
-                                              "bottleneck",
-                                              "mesh",
-                                              "mjcf",
-                                              "mjcf_assets",
-                                              "scale",
-                                              "units",
-                                              "up_axis",
-                                              "pos",
-                                              "quat",
-                                              "rgba",
-                                              "mass",
-                                              "free",
-                                              "rotational_symmetry",
-                                              "params",
-                                              "comment"};
+const std::vector<std::string> kSpecFields = {
+    "name",   "class",       "task",  "split",           "bottleneck", "mesh",
+    "mjcf",   "mjcf_assets", "scale", "units",           "up_axis",    "pos",
+    "quat",   "rgba",        "mass",  "collision_parts", "free",       "rotational_symmetry",
+    "params", "comment"};
 // Fields only the "mesh" route reads: an MJCF fragment sets its own sizes, masses and colours.
 const std::vector<std::string> kMeshOnlyFields = {"scale", "units", "up_axis", "pos",
-                                                  "quat",  "rgba",  "mass"};
+                                                  "quat",  "rgba",  "mass",    "collision_parts"};
 // Parameters of every task (the grasp point, see the header comment of this file) and of each
 // task (tasks.cc checks success with them, demonstrator.cc plans with them).
 const std::vector<std::string> kGraspParams = {"grasp_x", "grasp_y", "grasp_z", "grasp_yaw",
@@ -1120,7 +1107,7 @@ std::string MeshCollisionNote(const mjModel* m, int mesh) {
   if (hull > 0 && own < 0.8 * hull)
     return "the mesh is concave (its volume is " + std::to_string(int(100 * own / hull)) +
            "% of its convex hull's): MuJoCo collides it as the hull, so a cavity or a handle's "
-           "opening is solid (docs/objects.md#what-a-spec-cannot-express-yet)";
+           "opening is solid (docs/objects.md#concave-meshes)";
   return "";
 }
 
@@ -1129,6 +1116,72 @@ std::string Cm(double metres) {
   s.precision(3);
   s << metres * 100 << " cm";
   return s.str();
+}
+
+// One convex part of a collision decomposition (parts.json of `rarbot sim decompose`).
+struct CollisionPart {
+  std::filesystem::path file;  // absolute
+  double volume = 0;           // in the mesh file's units^3 (only the ratios are used)
+};
+
+// The parts of the spec's field collision_parts: a directory (relative to the spec file) with a
+// parts.json manifest {"schema": "rarbot.collision_parts", "source", "source_sha256",
+// "threshold", "parts": [{"file", "volume"}, ...]} made from the spec's mesh file `mesh`.
+std::vector<CollisionPart> ReadCollisionParts(const SpecReader& r, const std::filesystem::path& dir,
+                                              const std::filesystem::path& mesh) {
+  constexpr const char* kField = "collision_parts";
+  const std::string rerun = "rerun `rarbot sim decompose " + r.who() + "`";
+  const std::filesystem::path parts_dir = (dir / r.String(kField)).lexically_normal();
+  if (!std::filesystem::is_directory(parts_dir))
+    r.Fail(kField, "directory not found: " + parts_dir.string() + " (" + rerun + " to make it)");
+  const std::filesystem::path manifest = parts_dir / "parts.json";
+  if (!std::filesystem::exists(manifest))
+    r.Fail(kField, "no parts.json in " + parts_dir.string() + " (" + rerun + ")");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadText(manifest, r.who()));
+  } catch (const nlohmann::json::parse_error& e) {
+    r.Fail(kField, manifest.string() + ": invalid JSON: " + e.what());
+  }
+  auto bad = [&](const std::string& what) {
+    r.Fail(kField, manifest.string() + ": " + what + " (" + rerun + ")");
+  };
+  if (!j.is_object()) bad("expected a JSON object at the top level");
+  if (!j.contains("schema") || j["schema"] != "rarbot.collision_parts")
+    bad("expected \"schema\": \"rarbot.collision_parts\", got " +
+        (j.contains("schema") ? j["schema"].dump() : std::string("none")));
+  if (!j.contains("source_sha256") || !j["source_sha256"].is_string())
+    bad("expected source_sha256, the sha256 of the mesh file the parts were made from");
+  std::string mesh_sha;
+  try {
+    mesh_sha = fileops::Sha256File(mesh);
+  } catch (const std::exception& e) {
+    r.Fail("mesh", std::string("cannot hash the mesh file: ") + e.what());
+  }
+  if (j["source_sha256"].get<std::string>() != mesh_sha)
+    r.Fail(kField, parts_dir.string() + " (source_sha256 " + j["source_sha256"].get<std::string>() +
+                       ", the mesh's " + mesh_sha + ") was made from another version of " +
+                       mesh.string() + "; " + rerun);
+  if (!j.contains("parts") || !j["parts"].is_array() || j["parts"].empty())
+    bad("expected parts, a non-empty array of {\"file\": \"part_000.obj\", \"volume\": V}");
+  std::vector<CollisionPart> parts;
+  for (size_t i = 0; i < j["parts"].size(); ++i) {
+    const auto& e = j["parts"][i];
+    const std::string where = "parts[" + std::to_string(i) + "]";
+    if (!e.is_object() || !e.contains("file") || !e["file"].is_string() || !e.contains("volume") ||
+        !e["volume"].is_number() || !(e["volume"].get<double>() > 0))
+      bad(where + ": expected {\"file\": an .obj or .stl file, \"volume\": a number > 0}, got " +
+          e.dump());
+    CollisionPart p;
+    p.file = (parts_dir / e["file"].get<std::string>()).lexically_normal();
+    p.volume = e["volume"].get<double>();
+    std::string ext = p.file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    if (ext != ".obj" && ext != ".stl") bad(where + ": expected an .obj or .stl file");
+    if (!std::filesystem::exists(p.file)) bad(where + ": file not found: " + p.file.string());
+    parts.push_back(std::move(p));
+  }
+  return parts;
 }
 
 }  // namespace
@@ -1341,17 +1394,48 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
     }
     // MuJoCo uses the mesh's convex hull for contacts; the visual keeps the full mesh. The path
     // is the user's: escaped, so that a quote or an ampersand in it cannot break the MJCF.
-    s.mjcf_assets = "<mesh name=\"object_user_mesh\" file=\"" + mjcf::XmlAttribute(mesh.string()) +
-                    "\" scale=\"" + mjcf::Num(scale) + " " + mjcf::Num(scale) + " " +
-                    mjcf::Num(scale) + "\"/>\n<material name=\"object_user_mat\" rgba=\"" +
-                    mjcf::Rgba(rgba) + "\"/>\n";
+    const std::string scale3 = mjcf::Num(scale) + " " + mjcf::Num(scale) + " " + mjcf::Num(scale);
+    auto mesh_asset = [&](const std::string& name, const std::filesystem::path& file) {
+      return "<mesh name=\"" + name + "\" file=\"" + mjcf::XmlAttribute(file.string()) +
+             "\" scale=\"" + scale3 + "\"/>\n";
+    };
+    s.mjcf_assets = mesh_asset("object_user_mesh", mesh) +
+                    "<material name=\"object_user_mat\" rgba=\"" + mjcf::Rgba(rgba) + "\"/>\n";
     std::ostringstream quat;
     quat.precision(9);
     quat << q.w() << " " << q.x() << " " << q.y() << " " << q.z();
-    s.mjcf_body = "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" pos=\"" +
-                  mjcf::Vec(pos) + "\" quat=\"" + quat.str() +
-                  "\" material=\"object_user_mat\" mass=\"" + mjcf::Num(mass) + "\"/>\n";
+    const std::string pose = "pos=\"" + mjcf::Vec(pos) + "\" quat=\"" + quat.str() + "\"";
+    if (r.Has("collision_parts")) {
+      // A convex decomposition (`rarbot sim decompose`): the mesh only renders (no contacts, no
+      // mass), each convex part collides, in geom group 3 (the renderer draws groups 0-2), with
+      // the mesh's transform and its share of the mass by volume.
+      const auto parts = ReadCollisionParts(r, dir, mesh);
+      geometry_field = "mesh / collision_parts";
+      double total = 0;
+      for (const auto& p : parts) total += p.volume;
+      auto precise = [](double x) {  // mjcf::Num's 5 decimals would zero a small part
+        std::ostringstream o;
+        o.precision(9);
+        o << x;
+        return o.str();
+      };
+      s.mjcf_body = "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" " + pose +
+                    " material=\"object_user_mat\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n";
+      for (size_t i = 0; i < parts.size(); ++i) {
+        const std::string name = "object_user_part" + std::to_string(i);
+        s.mjcf_assets += mesh_asset(name, parts[i].file);
+        s.mjcf_body += "<geom name=\"" + name + "\" type=\"mesh\" mesh=\"" + name + "\" " + pose +
+                       " group=\"3\" mass=\"" + precise(mass * parts[i].volume / total) + "\"/>\n";
+      }
+    } else {
+      s.mjcf_body = "<geom name=\"object_user\" type=\"mesh\" mesh=\"object_user_mesh\" " + pose +
+                    " material=\"object_user_mat\" mass=\"" + mjcf::Num(mass) + "\"/>\n";
+    }
   } else {
+    if (r.Has("collision_parts"))
+      r.Fail("collision_parts",
+             "used with mesh only: an mjcf fragment gives its own collision geoms (write convex "
+             "geoms in the fragment, or use mesh)");
     for (const auto& f : kMeshOnlyFields)
       if (r.Has(f.c_str()))
         r.Fail(f,
@@ -1422,11 +1506,14 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
              "task unscrew turns a hinge joint named cap_hinge (the cap's, "
              "about the bottle's axis); the fragment has none");
   }
-  if (has_mesh) {
-    // Not an error (grasping a bowl from outside works with its hull), but said at load.
+  if (has_mesh && !r.Has("collision_parts")) {
+    // Not an error (grasping a bowl from outside works with its hull), but said at load; a
+    // spec with collision_parts collides as its convex parts instead.
     const std::string note = MeshCollisionNote(
         world->model(), mj_name2id(world->model(), mjOBJ_MESH, "object_user_mesh"));
-    if (!note.empty()) std::cerr << who << ": field mesh: note: " << note << "\n";
+    if (!note.empty())
+      std::cerr << who << ": field mesh: note: " << note << "; run `rarbot sim decompose " << who
+                << "` for a convex decomposition\n";
   }
   const auto surface = ObjectSurface(*world);
   if (surface.empty())

@@ -120,8 +120,10 @@ CollectionResult CollectObject(const ObjectSpec& object, const CollectionConfig&
     carried.push_back({bid, T_WE0.inverse() * world->BodyPose(n)});
   }
 
-  const std::vector<Pose4> poses =
-      SamplePoses(*world, b, config.observations, config.seed, config.sampler);
+  // Within what the arm states it reaches, as on a real arm (the simulated hand turns freely and
+  // states no yaw bound: the sampler is unchanged).
+  const std::vector<Pose4> poses = SamplePoses(*world, b, config.observations, config.seed,
+                                               LimitToRobot(config.sampler, robot.info()));
   const int H = demo.bottleneck.height, W = demo.bottleneck.width;
   const std::size_t npix = static_cast<std::size_t>(H) * W;
   demo.obs_rgb.resize(poses.size() * npix * 3);

@@ -45,9 +45,11 @@ def apply_displacement(p: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 
 def within_bar(trans_mm: float, rot_deg: float) -> bool:
-    """The success bar: within the stop rule's 5 mm and 2 degrees."""
-    return trans_mm < _ALIGN.stop_translation_m * 1000 and rot_deg < np.degrees(
-        _ALIGN.stop_rotation_rad
+    """The success bar: within the stop rule's 5 mm and 2 degrees. A Python bool: numpy's does
+    not go into the --out JSON (a trial within the bar used to end eval-align in a TypeError)."""
+    return bool(
+        trans_mm < _ALIGN.stop_translation_m * 1000
+        and rot_deg < np.degrees(_ALIGN.stop_rotation_rad)
     )
 
 

@@ -55,6 +55,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
     parser.add_argument("--out", type=Path, default=Path("out/eval"))
+    parser.add_argument(
+        "--workers", type=int, default=1, help="episode workers: local processes, or Ray actors"
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="ADDRESS",
+        help="run the objects' episodes on Ray (--workers actors): no ADDRESS starts a local "
+        "Ray; 'auto' or ray://HOST:PORT joins a cluster (every node must see --out, the memory "
+        "and the models at the same paths)",
+    )
+    parser.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start over: by default a rerun into the same --out resumes the objects already "
+        "recorded there by the same configuration",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -79,12 +98,25 @@ def main(args: argparse.Namespace) -> int:
         cfg.max_policy_steps = args.max_steps
     if args.demos_per_object is not None:
         cfg.runtime.demos_per_object = args.demos_per_object
+    if args.workers < 1:
+        raise SystemExit(f"rarbot eval: --workers: expected >= 1, got {args.workers}")
+    if args.workers > 1 or args.ray is not None:
+        cfg.runtime.intra_op_threads = 1  # the workers are the parallelism
     try:
         cfg.validate()
     except ValueError as exc:  # a wrong flag combination: say which, without a traceback
         raise SystemExit(f"rarbot eval: {exc}") from None
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = run_protocol(cfg, records_path=args.out / "episodes.jsonl")
+    try:
+        rows = run_protocol(
+            cfg,
+            records_path=args.out / C.EVAL_RECORDS_FILE,
+            workers=args.workers,
+            ray_address=args.ray,
+            resume=not args.fresh,
+        )
+    except ValueError as exc:  # a records file of another run: which field differs
+        raise SystemExit(f"rarbot eval: {exc}") from None
     paths = write_tables(rows, args.out)
     png = plot_success(rows, args.out / "success_per_object.png")
     for split, mean in per_group(rows, "split").items():

@@ -4,6 +4,7 @@ split(s), N episodes each from reproducible placements, run by the C++ runtime."
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -202,72 +203,161 @@ def make_episode_runner(config: EvalConfig):
     return run_policy, lambda spec: ""
 
 
+def row_of(record: dict, spec, method: str) -> dict:
+    """The protocol's row of one episode record, the same keys for every method: episode,
+    object, class, split, task, seed, success, task_detail, outcome, reason, retrieved,
+    similarity, iterations, policy_steps, method, goal (the record's extra.goal: retrieved,
+    oracle, none; "" for vinn / bc)."""
+    return {
+        "episode": record["episode"],
+        "object": spec.name,
+        "class": spec.object_class,
+        "split": spec.split,
+        "task": spec.task,
+        "seed": record["seed"],
+        "success": bool(record["extra"]["task_success"]),
+        "task_detail": record["extra"]["task_detail"],
+        "outcome": record["outcome"],
+        "reason": record["reason"],
+        "retrieved": record["retrieved"]["object"],
+        "similarity": record["retrieved"]["similarity"],
+        "iterations": len(record["iterations"]),
+        "policy_steps": len(record.get("policy_steps", [])),
+        "method": method,
+        "goal": record["extra"].get("goal", ""),
+    }
+
+
+def run_object(config: EvalConfig, run, spec, rank: int, on_record=None) -> list[dict]:
+    """The episode records of the object at `rank` of the run's object list: episodes
+    rank * N .. rank * N + N - 1, scene seeds episode_seed(config.seed, index), whatever process
+    runs them. on_record(record) after each; an interrupted episode raises KeyboardInterrupt
+    after it is handed over."""
+    world = _core.World(spec)
+    robot_config = _core.SimRobotConfig()
+    if config.workspace_margin is not None:
+        robot_config.workspace_margin = config.workspace_margin
+    robot = _core.SimRobot(world, config=robot_config)
+    records = []
+    for e in range(config.episodes):
+        index = rank * config.episodes + e
+        # C++: the scene reset from the seed, the workspace box from the robot, the catalog's
+        # physical task predicate monitored after every command and after a settle period
+        # (paper protocol).
+        record = run(robot, index, episode_seed(config.seed, index), spec)
+        records.append(record)
+        if on_record:
+            on_record(record)
+        if record["outcome"] == "interrupted":
+            raise KeyboardInterrupt
+    return records
+
+
 def run_protocol(
     config: EvalConfig,
     records_path: Path | None = None,
     progress: bool = True,
     runner=None,
+    *,
+    workers: int = 1,
+    ray_address: str | None = None,
+    resume: bool = False,
 ) -> list[dict]:
-    """Runs every episode of config.method; returns one row per episode (also written as JSON
-    lines if asked), the same keys for every method: episode, object, class, split, task, seed,
-    success, task_detail, outcome, reason, retrieved, similarity, iterations, policy_steps,
-    method, goal (the record's extra.goal: retrieved, oracle, none; "" for vinn / bc).
+    """Runs every episode of config.method; returns one row per episode (row_of), in episode
+    order. With records_path, every episode's record is written there as JSON lines.
+
     `runner`: make_episode_runner(config)'s result, loaded earlier for a config of the same
-    method, memory and models (a worker running many shards loads them once)."""
+    method, memory and models (a worker running many shards loads them once).
+    `workers` > 1 or `ray_address`: the objects are shards run by rarbot.eval.parallel (a local
+    pool, or Ray: `""` a local Ray, else a cluster's address); each worker loads the memory and
+    models once. The records and rows are those of a run in this process (the seeds are the
+    episodes').
+    `resume` (with records_path): the objects whose episodes are all recorded there by a run of
+    the same configuration (rarbot.eval.resume) are not run again; a different configuration
+    is refused, naming the field. Without it the file is started afresh."""
     from tqdm import tqdm
 
+    from rarbot.eval import resume as resume_
+
     config.validate()
-    run, _ = runner if runner is not None else make_episode_runner(config)
     catalog = _core.Catalog.procedural(config.catalog_seed)
     specs = select_objects(catalog, config.split, config.objects, config.catalog_seed)
-    rows: list[dict] = []
-    records = open(records_path, "w") if records_path else None
-    bar = tqdm(total=len(specs) * config.episodes, disable=not progress, unit="ep")
+    done: dict[int, list[dict]] = {}
+    if records_path is not None:
+        records_path = Path(records_path)
+        records_path.parent.mkdir(parents=True, exist_ok=True)
+        done = resume_.start(config, records_path, specs, resume)
+    todo = [r for r in range(len(specs)) if r not in done]
+    records = open(records_path, "a") if records_path is not None else None
+    total = len(specs) * config.episodes
+    initial = total - len(todo) * config.episodes  # resumed: the episodes already recorded
+    bar = tqdm(total=total, initial=initial, unit="ep", disable=not progress)
+    got: dict[int, list[dict]] = dict(done)
+
+    def tick(record: dict) -> None:
+        ok = bool(record["extra"]["task_success"])
+        bar.set_postfix_str(f"{record['object']} {'ok' if ok else record['outcome']}")
+        bar.update(1)
+
+    def write(recs: list[dict]) -> None:
+        if records is None:
+            return
+        for rec in recs:
+            records.write(json.dumps(rec) + "\n")
+        records.flush()
+        os.fsync(records.fileno())
+
     try:
-        index = 0
-        for spec in specs:
-            world = _core.World(spec)
-            robot_config = _core.SimRobotConfig()
-            if config.workspace_margin is not None:
-                robot_config.workspace_margin = config.workspace_margin
-            robot = _core.SimRobot(world, config=robot_config)
-            for _ in range(config.episodes):
-                seed = episode_seed(config.seed, index)
-                # C++: the scene reset from the seed, the workspace box from the robot, the
-                # catalog's physical task predicate monitored after every command and after a
-                # settle period (paper protocol).
-                record = run(robot, index, seed, spec)
-                success = bool(record["extra"]["task_success"])
-                if records:
-                    records.write(json.dumps(record) + "\n")
-                    records.flush()
-                rows.append(
-                    {
-                        "episode": index,
-                        "object": spec.name,
-                        "class": spec.object_class,
-                        "split": spec.split,
-                        "task": spec.task,
-                        "seed": seed,
-                        "success": success,
-                        "task_detail": record["extra"]["task_detail"],
-                        "outcome": record["outcome"],
-                        "reason": record["reason"],
-                        "retrieved": record["retrieved"]["object"],
-                        "similarity": record["retrieved"]["similarity"],
-                        "iterations": len(record["iterations"]),
-                        "policy_steps": len(record.get("policy_steps", [])),
-                        "method": config.method,
-                        "goal": record["extra"].get("goal", ""),
-                    }
+        if todo and ray_address is None and workers <= 1:
+            run, _ = runner if runner is not None else make_episode_runner(config)
+            for rank in todo:
+                # written per episode: an interrupt keeps what ran (a rerun drops a partial
+                # object and runs it again)
+                got[rank] = run_object(
+                    config, run, specs[rank], rank, on_record=lambda r: (write([r]), tick(r))
                 )
-                bar.set_postfix_str(f"{spec.name} {'ok' if success else record['outcome']}")
-                bar.update(1)
-                index += 1
-                if record["outcome"] == "interrupted":
-                    raise KeyboardInterrupt
+        elif todo:
+            from rarbot.eval.parallel import execute
+
+            key = resume_.fingerprint(config)
+
+            def record(result: tuple[int, list[dict]]) -> None:
+                rank, recs = result
+                write(recs)
+                got[rank] = recs
+                for rec in recs:
+                    tick(rec)
+
+            shards = [ObjectShard(config, rank, key) for rank in todo]
+            execute(shards, run_object_shard, record, workers, ray_address)
     finally:
         bar.close()
         if records:
             records.close()
-    return rows
+    return [row_of(rec, specs[rank], config.method) for rank in sorted(got) for rec in got[rank]]
+
+
+@dataclass(frozen=True)
+class ObjectShard:
+    """One object's episodes of a protocol run, for a worker (rarbot.eval.parallel)."""
+
+    config: EvalConfig
+    rank: int
+    key: str  # the run's fingerprint: a worker keeps one loaded runner per key
+
+
+_WORKER_RUNS: dict[str, tuple] = {}  # this worker's loaded runs: key -> (runner, specs)
+
+
+def run_object_shard(shard: ObjectShard) -> tuple[int, list[dict]]:
+    """A worker's side of ObjectShard: (rank, records); the memory, models and objects are
+    loaded once per run and kept for its next shards."""
+    loaded = _WORKER_RUNS.get(shard.key)
+    if loaded is None:
+        cfg = shard.config
+        run, _ = make_episode_runner(cfg)
+        catalog = _core.Catalog.procedural(cfg.catalog_seed)
+        specs = select_objects(catalog, cfg.split, cfg.objects, cfg.catalog_seed)
+        loaded = _WORKER_RUNS[shard.key] = (run, specs)
+    run, specs = loaded
+    return shard.rank, run_object(shard.config, run, specs[shard.rank], shard.rank)

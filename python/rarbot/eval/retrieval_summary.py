@@ -5,7 +5,13 @@ task and of its object's class, beside success (the columns of docs/results.md).
         --buffer out/demo/buffer
 
 A wrong task cannot succeed by replay: a grasp replayed while holding a cup pours nothing. The
-table says how many failures retrieval explains before alignment is looked at."""
+table says how many failures retrieval explains before alignment is looked at.
+
+    python -m rarbot.eval.retrieval_summary --records R --buffer B --by-height [--task grasp]
+
+splits the unseen objects' right-task episodes by how far the object's own bottleneck height
+(the catalog's) is from the retrieved demonstration object's: the aligner stops at the
+retrieved view's height and the replay descends by the demonstration's own distance."""
 
 from __future__ import annotations
 
@@ -67,6 +73,55 @@ def summarise(records: list[dict], labels: dict[str, dict], classes: dict[str, s
     ]
 
 
+def catalog_heights(catalog_seed: int = 0) -> dict[str, float]:
+    """{object name: its bottleneck's height above the object's base, m} of the catalog."""
+    from rarbot.sim.catalog import catalog_objects
+
+    return {o.name: float(o.bottleneck_in_object.z) for o in catalog_objects(catalog_seed)}
+
+
+HEIGHT_EDGES = (0.02, 0.05)  # m: the rows of by_height
+
+
+def by_height(
+    records: list[dict],
+    labels: dict[str, dict],
+    heights: dict[str, float],
+    task: str | None = None,
+    edges: tuple[float, ...] = HEIGHT_EDGES,
+) -> list[dict]:
+    """Unseen objects' episodes that retrieved their own task (of `task` only, if given), one row
+    per band of |own bottleneck height - retrieved demonstration object's| (`edges`, m):
+    {band, episodes, successes}. Objects the catalog lacks (user objects) are left out."""
+    names = [f"under {100 * edges[0]:g} cm"]
+    names += [f"{100 * a:g}-{100 * b:g} cm" for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    names.append(f"{100 * edges[-1]:g} cm or more")
+    acc = [{"band": n, "episodes": 0, "successes": 0} for n in names]
+    for r in records:
+        extra = r.get("extra", {})
+        demo = labels.get((r.get("retrieved") or {}).get("name", ""))
+        if extra.get("goal") != "retrieved" or demo is None or extra.get("split") == "train":
+            continue
+        if demo["task"] != extra.get("task") or (task and extra.get("task") != task):
+            continue
+        own, theirs = heights.get(r.get("object", "")), heights.get(demo["object_id"])
+        if own is None or theirs is None:
+            continue
+        band = sum(abs(own - theirs) >= e for e in edges)
+        acc[band]["episodes"] += 1
+        acc[band]["successes"] += int(bool(extra.get("task_success", r.get("success"))))
+    return acc
+
+
+def height_markdown(rows: list[dict]) -> str:
+    lines = ["| bottleneck height, own - retrieved | episodes | success |", "|---|---|---|"]
+    for r in rows:
+        n = r["episodes"]
+        rate = f"{r['successes'] / n:.2f}" if n else "-"
+        lines.append(f"| {r['band']} | {n} | {rate} |")
+    return "\n".join(lines)
+
+
 def markdown(rows: list[dict]) -> str:
     lines = [
         "| split | episodes | success | retrieved same task | retrieved same class |",
@@ -98,11 +153,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--records", required=True, help="episodes.jsonl of rarbot-deploy / demo")
     p.add_argument("--buffer", required=True, help="the memory buffer the episodes retrieved from")
     p.add_argument("--catalog-seed", type=int, default=0, help="the catalog the episodes ran on")
+    p.add_argument(
+        "--by-height",
+        action="store_true",
+        help="also: unseen objects' right-task episodes by bottleneck height difference",
+    )
+    p.add_argument("--task", default=None, help="--by-height: only this task's episodes")
     args = p.parse_args(argv)
     rows = summarise(
         read_records(args.records), demo_labels(args.buffer), catalog_classes(args.catalog_seed)
     )
     print(markdown(rows))
+    if args.by_height:
+        records = read_records(args.records)
+        heights = catalog_heights(args.catalog_seed)
+        print()
+        print(height_markdown(by_height(records, demo_labels(args.buffer), heights, args.task)))
     return 0
 
 

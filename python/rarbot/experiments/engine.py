@@ -2,16 +2,15 @@
 the C++ runtime through `rarbot.eval.protocol` in worker processes, locally or on Ray.
 
 - Seeds: episode e of the object at rank r of a variant's test list has the scene seed
-  `episode_seed(1000 + seed, r * N + e)` (the formula rarbot-deploy uses; the 1000 keeps test
-  placements apart from the collection's), whatever worker runs it: results do not depend on
-  how the shards are spread.
+  `episode_seed(episode_seed(1000 + seed, r * N), e)` (rarbot-deploy's formula, applied to the
+  shard's base; the 1000 keeps test placements apart from the collection's), whatever worker
+  runs it: results do not depend on how the shards are spread.
 - Records: the driver process appends each finished shard's rows to `episodes.jsonl` at once,
   so an interrupted run loses at most the shards in flight and a rerun skips every shard
   already recorded.
-- Workers: a local pool of `workers` processes (spawned, one LibTorch and MuJoCo thread each), or
-  with `ray_address` Ray actors (`""`: a local Ray on this machine; `auto` or `ray://HOST:PORT`:
-  a running cluster whose nodes see the same paths). Each worker loads a variant's memory and
-  models once and keeps them for the variant's next shards."""
+- Workers: rarbot.eval.parallel's (here, a local pool of `workers` processes, or Ray actors with
+  `ray_address`). Each worker loads a variant's memory and models once and keeps them for the
+  variant's next shards."""
 
 from __future__ import annotations
 
@@ -20,6 +19,8 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+from rarbot.eval.parallel import execute
 
 EPISODES_FILE = "episodes.jsonl"
 TEST_SEED_OFFSET = 1000
@@ -135,22 +136,6 @@ def run_shard(shard: Shard) -> list[dict]:
     ]
 
 
-def _init_worker() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
-class ShardActor:
-    """A Ray actor: one worker process (one LibTorch thread) that keeps its loaded variants."""
-
-    def __init__(self) -> None:
-        _init_worker()
-
-    def run(self, shard: Shard) -> list[dict]:
-        return run_shard(shard)
-
-
 # ---- the driver side ----
 
 
@@ -186,57 +171,10 @@ def run_shards(
                 on_rows(rows)
 
         try:
-            if ray_address is not None:
-                _run_on_ray(todo, workers, ray_address, record)
-            elif workers <= 1:
-                _init_worker()
-                for s in todo:
-                    record(run_shard(s))
-            else:
-                _run_in_pool(todo, workers, record)
+            execute(todo, run_shard, record, workers, ray_address)
         finally:
             bar.close()
     return len(todo)
-
-
-def _run_in_pool(todo: list[Shard], workers: int, record) -> None:
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = mp.get_context("spawn")  # a fork of a process holding LibTorch/GL state is unsafe
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker) as ex:
-        futures = [ex.submit(run_shard, s) for s in todo]
-        try:
-            for f in as_completed(futures):
-                record(f.result())
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
-
-
-def _run_on_ray(todo: list[Shard], workers: int, address: str, record) -> None:
-    import ray
-    from ray.util import ActorPool
-
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:  # a local Ray with `workers` CPUs
-            # Ray nices its workers (15) to favour its own daemons; here the workers are the
-            # job, as the local pool's processes are, so they run at the driver's priority.
-            os.environ.setdefault("RAY_worker_niceness", "0")
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-    try:
-        actor = ray.remote(num_cpus=1)(ShardActor)
-        n = max(1, min(workers, len(todo)))
-        pool = ActorPool([actor.remote() for _ in range(n)])
-        for rows in pool.map_unordered(lambda a, s: a.run.remote(s), todo):
-            record(rows)
-    finally:
-        if started_here:
-            ray.shutdown()
 
 
 def variant_dict(v: Variant) -> dict:

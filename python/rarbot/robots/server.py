@@ -410,6 +410,7 @@ class _RobotServicer(pb_grpc.RobotServicer):
                 max_linear_speed=info.max_linear_speed,
                 max_angular_speed=info.max_angular_speed,
                 max_linear_accel=info.max_linear_accel,
+                max_yaw_turn=info.max_yaw_turn,
                 capabilities=list(info.capabilities),
                 deadman_ms=self.s.deadman_ms,
             )

@@ -1,6 +1,6 @@
 """Simulator tools: `rarbot sim episode` (a scripted, recorded episode in the MuJoCo world),
-`rarbot sim catalog` (the object catalog or its contact sheet) and `rarbot sim replay` (the
-open-loop replay table).
+`rarbot sim catalog` (the object catalog or its contact sheet), `rarbot sim replay` (the
+open-loop replay table) and `rarbot sim decompose` (convex collision parts of a user mesh).
 
 Each sub-command is a module named in SUBCOMMANDS with add_arguments(parser) and main(args); its
 docstring's first line is the sub-command's help, so a new tool is one line here."""
@@ -15,6 +15,7 @@ SUBCOMMANDS: dict[str, str] = {
     "episode": "rarbot.sim.cli_episode",
     "catalog": "rarbot.sim.cli_catalog",
     "replay": "rarbot.sim.cli_replay",
+    "decompose": "rarbot.sim.cli_decompose",
 }
 
 

@@ -14,7 +14,8 @@ demonstration with the collected observations.
 
 The sampling region comes from the driver's Info (workspace box, camera model) and the taught
 bottleneck's depth image (the viewed surface lies the median centre depth below the camera),
-so no calibration beyond what the driver states is needed."""
+so no calibration beyond what the driver states is needed; the yaws stay within the turn the
+driver states it reaches (RobotInfo.max_yaw_turn: a Franka's last joint)."""
 
 from __future__ import annotations
 
@@ -79,11 +80,19 @@ class CollectConfig:
         need(0 <= self.near_fraction <= 1, "near_fraction", "in [0, 1]", self.near_fraction)
         return self
 
-    def sampler(self) -> Any:
+    def sampler(self, info: Any = None) -> Any:
+        """The pose sampler; with the driver's Info, within the yaw turn it states it reaches
+        (RobotInfo.max_yaw_turn, e.g. a Franka's last joint): poses it would refuse are not
+        drawn, instead of being skipped against max_failed_moves."""
         s = _core.PoseSampler()
         s.near_sigma_xy = self.near_sigma_xy
         s.max_height = self.max_height
         s.near_fraction = self.near_fraction
+        if info is not None:
+            try:
+                s = _core.limit_to_robot(s, info)
+            except ValueError as exc:
+                raise CollectError(str(exc)) from exc
         return s
 
 
@@ -312,6 +321,7 @@ def collect_by_motion(
     goal = _core.RgbdImage(taught.bottleneck_rgb, taught.bottleneck_depth)
     rotate = int(taught.attributes.get(C.ATTRS_ROTATIONAL_SYMMETRY, 1)) != 0
 
+    sampler = config.sampler(info)
     plan_key = {
         "observations": config.observations,
         "seed": config.seed,
@@ -322,6 +332,10 @@ def collect_by_motion(
         },
         "bottleneck": _pose(b),
     }
+    if sampler.max_yaw_turn > 0:
+        # Only when the driver states one: a plan staged before drivers stated it still
+        # resumes on a driver that does not.
+        plan_key["sampler"]["max_yaw_turn"] = sampler.max_yaw_turn
     if staging.exists() and restart:
         staging.remove()
     if staging.exists():
@@ -345,7 +359,7 @@ def collect_by_motion(
         )
         # Extra poses stand in for those the arm cannot reach.
         poses = _core.sample_collection_poses(
-            region, b, config.observations + config.max_failed_moves, config.seed, config.sampler()
+            region, b, config.observations + config.max_failed_moves, config.seed, sampler
         )
         plan = {
             "key": plan_key,

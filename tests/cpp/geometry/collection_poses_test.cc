@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "rarbot/robot.h"
 
 namespace rarbot {
 namespace {
@@ -78,6 +81,90 @@ TEST(CollectionPoses, NearPosesClusterAroundTheBottleneck) {
   const auto poses = SampleCollectionPoses(WideRegion(), b, 2000, 1, s);
   for (const Pose4& p : poses) sum_sq += (p.x - b.x) * (p.x - b.x);
   EXPECT_NEAR(std::sqrt(sum_sq / poses.size()), s.near_sigma_xy, 0.004);
+}
+
+// A driver that states how far it turns the hand (a Franka's last joint) gets no pose it would
+// refuse: every yaw, near and far, within the stated turn of the bottleneck's, even across the
+// wrap at +-pi; a driver that states nothing keeps the full circle.
+TEST(CollectionPoses, AStatedYawTurnBoundsEveryYawAndNoneKeepsTheCircle) {
+  const SamplingRegion r = WideRegion();
+  const Pose4 b{0.1, 0.0, 0.25, 2.9};  // near +pi: the bound must hold across the wrap
+  RobotInfo franka;
+  franka.driver = "franka";
+  franka.max_yaw_turn = 0.5;
+  const PoseSampler limited = LimitToRobot({}, franka);
+  EXPECT_EQ(limited.max_yaw_turn, 0.5);
+  EXPECT_EQ(limited.far_yaw_range, 0.5);
+  EXPECT_EQ(limited.near_sigma_theta, PoseSampler{}.near_sigma_theta);  // 0.35 <= 0.5: kept
+  double widest = 0;
+  for (double near_fraction : {0.0, 0.5, 1.0}) {
+    PoseSampler s = limited;
+    s.near_fraction = near_fraction;
+    for (const Pose4& p : SampleCollectionPoses(r, b, 4000, 11, s)) {
+      const double turn = std::abs(WrapAngle(p.theta - b.theta));
+      EXPECT_LE(turn, 0.5 + 1e-12) << "near_fraction " << near_fraction << ", yaw " << p.theta;
+      widest = std::max(widest, turn);
+    }
+  }
+  EXPECT_GT(widest, 0.49);  // the draws do reach the bound, not sit well inside it
+
+  // Not stated (0): the sampler is unchanged, the far yaws cover the circle both ways.
+  const PoseSampler full = LimitToRobot({}, RobotInfo{});
+  EXPECT_EQ(full.max_yaw_turn, 0);
+  EXPECT_EQ(full.far_yaw_range, PoseSampler{}.far_yaw_range);
+  PoseSampler far = full;
+  far.near_fraction = 0;
+  double lo = 0, hi = 0;
+  for (const Pose4& p : SampleCollectionPoses(r, b, 4000, 11, far)) {
+    lo = std::min(lo, WrapAngle(p.theta - b.theta));
+    hi = std::max(hi, WrapAngle(p.theta - b.theta));
+  }
+  EXPECT_LT(lo, -3.0);
+  EXPECT_GT(hi, 3.0);
+  // ... and draws exactly what it drew before the bound existed (same seed, same poses).
+  const auto unbounded = SampleCollectionPoses(r, b, 300, 5, PoseSampler{});
+  const auto via_info = SampleCollectionPoses(r, b, 300, 5, LimitToRobot({}, RobotInfo{}));
+  for (size_t i = 0; i < unbounded.size(); ++i) EXPECT_EQ(unbounded[i].theta, via_info[i].theta);
+}
+
+TEST(CollectionPoses, AStatedTurnTightensButNeverWidensTheSampler) {
+  RobotInfo info;
+  info.max_yaw_turn = 0.2;  // below the near spread: the spread follows
+  PoseSampler s;
+  s.far_yaw_range = 0.1;  // already narrower: kept
+  const PoseSampler limited = LimitToRobot(s, info);
+  EXPECT_EQ(limited.far_yaw_range, 0.1);
+  EXPECT_EQ(limited.near_sigma_theta, 0.2);
+  EXPECT_EQ(limited.max_yaw_turn, 0.2);
+  s = {};
+  s.max_yaw_turn = 0.1;  // the caller's own bound is tighter than the driver's: kept
+  EXPECT_EQ(LimitToRobot(s, info).max_yaw_turn, 0.1);
+  // A bound set on the sampler alone (no LimitToRobot) holds too, whatever its spreads.
+  s = {};
+  s.max_yaw_turn = 0.05;
+  s.near_sigma_theta = 10;
+  const Pose4 b{0, 0, 0.3, -3.1};
+  for (const Pose4& p : SampleCollectionPoses(WideRegion(), b, 2000, 2, s))
+    EXPECT_LE(std::abs(WrapAngle(p.theta - b.theta)), 0.05 + 1e-12);
+}
+
+TEST(CollectionPoses, ABadStatedTurnNamesTheDriverAndTheField) {
+  RobotInfo info;
+  info.driver = "my_arm";
+  for (double bad :
+       {-0.1, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    info.max_yaw_turn = bad;
+    try {
+      LimitToRobot({}, info);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("my_arm"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("max_yaw_turn"), std::string::npos) << e.what();
+    }
+  }
+  PoseSampler s;
+  s.max_yaw_turn = -1;
+  EXPECT_THROW(SampleCollectionPoses(WideRegion(), {0, 0, 0.3, 0}, 1, 0, s), std::invalid_argument);
 }
 
 TEST(CollectionPoses, BadRegionsAndSamplersNameTheField) {

@@ -3,21 +3,26 @@
 #include "rarbot/sim/catalog.h"
 
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
+#include <regex>
 #include <set>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "../../../cpp/src/buffer/file_ops.h"  // private header of the buffer component
 #include "rarbot/sim/demonstrator.h"
 #include "rarbot/sim/renderer.h"
 #include "rarbot/sim/world.h"
@@ -454,6 +459,184 @@ TEST(Catalog, ConcaveAndOpenMeshesAreNotedAtLoad) {
       << u;
   EXPECT_NE(note("open.obj").find("not closed (4 edges"), std::string::npos);
   EXPECT_EQ(note("box.obj"), "");
+}
+
+// ---------------- collision_parts: a convex decomposition of a concave mesh ----------------
+
+// An axis-aligned box from corner `lo` to corner `hi`, as OBJ with outward faces.
+void WriteAabbObj(const std::filesystem::path& p, const Vec3& lo, const Vec3& hi) {
+  std::ofstream f(p);
+  for (int k = 0; k < 8; ++k)
+    f << "v " << (k & 1 ? hi : lo).x() << " " << (k & 2 ? hi : lo).y() << " "
+      << (k & 4 ? hi : lo).z() << "\n";
+  f << "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+}
+
+// An open-top container (a tray): outer half width kTrayA, inner half width kTrayB, kTrayH tall,
+// its inner floor at kTrayT; one closed triangle mesh (16 vertices, 28 faces), concave.
+constexpr double kTrayA = 0.03, kTrayB = 0.025, kTrayH = 0.05, kTrayT = 0.005;
+void WriteTrayObj(const std::filesystem::path& p) {
+  std::ofstream f(p);
+  // Four squares, corners counter-clockwise from above: outer bottom, outer top, inner top
+  // (the rim's inner edge), inner bottom (the floor of the cavity).
+  const double square[4][3] = {
+      {kTrayA, 0, 0}, {kTrayA, kTrayH, 0}, {kTrayB, kTrayH, 0}, {kTrayB, kTrayT, 0}};
+  for (const auto& sq : square)
+    for (const auto& c : {std::array<int, 2>{-1, -1}, {1, -1}, {1, 1}, {-1, 1}})
+      f << "v " << c[0] * sq[0] << " " << c[1] * sq[0] << " " << sq[1] << "\n";
+  auto quad = [&](int a, int b, int c, int d) {
+    f << "f " << a + 1 << " " << b + 1 << " " << c + 1 << "\nf " << a + 1 << " " << c + 1 << " "
+      << d + 1 << "\n";
+  };
+  quad(0, 3, 2, 1);      // outer bottom, facing down
+  quad(12, 13, 14, 15);  // the cavity's floor, facing up
+  for (int i = 0; i < 4; ++i) {
+    const int j = (i + 1) % 4;
+    quad(i, j, 4 + j, 4 + i);            // outer wall
+    quad(4 + i, 4 + j, 8 + j, 8 + i);    // rim
+    quad(8 + i, 8 + j, 12 + j, 12 + i);  // inner wall, facing the cavity
+  }
+}
+
+// The tray's exact convex decomposition: its floor and four walls as boxes, in dir/tray.parts
+// with a parts.json made from `mesh` (as `rarbot sim decompose` writes it). Returns the part
+// volumes.
+std::vector<double> WriteTrayParts(const std::filesystem::path& dir,
+                                   const std::filesystem::path& mesh) {
+  const double a = kTrayA, b = kTrayB, h = kTrayH, t = kTrayT;
+  const std::vector<std::pair<Vec3, Vec3>> boxes = {{{-a, -a, 0}, {a, a, t}},
+                                                    {{-a, -a, t}, {-b, a, h}},
+                                                    {{b, -a, t}, {a, a, h}},
+                                                    {{-b, -a, t}, {b, -b, h}},
+                                                    {{-b, b, t}, {b, a, h}}};
+  const std::filesystem::path parts = dir / "tray.parts";
+  std::filesystem::create_directories(parts);
+  nlohmann::json j = {{"schema", "rarbot.collision_parts"},
+                      {"source", mesh.filename().string()},
+                      {"source_sha256", fileops::Sha256File(mesh)},
+                      {"threshold", 0.05},
+                      {"parts", nlohmann::json::array()}};
+  std::vector<double> volumes;
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const std::string file = "part_00" + std::to_string(i) + ".obj";
+    WriteAabbObj(parts / file, boxes[i].first, boxes[i].second);
+    const Vec3 d = boxes[i].second - boxes[i].first;
+    volumes.push_back(d.x() * d.y() * d.z());
+    j["parts"].push_back({{"file", file}, {"volume", volumes.back()}});
+  }
+  std::ofstream(parts / "parts.json") << j.dump(2);
+  return volumes;
+}
+
+constexpr const char* kTraySpec =
+    R"("name": "tray", "class": "box", "mesh": "tray.obj", "free": false, "mass": 0.3, "params": {"grasp_z": 0.03})";
+
+// Where a 8 mm ball dropped onto the object's centre from 12 cm comes to rest (its centre's
+// height above the table), the object welded to the table.
+double BallRestHeight(ObjectSpec s) {
+  const WorldConfig config;
+  s.mjcf_world = "<body name=\"probe\" pos=\"0 0 " + std::to_string(config.table_height + 0.12) +
+                 "\"><freejoint/><geom type=\"sphere\" size=\"0.008\" mass=\"0.01\"/></body>";
+  World w(s, config);
+  w.Step(500);  // 1 s
+  const int probe = mj_name2id(w.model(), mjOBJ_BODY, "probe");
+  return w.data()->xpos[3 * probe + 2] - config.table_height;
+}
+
+// With collision_parts the mesh renders and its convex parts collide: a ball falls into the
+// tray; without, MuJoCo collides the mesh as its hull and the ball rests on the hull's top.
+TEST(Catalog, CollisionPartsMakeAConcaveMeshCollideAsItLooks) {
+  rarbot::testing::TempDir dir;
+  WriteTrayObj(dir.path() / "tray.obj");
+  const std::vector<double> volumes = WriteTrayParts(dir.path(), dir.path() / "tray.obj");
+  std::ofstream(dir.path() / "tray.json")
+      << "{" << kTraySpec << R"(, "collision_parts": "tray.parts"})";
+  std::ofstream(dir.path() / "hull.json") << "{" << kTraySpec << "}";
+
+  ::testing::internal::CaptureStderr();
+  const ObjectSpec parts = LoadUserObject(dir.path() / "tray.json");
+  const std::string parts_note = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(parts_note, "");  // no concave note: the parts collide
+  ::testing::internal::CaptureStderr();
+  const ObjectSpec hull = LoadUserObject(dir.path() / "hull.json");
+  const std::string hull_note = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(hull_note.find("note: the mesh is concave"), std::string::npos) << hull_note;
+  EXPECT_NE(hull_note.find("; run `rarbot sim decompose " + (dir.path() / "hull.json").string() +
+                           "` for a convex decomposition\n"),
+            std::string::npos)
+      << hull_note;
+
+  // The compiled object: the visual mesh (no contacts, no mass) and the 5 parts (group 3, not
+  // drawn), whose masses are the spec's mass apportioned by volume.
+  World w(parts);
+  const mjModel* m = w.model();
+  const int object = mj_name2id(m, mjOBJ_BODY, kObjectBody);
+  std::vector<int> geoms;
+  for (int g = 0; g < m->ngeom; ++g)
+    if (m->geom_bodyid[g] == object) geoms.push_back(g);
+  ASSERT_EQ(geoms.size(), 1u + 5u);
+  const int visual = mj_name2id(m, mjOBJ_GEOM, "object_user");
+  ASSERT_GE(visual, 0);
+  EXPECT_EQ(m->geom_contype[visual], 0);
+  EXPECT_EQ(m->geom_conaffinity[visual], 0);
+  EXPECT_EQ(m->geom_group[visual], 0);
+  for (int g : geoms)
+    if (g != visual) {
+      EXPECT_EQ(m->geom_type[g], mjGEOM_MESH);
+      EXPECT_EQ(m->geom_group[g], 3);  // the renderer draws groups 0-2 (mjv_defaultOption)
+      EXPECT_NE(m->geom_contype[g], 0);
+    }
+  EXPECT_NEAR(m->body_mass[object], 0.3, 1e-9);
+  double sum = 0, total = 0;
+  for (double v : volumes) total += v;
+  const std::regex part_mass("name=\"object_user_part(\\d)\"[^>]* mass=\"([^\"]+)\"");
+  int n = 0;
+  for (auto it = std::sregex_iterator(parts.mjcf_body.begin(), parts.mjcf_body.end(), part_mass);
+       it != std::sregex_iterator(); ++it, ++n) {
+    const double mass = std::stod((*it)[2].str());
+    EXPECT_NEAR(mass, 0.3 * volumes.at(std::stoi((*it)[1].str())) / total, 1e-6);
+    sum += mass;
+  }
+  EXPECT_EQ(n, 5) << parts.mjcf_body;
+  EXPECT_NEAR(sum, 0.3, 1e-6);
+
+  // Physics: the ball lands on the inner floor (its centre kTrayT + 8 mm up), or on the hull's
+  // top (kTrayH + 8 mm).
+  const double in_parts = BallRestHeight(parts), on_hull = BallRestHeight(hull);
+  EXPECT_NEAR(in_parts, kTrayT + 0.008, 0.003);
+  EXPECT_NEAR(on_hull, kTrayH + 0.008, 0.003);
+}
+
+// A decomposition of another version of the mesh, a missing directory or part, and
+// collision_parts on an mjcf spec are refused naming the field.
+TEST(Catalog, CollisionPartsErrorsNameTheField) {
+  rarbot::testing::TempDir dir;
+  WriteTrayObj(dir.path() / "tray.obj");
+  WriteTrayParts(dir.path(), dir.path() / "tray.obj");
+  const std::string spec = "{" + std::string(kTraySpec) + R"(, "collision_parts": "tray.parts"})";
+  EXPECT_EQ(LoadError(dir.path(), spec), "");
+  std::ofstream(dir.path() / "tray.obj", std::ios::app) << "# edited\n";
+  const std::string stale = LoadError(dir.path(), spec);
+  EXPECT_NE(stale.find("bad.json: field collision_parts: "), std::string::npos) << stale;
+  EXPECT_NE(stale.find("made from another version of " + (dir.path() / "tray.obj").string() +
+                       "; rerun `rarbot sim decompose " + (dir.path() / "bad.json").string() + "`"),
+            std::string::npos)
+      << stale;
+  WriteTrayParts(dir.path(), dir.path() / "tray.obj");  // decomposed again: loads
+  EXPECT_EQ(LoadError(dir.path(), spec), "");
+  std::filesystem::remove(dir.path() / "tray.parts" / "part_003.obj");
+  const std::string gone = LoadError(dir.path(), spec);
+  EXPECT_NE(gone.find("field collision_parts: "), std::string::npos) << gone;
+  EXPECT_NE(gone.find("parts[3]: file not found"), std::string::npos) << gone;
+  const std::string no_dir =
+      LoadError(dir.path(), "{" + std::string(kTraySpec) + R"(, "collision_parts": "nope.parts"})");
+  EXPECT_NE(no_dir.find("field collision_parts: directory not found"), std::string::npos) << no_dir;
+  std::ofstream(dir.path() / "frag.xml")
+      << R"(<geom type="box" size="0.02 0.02 0.02" pos="0 0 0.02"/>)";
+  const std::string mjcf = LoadError(
+      dir.path(),
+      R"({"name": "x", "class": "box", "mjcf": "frag.xml", "collision_parts": "tray.parts", "params": {"grasp_z": 0.02}})");
+  EXPECT_NE(mjcf.find("field collision_parts: used with mesh only"), std::string::npos) << mjcf;
 }
 
 TEST(Catalog, UserMeshPoseUnitsAndUpAxis) {

@@ -27,7 +27,7 @@ class Status;
 namespace rarbot {
 
 inline constexpr std::uint32_t kRobotProtocolMajor = 1;
-inline constexpr std::uint32_t kRobotProtocolMinor = 2;
+inline constexpr std::uint32_t kRobotProtocolMinor = 3;
 
 struct GrpcRobotOptions {
   double connect_timeout_s = 5.0;    // the channel must be ready (and Info answered) within this

@@ -334,6 +334,18 @@ class FrankaDriver(_core.Robot):
         i.max_linear_speed = c.max_linear_speed
         i.max_angular_speed = c.max_angular_speed
         i.max_linear_accel = c.max_linear_accel
+        # The yaw turn from a taught pose that _wrist_waypoints accepts: a pose at the taught
+        # yaw + d, its azimuth about the base changed by a, needs q7 = q7_b - d + a (the turn's
+        # winding aside) within +-WRIST_LIMIT_RAD. Every |d| <= WRIST_LIMIT_RAD fits only when
+        # the taught pose has q7_b = 0 and a = 0; in general one side has WRIST_LIMIT_RAD - |q7_b|
+        # (franky-sim's home, at rarbot's yaw 0, has q7_b = -0.785) less the azimuth change of
+        # the drawn poses (a few tenths of a rad). No static figure holds for every taught pose
+        # (q7_b at the limit leaves 0 on one side), so this is the wrist's half range, the best
+        # case, stated statically: from a pose taught with q7 near 0 every drawn yaw is reached
+        # (the azimuth change aside);
+        # from another, the poses past its real bound are still refused ("unreachable: yaw ...")
+        # and collection skips them.
+        i.max_yaw_turn = WRIST_LIMIT_RAD
         caps = ["gripper", "gripper_state"] if c.has_gripper else []
         if hasattr(_core, "TeachSample"):
             caps.append("teach_mode")

@@ -77,7 +77,7 @@ class CameraModel(_message.Message):
     def __init__(self, height: _Optional[int] = ..., width: _Optional[int] = ..., fx: _Optional[float] = ..., fy: _Optional[float] = ..., cx: _Optional[float] = ..., cy: _Optional[float] = ..., offset_x_m: _Optional[float] = ..., offset_y_m: _Optional[float] = ...) -> None: ...
 
 class InfoReply(_message.Message):
-    __slots__ = ("version", "driver", "image_height", "image_width", "camera", "depth_unit_m", "workspace_min", "workspace_max", "max_linear_speed", "max_angular_speed", "max_linear_accel", "capabilities", "deadman_ms")
+    __slots__ = ("version", "driver", "image_height", "image_width", "camera", "depth_unit_m", "workspace_min", "workspace_max", "max_linear_speed", "max_angular_speed", "max_linear_accel", "capabilities", "deadman_ms", "max_yaw_turn")
     VERSION_FIELD_NUMBER: _ClassVar[int]
     DRIVER_FIELD_NUMBER: _ClassVar[int]
     IMAGE_HEIGHT_FIELD_NUMBER: _ClassVar[int]
@@ -91,6 +91,7 @@ class InfoReply(_message.Message):
     MAX_LINEAR_ACCEL_FIELD_NUMBER: _ClassVar[int]
     CAPABILITIES_FIELD_NUMBER: _ClassVar[int]
     DEADMAN_MS_FIELD_NUMBER: _ClassVar[int]
+    MAX_YAW_TURN_FIELD_NUMBER: _ClassVar[int]
     version: ProtocolVersion
     driver: str
     image_height: int
@@ -104,7 +105,8 @@ class InfoReply(_message.Message):
     max_linear_accel: float
     capabilities: _containers.RepeatedScalarFieldContainer[str]
     deadman_ms: int
-    def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., driver: _Optional[str] = ..., image_height: _Optional[int] = ..., image_width: _Optional[int] = ..., camera: _Optional[_Union[CameraModel, _Mapping]] = ..., depth_unit_m: _Optional[float] = ..., workspace_min: _Optional[_Union[Vec3, _Mapping]] = ..., workspace_max: _Optional[_Union[Vec3, _Mapping]] = ..., max_linear_speed: _Optional[float] = ..., max_angular_speed: _Optional[float] = ..., max_linear_accel: _Optional[float] = ..., capabilities: _Optional[_Iterable[str]] = ..., deadman_ms: _Optional[int] = ...) -> None: ...
+    max_yaw_turn: float
+    def __init__(self, version: _Optional[_Union[ProtocolVersion, _Mapping]] = ..., driver: _Optional[str] = ..., image_height: _Optional[int] = ..., image_width: _Optional[int] = ..., camera: _Optional[_Union[CameraModel, _Mapping]] = ..., depth_unit_m: _Optional[float] = ..., workspace_min: _Optional[_Union[Vec3, _Mapping]] = ..., workspace_max: _Optional[_Union[Vec3, _Mapping]] = ..., max_linear_speed: _Optional[float] = ..., max_angular_speed: _Optional[float] = ..., max_linear_accel: _Optional[float] = ..., capabilities: _Optional[_Iterable[str]] = ..., deadman_ms: _Optional[int] = ..., max_yaw_turn: _Optional[float] = ...) -> None: ...
 
 class StatusReply(_message.Message):
     __slots__ = ("version",)
