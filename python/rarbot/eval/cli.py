@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from rarbot import constants as C
+from rarbot.eval.parallel import add_ray_argument
 from rarbot.eval.protocol import EvalConfig, run_protocol
 from rarbot.eval.report import per_group, plot_success, write_tables
 
@@ -58,16 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, default=1, help="episode workers: local processes, or Ray actors"
     )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="",
-        default=None,
-        metavar="ADDRESS",
-        help="run the objects' episodes on Ray (--workers actors): no ADDRESS starts a local "
-        "Ray; 'auto' or ray://HOST:PORT joins a cluster (every node must see --out, the memory "
-        "and the models at the same paths)",
-    )
+    add_ray_argument(parser, "--out, the memory and the models")
     parser.add_argument(
         "--fresh",
         action="store_true",

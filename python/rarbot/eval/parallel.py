@@ -19,6 +19,20 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 
+def add_ray_argument(parser: Any, what: str) -> None:
+    """The verbs' --ray [ADDRESS] (rarbot eval, rarbot experiment): `what` says which files
+    every node must see."""
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="ADDRESS",
+        help="run the episodes on Ray (--workers actors): no ADDRESS starts a local Ray; 'auto' "
+        f"or ray://HOST:PORT joins a cluster (every node must see {what} at the same paths)",
+    )
+
+
 def init_worker() -> None:
     """One LibTorch thread per worker: the workers are the parallelism."""
     import torch

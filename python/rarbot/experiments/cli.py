@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rarbot.eval.parallel import add_ray_argument
 from rarbot.experiments.config import EXPERIMENTS, ExperimentConfig, config_path
 
 
@@ -26,15 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="the config's quick: overrides")
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--workers", type=int, default=0, help="episode workers (default: config)")
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="",
-        default=None,
-        metavar="ADDRESS",
-        help="run the episodes on Ray: no ADDRESS starts a local Ray; 'auto' or ray://HOST:PORT "
-        "joins a cluster (every node must see --out and the repository at the same paths)",
-    )
+    add_ray_argument(parser, "--out and the repository")
     parser.add_argument("--force", action="store_true", help="redo every stage and episode")
 
 
