@@ -3,8 +3,6 @@ split(s), N episodes each from reproducible placements, run by the C++ runtime."
 
 from __future__ import annotations
 
-import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -300,12 +298,8 @@ def run_protocol(
         bar.update(1)
 
     def write(recs: list[dict]) -> None:
-        if records is None:
-            return
-        for rec in recs:
-            records.write(json.dumps(rec) + "\n")
-        records.flush()
-        os.fsync(records.fileno())
+        if records is not None:
+            resume_.append_lines(records, recs)
 
     try:
         if todo and ray_address is None and workers <= 1:

@@ -70,6 +70,15 @@ def _first_difference(old: Any, new: Any, path: str = "") -> tuple[str, Any, Any
     return None if old == new else (path, old, new)
 
 
+def append_lines(out: Any, rows: list[dict]) -> None:
+    """Appends rows to an open JSON-lines file and makes them durable before returning: a kill
+    afterwards loses nothing already handed over (rarbot eval's records, the experiments' rows)."""
+    for row in rows:
+        out.write(json.dumps(row) + "\n")
+    out.flush()
+    os.fsync(out.fileno())
+
+
 def _write_atomic(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w") as f:

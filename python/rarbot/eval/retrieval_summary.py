@@ -160,15 +160,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--task", default=None, help="--by-height: only this task's episodes")
     args = p.parse_args(argv)
-    rows = summarise(
-        read_records(args.records), demo_labels(args.buffer), catalog_classes(args.catalog_seed)
-    )
-    print(markdown(rows))
+    records, labels = read_records(args.records), demo_labels(args.buffer)
+    print(markdown(summarise(records, labels, catalog_classes(args.catalog_seed))))
     if args.by_height:
-        records = read_records(args.records)
         heights = catalog_heights(args.catalog_seed)
         print()
-        print(height_markdown(by_height(records, demo_labels(args.buffer), heights, args.task)))
+        print(height_markdown(by_height(records, labels, heights, args.task)))
     return 0
 
 

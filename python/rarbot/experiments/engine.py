@@ -15,12 +15,12 @@ the C++ runtime through `rarbot.eval.protocol` in worker processes, locally or o
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from rarbot.eval.parallel import execute
+from rarbot.eval.resume import append_lines
 
 EPISODES_FILE = "episodes.jsonl"
 TEST_SEED_OFFSET = 1000
@@ -159,10 +159,7 @@ def run_shards(
     with open(episodes_path, "a") as out:
 
         def record(rows: list[dict]) -> None:
-            for row in rows:
-                out.write(json.dumps(row) + "\n")
-            out.flush()
-            os.fsync(out.fileno())
+            append_lines(out, rows)
             ok = sum(bool(r["success"]) for r in rows)
             if rows:
                 bar.set_postfix_str(f"{rows[0]['label']} {rows[0]['object']} {ok}/{len(rows)}")
