@@ -338,3 +338,115 @@ def test_sim_decompose_errors_name_the_spec_and_the_field(tmp_path, capsys):
     write_box_obj(tmp_path / "box.parts" / "part_000.obj", 0.025, 0.03, 0.04)
     with pytest.raises(RuntimeError, match="field collision_parts: .* made from another version"):
         _core.load_user_object(spec)
+
+
+# A square basin (inner half width 4.5 cm, rim 7 cm), a bottle (neck top 14.6 cm, radius 1.35
+# cm: bottle_train_0's cap has 2.3 mm of play on it) and a toaster (slot 12 x 2.4 cm along x, top 16 cm), each an MJCF fragment of boxes and
+# cylinders the test writes; the held part of each from a catalog object of the task.
+HELD_TASKS = {
+    "pour": (
+        "mug_train_0",
+        '<geom name="floor" type="box" size="0.055 0.055 0.004" pos="0 0 0.004"/>'
+        + "".join(
+            f'<geom name="wall{i}" type="box" size="{sx} {sy} 0.033" pos="{x} {y} 0.037"/>'
+            for i, (sx, sy, x, y) in enumerate(
+                [
+                    (0.005, 0.055, 0.05, 0),
+                    (0.005, 0.055, -0.05, 0),
+                    (0.045, 0.005, 0, 0.05),
+                    (0.045, 0.005, 0, -0.05),
+                ]
+            )
+        ),  # fmt: skip
+        {"rim_z": 0.07, "opening_radius": 0.045, "inner_radius_bottom": 0.045},
+    ),
+    "close_bottle": (
+        "bottle_train_0",
+        '<geom name="body" type="cylinder" size="0.032 0.06" pos="0 0 0.06"/>'
+        '<geom name="neck" type="cylinder" size="0.0135 0.013" pos="0 0 0.133"/>',
+        {"neck_top_z": 0.146, "neck_radius": 0.0135},
+    ),
+    "insert_bread": (
+        "toaster_train_0",
+        '<geom name="base" type="box" size="0.09 0.06 0.025" pos="0 0 0.025"/>'
+        '<geom name="side_a" type="box" size="0.09 0.024 0.055" pos="0 0.036 0.105"/>'
+        '<geom name="side_b" type="box" size="0.09 0.024 0.055" pos="0 -0.036 0.105"/>'
+        '<geom name="end_a" type="box" size="0.015 0.012 0.055" pos="0.075 0 0.105"/>'
+        '<geom name="end_b" type="box" size="0.015 0.012 0.055" pos="-0.075 0 0.105"/>',
+        {"top_z": 0.16, "slot_half_length": 0.06, "slot_half_width": 0.012},
+    ),
+}
+
+
+def _held_spec(d: Path, task: str, **extra) -> Path:
+    held, fragment, params = HELD_TASKS[task]
+    (d / f"{task}.xml").write_text(fragment)
+    spec = {"name": f"my_{task}", "class": f"my_{task}_target", "task": task, "held": held}
+    spec |= {"mjcf": f"{task}.xml", "params": params} | extra
+    path = d / f"{task}.json"
+    path.write_text(json.dumps(spec))
+    return path
+
+
+@pytest.mark.parametrize("task", list(HELD_TASKS))
+def test_a_held_object_task_from_a_spec_takes_the_catalog_part_and_its_expert_succeeds(
+    tmp_path, task
+):
+    spec = _core.load_user_object(_held_spec(tmp_path, task))
+    part = _core.Catalog.procedural(0).get(HELD_TASKS[task][0])
+    assert spec.held_body == part.held_body and spec.mjcf_world == part.mjcf_world
+    assert (spec.held_in_gripper.to_numpy() == part.held_in_gripper.to_numpy()).all()
+    # a bottle and a toaster stand welded, as the catalog's
+    assert spec.free_joint == (task == "pour")
+    # the catalog's convention: the wrist camera straight above the target's centre
+    cam = _core.wrist_camera_position(spec.bottleneck_in_object)
+    assert abs(cam[0]) < 1e-9 and abs(cam[1]) < 1e-9
+    # The scripted expert performs the task on it, and its replay from a new placement too.
+    r = _core.sim_measure_replay(spec, 1)
+    assert r["demo_success"], r["demo_detail"]
+    assert all(r["success"]), r["detail"]
+
+
+def test_held_object_errors_name_the_field(tmp_path):
+    cases = [
+        ({"held": None}, "field held: missing: task pour starts with an object in the gripper"),
+        ({"held": "mug_trian_0"}, "did you mean mug_train_0?"),
+        ({"held": "can_train_0"}, "catalog object can_train_0 is of task grasp, not pour"),
+        ({"params": {"rim_z": 0.07}}, "field params.opening_radius: missing: task pour needs"),
+        (
+            {"params": {**HELD_TASKS["pour"][2], "particles": 5}},
+            "field params.particles: set by the held part (held: mug_train_0)",
+        ),
+    ]
+    for i, (extra, message) in enumerate(cases):
+        d = tmp_path / str(i)
+        d.mkdir()
+        path = _held_spec(d, "pour", **extra)
+        if extra.get("held", "") is None:
+            raw = json.loads(path.read_text())
+            del raw["held"]
+            path.write_text(json.dumps(raw))
+        with pytest.raises(RuntimeError) as err:
+            _core.load_user_object(path)
+        assert message in str(err.value) and "pour.json" in str(err.value)
+    # a part that does not fit its target is refused, naming the catalog parts that do
+    fits = {
+        "close_bottle": ({"neck_top_z": 0.146, "neck_radius": 0.012}, "needs params.neck_radius"),
+        "insert_bread": (
+            {"top_z": 0.16, "slot_half_length": 0.06, "slot_half_width": 0.007},
+            "needs params.slot_half_width >= 0.009",
+        ),
+    }
+    for task, (params, message) in fits.items():
+        path = _held_spec(tmp_path, task, params=params)
+        with pytest.raises(RuntimeError) as err:
+            _core.load_user_object(path)
+        assert message in str(err.value) and "catalog objects whose part fits: " in str(err.value)
+        named = str(err.value).split("whose part fits: ")[1].split(", ")
+        # caps of inner radius 15.8, 15.7 and 14.8 mm: only the last within 3 mm of a 12 mm
+        # neck; every catalog slice is thicker than a 14 mm slot allows
+        assert named == (["bottle_intra_1"] if task == "close_bottle" else ["none"]), named
+    grasp = write_spec(tmp_path / "g.json", name="g", held="mug_train_0")
+    write_box_obj(tmp_path / "box.obj", 0.025, 0.03, 0.04)
+    with pytest.raises(RuntimeError, match="field held: task grasp starts with an empty gripper"):
+        _core.load_user_object(grasp)

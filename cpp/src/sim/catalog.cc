@@ -14,8 +14,10 @@
 //   grasp:    "lift_height" (0.10), "hold_time" (2.0)
 //   pour:     "rim_z", "opening_radius", "inner_radius_bottom", "particles", "particle_radius",
 //             "pour_fraction" (0.6), "cup_height"
-//   close_bottle: "neck_top_z", "neck_radius", "cap_inner_depth", "radial_clearance" (0.004)
-//   insert_bread: "top_z", "slot_half_length", "slot_half_width", "insert_depth", "slice_height"
+//   close_bottle: "neck_top_z", "neck_radius", "cap_inner_depth", "radial_clearance" (0.004),
+//             "cap_inner_radius"
+//   insert_bread: "top_z", "slot_half_length", "slot_half_width", "insert_depth", "slice_height",
+//             "slice_half_thickness", "slice_half_width"
 //   unscrew:  "cap_z", "unscrew_angle" (pi)
 #include "rarbot/sim/catalog.h"
 
@@ -221,6 +223,19 @@ void PourCup(ObjectSpec& s, Rng& rng) {
 constexpr double kPourBottleneckAbove = 0.30;
 constexpr double kMugPourBottleneckAbove = 0.20;
 
+// The close-bottle bottleneck: the end-effector kBottleneckAbove above the cap seated on a neck
+// whose top is at `neck_top` (fingertips 3 mm above the cap's lower edge, held_in_gripper).
+Pose4 CloseBottleBottleneck(double neck_top) {
+  return EndEffectorWithCameraAbove(0, 0, neck_top + 0.003 + kFingerLength + kBottleneckAbove, 0);
+}
+
+// The insert-bread bottleneck: the camera above the slot's centre, 32 cm above the toaster's
+// top (MakeToaster says why), the gripper turned so the slice lies along the slot (object x).
+constexpr double kToasterBottleneckAbove = 0.32;
+Pose4 InsertBreadBottleneck(double top) {
+  return EndEffectorWithCameraAbove(0, 0, top + kToasterBottleneckAbove, kPi / 2);
+}
+
 void SetPourTarget(ObjectSpec& s, double rim_z, double r_bottom, double r_open,
                    double bottleneck_above = kPourBottleneckAbove) {
   s.params["rim_z"] = rim_z;
@@ -374,6 +389,7 @@ void MakeBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["neck_radius"] = neck_r;
   s.params["cap_inner_depth"] = c_h - c_top;
   s.params["cap_height"] = c_h;
+  s.params["cap_inner_radius"] = c_in;
   s.params["radial_clearance"] = 0.004;
   // "grasp" point: where the cap's lower edge is when seated.
   s.params["grasp_x"] = 0;
@@ -381,8 +397,7 @@ void MakeBottle(ObjectSpec& s, Rng& rng, Builder& b) {
   s.params["grasp_z"] = top - (c_h - c_top);
   s.params["grasp_yaw"] = 0;
   s.params["grasp_width"] = 2 * (c_in + c_t);
-  s.bottleneck_in_object =
-      EndEffectorWithCameraAbove(0, 0, top + 0.003 + kFingerLength + kBottleneckAbove, 0);
+  s.bottleneck_in_object = CloseBottleBottleneck(top);
 }
 
 void MakeScrewBottle(ObjectSpec& s, Rng& rng, Builder& b) {
@@ -462,6 +477,8 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   const double off_centre = sh_y - 0.016;
   s.held_in_gripper = {0, off_centre, -kFingerLength + 0.025 - 2 * sh_z, 0};
   s.params["slice_height"] = 2 * sh_z;
+  s.params["slice_half_thickness"] = sh_x;
+  s.params["slice_half_width"] = sh_y;
   // The end-effector where the slice's centre is over the slot's: +y of the yaw frame is -x of
   // the toaster at grasp yaw pi/2.
   s.params["grasp_x"] = off_centre;
@@ -473,7 +490,7 @@ void MakeToaster(ObjectSpec& s, Rng& rng, Builder& b) {
   // 20 cm) in the view with 2.3 cm to spare at each end (the view is 25 cm across there); at
   // 26-28 cm, where it was, its ends touched the image's edges. The slice's bottom is then
   // 18-20 cm above the top.
-  s.bottleneck_in_object = EndEffectorWithCameraAbove(0, 0, H + 0.32, kPi / 2);
+  s.bottleneck_in_object = InsertBreadBottleneck(H);
 }
 
 void MakeBanana(ObjectSpec& s, Rng& rng, Builder& b) {
@@ -863,7 +880,7 @@ const std::vector<std::string> kSpecFields = {
     "name",   "class",       "task",  "split",           "bottleneck", "mesh",
     "mjcf",   "mjcf_assets", "scale", "units",           "up_axis",    "pos",
     "quat",   "rgba",        "mass",  "collision_parts", "free",       "rotational_symmetry",
-    "params", "comment"};
+    "params", "comment",     "held"};
 // Fields only the "mesh" route reads: an MJCF fragment sets its own sizes, masses and colours.
 const std::vector<std::string> kMeshOnlyFields = {"scale", "units", "up_axis", "pos",
                                                   "quat",  "rgba",  "mass",    "collision_parts"};
@@ -884,11 +901,40 @@ const std::map<std::string, std::vector<std::string>>& TaskParams() {
       {"unscrew", {"cap_z", "cap_radius", "unscrew_angle"}}};
   return k;
 }
-// What a held object is for each task that needs one (a spec cannot give one yet).
+// What a held object is for each task that needs one; a spec takes it from a catalog object of
+// the task (its field held, e.g. kHeldExample's).
 const std::map<std::string, std::string> kHeldObjectOfTask = {
     {"pour", "the cup with its particles"},
     {"close_bottle", "the cap"},
     {"insert_bread", "the bread slice"}};
+constexpr double kMaxCapPlay = 0.003;   // the catalog's caps have 2.5 mm
+constexpr double kMinSlotRoom = 0.003;  // the catalog's slots have 4.5 mm or more
+const std::map<std::string, std::string> kHeldExample = {{"pour", "mug_train_0"},
+                                                         {"close_bottle", "bottle_train_0"},
+                                                         {"insert_bread", "toaster_train_0"}};
+// A held-object task's parameters: those the held part fixes (copied from the catalog object,
+// a spec may not set them) and those of the spec's own target, which it must give.
+struct HeldTaskParams {
+  std::vector<std::string> of_part, of_target;
+  std::string target;  // what of_target describe, for the error
+};
+const std::map<std::string, HeldTaskParams>& HeldParams() {
+  static const std::map<std::string, HeldTaskParams> k = {
+      {"pour",
+       {{"particles", "particle_radius", "cup_height", "cup_inner_radius"},
+        {"rim_z", "opening_radius", "inner_radius_bottom"},
+        "the container: its rim height, the opening's and the bottom's inner radius (m)"}},
+      {"close_bottle",
+       {{"cap_inner_depth", "cap_height", "cap_inner_radius"},
+        {"neck_top_z", "neck_radius"},
+        "the bottle: its neck's top height and radius (m)"}},
+      {"insert_bread",
+       {{"slice_height", "slice_half_thickness", "slice_half_width"},
+        {"top_z", "slot_half_length", "slot_half_width"},
+        "the toaster: its top height and the slot's half length (along the object's x) and half "
+        "width (m)"}}};
+  return k;
+}
 
 // Reads fields of one spec, each error naming the file and the field.
 class SpecReader {
@@ -948,6 +994,105 @@ Eigen::Quaterniond UpAxisRotation(const SpecReader& r, const std::string& up) {
                           up + "\"");
   if (up == "-z") return Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Vec3::UnitX()));
   return Eigen::Quaterniond::FromTwoVectors(it->second, Vec3::UnitZ());
+}
+
+// A held-object task's held part, from the catalog object the spec names (field held, of the same
+// task; catalog seed 0): its held body, pose in the gripper, world bodies (a pour's particles),
+// the assets they use and the parameters that describe it. Then the task's grasp point and
+// bottleneck by the catalog's convention for the task (MakeBottle, MakeToaster, SetPourTarget)
+// from the spec's target parameters; a grasp parameter or bottleneck the spec gives is kept.
+void TakeHeldPart(const SpecReader& r, ObjectSpec& s) {
+  const std::string name = r.String("held");
+  const Catalog catalog = Catalog::Procedural(0);
+  std::vector<std::string> same_task;
+  for (const auto& o : catalog.objects())
+    if (o.task == s.task) same_task.push_back(o.name);
+  if (!catalog.Contains(name))
+    r.Fail("held", "unknown catalog object \"" + name + "\"" + DidYouMean(name, same_task) +
+                       "; catalog objects of task " + s.task + ": " + JoinNames(same_task));
+  const ObjectSpec& from = catalog.Get(name);
+  if (from.task != s.task || from.held_body.empty())
+    r.Fail("held", "catalog object " + name + " is of task " + from.task + ", not " + s.task +
+                       "; catalog objects of task " + s.task + ": " + JoinNames(same_task));
+  s.held_body = from.held_body;
+  s.held_in_gripper = from.held_in_gripper;
+  s.mjcf_world = from.mjcf_world;
+  // The part's assets: the lines naming held_ things (mjcf::Builder writes one per line; the
+  // object's own are prefixed object_).
+  std::istringstream lines(from.mjcf_assets);
+  for (std::string line; std::getline(lines, line);)
+    if (line.find("name=\"held_") != std::string::npos) s.mjcf_assets += line + "\n";
+  const HeldTaskParams& hp = HeldParams().at(s.task);
+  for (const auto& p : hp.of_part) {
+    if (s.params.count(p))
+      r.Fail("params." + p, "set by the held part (held: " + name + "), not by the spec");
+    s.params[p] = from.params.at(p);
+  }
+  for (const auto& p : hp.of_target)
+    if (!s.params.count(p))
+      r.Fail("params." + p,
+             "missing: task " + s.task + " needs " + JoinNames(hp.of_target) + ", " + hp.target);
+  // The part must fit the target: a cap over the neck with at most the catalog's play (a looser
+  // cap seats off-centre by more than radial_clearance), a slice into the slot with room.
+  const auto P = [&](const char* k) { return s.params.at(k); };
+  const auto fits = [&](const ObjectSpec& o) {
+    if (s.task == "close_bottle") {
+      const double play = o.params.at("cap_inner_radius") - P("neck_radius");
+      return play > 0.0005 && play <= kMaxCapPlay;
+    }
+    if (s.task == "insert_bread")
+      return o.params.at("slice_half_thickness") + kMinSlotRoom <= P("slot_half_width") &&
+             o.params.at("slice_half_width") + kMinSlotRoom <= P("slot_half_length");
+    return true;
+  };
+  if (!fits(from)) {
+    std::vector<std::string> fitting;
+    for (const auto& o : catalog.objects())
+      if (o.task == s.task && fits(o)) fitting.push_back(o.name);
+    const auto m = [](double v) { return mjcf::Num(v) + " m"; };
+    const std::string why =
+        s.task == "close_bottle"
+            ? "the cap of " + name + " (inner radius " + m(P("cap_inner_radius")) +
+                  ") needs params.neck_radius from " + m(P("cap_inner_radius") - kMaxCapPlay) +
+                  " to " + m(P("cap_inner_radius") - 0.0005) +
+                  " (a looser cap seats off-centre), got " + m(P("neck_radius"))
+            : "the slice of " + name + " (half thickness " + m(P("slice_half_thickness")) +
+                  ", half width " + m(P("slice_half_width")) +
+                  ") needs params.slot_half_width >= " +
+                  m(P("slice_half_thickness") + kMinSlotRoom) +
+                  " and slot_half_length >= " + m(P("slice_half_width") + kMinSlotRoom) + ", got " +
+                  m(P("slot_half_width")) + " and " + m(P("slot_half_length"));
+    r.Fail("held", why + "; catalog objects whose part fits: " +
+                       (fitting.empty() ? std::string("none") : JoinNames(fitting)));
+  }
+  if (s.task == "pour") s.params.emplace("pour_fraction", 0.6);
+  if (s.task == "close_bottle") s.params.emplace("radial_clearance", 0.004);
+  if (s.task == "insert_bread") s.params.emplace("insert_depth", 0.06);
+
+  double gx = 0, gz = 0, yaw = 0, width = from.params.at("grasp_width");
+  Pose4 bottleneck;
+  if (s.task == "pour") {  // the cup's rim above the container's centre; the container untouched
+    gz = P("rim_z"), width = 0;
+    bottleneck = EndEffectorWithCameraAbove(0, 0, P("rim_z") + kPourBottleneckAbove, 0);
+  } else if (s.task == "close_bottle") {  // the cap's lower edge where it sits when seated
+    gz = P("neck_top_z") - P("cap_inner_depth");
+    bottleneck = CloseBottleBottleneck(P("neck_top_z"));
+  } else {  // insert_bread: the slice's centre over the slot's, the slice along the slot
+    gx = from.params.at("grasp_x"), gz = P("top_z") + 0.01, yaw = kPi / 2;
+    bottleneck = InsertBreadBottleneck(P("top_z"));
+  }
+  s.params.emplace("grasp_x", gx);
+  s.params.emplace("grasp_y", 0.0);
+  s.params.emplace("grasp_z", gz);
+  s.params.emplace("grasp_yaw", yaw);
+  s.params.emplace("grasp_width", width);
+  if (r.Has("bottleneck")) {
+    const auto b = r.Numbers("bottleneck", 4, "[x, y, z, theta] (4 numbers, object frame, m/rad)");
+    bottleneck = {b[0], b[1], b[2], b[3]};
+  }
+  s.bottleneck_in_object = bottleneck;
+  // A bottle being capped and a toaster stand welded to the table, as the catalog's do.
+  if (!r.Has("free") && s.task != "pour") s.free_joint = false;
 }
 
 // Rewrites every file="..." of an MJCF text read from `source` to an absolute path against
@@ -1290,11 +1435,15 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   if (std::find(kTasks.begin(), kTasks.end(), s.task) == kTasks.end())
     r.Fail("task", "unknown task \"" + s.task + "\"" + DidYouMean(s.task, kTasks) +
                        "; expected one of " + JoinNames(kTasks));
-  if (kHeldObjectOfTask.count(s.task))
-    r.Fail("task", "task " + s.task + " starts with an object in the gripper (" +
+  if (kHeldObjectOfTask.count(s.task) && !r.Has("held"))
+    r.Fail("held", "missing: task " + s.task + " starts with an object in the gripper (" +
                        kHeldObjectOfTask.at(s.task) +
-                       "), which a spec cannot give yet; a spec can express grasp and unscrew "
-                       "(docs/objects.md#what-a-spec-cannot-express-yet)");
+                       "); give the name of a catalog object of the task whose held part to "
+                       "use, e.g. \"held\": \"" +
+                       kHeldExample.at(s.task) + "\" (docs/objects.md#held-objects)");
+  if (!kHeldObjectOfTask.count(s.task) && r.Has("held"))
+    r.Fail("held", "task " + s.task + " starts with an empty gripper; only " +
+                       "pour, close_bottle and insert_bread take a held object");
   s.split = r.Has("split") ? r.String("split") : "train";
   if (std::find(kSplits.begin(), kSplits.end(), s.split) == kSplits.end())
     r.Fail("split", "unknown split \"" + s.split + "\"" + DidYouMean(s.split, kSplits) +
@@ -1460,7 +1609,9 @@ ObjectSpec LoadUserObject(const std::filesystem::path& spec_path) {
   // camera is 7 cm beside the finger line), so the object is centred in the bottleneck view.
   // A spec gives either and gets the other; a grasp parameter it gives is kept.
   const bool has_bottleneck = r.Has("bottleneck");
-  if (has_bottleneck) {
+  if (kHeldObjectOfTask.count(s.task)) {
+    TakeHeldPart(r, s);
+  } else if (has_bottleneck) {
     const auto b = r.Numbers("bottleneck", 4, "[x, y, z, theta] (4 numbers, object frame, m/rad)");
     s.bottleneck_in_object = {b[0], b[1], b[2], b[3]};
     const Vec3 camera = WristCameraPosition(s.bottleneck_in_object);
