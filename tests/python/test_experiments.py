@@ -13,7 +13,7 @@ import pytest
 from rarbot.experiments import data_scaling, general_objects, paper, replay_vs_policy
 from rarbot.experiments.config import EXPERIMENTS, ExperimentConfig, config_path
 from rarbot.experiments.engine import Shard, Variant, _eval_config, pending, read_rows, shards_of
-from rarbot.experiments.runner import _check_resumable
+from rarbot.experiments.runner import _check_resumable, note_unfinished, selected
 
 ROOT = Path(__file__).resolve().parents[2]
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -203,3 +203,25 @@ def test_replay_vs_policy_in_isolation_or_over_every_task(monkeypatch):
     assert {train for _, train, *_ in seen} == {("can_train_0", "bowl_train_0")}
     with pytest.raises(ValueError, match="isolation"):
         ExperimentConfig.from_dict(fields | {"isolation": "yes"})
+
+
+def test_only_selects_variants_by_label_and_a_partial_report_says_what_is_missing(tmp_path):
+    shards = shards_of([_variant("rar"), _variant("vinn (k=5)"), _variant("bc")])
+    picked = selected(shards, ["bc", "vinn (k=5)"])  # in the order asked, the missing first
+    assert [(s.variant.label, s.object) for s in picked] == [
+        ("bc", "a"), ("bc", "b"), ("vinn (k=5)", "a"), ("vinn (k=5)", "b"),
+    ]  # fmt: skip
+    assert selected(shards, None) == shards
+    with pytest.raises(SystemExit, match=r"unknown variant\(s\) \['vinn'\].*'vinn \(k=5\)'"):
+        selected(shards, ["vinn"])
+    report = tmp_path / "report.md"
+    report.write_text("# table\n")
+    rows = [_row(shards[0].variant, o) for o in "ab" for _ in range(3)]  # rar complete
+    note_unfinished(report, pending(shards, rows))
+    text = report.read_text()
+    assert "Partial run" in text and "vinn (k=5) (2 object(s))" in text and "bc (2" in text
+    assert "rar (" not in text
+    done = tmp_path / "done.md"
+    done.write_text("# table\n")
+    note_unfinished(done, [])
+    assert done.read_text() == "# table\n"

@@ -29,6 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=0, help="episode workers (default: config)")
     add_ray_argument(parser, "--out and the repository")
     parser.add_argument("--force", action="store_true", help="redo every stage and episode")
+    parser.add_argument(
+        "--only",
+        action="append",
+        metavar="LABEL",
+        help="run only this variant's episodes (repeatable, e.g. 'vinn (k=5)'); the report "
+        "covers every variant recorded and names those not yet run",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -39,7 +46,7 @@ def main(args: argparse.Namespace) -> int:
         raise SystemExit(f"{cfg.source}: field 'name': expected {args.name!r}, got {cfg.name!r}")
     if args.workers:
         cfg.workers = args.workers
-    paths = run_experiment(cfg, args.out, ray_address=args.ray, force=args.force)
+    paths = run_experiment(cfg, args.out, ray_address=args.ray, force=args.force, only=args.only)
     print((paths["report"]).read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0

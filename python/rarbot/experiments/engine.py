@@ -15,6 +15,7 @@ the C++ runtime through `rarbot.eval.protocol` in worker processes, locally or o
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -126,9 +127,12 @@ def run_shard(shard: Shard) -> list[dict]:
     if runner is None:
         cfg.validate()
         runner = _RUNNERS[v.key()] = make_episode_runner(cfg)
+    t0 = time.monotonic()
     rows = run_protocol(cfg, progress=False, runner=runner)
     extra = {"label": v.label, "method": v.method, "demos": v.demos, "seed": v.seed}
+    # the shard's wall time (its episodes, not the loading) for each variant's cost per episode
     extra |= {"trained_task": v.task, "rank": shard.rank}
+    extra["shard_wall_s"] = round(time.monotonic() - t0, 2)
     # the row's "seed" is the scene's; "seed" here is the variant's (collection, training)
     return [
         {**{k: v for k, v in row.items() if k != "seed"}, "scene_seed": row["seed"], **extra}
