@@ -264,3 +264,22 @@ def test_teach_collect_train_deploy_over_grpc(tmp_path):
         assert rec["outcome"] not in ("robot_failure", "watchdog", "observation_invalid"), rec
         assert "task_success" in rec["extra"]
     assert json.loads(out.read_text())["robot"] == f"grpc://{address}"
+
+
+def test_journey_deploy_only_needs_the_memory_and_both_models(tmp_path, capsys):
+    """--memory/--align-model/--encoder-model (deploy what was trained elsewhere on every arm):
+    all three or none, each an existing path; refused before any arm starts."""
+    from rarbot.robots.franka.journey import main
+
+    (tmp_path / "mem").mkdir()
+    with pytest.raises(SystemExit) as e:
+        main(["--out", str(tmp_path / "out"), "--memory", str(tmp_path / "mem")])
+    assert e.value.code == 2
+    assert "--align-model, --encoder-model missing" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(
+            ["--out", str(tmp_path / "out"), "--memory", str(tmp_path / "mem")]
+            + ["--align-model", str(tmp_path / "nope"), "--encoder-model", str(tmp_path)]
+        )
+    assert f"--align-model {tmp_path / 'nope'}: no such file" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "franka").exists()

@@ -38,6 +38,7 @@ TEST = ("can_train_0", "box_train_0", "can_intra_0", "box_intra_0")
 START_TIMEOUT_S = 180.0  # a loaded machine (2 cores shared with builds) starts slowly
 PY = [sys.executable, "-m", "rarbot.cli"]
 SCENE_NICE = -5
+TRAINED = ("memory", "align_model", "encoder_model")  # deploy-only: trained elsewhere
 ATTEMPTS = 3  # a stage that loses the arm's connection runs again on a fresh arm
 
 
@@ -268,11 +269,17 @@ class Journey:
             results[name] = json.loads(out.read_text())
         return results
 
+    def trained(self) -> tuple[Path, Path, Path] | None:
+        a = self.args
+        return (a.memory, a.align_model, a.encoder_model) if a.memory is not None else None
+
     def run(self) -> dict:
         summary: dict[str, dict] = {}
         for arm in self.args.arm:
-            self.memory(arm)
-            mem, align, enc = self.models(arm)
+            trained = self.trained()
+            if trained is None:
+                self.memory(arm)
+            mem, align, enc = trained or self.models(arm)
             docs = self.deploy(arm, mem, align, enc)
             summary[arm] = {
                 name: {
@@ -291,6 +298,8 @@ class Journey:
             self.timings[f"{arm}/total"] = round(sum(stages), 1)
             self.timings_path.write_text(json.dumps(self.timings, indent=1))
         doc = {"command": shlex.join(sys.argv), "seeds": self.seeds, "arms": summary}
+        if self.trained() is not None:
+            doc["trained"] = {k: str(v) for k, v in zip(TRAINED, self.trained(), strict=True)}
         (self.out / "results.json").write_text(json.dumps(doc, indent=1))
         table = results_table(summary, self.args.test)
         (self.out / "results.md").write_text(table + "\n")
@@ -336,9 +345,23 @@ def main(argv: list[str] | None = None) -> int:
         "franky-sim at 0.15 makes collection 3x slower)",
     )
     p.add_argument("--force", action="store_true", help="redo stages whose outputs exist")
+    trained = p.add_argument_group(
+        "trained elsewhere",
+        "deploy this memory and these models on every arm instead of teaching, collecting "
+        "and training on each (all three, or none)",
+    )
+    for name in TRAINED:
+        trained.add_argument("--" + name.replace("_", "-"), type=Path)
     args = p.parse_args(argv)
     if args.observations < 1 or args.episodes < 1:
         p.error("--observations and --episodes: expected >= 1")
+    given = [n for n in TRAINED if getattr(args, n) is not None]
+    if given and len(given) != len(TRAINED):
+        missing = ", ".join("--" + n.replace("_", "-") for n in TRAINED if n not in given)
+        p.error(f"a memory and models trained elsewhere: {missing} missing (give all three)")
+    for n in given:
+        if not getattr(args, n).exists():
+            p.error(f"--{n.replace('_', '-')} {getattr(args, n)}: no such file or directory")
 
     # SIGTERM ends the journey like Ctrl-C, so the children's context managers kill them.
     def on_term(signum, frame):
