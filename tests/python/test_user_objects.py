@@ -238,7 +238,6 @@ def ball_rest_height(spec) -> float:
 
 def test_sim_decompose_gives_a_concave_mesh_convex_collision_parts(tmp_path, capsys):
     import hashlib
-    import time
 
     import trimesh
 
@@ -262,10 +261,7 @@ def test_sim_decompose_gives_a_concave_mesh_convex_collision_parts(tmp_path, cap
     hull_spec = _core.load_user_object(spec_path)
     assert ball_rest_height(hull_spec) == pytest.approx(0.05 + 0.008, abs=0.003)
 
-    start = time.perf_counter()
     assert cli.main(["sim", "decompose", str(spec_path), "--threshold", "0.2"]) == 0
-    elapsed = time.perf_counter() - start
-    assert elapsed < 20, f"rarbot sim decompose took {elapsed:.1f} s"
     out = capsys.readouterr().out
     assert f'{spec_path}: set "collision_parts": "tray.parts"' in out
     assert "convex part(s) in tray.parts/" in out

@@ -895,9 +895,11 @@ const std::map<std::string, std::vector<std::string>>& TaskParams() {
        {"rim_z", "opening_radius", "inner_radius_bottom", "pour_fraction", "particles",
         "particle_radius", "cup_height", "cup_inner_radius"}},
       {"close_bottle",
-       {"neck_top_z", "neck_radius", "cap_inner_depth", "radial_clearance", "cap_height"}},
+       {"neck_top_z", "neck_radius", "cap_inner_depth", "radial_clearance", "cap_height",
+        "cap_inner_radius"}},
       {"insert_bread",
-       {"top_z", "slot_half_length", "slot_half_width", "insert_depth", "slice_height"}},
+       {"top_z", "slot_half_length", "slot_half_width", "insert_depth", "slice_height",
+        "slice_half_thickness", "slice_half_width"}},
       {"unscrew", {"cap_z", "cap_radius", "unscrew_angle"}}};
   return k;
 }
