@@ -297,7 +297,8 @@ class Journey:
             ]
             self.timings[f"{arm}/total"] = round(sum(stages), 1)
             self.timings_path.write_text(json.dumps(self.timings, indent=1))
-        doc = {"command": shlex.join(sys.argv), "seeds": self.seeds, "arms": summary}
+        command = shlex.join(["python", "-m", "rarbot.robots.franka.journey", *sys.argv[1:]])
+        doc = {"command": command, "seeds": self.seeds, "arms": summary}
         if self.trained() is not None:
             doc["trained"] = {k: str(v) for k, v in zip(TRAINED, self.trained(), strict=True)}
         (self.out / "results.json").write_text(json.dumps(doc, indent=1))
