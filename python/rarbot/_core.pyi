@@ -146,11 +146,17 @@ class GripperState:
 class MoveResult:
     ok: bool
     reason: str
+    timed_out: bool
+    executed_pose: Pose4 | None
+    executed_twist: Twist | None
     def __init__(self, ok: bool = True, reason: str = "") -> None: ...
     @staticmethod
     def success() -> MoveResult: ...
     @staticmethod
     def failure(reason: str) -> MoveResult: ...
+    @staticmethod
+    def timeout(reason: str) -> MoveResult:
+        """A call that did not return within its deadline (ends the episode watchdog)."""
     def __bool__(self) -> bool: ...
     def __eq__(self, other: object) -> bool: ...
 

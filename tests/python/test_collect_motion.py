@@ -32,8 +32,12 @@ OBJECT, SCENE = "can_train_0", 3
 def taught_memory(tmp_path_factory):
     robot = make_sim_driver(OBJECT, seed=SCENE)
     memory = tmp_path_factory.mktemp("taught") / "memory"
+    # A loaded machine can starve the 40 Hz recorder (an attempt with gaps is not kept): the
+    # scripted person then teaches again from the same placement, as a person would.
     person = ScriptedPerson(
-        lambda phase: play_hand(robot, phase, realtime_factor=2), log=lambda _: None
+        lambda phase: play_hand(robot, phase, realtime_factor=2),
+        log=lambda _: None,
+        reset=lambda: robot.reset_episode(SCENE),
     )
     teach(
         robot,
@@ -173,7 +177,7 @@ def test_collection_draws_within_the_drivers_yaw_turn(setup):
     assert plan["key"]["sampler"]["max_yaw_turn"] == 0.5
     b = np.asarray(plan["key"]["bottleneck"])
     poses = np.asarray(plan["poses"])
-    assert len(poses) == 300 + config.max_failed_moves
+    assert len(poses) == 300 + config.failed_budget == 300 + 75  # a quarter of 300
     turns = np.abs(_core.wrap_angle(poses[:, 3] - b[3]))
     assert turns.max() <= 0.5 + 1e-12 and turns.max() > 0.45, turns.max()
     # The plan was made for this driver's reach: resuming it on one that states another (the
@@ -187,3 +191,45 @@ def test_collection_draws_within_the_drivers_yaw_turn(setup):
     assert "max_yaw_turn" not in plan["key"]["sampler"]
     turns = np.abs(_core.wrap_angle(np.asarray(plan["poses"])[:, 3] - b[3]))
     assert turns.max() > 3.0
+
+
+class _ShortReach:
+    """The simulated arm refusing every pose further along x than `x_max`, as an FR3 refuses
+    those past its reach ("unreachable"); everything else is the arm's own."""
+
+    def __init__(self, robot, x_max: float) -> None:
+        self._robot, self._x_max, self.refused = robot, x_max, 0
+
+    def move_to(self, pose):
+        if pose.x > self._x_max:
+            self.refused += 1
+            return _core.MoveResult.failure(f"unreachable: x {pose.x:.3f} m beyond the reach")
+        return self._robot.move_to(pose)
+
+    def __getattr__(self, name):
+        return getattr(self._robot, name)
+
+
+def test_unreachable_poses_are_skipped_up_to_a_budget_that_grows_with_the_collection(setup):
+    assert CollectConfig(observations=100).failed_budget == 50  # at least 50
+    assert CollectConfig(observations=1000).failed_budget == 250  # a quarter
+    assert CollectConfig(observations=1000, max_failed_moves=7).failed_budget == 7
+    with pytest.raises(ValueError, match="max_failed_moves: expected >= 0 or None, got -1"):
+        CollectConfig(max_failed_moves=-1).validate()
+    robot, memory = setup
+    buffer = _core.MemoryBuffer.open(memory)
+    bx = float(np.asarray(buffer.load(buffer.names()[0]).bottleneck_pose)[0])
+    reach = max(bx, robot.ee_pose().x) + 0.02  # the start pose and the bottleneck in reach
+    # A reach that ends 2 cm past the bottleneck along x refuses a good part of the poses: more
+    # than a budget of 5 allows, so the collection stops and says what to change.
+    arm = _ShortReach(robot, reach)
+    config = CollectConfig(observations=20, check_every=0, seed=2, max_failed_moves=5)
+    with pytest.raises(CollectError, match=r"more than 5 poses were unreachable \(\d+ skipped\)"):
+        collect_by_motion(arm, memory, "can", config)
+    # Within a budget they are skipped: every stored observation is a reachable pose.
+    arm = _ShortReach(robot, reach)
+    config = CollectConfig(observations=20, check_every=0, seed=2, max_failed_moves=100)
+    report = collect_by_motion(arm, memory, "can", config, restart=True)
+    assert report.skipped == arm.refused > 5
+    demo = _core.MemoryBuffer.open(memory).load(report.demo)
+    assert demo.num_observations == 20 and demo.obs_pose[:, 0].max() <= reach + 1e-3

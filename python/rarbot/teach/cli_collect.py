@@ -40,6 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--check-every", type=int, default=100, help="--robot: object check period")
     parser.add_argument("--moved-mm", type=float, default=10.0, help="--robot: object-moved limit")
     parser.add_argument(
+        "--max-failed-moves",
+        type=int,
+        default=None,
+        help="--robot: unreachable poses skipped before the collection stops (default: a quarter "
+        "of --observations, at least 50)",
+    )
+    parser.add_argument(
         "--resume", action="store_true", help="--robot: continue a staged collection"
     )
     parser.add_argument(
@@ -98,6 +105,7 @@ def main(args: argparse.Namespace) -> int:
         settle_s=args.settle,
         check_every=args.check_every,
         moved_threshold_m=args.moved_mm / 1000.0,
+        max_failed_moves=args.max_failed_moves,
         near_sigma_xy=args.radius,
         max_height=args.max_height,
     )

@@ -56,7 +56,10 @@ class CollectConfig:
     check_every: int = 100  # poses between returns to b^W to check the object (0: end only)
     moved_threshold_m: float = 0.01  # the registered bottleneck view may shift this much
     moved_threshold_deg: float = 5.0
-    max_failed_moves: int = 50  # unreachable poses are skipped; more than this stops
+    # Unreachable poses are skipped; more than this many stops the collection. None: a quarter
+    # of the observations, at least 50 (failed_budget): the FR3 skips 12-20 % of the planned
+    # poses at its reach, so a fixed 50 stopped every FR3 collection of a few hundred or more.
+    max_failed_moves: int | None = None
     near_sigma_xy: float = 0.04  # PoseSampler: spread of the near poses (m), --radius
     max_height: float = 0.70  # PoseSampler: far poses up to this above the viewed surface (m)
     near_fraction: float = 0.5
@@ -74,11 +77,23 @@ class CollectConfig:
         need(self.chunk >= 1, "chunk", ">= 1", self.chunk)
         need(self.settle_s >= 0, "settle_s", ">= 0 s", self.settle_s)
         need(self.check_every >= 0, "check_every", ">= 0", self.check_every)
-        need(self.max_failed_moves >= 0, "max_failed_moves", ">= 0", self.max_failed_moves)
+        need(
+            self.max_failed_moves is None or self.max_failed_moves >= 0,
+            "max_failed_moves",
+            ">= 0 or None",
+            self.max_failed_moves,
+        )
         need(self.near_sigma_xy > 0, "near_sigma_xy (--radius)", "> 0 m", self.near_sigma_xy)
         need(self.max_height > 0, "max_height", "> 0 m", self.max_height)
         need(0 <= self.near_fraction <= 1, "near_fraction", "in [0, 1]", self.near_fraction)
         return self
+
+    @property
+    def failed_budget(self) -> int:
+        """How many unreachable poses a collection may skip before it stops."""
+        if self.max_failed_moves is not None:
+            return self.max_failed_moves
+        return max(50, -(-self.observations // 4))
 
     def sampler(self, info: Any = None) -> Any:
         """The pose sampler; with the driver's Info, within the yaw turn it states it reaches
@@ -359,7 +374,7 @@ def collect_by_motion(
         )
         # Extra poses stand in for those the arm cannot reach.
         poses = _core.sample_collection_poses(
-            region, b, config.observations + config.max_failed_moves, config.seed, sampler
+            region, b, config.observations + config.failed_budget, config.seed, sampler
         )
         plan = {
             "key": plan_key,
@@ -427,8 +442,9 @@ def collect_by_motion(
                 raise KeyboardInterrupt("stop_after")
             if i >= len(poses):
                 raise CollectError(
-                    f"more than {config.max_failed_moves} poses were unreachable ({skipped} "
-                    f"skipped); {done} of {config.observations} observations collected"
+                    f"more than {config.failed_budget} poses were unreachable ({skipped} "
+                    f"skipped); {done} of {config.observations} observations collected (raise "
+                    f"--max-failed-moves, or lower --max-height / --radius to stay in reach)"
                 )
             target = poses[i]
             r = _transit(robot, target, b) if config.safe_transit else robot.move_to(target)
