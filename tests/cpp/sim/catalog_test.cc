@@ -369,8 +369,10 @@ TEST(Catalog, UserSpecErrorsNameTheFileAndTheField) {
             "field task: unknown task \"grsap\" (did you mean grasp?)"},
            {"{" + box + R"(, "split": "test"})", "field split: unknown split \"test\""},
            {"{" + box + R"(, "task": "pour"})",
-            "field task: task pour starts with an object in the gripper (the cup with its "
-            "particles)"},
+            "field held: missing: task pour starts with an object in the gripper (the cup with "
+            "its particles)"},
+           {"{" + box + R"(, "held": "mug_train_0"})",
+            "field held: task grasp starts with an empty gripper"},
            {R"({"name": "x", "class": "box", "mesh": "nope.obj", "params": {"grasp_z": 0.04}})",
             "field mesh: file not found"},
            {R"({"name": "x", "class": "box", "mesh": "box.ply", "params": {"grasp_z": 0.04}})",
