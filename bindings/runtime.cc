@@ -174,6 +174,45 @@ void BindRuntime(py::module_& m) {
           })
       .def_readwrite("width_tolerance_m", &StateRetrievalConfig::width_tolerance_m);
 
+  py::class_<ObjectTopConfig>(m, "ObjectTopConfig",
+                              "How find_object_top tells the object from the table in a depth "
+                              "image (object_height.h).")
+      .def(py::init<>())
+      .def_readwrite("min_above_table_m", &ObjectTopConfig::min_above_table_m)
+      .def_readwrite("percentile", &ObjectTopConfig::percentile)
+      .def_readwrite("min_pixels", &ObjectTopConfig::min_pixels);
+
+  py::class_<ObjectTop>(m, "ObjectTop", "The object's top in a wrist view (find_object_top).")
+      .def_readonly("table_depth_m", &ObjectTop::table_depth_m)
+      .def_readonly("top_depth_m", &ObjectTop::top_depth_m)
+      .def_readonly("pixels", &ObjectTop::pixels);
+
+  m.def(
+      "find_object_top",
+      [](const RgbdImage& image, const ObjectTopConfig& config) {
+        try {
+          py::gil_scoped_release release;
+          return FindObjectTop(image, config);
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      },
+      py::arg("image"), py::arg("config") = ObjectTopConfig{},
+      "The object's top in a wrist view from depth alone (the view's most common depth is the "
+      "table), or None when too few pixels stand above the table. ValueError for an image that "
+      "is not an observation or an invalid config.");
+
+  py::class_<HeightConfig>(
+      m, "HeightConfig",
+      "Alignment's height step after the stop: move along z by the bottleneck view's object top "
+      "minus the live view's (servo_loop.h HeightConfig).")
+      .def(py::init<>())
+      .def_readwrite("enabled", &HeightConfig::enabled)
+      .def_readwrite("min_shift_m", &HeightConfig::min_shift_m)
+      .def_readwrite("max_shift_m", &HeightConfig::max_shift_m)
+      .def_readwrite("floor_margin_m", &HeightConfig::floor_margin_m)
+      .def_readwrite("top", &HeightConfig::top);
+
   py::class_<AlignConfig>(m, "AlignConfig", "Alignment phase of Algorithm 2 (servo loop) settings.")
       .def(py::init<>())
       .def_readwrite("gain", &AlignConfig::gain)
@@ -186,6 +225,8 @@ void BindRuntime(py::module_& m) {
       .def_readwrite("time_limit_s", &AlignConfig::time_limit_s)
       .def_readwrite("retrieve_every_iteration", &AlignConfig::retrieve_every_iteration)
       .def_readwrite("refine", &AlignConfig::refine)
+      .def_readwrite("height", &AlignConfig::height,
+                     "HeightConfig: the object-height step after the stop (off by default)")
       .def_readwrite("state", &AlignConfig::state,
                      "StateRetrievalConfig: retrieval among the demos that started in the robot's "
                      "gripper state");

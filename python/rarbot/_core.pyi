@@ -461,6 +461,32 @@ class AlignConfig:
     retrieve_every_iteration: bool
     refine: RegistrationConfig
     state: StateRetrievalConfig
+    height: HeightConfig
+    def __init__(self) -> None: ...
+
+class ObjectTopConfig:
+    """How find_object_top tells the object from the table (runtime/object_height.h)."""
+
+    min_above_table_m: float
+    percentile: float
+    min_pixels: int
+    def __init__(self) -> None: ...
+
+class ObjectTop:
+    table_depth_m: float
+    top_depth_m: float
+    pixels: int
+
+def find_object_top(image: RgbdImage, config: ObjectTopConfig = ...) -> ObjectTop | None: ...
+
+class HeightConfig:
+    """Alignment's height step after the stop (servo_loop.h HeightConfig)."""
+
+    enabled: bool
+    min_shift_m: float
+    max_shift_m: float
+    floor_margin_m: float
+    top: ObjectTopConfig
     def __init__(self) -> None: ...
 
 class StateRetrievalConfig:

@@ -37,6 +37,11 @@ ATTRS_START_GRIPPER_WIDTH = "start_gripper_width_m"
 # --retrieval-state (servo_loop.h StateFilter): retrieve among the demonstrations that started in
 # the robot's gripper state; the C++ runtime's default is the last
 RETRIEVAL_STATES = ("off", "holding", "holding-width")
+FOLLOW_HEIGHT_HELP = (
+    "after the alignment's stop, move along z by the bottleneck view's object top minus the live "
+    "view's (depth): the replay starts as far above the live object as the demonstration did "
+    "above its own (AlignConfig.height; on by default)"
+)
 RETRIEVAL_STATE_HELP = (
     "retrieve among the demonstrations that started in the robot's gripper state: holding / "
     "empty (holding), also the fingers' width (holding-width, the default), or by image alone "

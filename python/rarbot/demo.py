@@ -46,6 +46,9 @@ class DemoConfig:
     deploy_binary: Path = Path("build/cpp/cpp/apps/rarbot-deploy")
     # rarbot-deploy --refine: image registration after the network's stop (AlignConfig.refine)
     refine: bool = False
+    # rarbot-deploy --[no-]follow-height: the object-height step after the stop
+    # (AlignConfig.height; None: the runtime's default, on)
+    follow_height: bool | None = None
     # rarbot-deploy --retrieval-state: retrieve among the demonstrations that started in the
     # robot's gripper state (None: the runtime's default, holding-width)
     retrieval_state: str | None = None
@@ -87,6 +90,8 @@ class DemoConfig:
             cfg.test_objects = args.test_objects
         if getattr(args, "refine", None) is not None:
             cfg.refine = args.refine
+        if getattr(args, "follow_height", None) is not None:
+            cfg.follow_height = args.follow_height
         if getattr(args, "memory_from", ""):
             cfg.memory_from = args.memory_from
         if getattr(args, "retrieval_state", None):
@@ -120,6 +125,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="deploy with registration refinement after the network's stop (default: "
         f"{'on' if DemoConfig.refine else 'off'})",
+    )
+    parser.add_argument(
+        "--follow-height",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help=C.FOLLOW_HEIGHT_HELP,
     )
     parser.add_argument(
         "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
@@ -328,6 +339,7 @@ def deploy_in_parallel(
             "--records",
             str(results.with_name(f"episodes.part{k}.jsonl")),
             *(["--refine"] if cfg.refine else []),
+            *_follow_height_flag(cfg.follow_height),
             *(["--retrieval-state", cfg.retrieval_state] if cfg.retrieval_state else []),
         ]
         print(f"\n[demo] deploy worker {k}: {shlex.join(argv)}", flush=True)
@@ -349,6 +361,13 @@ def deploy_in_parallel(
         flush=True,
     )
     cfg.stages_done.append("deploy")
+
+
+def _follow_height_flag(value: bool | None) -> list[str]:
+    """rarbot-deploy's flag for DemoConfig.follow_height (None: the runtime's default)."""
+    if value is None:
+        return []
+    return ["--follow-height" if value else "--no-follow-height"]
 
 
 def merge_results(parts: list[dict]) -> dict:

@@ -320,7 +320,7 @@ def test_runtime_settings_cover_the_cpp_config_and_convert_to_its_defaults():
                 getattr(getattr(converted, part), name),
                 getattr(getattr(default, part), name),
             )
-            if name == "refine":  # the registration's settings; the Python side switches it on
+            if name in ("refine", "height"):  # C++ settings the Python side switches on
                 got, want = got.enabled, want.enabled
             if name == "state":  # retrieval by the robot's state
                 got, want = (
@@ -349,6 +349,26 @@ def test_register_to_goal_checks_its_images_and_distrusts_a_view_without_structu
         _core.register_to_goal(table, table, config)
     r = _core.register_to_goal(table, table)  # a flat table: nothing to register
     assert not r.ok and r.reason
+
+
+def test_find_object_top_reads_the_height_from_depth_and_the_height_step_switches_on():
+    depth = np.full((32, 32), 0.30, np.float32)
+    depth[10:22, 10:22] = 0.18  # a 12 cm block under a camera 30 cm above the table
+    image = _core.RgbdImage(np.zeros((32, 32, 3), np.uint8), depth)
+    top = _core.find_object_top(image)
+    assert top is not None
+    assert top.pixels == 144
+    assert abs(top.top_depth_m - 0.18) < 1e-6 and abs(top.table_depth_m - 0.30) < 1e-3
+    flat = _core.RgbdImage(np.zeros((32, 32, 3), np.uint8), np.full((32, 32), 0.3, np.float32))
+    assert _core.find_object_top(flat) is None
+    config = _core.ObjectTopConfig()
+    config.percentile = 2.0
+    with pytest.raises(ValueError, match="ObjectTopConfig.percentile"):
+        _core.find_object_top(image, config)
+    settings = RuntimeSettings()
+    assert settings.align.height is True  # the C++ default: on
+    settings.align.height = False
+    assert settings.to_core().align.height.enabled is False
 
 
 def test_retrieval_state_settings_reach_the_runtime_and_a_bad_filter_is_named():

@@ -63,6 +63,12 @@ std::optional<int> ParseOptions(int argc, char** argv, DeployOptions& o) {
   app.add_flag("--refine", config.align.refine.enabled,
                "after the network's stop, refine by registering the live view to the bottleneck "
                "image (ECC; the camera model of --fovy / --camera-xy)");
+  app.add_flag("--follow-height,!--no-follow-height", config.align.height.enabled,
+               "after the stop, move along z by the bottleneck view's object top minus the live "
+               "view's (depth): the replay starts as far above the live object as the "
+               "demonstration did above its own (default: on)");
+  app.add_option("--follow-height-max", config.align.height.max_shift_m,
+                 "--follow-height: the largest move (m)");
   CLI::Option* fovy = app.add_option("--fovy", config.align.refine.fovy_deg,
                                      "refinement: the wrist camera's vertical field of view "
                                      "(degrees; default: the driver's camera model)");

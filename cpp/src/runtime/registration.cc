@@ -10,30 +10,17 @@
 #include <vector>
 
 #include "rarbot/robot.h"
+#include "rarbot/runtime/object_height.h"
 
 namespace rarbot::runtime {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr float kBinM = 1e-3f;          // depth histogram bin for the table's depth
 constexpr float kAboveTableM = 5e-3f;   // a pixel nearer than the table by this is the object's
 constexpr float kObjectDepthM = 1e-2f;  // pixels this far above the table give the object's depth
 constexpr float kHeightScaleM = 0.05f;  // height above the table mapped to 1 in the fused image
 constexpr int kMinObjectPixels = 20;
 constexpr int kMinPyramidSide = 16;
-
-// The table's depth: the most common one, in 1 mm bins (the table fills most of the view and is
-// perpendicular to the optical axis, so its depth is one value). `depth` is finite and non-empty.
-float TableDepth(const std::vector<float>& depth) {
-  const auto [lo_it, hi_it] = std::minmax_element(depth.begin(), depth.end());
-  const float lo = *lo_it, hi = *hi_it;
-  const std::size_t bins =
-      std::min<std::size_t>(static_cast<std::size_t>((hi - lo) / kBinM) + 1, std::size_t{1} << 20);
-  std::vector<int> count(bins, 0);
-  for (float d : depth) ++count[std::min(bins - 1, static_cast<std::size_t>((d - lo) / kBinM))];
-  const auto best = std::max_element(count.begin(), count.end()) - count.begin();
-  return lo + (static_cast<float>(best) + 0.5f) * kBinM;
-}
 
 // The depth that converts the warp's pixels into metres: the median over the object's pixels
 // (the registration aligns the object), the table's when the object shows too few.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -100,6 +101,17 @@ void ValidateAlignConfig(const AlignConfig& c) {
   check(c.state.width_tolerance_m >= 0 && std::isfinite(c.state.width_tolerance_m),
         "state.width_tolerance_m", c.state.width_tolerance_m, ">= 0, finite");
   ValidateRegistrationConfig(c.refine);
+  check(c.height.max_shift_m >= 0 && std::isfinite(c.height.max_shift_m), "height.max_shift_m",
+        c.height.max_shift_m, ">= 0, finite");
+  check(c.height.min_shift_m >= 0 && std::isfinite(c.height.min_shift_m), "height.min_shift_m",
+        c.height.min_shift_m, ">= 0, finite");
+  check(c.height.floor_margin_m >= 0 && std::isfinite(c.height.floor_margin_m),
+        "height.floor_margin_m", c.height.floor_margin_m, ">= 0, finite");
+  check(c.height.top.min_above_table_m > 0 && std::isfinite(c.height.top.min_above_table_m),
+        "height.top.min_above_table_m", c.height.top.min_above_table_m, "> 0, finite");
+  check(c.height.top.percentile >= 0 && c.height.top.percentile <= 1, "height.top.percentile",
+        c.height.top.percentile, "in [0, 1]");
+  check(c.height.top.min_pixels >= 1, "height.top.min_pixels", c.height.top.min_pixels, ">= 1");
 }
 
 ServoLoop::ServoLoop(const std::vector<Demo>& demos, AlignmentPredictor& aligner,
@@ -280,8 +292,12 @@ Status ServoLoop::Run(Robot& robot, EpisodeRecord& record, int goal_demo) {
     ir.commanded = step;
     if (Status s = Execute(robot, step, robot_t0, ir, record); !s.ok()) return s;
     if (converged) {
-      if (!config_.refine.enabled || demo < 0) return Status::Ok(Outcome::kAligned);
-      return Refine(robot, demo, it + 1, start, record);
+      if (demo < 0) return Status::Ok(Outcome::kAligned);
+      if (config_.refine.enabled)
+        if (Status r = Refine(robot, demo, it + 1, start, record); r.outcome != Outcome::kAligned)
+          return r;
+      if (config_.height.enabled) return FollowHeight(robot, demo, record);
+      return Status::Ok(Outcome::kAligned);
     }
   }
   return Status::Fail(Outcome::kAlignMaxIterations,
@@ -393,6 +409,67 @@ Status ServoLoop::Refine(Robot& robot, int demo, int first_iteration, double sta
   }
   record.refinement = "stopped at refine.max_iterations";
   return Status::Ok(Outcome::kAligned);
+}
+
+Status ServoLoop::FollowHeight(Robot& robot, int demo, EpisodeRecord& record) {
+  const HeightConfig& hc = config_.height;
+  const Demo& d = demos_[static_cast<std::size_t>(demo)];
+  nlohmann::json j = {{"shift_m", 0.0}};
+  auto done = [&](std::string note) {
+    if (!note.empty()) j["note"] = std::move(note);
+    record.extra["height"] = std::move(j);
+    return Status::Ok(Outcome::kAligned);
+  };
+  RgbdImage live;
+  if (Status s = Observe(robot, live); !s.ok()) return s;
+  std::optional<ObjectTop> live_top, goal_top;
+  try {
+    live_top = FindObjectTop(live, hc.top);
+    goal_top = FindObjectTop(d.bottleneck, hc.top);
+  } catch (const std::exception& e) {  // not an observation
+    return Status::Fail(Outcome::kObservationInvalid,
+                        std::string("height step refused the observation: ") + e.what());
+  }
+  if (!live_top) return done("no object above the table in the live view: height kept");
+  if (!goal_top) return done("no object above the table in the bottleneck view: height kept");
+  j["live_top_depth_m"] = live_top->top_depth_m;
+  j["goal_top_depth_m"] = goal_top->top_depth_m;
+  // z up: a live top farther than the goal's (a shorter object) moves the hand down.
+  const double wanted = static_cast<double>(goal_top->top_depth_m) - live_top->top_depth_m;
+  j["wanted_m"] = wanted;
+  if (std::abs(wanted) < hc.min_shift_m) return done("within min_shift_m: height kept");
+  double dz = std::clamp(wanted, -hc.max_shift_m, hc.max_shift_m);
+  try {
+    const Pose4 here = robot.ee_pose();
+    if (Status s = CheckFinite(here, "robot ee_pose"); !s.ok())
+      return Status::Fail(Outcome::kRobotFailure, s.detail);
+    // The replay's lowest and highest points relative to where it starts, integrated as Replay
+    // integrates it: the shifted replay has to stay inside the box.
+    SE3 pose = EndEffectorToSE3(here);
+    double lowest = 0.0, highest = 0.0;
+    for (const Twist& t : d.trajectory.twist) {
+      pose = IntegrateTwist(pose, t, d.trajectory.dt);
+      lowest = std::min(lowest, pose.translation().z() - here.z);
+      highest = std::max(highest, pose.translation().z() - here.z);
+    }
+    const double floor = limits_.workspace_min.z() + hc.floor_margin_m - here.z - lowest;
+    const double ceiling = limits_.workspace_max.z() - hc.floor_margin_m - here.z - highest;
+    // Never further out than the replay already goes: a bound the unshifted replay breaks
+    // allows no shift towards it (Replay then refuses the step, as it would have).
+    dz = std::max(dz, std::min(floor, 0.0));
+    dz = std::min(dz, std::max(ceiling, 0.0));
+    if (dz != wanted) j["clipped"] = true;
+    j["shift_m"] = dz;
+    if (dz == 0.0) return done("");
+    const MoveResult r = robot.move_by({0.0, 0.0, dz, 0.0});
+    if (r.timed_out) return Status::Fail(Outcome::kWatchdog, "height step timed out: " + r.reason);
+    if (!r.ok) return Status::Fail(Outcome::kRobotFailure, "height step failed: " + r.reason);
+  } catch (const RobotCallTimeout& e) {
+    return Status::Fail(Outcome::kWatchdog, std::string("robot call timed out: ") + e.what());
+  } catch (const std::exception& e) {
+    return Status::Fail(Outcome::kRobotFailure, std::string("robot threw: ") + e.what());
+  }
+  return done("");
 }
 
 }  // namespace rarbot::runtime

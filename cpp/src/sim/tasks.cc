@@ -147,10 +147,17 @@ TaskStatus TaskMonitor::Evaluate(const World& world) {
     hold_start_ = -1;
   }
   const double held = hold_start_ < 0 ? 0.0 : world.time() - hold_start_;
-  if (held >= hold) ever_success_ = true;
+  if (held >= hold) {
+    ever_success_ = true;
+    held_for_ = std::max(held_for_, held);
+  }
   now.detail += Fmt(", held %.2f s (need %.1f)", held, hold);
+  // The verdict is the paper's (lifted and held for hold_time, at any time); a grasp that met
+  // it and dropped the object later says so, so the record does not contradict itself.
+  if (ever_success_ && !now.success)
+    now.detail += Fmt("; met earlier (held %.2f s), dropped since", held_for_);
   now.success = ever_success_;
-  if (!ever_success_) now.progress = std::min(now.progress, 0.99);
+  now.progress = ever_success_ ? 1.0 : std::min(now.progress, 0.99);
   return now;
 }
 

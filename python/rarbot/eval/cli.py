@@ -55,6 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
+    parser.add_argument(
+        "--follow-height",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help=C.FOLLOW_HEIGHT_HELP,
+    )
     parser.add_argument("--out", type=Path, default=Path("out/eval"))
     parser.add_argument(
         "--workers", type=int, default=1, help="episode workers: local processes, or Ray actors"
@@ -86,6 +92,8 @@ def main(args: argparse.Namespace) -> int:
     cfg.runtime.align.retrieve_every_iteration = not args.retrieve_once
     if args.retrieval_state is not None:
         cfg.runtime.align.state.filter = args.retrieval_state
+    if args.follow_height is not None:
+        cfg.runtime.align.height = args.follow_height
     if args.max_steps is not None:
         cfg.max_policy_steps = args.max_steps
     if args.demos_per_object is not None:

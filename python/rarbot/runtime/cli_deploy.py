@@ -60,6 +60,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, help="alignment time limit (s)")
     parser.add_argument("--refine", action="store_true", help="registration after the network")
     parser.add_argument(
+        "--follow-height",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help=C.FOLLOW_HEIGHT_HELP,
+    )
+    parser.add_argument(
         "--retrieval-state", choices=C.RETRIEVAL_STATES, default=None, help=C.RETRIEVAL_STATE_HELP
     )
     parser.add_argument("--threads", type=int, default=0, help="LibTorch intra-op threads")
@@ -92,6 +98,8 @@ def main(args: argparse.Namespace) -> int:
     settings.index.allow_demos_without_features = args.allow_demos_without_features
     settings.align.retrieve_every_iteration = args.retrieve == "every"
     settings.align.refine = args.refine
+    if args.follow_height is not None:
+        settings.align.height = args.follow_height
     if args.retrieval_state is not None:
         settings.align.state.filter = args.retrieval_state
     if args.max_iterations is not None:

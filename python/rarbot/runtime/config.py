@@ -58,6 +58,10 @@ class AlignSettings:
     # after the network's stop, refine by image registration (rarbot._core.RegistrationConfig,
     # the runtime's defaults: the simulator's wrist camera)
     refine: bool = _ALIGN.refine.enabled
+    # after the stop, move along z by the bottleneck view's object top minus the live view's
+    # (rarbot._core.HeightConfig): the replay starts as far above the live object as the
+    # demonstration did above its own
+    height: bool = _ALIGN.height.enabled
     # retrieval among the demonstrations that started in the robot's gripper state
     state: StateSettings = field(default_factory=StateSettings)
 
@@ -127,6 +131,10 @@ class RuntimeSettings:
                 refine = align.refine
                 refine.enabled = value
                 align.refine = refine
+            elif name == "height":
+                height = align.height
+                height.enabled = value
+                align.height = height
             elif name == "state":
                 state = _core.StateRetrievalConfig()
                 state.filter = value.filter  # ValueError naming the valid filters

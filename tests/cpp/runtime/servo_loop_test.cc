@@ -419,6 +419,172 @@ TEST(ServoLoop, RefinementIsRefusedForANonGoalAligner) {
   EXPECT_NO_THROW(ServoLoop(f.encoder, *f.memory.index, f.memory.demos, f.aligner, c, {}));
 }
 
+// The height step (AlignConfig::height) on an exact scene: a camera 5 cm above E looking
+// straight down at a table (z = 0) with a block of `block` m in the middle of the view.
+constexpr int kViewSize = 32;
+RgbdImage BlockView(double ee_z, double block) {
+  RgbdImage im(kViewSize, kViewSize);
+  const float camera = static_cast<float>(ee_z + 0.05);
+  for (int r = 0; r < kViewSize; ++r)
+    for (int c = 0; c < kViewSize; ++c)
+      im.depth[static_cast<std::size_t>(r) * kViewSize + c] =
+          (r >= 10 && r < 22 && c >= 10 && c < 22) ? camera - static_cast<float>(block) : camera;
+  return im;
+}
+
+class BlockRobot : public KinematicRobot {
+ public:
+  double block = 0.03;
+  RgbdImage observe() override { return BlockView(pose.z, block); }
+};
+
+// The network has stopped already (at whatever height it learnt): it predicts no motion.
+class StoppedAligner : public AlignmentPredictor {
+ public:
+  Pose4 Predict(const RgbdImage&, const RgbdImage&) override { return {}; }
+  int ImageHeight() const override { return kViewSize; }
+  int ImageWidth() const override { return kViewSize; }
+  std::string Name() const override { return "stopped"; }
+};
+
+// A demonstration of a 12 cm block, its bottleneck at E z = 0.30 (the top 23 cm from the
+// camera), whose replay descends `descent` m (E's z points down: v.z > 0 descends).
+std::vector<Demo> BlockDemo(double descent) {
+  Demo d;
+  d.name = "demo_00000";
+  d.bottleneck_pose = {0.3, 0.1, 0.30, 0.0};
+  d.bottleneck = BlockView(0.30, 0.12);
+  d.trajectory.dt = 0.1;
+  for (int t = 0; t < 10; ++t) {
+    Twist tw;
+    tw.v.z() = descent / 1.0;  // 10 steps of 0.1 s
+    d.trajectory.twist.push_back(tw);
+    d.trajectory.gripper.push_back(0.0);
+  }
+  return {d};
+}
+
+TEST(ServoLoop, TheHeightStepStartsTheReplayAsFarAboveTheLiveObjectAsTheDemo) {
+  const std::vector<Demo> demos = BlockDemo(0.01);
+  StoppedAligner aligner;
+  SafetyLimits limits;
+  limits.workspace_min = {-1, -1, 0};
+  limits.workspace_max = {1, 1, 1};
+  for (const bool on : {false, true}) {
+    SCOPED_TRACE(on ? "height step" : "network only");
+    BlockRobot robot;
+    robot.pose = {0.3, 0.1, 0.30, 0.0};  // where the network stopped: the demo's height
+    AlignConfig c;
+    c.height.enabled = on;  // on by default
+    ServoLoop loop(demos, aligner, c, limits);
+    EpisodeRecord record;
+    const Status s = loop.Run(robot, record, 0);
+    ASSERT_EQ(s.outcome, Outcome::kAligned) << s.detail;
+    EXPECT_EQ(record.iterations.size(), 1u);  // the network's stop; the step is not an iteration
+    if (!on) {
+      EXPECT_DOUBLE_EQ(robot.pose.z, 0.30);
+      EXPECT_FALSE(record.extra.contains("height"));
+      continue;
+    }
+    // A 3 cm block under a camera 35 cm up: its top 32 cm away, the demo's 23 cm: 9 cm down.
+    EXPECT_NEAR(robot.pose.z, 0.21, 1e-3);
+    const auto& h = record.extra.at("height");
+    EXPECT_NEAR(h.at("shift_m").get<double>(), -0.09, 1e-3);
+    EXPECT_NEAR(h.at("live_top_depth_m").get<double>(), 0.32, 1e-6);
+    EXPECT_NEAR(h.at("goal_top_depth_m").get<double>(), 0.23, 1e-6);
+    EXPECT_FALSE(h.contains("clipped"));
+    // the x, y and the turn are the network's
+    EXPECT_DOUBLE_EQ(robot.pose.x, 0.3);
+    EXPECT_DOUBLE_EQ(robot.pose.theta, 0.0);
+  }
+}
+
+TEST(ServoLoop, TheHeightStepIsClippedSoTheReplayStaysInTheWorkspace) {
+  StoppedAligner aligner;
+  SafetyLimits limits;
+  limits.workspace_min = {-1, -1, 0};
+  limits.workspace_max = {1, 1, 1};
+  {
+    // the replay descends 25 cm from 0.30: a 9 cm shift would end it 4 cm below the box
+    const std::vector<Demo> demos = BlockDemo(0.25);
+    BlockRobot robot;
+    robot.pose = {0.3, 0.1, 0.30, 0.0};
+    AlignConfig c;
+    c.height.enabled = true;
+    ServoLoop loop(demos, aligner, c, limits);
+    EpisodeRecord record;
+    ASSERT_EQ(loop.Run(robot, record, 0).outcome, Outcome::kAligned);
+    EXPECT_NEAR(robot.pose.z, 0.25 + c.height.floor_margin_m, 1e-6);  // 0.30 - 0.048
+    EXPECT_TRUE(record.extra.at("height").at("clipped").get<bool>());
+    EXPECT_NEAR(record.extra.at("height").at("wanted_m").get<double>(), -0.09, 1e-3);
+  }
+  {
+    // max_shift_m bounds it too
+    const std::vector<Demo> demos = BlockDemo(0.01);
+    BlockRobot robot;
+    robot.pose = {0.3, 0.1, 0.30, 0.0};
+    AlignConfig c;
+    c.height.enabled = true;
+    c.height.max_shift_m = 0.04;
+    ServoLoop loop(demos, aligner, c, limits);
+    EpisodeRecord record;
+    ASSERT_EQ(loop.Run(robot, record, 0).outcome, Outcome::kAligned);
+    EXPECT_NEAR(robot.pose.z, 0.26, 1e-6);
+  }
+  {
+    // a difference under min_shift_m (3 mm) is the network's to keep: a 2 mm taller block
+    const std::vector<Demo> demos = BlockDemo(0.01);
+    BlockRobot robot;
+    robot.block = 0.12 + 0.002;
+    robot.pose = {0.3, 0.1, 0.30, 0.0};
+    AlignConfig c;
+    c.height.enabled = true;
+    ServoLoop loop(demos, aligner, c, limits);
+    EpisodeRecord record;
+    ASSERT_EQ(loop.Run(robot, record, 0).outcome, Outcome::kAligned);
+    EXPECT_DOUBLE_EQ(robot.pose.z, 0.30);
+    EXPECT_NEAR(record.extra.at("height").at("wanted_m").get<double>(), 0.002, 1e-4);
+    c.height.min_shift_m = 0.0;  // and moved without the dead band
+    ServoLoop exact(demos, aligner, c, limits);
+    ASSERT_EQ(exact.Run(robot, record, 0).outcome, Outcome::kAligned);
+    EXPECT_NEAR(robot.pose.z, 0.302, 1e-4);
+  }
+  {
+    // nothing above the table in the live view: the height is kept, and the record says why
+    const std::vector<Demo> demos = BlockDemo(0.01);
+    BlockRobot robot;
+    robot.block = 0.0;
+    robot.pose = {0.3, 0.1, 0.30, 0.0};
+    AlignConfig c;
+    c.height.enabled = true;
+    ServoLoop loop(demos, aligner, c, limits);
+    EpisodeRecord record;
+    ASSERT_EQ(loop.Run(robot, record, 0).outcome, Outcome::kAligned);
+    EXPECT_DOUBLE_EQ(robot.pose.z, 0.30);
+    const std::string note = record.extra.at("height").at("note").get<std::string>();
+    EXPECT_NE(note.find("no object above the table in the live view"), std::string::npos) << note;
+  }
+}
+
+TEST(ServoLoop, TheHeightStepDoesNotRunWithoutAGoalAndABadConfigIsRefused) {
+  Fixture f;
+  testing::NoGoalAligner aligner({0.45, 0.02, 0.25, 0.1});
+  AlignConfig c;
+  ASSERT_TRUE(c.height.enabled);  // the default
+  ServoLoop loop(f.encoder, *f.memory.index, f.memory.demos, aligner, c, {});
+  EpisodeRecord record;
+  ASSERT_EQ(loop.Run(f.robot, record).outcome, Outcome::kAligned);
+  EXPECT_FALSE(record.extra.contains("height"));  // no goal image to compare with
+  c.height.max_shift_m = -0.1;
+  try {
+    ValidateAlignConfig(c);
+    FAIL() << "a negative max_shift_m";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("AlignConfig.height.max_shift_m"), std::string::npos)
+        << e.what();
+  }
+}
+
 #if defined(RARBOT_HAS_sim)
 
 // The failure mode of the trained networks near the bottleneck (README): the turn is read at

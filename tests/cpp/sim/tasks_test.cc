@@ -95,6 +95,32 @@ TEST(TaskMonitor, GraspNeedsTheHoldTime) {
   EXPECT_TRUE(EvaluateTaskNow(*world, 0.0).success);  // lifted right now, just not long enough
 }
 
+TEST(TaskMonitor, AGraspThatMetTheHoldAndDroppedLaterStaysASuccessAndSaysSo) {
+  const Catalog c = Catalog::Procedural(0);
+  auto world = std::make_shared<World>(c.Get("box_train_0"));
+  world->Reset(2);
+  SimRobotConfig rc;
+  rc.gripper_timeout = 0;
+  SimRobot robot(world, rc);
+  TaskMonitor monitor(*world);
+  ASSERT_TRUE(robot.move_to(BottleneckInWorld(*world)).ok);
+  const Trajectory t = PlanToTrajectory(world->MocapPose(), ExpertPlan(*world));
+  ASSERT_TRUE(ExecuteTrajectory(robot, t, world.get(), &monitor).ok);
+  ASSERT_TRUE(monitor.Status().success) << monitor.Status().detail;
+  EXPECT_EQ(monitor.Status().detail.find("dropped"), std::string::npos);
+  world->SetGripperCommand(0.0);  // let go: the box falls back to the table
+  for (int i = 0; i < 500; ++i) {
+    world->Step();
+    monitor.Update(*world);
+  }
+  const TaskStatus s = monitor.Status();
+  EXPECT_TRUE(s.success) << s.detail;  // the paper's criterion was met
+  EXPECT_EQ(s.progress, 1.0);
+  EXPECT_NE(s.detail.find("met earlier"), std::string::npos) << s.detail;
+  EXPECT_NE(s.detail.find("dropped since"), std::string::npos) << s.detail;
+  EXPECT_FALSE(EvaluateTaskNow(*world, 0.0).success);
+}
+
 TEST(TaskMonitor, UntouchedSceneIsNoSuccess) {
   const Catalog c = Catalog::Procedural(0);
   for (const char* name :

@@ -15,6 +15,7 @@
 #include "rarbot/runtime/episode_record.h"
 #include "rarbot/runtime/interfaces.h"
 #include "rarbot/runtime/memory.h"
+#include "rarbot/runtime/object_height.h"
 #include "rarbot/runtime/registration.h"
 #include "rarbot/runtime/safety.h"
 
@@ -44,6 +45,29 @@ struct StateRetrievalConfig {
 std::vector<bool> DemosInState(const std::vector<Demo>& demos, const GripperState& state,
                                const StateRetrievalConfig& config, std::string* why = nullptr);
 
+// Alignment's height step (not in the paper). The network stops at the retrieved view's height,
+// which it learnt from the table, so on an unseen object shorter or taller than the
+// demonstration's the replayed descent closed the fingers above it or lower on it
+// (docs/results.md, "Height that follows the object"). After the network's stop (and the
+// refinement) this step moves along z by the bottleneck view's object top minus the live
+// view's (FindObjectTop: depth alone, no camera model), so the replay starts as far above the
+// live object's top as the demonstration started above its own. The move is clipped to
+// max_shift_m (and not made under min_shift_m), and so that the demonstration's lowest point,
+// replayed from there, stays floor_margin_m inside the workspace box. record.extra["height"] says
+// what it measured and did.
+struct HeightConfig {
+  // On by default: on make demo's protocol (same buffer, models and placements) it took
+  // 1.00 / 0.71 / 0.43 to 1.00 / 0.93 / 0.69 (train / intra / inter; docs/results.md).
+  bool enabled = true;
+  // A difference under this is left to the network (its stop rule allows 5 mm): on the
+  // training objects, whose height the network knows, the measured differences were 0-3 mm, and
+  // the close-bottle replay, seated to 4 mm, lost 3 of 10 to a 1.5 mm move (docs/alignment.md).
+  double min_shift_m = 0.003;
+  double max_shift_m = 0.10;
+  double floor_margin_m = 0.002;
+  ObjectTopConfig top;
+};
+
 struct AlignConfig {
   // Fraction of the predicted displacement executed per step. Below 1 it damps the network's
   // noise near the bottleneck, where the stop rule is decided: on the make-demo protocol, 0.7
@@ -71,6 +95,8 @@ struct AlignConfig {
   RegistrationConfig refine;
   // Which demonstrations retrieval may pick, by the robot's gripper state (above).
   StateRetrievalConfig state;
+  // The object-height step after the stop (above).
+  HeightConfig height;
 };
 
 // Throws std::invalid_argument naming the field.
@@ -82,6 +108,7 @@ class ServoLoop {
   // A non-goal-conditioned aligner (AlignmentPredictor::GoalConditioned() false) retrieves
   // nothing (the encoder and index are unused) and cannot refine (the registration needs a
   // goal image): config.refine.enabled with it is refused (std::invalid_argument naming both).
+  // The height step needs a goal image too: without one (no goal demo) it does not run.
   ServoLoop(Encoder& encoder, FeatureIndex& index, const std::vector<Demo>& demos,
             AlignmentPredictor& aligner, AlignConfig config, SafetyLimits limits);
   // Without retrieval: a non-goal-conditioned aligner, or oracle goals only (Run's goal_demo).
@@ -107,6 +134,8 @@ class ServoLoop {
                  EpisodeRecord& record);
   // The registration steps after the network's stop, on demonstration `demo`'s bottleneck.
   Status Refine(Robot& robot, int demo, int first_iteration, double start, EpisodeRecord& record);
+  // The height step after the stop, on demonstration `demo`'s bottleneck and trajectory.
+  Status FollowHeight(Robot& robot, int demo, EpisodeRecord& record);
 
   Encoder* encoder_ = nullptr;  // both null: no retrieval
   FeatureIndex* index_ = nullptr;

@@ -37,6 +37,7 @@ class TaskMonitor {
   double rest_z_ = 0;
   double hold_start_ = -1;
   bool ever_success_ = false;
+  double held_for_ = 0;  // the longest hold once it met hold_time
   TaskStatus status_;
 };
 
