@@ -17,11 +17,17 @@ LABELS = {
 CLASSES = {"can_intra_0": "can", "mug_intra_0": "mug", "jar_inter_0": "jar"}
 
 
-def record(obj, split, task, demo, success, goal="retrieved", state=None):
+def record(obj, split, task, demo, success, goal="retrieved", state=None, aligned=True):
     extra = {"goal": goal, "split": split, "task": task, "task_success": success}
     if state is not None:
         extra["retrieval_state"] = state
-    return {"object": obj, "success": True, "retrieved": {"name": demo}, "extra": extra}
+    return {
+        "object": obj,
+        "success": True,
+        "aligned": aligned,
+        "retrieved": {"name": demo},
+        "extra": extra,
+    }
 
 
 def test_counts_the_right_task_and_class_per_split_and_skips_episodes_without_retrieval():
@@ -84,3 +90,37 @@ def test_by_height_bands_the_unseen_right_task_episodes_by_the_height_difference
     assert "| 2-5 cm | 0 | - |" in height_markdown(grasp)
     real = catalog_heights(0)
     assert 0.1 < real["can_train_0"] < 0.6 and len(real) >= 35
+
+
+def test_causes_counts_each_failure_once_under_the_first_cause_that_explains_it(tmp_path, capsys):
+    from rarbot.eval.retrieval_summary import causes, causes_markdown, main
+
+    records = [
+        record("can_intra_0", "intra", "grasp", "demo_00000", True),
+        # another task, although it also did not converge: counted as another task only
+        record("mug_intra_0", "intra", "pour", "demo_00002", False, aligned=False),
+        record("mug_intra_0", "intra", "pour", "demo_00001", False, aligned=False),
+        record("mug_intra_0", "intra", "pour", "demo_00001", False),
+        record("can_train_0", "train", "grasp", "demo_00000", False),
+        record("jar_inter_0", "inter", "grasp", "demo_00000", False, goal="oracle"),  # out
+    ]
+    rows = {r["split"]: r for r in causes(records, LABELS)}
+    assert list(rows) == ["train", "intra"]
+    assert rows["intra"] == {
+        "split": "intra",
+        "episodes": 4,
+        "failures": 3,
+        "another_task": 1,
+        "not_converged": 1,
+        "replay_failed": 1,
+    }
+    assert (rows["train"]["failures"], rows["train"]["replay_failed"]) == (1, 1)
+    assert "| intra | 4 | 3 | 1 | 1 | 1 |" in causes_markdown(list(rows.values()))
+
+    (tmp_path / "manifest.json").write_text(
+        json.dumps({"demos": [{"name": k, **v} for k, v in LABELS.items()]})
+    )
+    episodes = tmp_path / "episodes.jsonl"
+    episodes.write_text("".join(json.dumps(r) + "\n" for r in records))
+    assert main(["--records", str(episodes), "--buffer", str(tmp_path), "--causes"]) == 0
+    assert "| intra | 4 | 3 | 1 | 1 | 1 |" in capsys.readouterr().out

@@ -11,7 +11,13 @@ table says how many failures retrieval explains before alignment is looked at.
 
 splits the unseen objects' right-task episodes by how far the object's own bottleneck height
 (the catalog's) is from the retrieved demonstration object's: the aligner stops at the
-retrieved view's height and the replay descends by the demonstration's own distance."""
+retrieved view's height and the replay descends by the demonstration's own distance.
+
+    python -m rarbot.eval.retrieval_summary --records R --buffer B --causes
+
+counts each split's failures by cause, in the order they happen: another task's demonstration
+retrieved; the right task, alignment did not converge; converged, the replay failed (the
+by-cause tables of docs/alignment.md and docs/results.md)."""
 
 from __future__ import annotations
 
@@ -113,6 +119,52 @@ def by_height(
     return acc
 
 
+CAUSES = ("another_task", "not_converged", "replay_failed")
+
+
+def causes(records: list[dict], labels: dict[str, dict]) -> list[dict]:
+    """One row per split (C.SPLITS order): {split, episodes, failures, another_task,
+    not_converged, replay_failed}. A failure is counted under the first cause that explains it:
+    a wrong task fails whatever alignment does, and a replay is only judged after alignment
+    converged. Episodes without retrieval are not counted, as in summarise."""
+    acc: dict[str, dict] = defaultdict(
+        lambda: {"episodes": 0, "failures": 0, **{c: 0 for c in CAUSES}}
+    )
+    for r in records:
+        extra = r.get("extra", {})
+        demo = labels.get((r.get("retrieved") or {}).get("name", ""))
+        if extra.get("goal") != "retrieved" or demo is None:
+            continue
+        a = acc[extra.get("split", "?")]
+        a["episodes"] += 1
+        if extra.get("task_success", r.get("success")):
+            continue
+        a["failures"] += 1
+        if demo["task"] != extra.get("task"):
+            a["another_task"] += 1
+        elif not r.get("aligned"):
+            a["not_converged"] += 1
+        else:
+            a["replay_failed"] += 1
+    order = {s: i for i, s in enumerate(C.SPLITS)}
+    return [
+        {"split": split, **a}
+        for split, a in sorted(acc.items(), key=lambda kv: order.get(kv[0], 99))
+    ]
+
+
+def causes_markdown(rows: list[dict]) -> str:
+    lines = [
+        "| split | episodes | failures | another task retrieved | right task, not converged "
+        "| converged, the replay failed |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        counts = " | ".join(str(r[c]) for c in CAUSES)
+        lines.append(f"| {r['split']} | {r['episodes']} | {r['failures']} | {counts} |")
+    return "\n".join(lines)
+
+
 def height_markdown(rows: list[dict]) -> str:
     lines = ["| bottleneck height, own - retrieved | episodes | success |", "|---|---|---|"]
     for r in rows:
@@ -159,6 +211,11 @@ def main(argv: list[str] | None = None) -> int:
         help="also: unseen objects' right-task episodes by bottleneck height difference",
     )
     p.add_argument("--task", default=None, help="--by-height: only this task's episodes")
+    p.add_argument(
+        "--causes",
+        action="store_true",
+        help="also: each split's failures by cause (another task, not converged, replay failed)",
+    )
     args = p.parse_args(argv)
     records, labels = read_records(args.records), demo_labels(args.buffer)
     print(markdown(summarise(records, labels, catalog_classes(args.catalog_seed))))
@@ -166,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
         heights = catalog_heights(args.catalog_seed)
         print()
         print(height_markdown(by_height(records, labels, heights, args.task)))
+    if args.causes:
+        print()
+        print(causes_markdown(causes(records, labels)))
     return 0
 
 
