@@ -24,6 +24,11 @@ def test_every_shipped_config_loads_full_and_quick():
         for quick in (False, True):
             cfg = ExperimentConfig.load(ROOT / config_path(name), quick=quick)
             assert cfg.name == name
+    # every other shipped config (e.g. retrieval_backbones_offline.yaml) names an experiment
+    shipped = {config_path(name).name for name in EXPERIMENTS}
+    for path in sorted((ROOT / config_path("general-objects")).parent.glob("*.yaml")):
+        if path.name not in shipped:
+            assert ExperimentConfig.load(path).name in EXPERIMENTS, path
     quick = ExperimentConfig.load(ROOT / config_path("general-objects"), quick=True)
     full = ExperimentConfig.load(ROOT / config_path("general-objects"))
     assert quick.observations < full.observations and quick.hash() != full.hash()
