@@ -49,6 +49,15 @@ def catalog_classes(catalog_seed: int = 0) -> dict[str, str]:
     return {o.name: o.object_class for o in catalog_objects(catalog_seed)}
 
 
+def by_split(acc: dict[str, dict]) -> list[dict]:
+    """{split: counts} as rows {split, **counts} in C.SPLITS order, unknown splits last."""
+    order = {s: i for i, s in enumerate(C.SPLITS)}
+    return [
+        {"split": split, **a}
+        for split, a in sorted(acc.items(), key=lambda kv: order.get(kv[0], 99))
+    ]
+
+
 def summarise(records: list[dict], labels: dict[str, dict], classes: dict[str, str]) -> list[dict]:
     """One row per split (C.SPLITS order): episodes, successes, retrieved_same_task,
     retrieved_same_class, state_filtered (episodes whose retrieval was restricted by the robot's
@@ -72,11 +81,7 @@ def summarise(records: list[dict], labels: dict[str, dict], classes: dict[str, s
         a["same_class"] += int(demo["object_class"] == classes.get(r.get("object", ""), None))
         state = extra.get("retrieval_state") or {}
         a["filtered"] += int(state.get("demos", 0) < state.get("of", 0))
-    order = {s: i for i, s in enumerate(C.SPLITS)}
-    return [
-        {"split": split, **a}
-        for split, a in sorted(acc.items(), key=lambda kv: order.get(kv[0], 99))
-    ]
+    return by_split(acc)
 
 
 def catalog_heights(catalog_seed: int = 0) -> dict[str, float]:
@@ -146,11 +151,7 @@ def causes(records: list[dict], labels: dict[str, dict]) -> list[dict]:
             a["not_converged"] += 1
         else:
             a["replay_failed"] += 1
-    order = {s: i for i, s in enumerate(C.SPLITS)}
-    return [
-        {"split": split, **a}
-        for split, a in sorted(acc.items(), key=lambda kv: order.get(kv[0], 99))
-    ]
+    return by_split(acc)
 
 
 def causes_markdown(rows: list[dict]) -> str:
